@@ -1,0 +1,404 @@
+//! The digital controller, sampled at T_s on the (quantized) measurements, as MACS ran it
+//! (section 2.5): PID on the angle (chapter 8), plus P or PD on the position, or position
+//! control by shifting the angle's zero (section 9.3, Figure 9.4), or LQR; the automatic zero
+//! adjustment from the mean angle (section 3.3) and the MACS dead-zone compensation (section 3.4).
+
+pub mod lqr;
+pub mod pid;
+
+use std::collections::VecDeque;
+
+use nalgebra::RowVector4;
+use serde::{Deserialize, Serialize};
+
+use crate::error::ParamError;
+use crate::params::{check_finite, check_non_negative, check_positive, Params};
+pub use lqr::LqrParams;
+pub use pid::PidParams;
+
+/// Which control law runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerMode {
+    /// PID on the angle only (chapter 8): balances, but the cart drifts.
+    Pid,
+    /// PID on the angle plus P (or PD) on the position (section 8.2).
+    PidPosition,
+    /// PID on the angle whose zero is shifted by the position (section 9.3).
+    ZeroShift,
+    /// Discrete LQR state feedback on filtered-difference estimates.
+    Lqr,
+    /// No control: V_c = 0 plus the excitation.
+    Off,
+}
+
+/// Position feedback added to the PID output: V = k_x x + k_xd ẋ. Positive gains push the cart
+/// further out first, which is what makes the stick lean back towards the centre (the
+/// non-minimum-phase position loop, eq. 4.7).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PositionParams {
+    /// Proportional position gain k_x, V/m. Default 1.5 V/m.
+    pub kx_v_per_m: f64,
+    /// Derivative position gain k_xd, V s/m. Default 1.2 V s/m (0 gives pure P, as chapter 8).
+    pub kxd_v_secs_per_m: f64,
+    /// Time constant of the filter on the differenced position, s. Default 0.05 s.
+    pub velocity_filter_secs: f64,
+}
+
+impl Default for PositionParams {
+    fn default() -> Self {
+        Self {
+            kx_v_per_m: 1.5,
+            kxd_v_secs_per_m: 1.2,
+            velocity_filter_secs: 0.05,
+        }
+    }
+}
+
+/// Position control by the angle's zero (section 9.3): φ_zero = -(k_z x + k_zv ẋ), clamped.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ZeroShiftParams {
+    /// Shift per metre of position, rad/m. Default 0.06 rad/m: through k_p = 25 V/rad this is
+    /// the same 1.5 V/m as the position gain of the PID + position preset.
+    pub gain_rad_per_m: f64,
+    /// Shift per m/s of cart velocity, rad s/m. Default 0.05 rad s/m (1.25 V s/m through k_p).
+    /// Without it the shifted loop oscillates slowly and grows (0.03 leaves the track at 16 s).
+    pub velocity_gain_rad_secs_per_m: f64,
+    /// Largest shift, rad. Default 0.05 rad.
+    pub max_shift_rad: f64,
+}
+
+impl Default for ZeroShiftParams {
+    fn default() -> Self {
+        Self {
+            gain_rad_per_m: 0.06,
+            velocity_gain_rad_secs_per_m: 0.05,
+            max_shift_rad: 0.05,
+        }
+    }
+}
+
+/// Automatic zero adjustment (section 3.3): the angle's zero is the mean measured angle over a
+/// window of past samples.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AutoZeroParams {
+    pub enabled: bool,
+    /// Averaging window, s. Default 4 s, several periods of the balancing motion.
+    pub window_secs: f64,
+}
+
+impl Default for AutoZeroParams {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            window_secs: 4.0,
+        }
+    }
+}
+
+/// MACS dead-zone compensation (section 3.4): add the dead zone to a positive output, subtract
+/// it from a negative one, nothing at zero.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DeadZoneCompensation {
+    pub enabled: bool,
+    /// The dead zone the controller believes in, V. Default 0.1 V (the `dead_zone` default).
+    pub threshold_v: f64,
+}
+
+impl Default for DeadZoneCompensation {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            threshold_v: 0.1,
+        }
+    }
+}
+
+/// Everything the controller is configured by.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerParams {
+    pub mode: ControllerMode,
+    pub pid: PidParams,
+    pub position: PositionParams,
+    pub zero_shift: ZeroShiftParams,
+    pub auto_zero: AutoZeroParams,
+    pub dead_zone_compensation: DeadZoneCompensation,
+    pub lqr: LqrParams,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        Self {
+            mode: ControllerMode::PidPosition,
+            pid: PidParams::default(),
+            position: PositionParams::default(),
+            zero_shift: ZeroShiftParams::default(),
+            auto_zero: AutoZeroParams::default(),
+            dead_zone_compensation: DeadZoneCompensation::default(),
+            lqr: LqrParams::default(),
+        }
+    }
+}
+
+impl ControllerParams {
+    pub(crate) fn validate(&self) -> Result<(), ParamError> {
+        let finite = [
+            ("controller.pid.kp_v_per_rad", self.pid.kp_v_per_rad),
+            ("controller.pid.ki_v_per_rad_secs", self.pid.ki_v_per_rad_secs),
+            ("controller.pid.kd_v_secs_per_rad", self.pid.kd_v_secs_per_rad),
+            ("controller.position.kx_v_per_m", self.position.kx_v_per_m),
+            (
+                "controller.position.kxd_v_secs_per_m",
+                self.position.kxd_v_secs_per_m,
+            ),
+            (
+                "controller.zero_shift.gain_rad_per_m",
+                self.zero_shift.gain_rad_per_m,
+            ),
+            (
+                "controller.zero_shift.velocity_gain_rad_secs_per_m",
+                self.zero_shift.velocity_gain_rad_secs_per_m,
+            ),
+        ];
+        for (path, value) in finite {
+            check_finite(path, value)?;
+        }
+        let non_negative = [
+            (
+                "controller.pid.derivative_filter_secs",
+                self.pid.derivative_filter_secs,
+            ),
+            (
+                "controller.position.velocity_filter_secs",
+                self.position.velocity_filter_secs,
+            ),
+            (
+                "controller.zero_shift.max_shift_rad",
+                self.zero_shift.max_shift_rad,
+            ),
+            (
+                "controller.dead_zone_compensation.threshold_v",
+                self.dead_zone_compensation.threshold_v,
+            ),
+            (
+                "controller.lqr.position_weight_per_m2",
+                self.lqr.position_weight_per_m2,
+            ),
+            ("controller.lqr.velocity_weight", self.lqr.velocity_weight),
+            (
+                "controller.lqr.angle_weight_per_rad2",
+                self.lqr.angle_weight_per_rad2,
+            ),
+            (
+                "controller.lqr.angular_velocity_weight",
+                self.lqr.angular_velocity_weight,
+            ),
+            (
+                "controller.lqr.velocity_filter_secs",
+                self.lqr.velocity_filter_secs,
+            ),
+        ];
+        for (path, value) in non_negative {
+            check_non_negative(path, value)?;
+        }
+        check_positive("controller.pid.anti_windup_secs", self.pid.anti_windup_secs)?;
+        check_positive("controller.auto_zero.window_secs", self.auto_zero.window_secs)?;
+        check_positive(
+            "controller.lqr.voltage_weight_per_v2",
+            self.lqr.voltage_weight_per_v2,
+        )?;
+        if self.auto_zero.window_secs > 600.0 {
+            return Err(ParamError::OutOfRange {
+                path: "controller.auto_zero.window_secs".into(),
+                value: self.auto_zero.window_secs,
+                reason: "must be at most 600 s".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why a controller could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    #[error("LQR design failed: {0}")]
+    Lqr(#[from] lqr::LqrError),
+    #[error("LQR design failed: the linearized model could not be formed ({0})")]
+    Model(#[from] crate::plant::PlantError),
+}
+
+/// One sample's measurements as the computer reads them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    pub position_m: f64,
+    pub angle_rad: f64,
+}
+
+/// One sample's output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlOutput {
+    /// Control voltage to the DAC, within ±range, V.
+    pub control_v: f64,
+    /// The angle the controller balances around (auto-zero and shift), rad.
+    pub angle_zero_rad: f64,
+}
+
+/// First-order low-passed difference: a velocity estimate from a quantized signal.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct FilteredDifference {
+    previous: Option<f64>,
+    rate: f64,
+}
+
+impl FilteredDifference {
+    fn update(&mut self, value: f64, sample_time_secs: f64, filter_secs: f64) -> f64 {
+        let previous = self.previous.unwrap_or(value);
+        let raw = (value - previous) / sample_time_secs;
+        let alpha = sample_time_secs / (filter_secs + sample_time_secs);
+        self.rate += alpha * (raw - self.rate);
+        self.previous = Some(value);
+        self.rate
+    }
+}
+
+/// The running controller: its configuration and memory.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    params: ControllerParams,
+    sample_time_secs: f64,
+    range_v: f64,
+    pid: pid::PidState,
+    lqr_gain: Option<RowVector4<f64>>,
+    position_rate: FilteredDifference,
+    angle_rate: FilteredDifference,
+    zero_window: VecDeque<f64>,
+    zero_window_sum: f64,
+    zero_estimate_rad: f64,
+}
+
+impl Controller {
+    /// A controller for validated parameters; the LQR gain is designed here when needed.
+    pub fn new(params: &Params) -> Result<Self, ControlError> {
+        let mut controller = Self {
+            params: params.controller.clone(),
+            sample_time_secs: params.interface.sample_time_secs,
+            range_v: params.interface.control_range_v,
+            pid: pid::PidState::default(),
+            lqr_gain: None,
+            position_rate: FilteredDifference::default(),
+            angle_rate: FilteredDifference::default(),
+            zero_window: VecDeque::new(),
+            zero_window_sum: 0.0,
+            zero_estimate_rad: 0.0,
+        };
+        controller.retune(params)?;
+        Ok(controller)
+    }
+
+    /// Applies new parameters live, keeping the controller's memory (no reset).
+    pub fn retune(&mut self, params: &Params) -> Result<(), ControlError> {
+        let lqr_gain = if params.controller.mode == ControllerMode::Lqr {
+            let model = crate::linear::linearize(params)?
+                .discretize(params.interface.sample_time_secs);
+            Some(lqr::discrete_lqr_gain(&model, &params.controller.lqr)?)
+        } else {
+            None
+        };
+        self.lqr_gain = lqr_gain;
+        self.params = params.controller.clone();
+        self.sample_time_secs = params.interface.sample_time_secs;
+        self.range_v = params.interface.control_range_v;
+        Ok(())
+    }
+
+    /// The LQR gain K of u = -K (x, ẋ, φ, φ̇), when the LQR mode is on.
+    pub fn lqr_gain(&self) -> Option<[f64; 4]> {
+        self.lqr_gain.map(|k| [k[0], k[1], k[2], k[3]])
+    }
+
+    /// Computes the control voltage for one sample.
+    pub fn update(&mut self, measurement: Measurement) -> ControlOutput {
+        let ts = self.sample_time_secs;
+        let p = &self.params;
+        let velocity = self.position_rate.update(
+            measurement.position_m,
+            ts,
+            match p.mode {
+                ControllerMode::Lqr => p.lqr.velocity_filter_secs,
+                _ => p.position.velocity_filter_secs,
+            },
+        );
+        let angular_velocity =
+            self.angle_rate
+                .update(measurement.angle_rad, ts, p.lqr.velocity_filter_secs);
+
+        if p.auto_zero.enabled {
+            let window_len = ((p.auto_zero.window_secs / ts).round() as usize).max(1);
+            self.zero_window.push_back(measurement.angle_rad);
+            self.zero_window_sum += measurement.angle_rad;
+            while self.zero_window.len() > window_len {
+                if let Some(old) = self.zero_window.pop_front() {
+                    self.zero_window_sum -= old;
+                }
+            }
+            if self.zero_window.len() == window_len {
+                self.zero_estimate_rad = self.zero_window_sum / window_len as f64;
+            }
+        }
+        let shift_rad = if p.mode == ControllerMode::ZeroShift {
+            let z = &p.zero_shift;
+            (-(z.gain_rad_per_m * measurement.position_m
+                + z.velocity_gain_rad_secs_per_m * velocity))
+                .clamp(-z.max_shift_rad, z.max_shift_rad)
+        } else {
+            0.0
+        };
+        let angle_zero_rad = self.zero_estimate_rad + shift_rad;
+        let error_rad = measurement.angle_rad - angle_zero_rad;
+
+        let mut output_v = match p.mode {
+            ControllerMode::Off => 0.0,
+            ControllerMode::Pid | ControllerMode::ZeroShift => {
+                self.pid.output_v(&p.pid, error_rad, measurement.angle_rad, ts)
+            }
+            ControllerMode::PidPosition => {
+                self.pid.output_v(&p.pid, error_rad, measurement.angle_rad, ts)
+                    + p.position.kx_v_per_m * measurement.position_m
+                    + p.position.kxd_v_secs_per_m * velocity
+            }
+            ControllerMode::Lqr => match self.lqr_gain {
+                Some(k) => {
+                    -(k[0] * measurement.position_m
+                        + k[1] * velocity
+                        + k[2] * error_rad
+                        + k[3] * angular_velocity)
+                }
+                None => 0.0,
+            },
+        };
+        if p.dead_zone_compensation.enabled && output_v != 0.0 {
+            output_v += p.dead_zone_compensation.threshold_v.copysign(output_v);
+        }
+        let saturated_v = if output_v.is_finite() {
+            output_v.clamp(-self.range_v, self.range_v)
+        } else {
+            0.0
+        };
+        if matches!(
+            p.mode,
+            ControllerMode::Pid | ControllerMode::PidPosition | ControllerMode::ZeroShift
+        ) {
+            self.pid
+                .integrate(&p.pid, error_rad, output_v, saturated_v, ts);
+        }
+        ControlOutput {
+            control_v: saturated_v,
+            angle_zero_rad,
+        }
+    }
+}

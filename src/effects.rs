@@ -1,0 +1,551 @@
+//! The switchable physical effects of sections 3.4 to 3.6 and chapter 9, each with a stable id.
+//!
+//! The ids (`dead_zone`, `backlash`, ...) are part of the CLI and the file formats. Each effect
+//! owns its parameters and an `enabled` switch; the plant, the sensors and the driver read them.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ParamError;
+use crate::params::{check_finite, check_non_negative, check_positive, check_range};
+
+/// Stable identifiers of the effects.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EffectId {
+    DeadZone,
+    Backlash,
+    WormSelfLocking,
+    TireSlip,
+    CoulombFriction,
+    PivotFriction,
+    AngleOffset,
+    BatterySag,
+    Quantization,
+    SensorNoise,
+    InputDelay,
+}
+
+impl EffectId {
+    /// Every effect, in the order the thesis meets them.
+    pub const ALL: [EffectId; 11] = [
+        EffectId::DeadZone,
+        EffectId::Backlash,
+        EffectId::WormSelfLocking,
+        EffectId::TireSlip,
+        EffectId::CoulombFriction,
+        EffectId::PivotFriction,
+        EffectId::AngleOffset,
+        EffectId::BatterySag,
+        EffectId::Quantization,
+        EffectId::SensorNoise,
+        EffectId::InputDelay,
+    ];
+
+    /// The stable id used by the CLI and the file formats.
+    pub fn id(self) -> &'static str {
+        match self {
+            EffectId::DeadZone => "dead_zone",
+            EffectId::Backlash => "backlash",
+            EffectId::WormSelfLocking => "worm_self_locking",
+            EffectId::TireSlip => "tire_slip",
+            EffectId::CoulombFriction => "coulomb_friction",
+            EffectId::PivotFriction => "pivot_friction",
+            EffectId::AngleOffset => "angle_offset",
+            EffectId::BatterySag => "battery_sag",
+            EffectId::Quantization => "quantization",
+            EffectId::SensorNoise => "sensor_noise",
+            EffectId::InputDelay => "input_delay",
+        }
+    }
+
+    /// Parses a stable id.
+    pub fn from_id(id: &str) -> Result<Self, ParamError> {
+        Self::ALL
+            .into_iter()
+            .find(|effect| effect.id() == id)
+            .ok_or_else(|| ParamError::UnknownEffect {
+                id: id.into(),
+                valid: Self::ALL.iter().map(|e| e.id().to_string()).collect(),
+            })
+    }
+
+    /// One line of physics, with the thesis section that describes it.
+    pub fn physics(self) -> &'static str {
+        match self {
+            EffectId::DeadZone => {
+                "the motor does not move the cart below a control voltage (section 3.4)"
+            }
+            EffectId::Backlash => {
+                "play between motor shaft and gear: the motor runs free on each reversal, then \
+                 the worm strikes the gear with a torque peak (section 3.6, Figure 3.5)"
+            }
+            EffectId::WormSelfLocking => {
+                "the load cannot drive the worm back: when the motor stops driving, the wheels \
+                 are blocked and stop abruptly (section 3.6)"
+            }
+            EffectId::TireSlip => {
+                "traction limited by static and sliding friction times the tire load, lower at \
+                 higher speed; the wheel encoder leaves the true position (eq. 3.3, 3.4, Fig. 3.4)"
+            }
+            EffectId::CoulombFriction => {
+                "constant friction with stiction opposing the drive's motion (section 3.6)"
+            }
+            EffectId::PivotFriction => {
+                "stiction and Stribeck friction at the stick's pivot, a source of limit cycles \
+                 (section 3.6, Figure 3.6)"
+            }
+            EffectId::AngleOffset => {
+                "the angle sensor's zero error, with optional slow drift, makes the cart wander \
+                 (chapter 3, section 3.3)"
+            }
+            EffectId::BatterySag => {
+                "batteries with internal resistance: the motor voltage drops with current \
+                 (section 9.2)"
+            }
+            EffectId::Quantization => {
+                "8-bit interface: angle ADC over ±0.349 rad, position counter over ±1 m, control \
+                 DAC over ±1.5 V (section 2.4)"
+            }
+            EffectId::SensorNoise => "white Gaussian noise on the angle signal (section 2.2.1)",
+            EffectId::InputDelay => {
+                "computation and transport delay of the controller output (section 2.5)"
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for EffectId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.id())
+    }
+}
+
+/// All effects with their parameters. The field names are the stable ids.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Effects {
+    pub dead_zone: DeadZone,
+    pub backlash: Backlash,
+    pub worm_self_locking: WormSelfLocking,
+    pub tire_slip: TireSlip,
+    pub coulomb_friction: CoulombFriction,
+    pub pivot_friction: PivotFriction,
+    pub angle_offset: AngleOffset,
+    pub battery_sag: BatterySag,
+    pub quantization: Quantization,
+    pub sensor_noise: SensorNoise,
+    pub input_delay: InputDelay,
+}
+
+impl Effects {
+    /// Whether an effect is on.
+    pub fn is_enabled(&self, effect: EffectId) -> bool {
+        match effect {
+            EffectId::DeadZone => self.dead_zone.enabled,
+            EffectId::Backlash => self.backlash.enabled,
+            EffectId::WormSelfLocking => self.worm_self_locking.enabled,
+            EffectId::TireSlip => self.tire_slip.enabled,
+            EffectId::CoulombFriction => self.coulomb_friction.enabled,
+            EffectId::PivotFriction => self.pivot_friction.enabled,
+            EffectId::AngleOffset => self.angle_offset.enabled,
+            EffectId::BatterySag => self.battery_sag.enabled,
+            EffectId::Quantization => self.quantization.enabled,
+            EffectId::SensorNoise => self.sensor_noise.enabled,
+            EffectId::InputDelay => self.input_delay.enabled,
+        }
+    }
+
+    /// Switches an effect on or off, keeping its parameters.
+    pub fn set_enabled(&mut self, effect: EffectId, enabled: bool) {
+        let flag = match effect {
+            EffectId::DeadZone => &mut self.dead_zone.enabled,
+            EffectId::Backlash => &mut self.backlash.enabled,
+            EffectId::WormSelfLocking => &mut self.worm_self_locking.enabled,
+            EffectId::TireSlip => &mut self.tire_slip.enabled,
+            EffectId::CoulombFriction => &mut self.coulomb_friction.enabled,
+            EffectId::PivotFriction => &mut self.pivot_friction.enabled,
+            EffectId::AngleOffset => &mut self.angle_offset.enabled,
+            EffectId::BatterySag => &mut self.battery_sag.enabled,
+            EffectId::Quantization => &mut self.quantization.enabled,
+            EffectId::SensorNoise => &mut self.sensor_noise.enabled,
+            EffectId::InputDelay => &mut self.input_delay.enabled,
+        };
+        *flag = enabled;
+    }
+
+    /// Every effect off: the ideal rigid model of chapter 4.
+    pub fn none() -> Self {
+        let mut effects = Self::default();
+        for effect in EffectId::ALL {
+            effects.set_enabled(effect, false);
+        }
+        effects
+    }
+
+    /// The ids that are on.
+    pub fn enabled_ids(&self) -> Vec<EffectId> {
+        EffectId::ALL
+            .into_iter()
+            .filter(|e| self.is_enabled(*e))
+            .collect()
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), ParamError> {
+        check_non_negative("effects.dead_zone.threshold_v", self.dead_zone.threshold_v)?;
+        check_non_negative("effects.backlash.play_m", self.backlash.play_m)?;
+        let slip = &self.tire_slip;
+        check_positive(
+            "effects.tire_slip.static_friction_coefficient",
+            slip.static_friction_coefficient,
+        )?;
+        check_range(
+            "effects.tire_slip.sliding_friction_coefficient",
+            slip.sliding_friction_coefficient,
+            0.0,
+            slip.static_friction_coefficient,
+        )?;
+        check_positive(
+            "effects.tire_slip.speed_scale_m_per_s",
+            slip.speed_scale_m_per_s,
+        )?;
+        let coulomb = &self.coulomb_friction;
+        check_non_negative(
+            "effects.coulomb_friction.sliding_force_n",
+            coulomb.sliding_force_n,
+        )?;
+        check_at_least(
+            "effects.coulomb_friction.static_force_n",
+            coulomb.static_force_n,
+            "effects.coulomb_friction.sliding_force_n",
+            coulomb.sliding_force_n,
+        )?;
+        let pivot = &self.pivot_friction;
+        check_non_negative(
+            "effects.pivot_friction.coulomb_torque_nm",
+            pivot.coulomb_torque_nm,
+        )?;
+        check_at_least(
+            "effects.pivot_friction.static_torque_nm",
+            pivot.static_torque_nm,
+            "effects.pivot_friction.coulomb_torque_nm",
+            pivot.coulomb_torque_nm,
+        )?;
+        check_positive(
+            "effects.pivot_friction.stribeck_velocity_rad_per_s",
+            pivot.stribeck_velocity_rad_per_s,
+        )?;
+        check_non_negative(
+            "effects.pivot_friction.viscous_nm_s_per_rad",
+            pivot.viscous_nm_s_per_rad,
+        )?;
+        check_range(
+            "effects.worm_self_locking.back_drive_efficiency",
+            self.worm_self_locking.back_drive_efficiency,
+            -1.0,
+            0.0,
+        )?;
+        check_finite("effects.angle_offset.offset_rad", self.angle_offset.offset_rad)?;
+        check_finite(
+            "effects.angle_offset.drift_rad_per_s",
+            self.angle_offset.drift_rad_per_s,
+        )?;
+        check_positive("effects.battery_sag.emf_v", self.battery_sag.emf_v)?;
+        check_non_negative(
+            "effects.battery_sag.internal_resistance_ohm",
+            self.battery_sag.internal_resistance_ohm,
+        )?;
+        for (path, bits) in [
+            ("effects.quantization.angle_bits", self.quantization.angle_bits),
+            (
+                "effects.quantization.position_bits",
+                self.quantization.position_bits,
+            ),
+            ("effects.quantization.dac_bits", self.quantization.dac_bits),
+        ] {
+            if !(1..=24).contains(&bits) {
+                return Err(ParamError::OutOfRange {
+                    path: path.into(),
+                    value: f64::from(bits),
+                    reason: "must be between 1 and 24 bits".into(),
+                });
+            }
+        }
+        check_non_negative(
+            "effects.sensor_noise.angle_std_rad",
+            self.sensor_noise.angle_std_rad,
+        )?;
+        check_range(
+            "effects.input_delay.delay_secs",
+            self.input_delay.delay_secs,
+            0.0,
+            1.0,
+        )?;
+        Ok(())
+    }
+}
+
+fn check_at_least(path: &str, value: f64, other_path: &str, other: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value >= other {
+        Ok(())
+    } else {
+        Err(ParamError::OutOfRange {
+            path: path.into(),
+            value,
+            reason: format!("must be finite and at least `{other_path}` ({other})"),
+        })
+    }
+}
+
+/// `dead_zone`: the driver passes nothing below a threshold control voltage (section 3.4):
+/// V_out = sign(V_c) (|V_c| - V_dz) for |V_c| > V_dz, else 0.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DeadZone {
+    pub enabled: bool,
+    /// Control voltage below which the motor does not move, V. Default 0.1 V: an estimate,
+    /// about 9 DAC steps; it is what the start-up friction of the RS-385SH (roughly 0.2 A no-load
+    /// current, 0.45 V across R_m, divided by K_c = 8 gives 0.06 V) plus the driver's transistor
+    /// threshold make plausible. The thesis does not give the value.
+    pub threshold_v: f64,
+}
+
+impl Default for DeadZone {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            threshold_v: 0.1,
+        }
+    }
+}
+
+/// `backlash`: play between the motor shaft and the gear (section 3.6, Figure 3.5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Backlash {
+    pub enabled: bool,
+    /// Total play, expressed as wheel-surface travel, m. Default 0.5e-3 m: the motor shaft moving
+    /// sideways by a fraction of a millimetre lets the worm skip about a tenth of a gear tooth
+    /// (one tooth is 2π r_w / 19 = 6.8 mm at the wheel), about 0.5 mm of travel.
+    pub play_m: f64,
+}
+
+impl Default for Backlash {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            play_m: 0.5e-3,
+        }
+    }
+}
+
+/// `worm_self_locking`: the worm cannot be driven back by the gear (section 3.6). When the load
+/// would drive the motor, the mesh locks: the wheel follows the motor shaft, and the load's push
+/// reaches the worm only through mesh friction, which brakes it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WormSelfLocking {
+    pub enabled: bool,
+    /// Back-drive efficiency η_b of the worm, dimensionless, at most 0 for a self-locking worm:
+    /// the share of the load's push that reaches the moving worm (negative: it brakes the worm).
+    /// Default -0.5, from the textbook worm efficiency tan(λ - ρ)/tan λ with a single-start
+    /// lead angle λ = 4° and a friction angle ρ = 6° (μ ≈ 0.1, plastic gear on a steel worm).
+    /// At rest the mesh simply holds.
+    pub back_drive_efficiency: f64,
+}
+
+impl Default for WormSelfLocking {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            back_drive_efficiency: -0.5,
+        }
+    }
+}
+
+/// `tire_slip`: traction limited by friction (eq. 3.3, 3.4): |F_x| <= μ_p F_z while rolling,
+/// F_x = μ_s F_z while sliding, both coefficients falling with speed as μ/(1 + |v|/v_0)
+/// (section 3.5: "for higher velocity, the friction coefficients are smaller").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TireSlip {
+    pub enabled: bool,
+    /// Peak ("static") coefficient μ_p,s of eq. 3.3, dimensionless. Default 0.8: rubber slicks
+    /// on wood (section 3.5), a typical dry rubber-on-wood value.
+    pub static_friction_coefficient: f64,
+    /// Sliding coefficient μ_s,s of eq. 3.4, dimensionless. Default 0.6.
+    pub sliding_friction_coefficient: f64,
+    /// Speed v_0 at which the coefficients have halved, m/s. Default 2 m/s, an estimate that
+    /// makes the fall-off noticeable at the cart's top speed of about 1 m/s (eq. 3.2).
+    pub speed_scale_m_per_s: f64,
+}
+
+impl Default for TireSlip {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            static_friction_coefficient: 0.8,
+            sliding_friction_coefficient: 0.6,
+            speed_scale_m_per_s: 2.0,
+        }
+    }
+}
+
+/// `coulomb_friction`: dry friction in the drive (bearings, worm mesh), reflected to the wheel
+/// surface, with stiction.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CoulombFriction {
+    pub enabled: bool,
+    /// Sliding friction force, N. Default 0.6 N, an estimate: about a tenth of the stall force
+    /// K_m K_c 1.5 V / (R_m G r_w) ≈ 32 N, less the motor's own viscous part.
+    pub sliding_force_n: f64,
+    /// Breakaway (static) force, N, at least the sliding force. Default 0.9 N.
+    pub static_force_n: f64,
+}
+
+impl Default for CoulombFriction {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            sliding_force_n: 0.6,
+            static_force_n: 0.9,
+        }
+    }
+}
+
+/// `pivot_friction`: stiction and Stribeck friction at the pivot (Figure 3.6):
+/// τ = -sign(ω) (τ_c + (τ_s - τ_c) exp(-(ω/ω_s)²)) - b ω while sliding, |τ| <= τ_s while stuck.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PivotFriction {
+    pub enabled: bool,
+    /// Breakaway torque τ_s, N m. Default 2e-3 N m, an estimate: the thesis says the friction is
+    /// so small that a stick placed upright falls at once (section 3.2); the 1 m stick's gravity
+    /// torque at one ADC step (2.7e-3 rad) is m_p g l φ = 1.0e-3 N m, so this stiction holds it
+    /// within about five ADC steps, enough to leave a visible limit cycle.
+    pub static_torque_nm: f64,
+    /// Coulomb torque τ_c, N m, at most τ_s. Default 1e-3 N m.
+    pub coulomb_torque_nm: f64,
+    /// Stribeck velocity ω_s, rad/s. Default 0.05 rad/s.
+    pub stribeck_velocity_rad_per_s: f64,
+    /// Viscous coefficient b, N m s/rad. Default 1e-4.
+    pub viscous_nm_s_per_rad: f64,
+}
+
+impl Default for PivotFriction {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            static_torque_nm: 2e-3,
+            coulomb_torque_nm: 1e-3,
+            stribeck_velocity_rad_per_s: 0.05,
+            viscous_nm_s_per_rad: 1e-4,
+        }
+    }
+}
+
+/// `angle_offset`: the angle sensor's zero error (section 3.3): φ_measured = φ + φ_0 + r t.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AngleOffset {
+    pub enabled: bool,
+    /// Zero error φ_0, rad. Default 0.01 rad (about 4 ADC steps), an estimate of a hand-set zero.
+    pub offset_rad: f64,
+    /// Drift r of the zero, rad/s (temperature). Default 0.
+    pub drift_rad_per_s: f64,
+}
+
+impl Default for AngleOffset {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            offset_rad: 0.01,
+            drift_rad_per_s: 0.0,
+        }
+    }
+}
+
+/// `battery_sag`: supply from batteries with internal resistance (section 9.2). The driver's
+/// ceiling becomes E - R_i |i_m| instead of V_dd.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BatterySag {
+    pub enabled: bool,
+    /// Open-circuit voltage E, V. Default 9 V (six 1.5 V cells, the same V_dd).
+    pub emf_v: f64,
+    /// Internal resistance R_i, Ω. Default 1.2 Ω: six alkaline AA cells of about 0.2 Ω each.
+    pub internal_resistance_ohm: f64,
+}
+
+impl Default for BatterySag {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            emf_v: 9.0,
+            internal_resistance_ohm: 1.2,
+        }
+    }
+}
+
+/// `quantization`: the 8-bit interface (section 2.4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Quantization {
+    pub enabled: bool,
+    /// Angle ADC bits over ±`interface.angle_range_rad`. Default 8 (step 2.73e-3 rad).
+    pub angle_bits: u32,
+    /// Position counter bits over ±`interface.position_range_m`. Default 8 (step 7.8 mm, the
+    /// 16-stripe encoder on a 13 cm wheel, section 2.2.2).
+    pub position_bits: u32,
+    /// Control DAC bits over ±`interface.control_range_v`. Default 8 (step 11.7 mV).
+    pub dac_bits: u32,
+}
+
+impl Default for Quantization {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            angle_bits: 8,
+            position_bits: 8,
+            dac_bits: 8,
+        }
+    }
+}
+
+/// `sensor_noise`: white Gaussian noise on the angle signal before the ADC.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorNoise {
+    pub enabled: bool,
+    /// Standard deviation, rad. Default 1e-3 rad, an estimate: below one ADC step, as an optical
+    /// switch on a printed gradient flag (Figure 2.2) gives.
+    pub angle_std_rad: f64,
+}
+
+impl Default for SensorNoise {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            angle_std_rad: 1e-3,
+        }
+    }
+}
+
+/// `input_delay`: the controller output reaches the driver this much after the sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InputDelay {
+    pub enabled: bool,
+    /// Delay, s, resolved to one integration step. Default 2e-3 s, an estimate: a 486DX66
+    /// computing the controller and the i2c transfer to the DAC (section 2.4, 2.5).
+    pub delay_secs: f64,
+}
+
+impl Default for InputDelay {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            delay_secs: 2e-3,
+        }
+    }
+}

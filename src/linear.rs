@@ -1,0 +1,132 @@
+//! Linear models around upright: numerical linearization of the plant's own derivative, the
+//! thesis's analytic state-space forms (eq. 4.5 and 4.15) beside it, and the zero-order-hold
+//! discretization at T_s.
+//!
+//! State (x, ẋ, φ, φ̇) in m, m/s, rad, rad/s; input V_c in V (or F in N for eq. 4.5).
+
+use nalgebra::{Matrix4, SMatrix, Vector4};
+
+use crate::effects::Effects;
+use crate::params::{Params, GRAVITY_M_PER_S2};
+use crate::plant::{Plant, PlantError};
+
+/// Names of the states, in order.
+pub const STATES: [&str; 4] = ["x", "x_dot", "phi", "phi_dot"];
+
+/// A single-input state-space model ẋ = A x + B u (or x⁺ = A x + B u when discrete).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateSpace {
+    pub a: Matrix4<f64>,
+    pub b: Vector4<f64>,
+    /// Sample time, s, for a discrete model.
+    pub sample_time_secs: Option<f64>,
+}
+
+/// Linearizes the rigid plant (every effect off, inductance neglected) around upright at rest
+/// with V_c = 0, by central differences of [`Plant::rigid_derivative`].
+pub fn linearize(params: &Params) -> Result<StateSpace, PlantError> {
+    let mut rigid = params.clone();
+    rigid.effects = Effects::none();
+    rigid.motor.armature_inductance_h = 0.0;
+    let plant = Plant::new(&rigid);
+    let mut a = Matrix4::zeros();
+    let mut b = Vector4::zeros();
+    for j in 0..4 {
+        let step = 1e-6;
+        let mut plus = [0.0; 4];
+        let mut minus = [0.0; 4];
+        plus[j] = step;
+        minus[j] = -step;
+        let f_plus = plant.rigid_derivative(plus, 0.0)?;
+        let f_minus = plant.rigid_derivative(minus, 0.0)?;
+        for i in 0..4 {
+            a[(i, j)] = (f_plus[i] - f_minus[i]) / (2.0 * step);
+        }
+    }
+    let step_v = 1e-3;
+    let f_plus = plant.rigid_derivative([0.0; 4], step_v)?;
+    let f_minus = plant.rigid_derivative([0.0; 4], -step_v)?;
+    for i in 0..4 {
+        b[i] = (f_plus[i] - f_minus[i]) / (2.0 * step_v);
+    }
+    Ok(StateSpace {
+        a,
+        b,
+        sample_time_secs: None,
+    })
+}
+
+/// Eq. 4.5: the linearized cart and stick with the traction force F (N) as input.
+pub fn force_model_eq_4_5(params: &Params) -> StateSpace {
+    let m_c = params.cart.mass_kg;
+    let m_p = params.stick.mass_kg;
+    let l = params.stick.half_length_m();
+    let g = GRAVITY_M_PER_S2;
+    let d = 4.0 * m_c + m_p;
+    StateSpace {
+        a: Matrix4::new(
+            0.0, 1.0, 0.0, 0.0, //
+            0.0, 0.0, -3.0 * g * m_p / d, 0.0, //
+            0.0, 0.0, 0.0, 1.0, //
+            0.0, 0.0, 3.0 * g * (m_c + m_p) / (l * d), 0.0,
+        ),
+        b: Vector4::new(0.0, 4.0 / d, 0.0, -3.0 / (l * d)),
+        sample_time_secs: None,
+    }
+}
+
+/// Eq. 4.15: the linearized cart and stick driven by the control voltage through the motor of
+/// eq. 4.12 (J, f and L_m neglected, as the thesis does).
+pub fn voltage_model_eq_4_15(params: &Params) -> StateSpace {
+    let m_c = params.cart.mass_kg;
+    let m_p = params.stick.mass_kg;
+    let l = params.stick.half_length_m();
+    let g = GRAVITY_M_PER_S2;
+    let motor = &params.motor;
+    let (k_m, k_b, k_c, r_m) = (
+        motor.torque_constant_nm_per_a,
+        motor.torque_constant_nm_per_a,
+        motor.driver_gain,
+        motor.armature_resistance_ohm,
+    );
+    let grw = motor.travel_per_motor_rad_m();
+    let d = 4.0 * m_c + m_p;
+    let damping = k_m * k_b / (r_m * grw * grw);
+    let gain = k_m * k_c / (r_m * grw);
+    StateSpace {
+        a: Matrix4::new(
+            0.0, 1.0, 0.0, 0.0, //
+            0.0, -4.0 * damping / d, -3.0 * g * m_p / d, 0.0, //
+            0.0, 0.0, 0.0, 1.0, //
+            0.0, 3.0 * damping / (l * d), 3.0 * g * (m_c + m_p) / (l * d), 0.0,
+        ),
+        b: Vector4::new(0.0, 4.0 * gain / d, 0.0, -3.0 * gain / (l * d)),
+        sample_time_secs: None,
+    }
+}
+
+impl StateSpace {
+    /// Zero-order-hold discretization at `sample_time_secs`: the exponential of the augmented
+    /// matrix [[A, B], [0, 0]] T_s gives A_d and B_d (Franklin, Powell and Workman, Digital
+    /// Control of Dynamic Systems, section 4.3).
+    pub fn discretize(&self, sample_time_secs: f64) -> StateSpace {
+        let mut augmented = SMatrix::<f64, 5, 5>::zeros();
+        augmented.fixed_view_mut::<4, 4>(0, 0).copy_from(&self.a);
+        augmented.fixed_view_mut::<4, 1>(0, 4).copy_from(&self.b);
+        let exp = (augmented * sample_time_secs).exp();
+        StateSpace {
+            a: exp.fixed_view::<4, 4>(0, 0).into_owned(),
+            b: exp.fixed_view::<4, 1>(0, 4).into_owned(),
+            sample_time_secs: Some(sample_time_secs),
+        }
+    }
+
+    /// The eigenvalues of A as (re, im) pairs.
+    pub fn poles(&self) -> Vec<(f64, f64)> {
+        self.a
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| (c.re, c.im))
+            .collect()
+    }
+}

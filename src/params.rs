@@ -1,0 +1,555 @@
+//! Every number the simulation uses, in one serde type, SI units, units in the names.
+//!
+//! Where the thesis (H. van Dijk, TU Eindhoven 1997, `../shared/seed/`) gives a number we use it
+//! and cite it. Its Appendix C (the measured parameter values) is missing from our copy; those
+//! defaults are estimates, and the reasoning is written next to each.
+//!
+//! All sections use `#[serde(default)]`, so a saved configuration with missing fields still loads.
+
+use serde::{Deserialize, Serialize};
+
+use crate::effects::Effects;
+use crate::error::ParamError;
+
+/// Standard gravity, m/s².
+pub const GRAVITY_M_PER_S2: f64 = 9.81;
+
+/// The whole configuration of a run: plant, interface, effects, controller, excitation, start.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// The cart body and its track.
+    pub cart: CartParams,
+    /// The stick (the inverted pendulum).
+    pub stick: StickParams,
+    /// DC motor, driver and transmission (section 4.2).
+    pub motor: MotorParams,
+    /// The 8-bit interface ranges and the sample time (section 2.4, 2.5).
+    pub interface: InterfaceParams,
+    /// The switchable physical effects (sections 3.4 to 3.6, chapter 9).
+    pub effects: Effects,
+    /// The digital controller (chapter 8, section 9.3).
+    pub controller: crate::control::ControllerParams,
+    /// Excitation added to the control voltage (Figure 5.2).
+    pub excitation: crate::excitation::ExcitationParams,
+    /// Initial condition of a run.
+    pub initial: InitialParams,
+    /// Numerical integration settings.
+    pub integration: IntegrationParams,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            cart: CartParams::default(),
+            stick: StickParams::default(),
+            motor: MotorParams::default(),
+            interface: InterfaceParams::default(),
+            effects: Effects::default(),
+            controller: crate::control::ControllerParams::default(),
+            excitation: crate::excitation::ExcitationParams::default(),
+            initial: InitialParams::default(),
+            integration: IntegrationParams::default(),
+        }
+    }
+}
+
+/// The cart body.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CartParams {
+    /// Mass of the cart without the stick, kg. Default 0.45 kg, estimated: the plank of
+    /// 20 x 15 x 0.85 cm (section 3.1, 255 cm³ of wood at about 550 kg/m³) is 0.14 kg; the
+    /// RS-385SH motor about 0.07 kg; four wheels with slicks, axles, worm and gear about 0.10 kg;
+    /// electronics, sensors and the pivot block about 0.14 kg.
+    pub mass_kg: f64,
+    /// Half the usable track, m: the interface cable allows ±1 m (chapter 1, section 2.2.2).
+    /// Leaving it ends the run. Default 1.0 m.
+    pub track_half_length_m: f64,
+    /// Share of the total weight resting on the driven wheels, dimensionless, 0..1. Default 0.6:
+    /// the electronics sit above the driven axle to load it (section 3.5). Sets the vertical tire
+    /// load F_z of eq. 3.3 and 3.4.
+    pub driven_axle_load_fraction: f64,
+}
+
+impl Default for CartParams {
+    fn default() -> Self {
+        Self {
+            mass_kg: 0.45,
+            track_half_length_m: 1.0,
+            driven_axle_load_fraction: 0.6,
+        }
+    }
+}
+
+/// Stick materials the thesis used (section 3.2, chapter 9.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StickMaterial {
+    /// Hollow aluminium tube, 10 mm outside, 1 mm wall: 0.0764 kg per metre.
+    Aluminium,
+    /// Hollow brass tube of the same size: 0.240 kg per metre.
+    Brass,
+}
+
+impl StickMaterial {
+    /// Mass per metre of the tube, kg/m: density times the annulus of a 10 mm tube with a 1 mm
+    /// wall (28.3 mm²). Aluminium 2700 kg/m³, brass 8500 kg/m³. The tube size is an estimate
+    /// (the thesis says "hollow aluminium tube" that fits over the little axis, Figure 3.3).
+    pub fn mass_per_length_kg_per_m(self) -> f64 {
+        let area_m2 = std::f64::consts::PI * (0.005_f64.powi(2) - 0.004_f64.powi(2));
+        let density_kg_per_m3 = match self {
+            StickMaterial::Aluminium => 2700.0,
+            StickMaterial::Brass => 8500.0,
+        };
+        area_m2 * density_kg_per_m3
+    }
+}
+
+/// The stick, a uniform rod of length 2l on a pivot (Figure 4.1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StickParams {
+    /// Full length 2l of the stick, m. Default 1.0 m (chapter 8).
+    pub length_m: f64,
+    /// Mass m_p, kg. Default 0.0764 kg: 1 m of the aluminium tube (see [`StickMaterial`]).
+    pub mass_kg: f64,
+    /// Tilt beyond which the stick counts as fallen, rad. Default 0.349 rad (±20°, chapter 1).
+    pub fall_angle_rad: f64,
+}
+
+impl Default for StickParams {
+    fn default() -> Self {
+        Self::of(StickMaterial::Aluminium, 1.0)
+    }
+}
+
+impl StickParams {
+    /// A tube of the given material and full length.
+    pub fn of(material: StickMaterial, length_m: f64) -> Self {
+        Self {
+            length_m,
+            mass_kg: material.mass_per_length_kg_per_m() * length_m,
+            fall_angle_rad: 0.349,
+        }
+    }
+
+    /// Half-length l, m (the thesis's l, Figure 4.1).
+    pub fn half_length_m(&self) -> f64 {
+        0.5 * self.length_m
+    }
+}
+
+/// DC motor, driver and worm-wheel transmission (section 2.3, 4.2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotorParams {
+    /// Driver gain K_c, V/V: motor voltage per control voltage (eq. 4.11). Default 8.0,
+    /// estimated from the thesis's K_f of about 4/3 m/(V s) (section 4.4): with f = 0 the
+    /// steady-state speed gain of eq. 4.20 is K_f = K_c G r_w / K_b, so
+    /// K_c = (4/3) 6.57e-3 / (0.0207/19) = 8.0.
+    pub driver_gain: f64,
+    /// Supply voltage V_dd at which the driver saturates, V. Default 9 V (section 2.3).
+    pub supply_voltage_v: f64,
+    /// Armature resistance R_m, Ω. Default 2.25 Ω (section 4.4, from the literature).
+    pub armature_resistance_ohm: f64,
+    /// Armature inductance L_m, H. Default 0 (neglected, as in eq. 4.12 and 4.19). When set, the
+    /// current becomes a state and the step is shortened to resolve L_m/R_m.
+    pub armature_inductance_h: f64,
+    /// Torque constant K_m = back-EMF constant K_b, N m/A = V s/rad. Default 6.57e-3
+    /// (eq. 4.23: 0.88 N cm at 1.34 A; eq. 4.24: K_m ≈ K_b).
+    pub torque_constant_nm_per_a: f64,
+    /// Rotor inertia J, kg m². Default 1.3e-6, estimated: the RS-385SH armature (about 20 g of
+    /// iron and copper within a 10 mm radius) gives about 1e-6; we take the value that makes the
+    /// motor-based position model's time constant τ_f about 0.1 s (section 4.4, from [11]) with
+    /// the cart and 1 m stick: τ_f = (J/(G r_w)² + m_c + m_p) / (K_m K_b/(R_m (G r_w)²) + f/(G r_w)²)
+    /// ≈ 0.096 s.
+    pub rotor_inertia_kg_m2: f64,
+    /// Viscous friction f of the motor, N m s/rad (eq. 4.18). Default 1e-6, estimated: a
+    /// no-load current of about 0.2 A at about 1300 rad/s, as usual for this motor size, means
+    /// K_m 0.2 A / 1300 rad/s ≈ 1e-6.
+    pub viscous_friction_nm_s_per_rad: f64,
+    /// Gear ratio G, wheel turns per motor turn. Default 1/19 (section 2.1, 19-tooth gear).
+    pub gear_ratio: f64,
+    /// Wheel radius r_w, m. Default 0.0207 m: circumference 13 cm (section 2.2.2).
+    pub wheel_radius_m: f64,
+    /// Inertia of the driven wheels, axle and gear about the axle, kg m². Default 4e-6: two
+    /// 20 g wheels of 2 cm radius, ½ m r² each. Only matters while the tires slip or the gear
+    /// is in its backlash gap.
+    pub wheel_inertia_kg_m2: f64,
+    /// Whether the driver is connected. When false the motor terminals are open: no torque and
+    /// no back-EMF braking (used for the energy-conservation law).
+    pub connected: bool,
+}
+
+impl Default for MotorParams {
+    fn default() -> Self {
+        Self {
+            driver_gain: 8.0,
+            supply_voltage_v: 9.0,
+            armature_resistance_ohm: 2.25,
+            armature_inductance_h: 0.0,
+            torque_constant_nm_per_a: 6.57e-3,
+            rotor_inertia_kg_m2: 1.3e-6,
+            viscous_friction_nm_s_per_rad: 1e-6,
+            gear_ratio: 1.0 / 19.0,
+            wheel_radius_m: 0.13 / (2.0 * std::f64::consts::PI),
+            wheel_inertia_kg_m2: 4e-6,
+            connected: true,
+        }
+    }
+}
+
+impl MotorParams {
+    /// Wheel travel per motor-shaft radian, m/rad: G r_w of eq. 4.11.
+    pub fn travel_per_motor_rad_m(&self) -> f64 {
+        self.gear_ratio * self.wheel_radius_m
+    }
+}
+
+/// Ranges of the 8-bit interface and the sample time. These ranges hold whether or not the
+/// `quantization` effect is on; that effect adds the 8-bit resolution.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InterfaceParams {
+    /// Controller sample time T_s, s. Default 0.01 s (section 2.5).
+    pub sample_time_secs: f64,
+    /// Control voltage range ±V, V. Default 1.5 V (section 2.4).
+    pub control_range_v: f64,
+    /// Angle sensor range ±, rad. Default 0.349 rad (section 2.4).
+    pub angle_range_rad: f64,
+    /// Position counter range ±, m. Default 1.0 m (section 2.4).
+    pub position_range_m: f64,
+}
+
+impl Default for InterfaceParams {
+    fn default() -> Self {
+        Self {
+            sample_time_secs: 0.01,
+            control_range_v: 1.5,
+            angle_range_rad: 0.349,
+            position_range_m: 1.0,
+        }
+    }
+}
+
+/// Start of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InitialParams {
+    /// Initial stick angle φ, rad, positive leaning towards +x. Default 0.01 rad: the stick is
+    /// let go close to upright by hand.
+    pub angle_rad: f64,
+    /// Initial cart position x, m. Default 0.
+    pub position_m: f64,
+}
+
+impl Default for InitialParams {
+    fn default() -> Self {
+        Self {
+            angle_rad: 0.01,
+            position_m: 0.0,
+        }
+    }
+}
+
+/// How the continuous plant is integrated within one sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IntegrationParams {
+    /// RK4 steps per controller sample. Default 10 (1 ms steps at T_s = 10 ms). The plant has
+    /// no stiff springs (contacts are constraints), so the fastest smooth modes are the motor
+    /// alone, J R_m / K_m² ≈ 68 ms, the loaded drive, about 0.1 s, and the stick, about 7 rad/s
+    /// for 30 cm: each is resolved by tens of steps.
+    pub steps_per_sample: u32,
+}
+
+impl Default for IntegrationParams {
+    fn default() -> Self {
+        Self {
+            steps_per_sample: 10,
+        }
+    }
+}
+
+impl Params {
+    /// Checks that the parameters describe a physical cart; the first impossible value is
+    /// reported by its path.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let positive = [
+            ("cart.mass_kg", self.cart.mass_kg),
+            ("cart.track_half_length_m", self.cart.track_half_length_m),
+            ("stick.length_m", self.stick.length_m),
+            ("stick.mass_kg", self.stick.mass_kg),
+            ("stick.fall_angle_rad", self.stick.fall_angle_rad),
+            ("motor.driver_gain", self.motor.driver_gain),
+            ("motor.supply_voltage_v", self.motor.supply_voltage_v),
+            (
+                "motor.armature_resistance_ohm",
+                self.motor.armature_resistance_ohm,
+            ),
+            (
+                "motor.torque_constant_nm_per_a",
+                self.motor.torque_constant_nm_per_a,
+            ),
+            ("motor.rotor_inertia_kg_m2", self.motor.rotor_inertia_kg_m2),
+            ("motor.gear_ratio", self.motor.gear_ratio),
+            ("motor.wheel_radius_m", self.motor.wheel_radius_m),
+            ("motor.wheel_inertia_kg_m2", self.motor.wheel_inertia_kg_m2),
+            (
+                "interface.sample_time_secs",
+                self.interface.sample_time_secs,
+            ),
+            ("interface.control_range_v", self.interface.control_range_v),
+            ("interface.angle_range_rad", self.interface.angle_range_rad),
+            ("interface.position_range_m", self.interface.position_range_m),
+        ];
+        for (path, value) in positive {
+            check_positive(path, value)?;
+        }
+        let non_negative = [
+            (
+                "motor.armature_inductance_h",
+                self.motor.armature_inductance_h,
+            ),
+            (
+                "motor.viscous_friction_nm_s_per_rad",
+                self.motor.viscous_friction_nm_s_per_rad,
+            ),
+        ];
+        for (path, value) in non_negative {
+            check_non_negative(path, value)?;
+        }
+        check_range(
+            "cart.driven_axle_load_fraction",
+            self.cart.driven_axle_load_fraction,
+            0.0,
+            1.0,
+        )?;
+        check_range(
+            "stick.fall_angle_rad",
+            self.stick.fall_angle_rad,
+            0.0,
+            std::f64::consts::FRAC_PI_2,
+        )?;
+        check_range(
+            "initial.angle_rad",
+            self.initial.angle_rad,
+            -self.stick.fall_angle_rad,
+            self.stick.fall_angle_rad,
+        )?;
+        check_range(
+            "initial.position_m",
+            self.initial.position_m,
+            -self.cart.track_half_length_m,
+            self.cart.track_half_length_m,
+        )?;
+        if self.interface.sample_time_secs > 1.0 {
+            return Err(ParamError::OutOfRange {
+                path: "interface.sample_time_secs".into(),
+                value: self.interface.sample_time_secs,
+                reason: "must be at most 1 s".into(),
+            });
+        }
+        if self.integration.steps_per_sample == 0 || self.integration.steps_per_sample > 10_000 {
+            return Err(ParamError::OutOfRange {
+                path: "integration.steps_per_sample".into(),
+                value: f64::from(self.integration.steps_per_sample),
+                reason: "must be between 1 and 10000".into(),
+            });
+        }
+        self.effects.validate()?;
+        self.controller.validate()?;
+        self.excitation.validate()?;
+        Ok(())
+    }
+
+    /// Reads a parameter by its dotted path, e.g. `motor.armature_resistance_ohm`.
+    pub fn get(&self, path: &str) -> Result<serde_json::Value, ParamError> {
+        let tree = serde_json::to_value(self).map_err(|e| ParamError::Invalid(e.to_string()))?;
+        let mut node = &tree;
+        for key in path.split('.') {
+            node = node.get(key).ok_or_else(|| self.unknown_path(path))?;
+        }
+        if node.is_object() {
+            return Err(self.unknown_path(path));
+        }
+        Ok(node.clone())
+    }
+
+    /// Sets one parameter by its dotted path from text (`1.5`, `true`, `brass`), then validates
+    /// the result. On any error `self` is unchanged.
+    pub fn set(&mut self, path: &str, value_text: &str) -> Result<(), ParamError> {
+        let mut tree =
+            serde_json::to_value(&*self).map_err(|e| ParamError::Invalid(e.to_string()))?;
+        let mut node = &mut tree;
+        for key in path.split('.') {
+            node = node
+                .get_mut(key)
+                .ok_or_else(|| self.unknown_path(path))?;
+        }
+        if node.is_object() {
+            return Err(self.unknown_path(path));
+        }
+        let new_value = parse_like(node, value_text).ok_or_else(|| ParamError::BadValue {
+            path: path.into(),
+            text: value_text.into(),
+        })?;
+        *node = new_value;
+        let candidate: Params = serde_json::from_value(tree).map_err(|e| ParamError::BadValue {
+            path: path.into(),
+            text: format!("{value_text} ({e})"),
+        })?;
+        candidate.validate()?;
+        *self = candidate;
+        Ok(())
+    }
+
+    /// Every settable leaf path, in order.
+    pub fn leaf_paths(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Ok(tree) = serde_json::to_value(self) {
+            collect_leaves(&tree, String::new(), &mut out);
+        }
+        out
+    }
+
+    /// Parses a JSON configuration (missing fields take defaults) and validates it.
+    pub fn from_json(text: &str) -> Result<Self, ParamError> {
+        let params: Params =
+            serde_json::from_str(text).map_err(|e| ParamError::Invalid(e.to_string()))?;
+        params.validate()?;
+        Ok(params)
+    }
+
+    fn unknown_path(&self, path: &str) -> ParamError {
+        ParamError::UnknownPath {
+            path: path.into(),
+            valid: self.leaf_paths(),
+        }
+    }
+}
+
+/// The unit of a parameter, read from its name's suffix (units are in the names).
+pub fn unit_of(path: &str) -> &'static str {
+    const SUFFIXES: &[(&str, &str)] = &[
+        ("_kg_m2", "kg m^2"),
+        ("_kg", "kg"),
+        ("_nm_s_per_rad", "N m s/rad"),
+        ("_nm_per_a", "N m/A"),
+        ("_nm", "N m"),
+        ("_n", "N"),
+        ("_v_per_rad_secs", "V/(rad s)"),
+        ("_v_secs_per_rad", "V s/rad"),
+        ("_v_per_rad", "V/rad"),
+        ("_v_secs_per_m", "V s/m"),
+        ("_v_per_m", "V/m"),
+        ("_rad_secs_per_m", "rad s/m"),
+        ("_rad_per_m", "rad/m"),
+        ("_rad_per_s", "rad/s"),
+        ("_rad", "rad"),
+        ("_m_per_s", "m/s"),
+        ("_per_m2", "1/m^2"),
+        ("_per_v2", "1/V^2"),
+        ("_per_rad2", "1/rad^2"),
+        ("_m", "m"),
+        ("_v", "V"),
+        ("_ohm", "ohm"),
+        ("_h", "H"),
+        ("_secs", "s"),
+        ("_a", "A"),
+    ];
+    let name = path.rsplit('.').next().unwrap_or(path);
+    SUFFIXES
+        .iter()
+        .find(|(suffix, _)| name.ends_with(suffix))
+        .map_or("-", |(_, unit)| unit)
+}
+
+fn collect_leaves(node: &serde_json::Value, prefix: String, out: &mut Vec<String>) {
+    match node {
+        serde_json::Value::Object(map) => {
+            for (key, child) in map {
+                let path = if prefix.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{prefix}.{key}")
+                };
+                collect_leaves(child, path, out);
+            }
+        }
+        _ => out.push(prefix),
+    }
+}
+
+/// Parses `text` as a value of the same JSON kind as `like`.
+fn parse_like(like: &serde_json::Value, text: &str) -> Option<serde_json::Value> {
+    use serde_json::Value;
+    match like {
+        Value::Bool(_) => text.parse::<bool>().ok().map(Value::Bool),
+        Value::Number(_) => {
+            let number: f64 = text.trim().parse().ok()?;
+            if !number.is_finite() {
+                return None;
+            }
+            if like.is_u64() {
+                if number >= 0.0 && number.fract() == 0.0 && number <= u32::MAX as f64 {
+                    return Some(Value::from(number as u64));
+                }
+                return None;
+            }
+            serde_json::Number::from_f64(number).map(Value::Number)
+        }
+        Value::String(_) => Some(Value::String(text.to_string())),
+        Value::Null => serde_json::from_str(text).ok(),
+        _ => None,
+    }
+}
+
+pub(crate) fn check_positive(path: &str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::OutOfRange {
+            path: path.into(),
+            value,
+            reason: "must be a positive finite number".into(),
+        })
+    }
+}
+
+pub(crate) fn check_non_negative(path: &str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::OutOfRange {
+            path: path.into(),
+            value,
+            reason: "must be zero or a positive finite number".into(),
+        })
+    }
+}
+
+pub(crate) fn check_finite(path: &str, value: f64) -> Result<(), ParamError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ParamError::OutOfRange {
+            path: path.into(),
+            value,
+            reason: "must be a finite number".into(),
+        })
+    }
+}
+
+pub(crate) fn check_range(path: &str, value: f64, low: f64, high: f64) -> Result<(), ParamError> {
+    if value.is_finite() && value >= low && value <= high {
+        Ok(())
+    } else {
+        Err(ParamError::OutOfRange {
+            path: path.into(),
+            value,
+            reason: format!("must lie in [{low}, {high}]"),
+        })
+    }
+}

@@ -1,0 +1,168 @@
+//! The driver and the DC motor's electrical side (section 2.3, eq. 4.8 to 4.12).
+//!
+//! ```text
+//! V_m = sat(K_c dz(V_c))                      driver, eq. 4.11, saturating at the supply
+//! L_m dI_m/dt = V_m - R_m I_m - K_b ω_m       eq. 4.9, 4.10 (L_m = 0: I_m algebraic)
+//! T_m = K_m I_m                               eq. 4.8
+//! ```
+//!
+//! Everything mechanical is expressed at the wheel surface (m, m/s, N), so the motor force is
+//! F_m = T_m / (G r_w) and ω_m = v_m / (G r_w) (eq. 4.11). Left out: brush drop, armature
+//! reaction, the cogging of the five poles, and a driver dead time.
+
+use crate::effects::Effects;
+use crate::params::MotorParams;
+
+/// The driver's dead zone (section 3.4): nothing passes below `threshold_v`, above it the excess.
+pub fn dead_zone_v(control_v: f64, threshold_v: f64) -> f64 {
+    if control_v.abs() <= threshold_v {
+        0.0
+    } else {
+        control_v - threshold_v.copysign(control_v)
+    }
+}
+
+/// The electrical constants of one motor and driver, with the supply effects resolved.
+#[derive(Clone, Debug)]
+pub struct Driver {
+    gain: f64,
+    supply_v: f64,
+    resistance_ohm: f64,
+    inductance_h: f64,
+    back_emf_v_per_m_per_s: f64,
+    force_per_current_n_per_a: f64,
+    dead_zone_v: Option<f64>,
+    battery: Option<(f64, f64)>,
+    connected: bool,
+}
+
+impl Driver {
+    pub fn new(motor: &MotorParams, effects: &Effects) -> Self {
+        let travel_m = motor.travel_per_motor_rad_m();
+        Self {
+            gain: motor.driver_gain,
+            supply_v: motor.supply_voltage_v,
+            resistance_ohm: motor.armature_resistance_ohm,
+            inductance_h: motor.armature_inductance_h,
+            back_emf_v_per_m_per_s: motor.torque_constant_nm_per_a / travel_m,
+            force_per_current_n_per_a: motor.torque_constant_nm_per_a / travel_m,
+            dead_zone_v: effects
+                .dead_zone
+                .enabled
+                .then_some(effects.dead_zone.threshold_v),
+            battery: effects.battery_sag.enabled.then_some((
+                effects.battery_sag.emf_v,
+                effects.battery_sag.internal_resistance_ohm,
+            )),
+            connected: motor.connected,
+        }
+    }
+
+    /// Whether the current is a state (L_m > 0).
+    pub fn has_inductance(&self) -> bool {
+        self.inductance_h > 0.0 && self.connected
+    }
+
+    /// Electrical time constant L_m / R_m, s.
+    pub fn electrical_time_constant_secs(&self) -> f64 {
+        self.inductance_h / self.resistance_ohm
+    }
+
+    /// Force at the wheel surface per ampere, N/A: K_m / (G r_w).
+    pub fn force_per_current_n_per_a(&self) -> f64 {
+        self.force_per_current_n_per_a
+    }
+
+    /// The voltage the driver asks for before the supply limit, V.
+    fn commanded_v(&self, control_v: f64) -> f64 {
+        let passed = match self.dead_zone_v {
+            Some(threshold) => dead_zone_v(control_v, threshold),
+            None => control_v,
+        };
+        self.gain * passed
+    }
+
+    /// Motor voltage for a given current: the commanded voltage clamped to the supply, which
+    /// with `battery_sag` is E - R_i |I| (section 9.2), V.
+    fn motor_v(&self, commanded_v: f64, current_a: f64) -> f64 {
+        let ceiling_v = match self.battery {
+            Some((emf_v, internal_ohm)) => (emf_v - internal_ohm * current_a.abs()).max(0.0),
+            None => self.supply_v,
+        };
+        commanded_v.clamp(-ceiling_v, ceiling_v)
+    }
+
+    /// Motor current with L_m = 0 (eq. 4.9 algebraic), A. With battery sag and a saturated
+    /// driver, the battery and the armature are in series: I = (±E - K_b ω)/(R_m + R_i).
+    pub fn quasi_static_current_a(&self, control_v: f64, motor_velocity_m_per_s: f64) -> f64 {
+        if !self.connected {
+            return 0.0;
+        }
+        let back_emf_v = self.back_emf_v_per_m_per_s * motor_velocity_m_per_s;
+        let commanded_v = self.commanded_v(control_v);
+        match self.battery {
+            None => (self.motor_v(commanded_v, 0.0) - back_emf_v) / self.resistance_ohm,
+            Some((emf_v, internal_ohm)) => {
+                let unsaturated_a = (commanded_v - back_emf_v) / self.resistance_ohm;
+                if commanded_v.abs() <= emf_v - internal_ohm * unsaturated_a.abs() {
+                    unsaturated_a
+                } else {
+                    (emf_v.copysign(commanded_v) - back_emf_v) / (self.resistance_ohm + internal_ohm)
+                }
+            }
+        }
+    }
+
+    /// dI/dt with inductance (eq. 4.9), A/s.
+    pub fn current_rate_a_per_s(
+        &self,
+        control_v: f64,
+        motor_velocity_m_per_s: f64,
+        current_a: f64,
+    ) -> f64 {
+        if !self.has_inductance() {
+            return 0.0;
+        }
+        let motor_v = self.motor_v(self.commanded_v(control_v), current_a);
+        (motor_v - self.resistance_ohm * current_a
+            - self.back_emf_v_per_m_per_s * motor_velocity_m_per_s)
+            / self.inductance_h
+    }
+
+    /// The voltage across the motor terminals for a current, V (for traces).
+    pub fn terminal_voltage_v(&self, control_v: f64, current_a: f64) -> f64 {
+        if !self.connected {
+            return 0.0;
+        }
+        self.motor_v(self.commanded_v(control_v), current_a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dead_zone_passes_only_the_excess() {
+        assert_eq!(dead_zone_v(0.05, 0.1), 0.0);
+        assert!((dead_zone_v(0.3, 0.1) - 0.2).abs() < 1e-12);
+        assert!((dead_zone_v(-0.3, 0.1) + 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn battery_current_is_continuous_at_saturation() {
+        let mut effects = Effects::none();
+        effects.battery_sag.enabled = true;
+        let driver = Driver::new(&MotorParams::default(), &effects);
+        // Sweep the control voltage through the saturation point at stall.
+        let mut last = driver.quasi_static_current_a(0.0, 0.0);
+        for k in 1..=300 {
+            let current = driver.quasi_static_current_a(k as f64 * 0.005, 0.0);
+            assert!(
+                (current - last).abs() < 0.1,
+                "jump from {last} A to {current} A at step {k}"
+            );
+            last = current;
+        }
+    }
+}

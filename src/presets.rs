@@ -1,0 +1,172 @@
+//! Presets that reproduce what the thesis reports. Each says which result, and
+//! `tests/presets.rs` checks that it does.
+
+use crate::control::ControllerMode;
+use crate::effects::EffectId;
+use crate::error::ParamError;
+use crate::params::{Params, StickMaterial, StickParams};
+
+/// A named configuration and the thesis result it reproduces.
+pub struct Preset {
+    pub name: &'static str,
+    /// The thesis result, in a sentence.
+    pub reproduces: &'static str,
+    pub build: fn() -> Params,
+}
+
+/// Mass of six AA cells, kg (about 23 g each), carried on the cart in the `batteries` preset.
+const BATTERY_PACK_MASS_KG: f64 = 0.14;
+
+/// The real cart of chapter 3 as the experiments met it: tires that slip, the self-locking worm,
+/// the motor's dead zone with the MACS compensation, a small zero error of the angle sensor, the
+/// 8-bit interface and sensor noise; PID on the angle plus P on the position (section 8.2).
+pub fn thesis_cart() -> Params {
+    let mut params = Params::default();
+    for effect in [
+        EffectId::TireSlip,
+        EffectId::WormSelfLocking,
+        EffectId::DeadZone,
+        EffectId::AngleOffset,
+        EffectId::Quantization,
+        EffectId::SensorNoise,
+    ] {
+        params.effects.set_enabled(effect, true);
+    }
+    params.effects.angle_offset.offset_rad = 0.003;
+    params.controller.dead_zone_compensation.enabled = true;
+    params.controller.mode = ControllerMode::PidPosition;
+    params.controller.pid.ki_v_per_rad_secs = 0.5;
+    params
+}
+
+fn thesis_1m() -> Params {
+    thesis_cart()
+}
+
+fn thesis_1m_angle_only() -> Params {
+    let mut params = thesis_cart();
+    params.controller.mode = ControllerMode::Pid;
+    params.effects.angle_offset.offset_rad = 0.01;
+    params
+}
+
+fn short_stick(material: StickMaterial) -> Params {
+    let mut params = thesis_cart();
+    params.stick = StickParams::of(material, 0.3);
+    // The shorter stick's unstable pole is at about 7 rad/s instead of 3.9 rad/s (Table 4.1):
+    // a faster angle loop, and less of the slow position loop.
+    params.controller.pid.kp_v_per_rad = 14.0;
+    params.controller.pid.kd_v_secs_per_rad = 0.6;
+    params.controller.position.kx_v_per_m = 0.8;
+    params
+}
+
+fn aluminium_30cm() -> Params {
+    short_stick(StickMaterial::Aluminium)
+}
+
+fn brass_30cm() -> Params {
+    short_stick(StickMaterial::Brass)
+}
+
+fn batteries() -> Params {
+    let mut params = thesis_cart();
+    params.effects.battery_sag.enabled = true;
+    params.cart.mass_kg += BATTERY_PACK_MASS_KG;
+    params
+}
+
+fn zero_adjust() -> Params {
+    let mut params = thesis_1m_angle_only();
+    params.controller.mode = ControllerMode::ZeroShift;
+    params
+}
+
+fn worm_limit_cycle() -> Params {
+    let mut params = thesis_cart();
+    params.effects.angle_offset.enabled = false;
+    params.effects.worm_self_locking.back_drive_efficiency = -1.0;
+    params
+}
+
+fn no_worm() -> Params {
+    let mut params = worm_limit_cycle();
+    params.effects.worm_self_locking.enabled = false;
+    params
+}
+
+fn lqr() -> Params {
+    let mut params = thesis_cart();
+    params.controller.mode = ControllerMode::Lqr;
+    params
+}
+
+/// Every preset, in the order of the thesis.
+pub fn all() -> Vec<Preset> {
+    vec![
+        Preset {
+            name: "thesis-1m",
+            reproduces: "Figure 8.6: the 1 m aluminium stick balanced by PID on the angle plus P \
+                         on the position, the cart kept within 1 m of its start",
+            build: thesis_1m,
+        },
+        Preset {
+            name: "thesis-1m-angle-only",
+            reproduces: "chapters 1 and 3: PID on the angle alone balances, but with a small zero \
+                         error of the angle sensor the cart wanders off the end of its cable",
+            build: thesis_1m_angle_only,
+        },
+        Preset {
+            name: "aluminium-30cm",
+            reproduces: "Figure 9.1: a 30 cm aluminium stick balanced with the cart within 1 m",
+            build: aluminium_30cm,
+        },
+        Preset {
+            name: "brass-30cm",
+            reproduces: "Figure 9.2: a 30 cm brass stick balanced with the cart within 1 m",
+            build: brass_30cm,
+        },
+        Preset {
+            name: "batteries",
+            reproduces: "Figure 9.3: powered from batteries on the cart (heavier cart, supply \
+                         sagging with current) the 1 m stick is still balanced within 1 m",
+            build: batteries,
+        },
+        Preset {
+            name: "zero-adjust",
+            reproduces: "Figure 9.4: with the same zero error that makes PID alone wander off, \
+                         shifting the angle's zero by the position keeps the cart within 1 m",
+            build: zero_adjust,
+        },
+        Preset {
+            name: "worm-limit-cycle",
+            reproduces: "section 3.6: the self-locking worm blocks the wheels whenever the motor \
+                         stops driving, and the stick settles into a limit cycle",
+            build: worm_limit_cycle,
+        },
+        Preset {
+            name: "no-worm",
+            reproduces: "section 3.6 and 10.3: with a transmission the wheels can back-drive, the \
+                         limit cycle of `worm-limit-cycle` shrinks",
+            build: no_worm,
+        },
+        Preset {
+            name: "lqr",
+            reproduces: "the modern comparison: discrete LQR on filtered differences balances the \
+                         1 m stick on the same cart, the cart within 1 m",
+            build: lqr,
+        },
+    ]
+}
+
+/// The parameters of a preset by name.
+pub fn find(name: &str) -> Result<Params, ParamError> {
+    all()
+        .into_iter()
+        .find(|p| p.name == name)
+        .map(|p| (p.build)())
+        .ok_or_else(|| ParamError::UnknownPreset {
+            name: name.into(),
+            valid: all().iter().map(|p| p.name.to_string()).collect(),
+        })
+}

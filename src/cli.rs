@@ -1,0 +1,361 @@
+//! The `pendulab` command line: the same library calls the app makes, for tests, benchmarks
+//! and scripting. Output goes to a writer so tests can run commands without a process.
+
+use std::io::Write;
+
+use clap::{Args, Parser, Subcommand};
+use serde_json::json;
+
+use crate::effects::EffectId;
+use crate::error::ParamError;
+use crate::metrics;
+use crate::params::{unit_of, Params};
+use crate::presets;
+use crate::sim::{Sample, SimError, Simulation};
+
+/// Inverted pendulum on a cart: simulate the TU Eindhoven 1997 cart, its controllers and effects.
+#[derive(Debug, Parser)]
+#[command(name = "pendulab", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the closed loop and summarize it (balanced? how far? a limit cycle?).
+    Simulate(SimulateArgs),
+    /// List the presets and the thesis result each reproduces.
+    Presets {
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the effects: id, one line of physics, parameters with units.
+    Effects {
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print every parameter value with its unit.
+    Params {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// How a configuration is put together: preset or file, then `--set`, `--enable`, `--disable`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct ConfigArgs {
+    /// Start from a preset (see `pendulab presets`). Default: the built-in defaults.
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Start from a JSON configuration file (as `pendulab params --json` prints it, or the
+    /// nested form the app saves). Missing fields take their defaults.
+    #[arg(long, conflicts_with = "preset")]
+    pub config: Option<std::path::PathBuf>,
+    /// Set a parameter: PATH=VALUE, e.g. motor.armature_resistance_ohm=2.5 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
+    /// Switch an effect on (repeatable), e.g. --enable tire_slip.
+    #[arg(long, value_name = "ID")]
+    pub enable: Vec<String>,
+    /// Switch an effect off (repeatable).
+    #[arg(long, value_name = "ID")]
+    pub disable: Vec<String>,
+}
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Simulated duration, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub seconds: f64,
+    /// Seed of the noise and excitation generators.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the trace as CSV (measured t,vc,x,phi first, then the true states).
+    #[arg(long, value_name = "TRACE.csv")]
+    pub out: Option<std::path::PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Everything that can go wrong in a command, with a message for the user.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("`{0}` is not PATH=VALUE")]
+    BadSet(String),
+    #[error("the duration must be a finite number of seconds between 0 and 1e6, got {0}")]
+    BadDuration(f64),
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+    #[error("could not write output: {0}")]
+    Output(#[from] std::io::Error),
+}
+
+impl ConfigArgs {
+    /// Builds and validates the configuration. The first bad argument is reported.
+    pub fn build(&self) -> Result<Params, CliError> {
+        let mut params = match (&self.preset, &self.config) {
+            (Some(name), _) => presets::find(name)?,
+            (None, Some(path)) => {
+                let text = std::fs::read_to_string(path).map_err(|e| CliError::Io {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })?;
+                params_from_config_text(&text)?
+            }
+            (None, None) => Params::default(),
+        };
+        for id in &self.enable {
+            params.effects.set_enabled(EffectId::from_id(id)?, true);
+        }
+        for id in &self.disable {
+            params.effects.set_enabled(EffectId::from_id(id)?, false);
+        }
+        for assignment in &self.set {
+            let (path, value) = assignment
+                .split_once('=')
+                .ok_or_else(|| CliError::BadSet(assignment.clone()))?;
+            params.set(path.trim(), value.trim())?;
+        }
+        params.validate()?;
+        Ok(params)
+    }
+}
+
+/// Reads a configuration: either the nested [`Params`] JSON or the flat
+/// `{"path": {"value": .., "unit": ..}}` form that `pendulab params --json` prints.
+pub fn params_from_config_text(text: &str) -> Result<Params, ParamError> {
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| ParamError::Invalid(e.to_string()))?;
+    let is_flat = value
+        .as_object()
+        .is_some_and(|map| !map.is_empty() && map.values().all(|v| v.get("value").is_some()));
+    if !is_flat {
+        return Params::from_json(text);
+    }
+    let mut params = Params::default();
+    if let Some(map) = value.as_object() {
+        for (path, entry) in map {
+            let text = match &entry["value"] {
+                serde_json::Value::String(s) => s.clone(),
+                other => other.to_string(),
+            };
+            params.set(path, &text)?;
+        }
+    }
+    Ok(params)
+}
+
+/// Parses the arguments and runs the command, writing to `out`. Clap's own errors (bad
+/// flags, `--help`) are returned as `Err(clap::Error)` for the caller to print.
+pub fn run_from_args<I, T>(args: I, out: &mut dyn Write) -> Result<Result<(), CliError>, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = Cli::try_parse_from(args)?;
+    Ok(run(cli, out))
+}
+
+/// Runs one parsed command.
+pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
+    match cli.command {
+        Command::Simulate(args) => simulate(&args, out),
+        Command::Presets { json } => list_presets(json, out),
+        Command::Effects { json } => list_effects(json, out),
+        Command::Params { config, json } => print_params(&config.build()?, json, out),
+    }
+}
+
+fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if !args.seconds.is_finite() || !(0.0..=1e6).contains(&args.seconds) {
+        return Err(CliError::BadDuration(args.seconds));
+    }
+    let params = args.config.build()?;
+    let mut simulation = Simulation::new(params.clone(), args.seed)?;
+    let trace = simulation.run(args.seconds);
+    let summary = metrics::summarize(
+        &trace,
+        simulation.status(),
+        params.interface.sample_time_secs,
+    );
+    if let Some(path) = &args.out {
+        write_trace_csv(path, &params, &trace)?;
+    }
+    if args.json {
+        writeln!(out, "{}", serde_json::to_string(&summary).unwrap_or_default())?;
+    } else {
+        writeln!(out, "status: {}", simulation.status())?;
+        writeln!(out, "simulated: {:.2} s", summary.simulated_secs)?;
+        writeln!(
+            out,
+            "max |angle|: {:.4} rad, rms angle: {:.4} rad",
+            summary.max_abs_angle_rad, summary.rms_angle_rad
+        )?;
+        writeln!(out, "max |position|: {:.3} m", summary.max_abs_position_m)?;
+        match &summary.limit_cycle {
+            Some(cycle) => writeln!(
+                out,
+                "limit cycle: amplitude {:.4} rad, period {:.2} s",
+                cycle.amplitude_rad, cycle.period_secs
+            )?,
+            None => writeln!(out, "limit cycle: none")?,
+        }
+        writeln!(out, "tires slipping: {:.1} % of samples", 100.0 * summary.slip_fraction)?;
+    }
+    Ok(())
+}
+
+/// The trace's CSV columns, after the `# key: value` lines of the measurement-file format.
+pub const TRACE_COLUMNS: [&str; 16] = [
+    "t",
+    "vc",
+    "x",
+    "phi",
+    "x_true",
+    "x_dot_true",
+    "phi_true",
+    "phi_dot_true",
+    "wheel_travel",
+    "motor_current",
+    "traction_force",
+    "peak_mesh_force",
+    "angle_zero",
+    "tire_slipping",
+    "mesh_free",
+    "worm_locked",
+];
+
+/// Writes a trace as CSV with the measurement-file header (`# key: value` lines, then the
+/// columns): s, V, m, rad, m/s, rad/s, A, N, and 0/1 flags.
+pub fn write_trace_csv(
+    path: &std::path::Path,
+    params: &Params,
+    trace: &[Sample],
+) -> Result<(), CliError> {
+    let io_error = |e: &dyn std::fmt::Display| CliError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let mut text = Vec::new();
+    trace_csv(&mut text, params, trace).map_err(|e| io_error(&e))?;
+    std::fs::write(path, text).map_err(|e| io_error(&e))
+}
+
+/// Writes the trace CSV to any writer.
+pub fn trace_csv(out: &mut dyn Write, params: &Params, trace: &[Sample]) -> std::io::Result<()> {
+    writeln!(out, "# stick_length_m: {}", params.stick.length_m)?;
+    writeln!(out, "# sample_time_s: {}", params.interface.sample_time_secs)?;
+    writeln!(out, "# cart_mass_kg: {}", params.cart.mass_kg)?;
+    writeln!(out, "# stick_mass_kg: {}", params.stick.mass_kg)?;
+    writeln!(
+        out,
+        "# units: s, V, m, rad, m, m/s, rad, rad/s, m, A, N, N, rad, flag, flag, flag"
+    )?;
+    let mut writer = csv::Writer::from_writer(out);
+    writer.write_record(TRACE_COLUMNS)?;
+    for s in trace {
+        let flag = |b: bool| if b { "1" } else { "0" }.to_string();
+        writer.write_record([
+            format!("{:.4}", s.time_secs),
+            format!("{:.6}", s.control_v),
+            format!("{:.6}", s.measured_position_m),
+            format!("{:.6}", s.measured_angle_rad),
+            format!("{:.6}", s.position_m),
+            format!("{:.6}", s.velocity_m_per_s),
+            format!("{:.6}", s.angle_rad),
+            format!("{:.6}", s.angular_velocity_rad_per_s),
+            format!("{:.6}", s.wheel_travel_m),
+            format!("{:.5}", s.motor_current_a),
+            format!("{:.5}", s.traction_force_n),
+            format!("{:.5}", s.peak_mesh_force_n),
+            format!("{:.6}", s.angle_zero_rad),
+            flag(s.tire_slipping),
+            flag(s.mesh_free),
+            flag(s.worm_locked),
+        ])?;
+    }
+    writer.flush()
+}
+
+fn list_presets(json: bool, out: &mut dyn Write) -> Result<(), CliError> {
+    let all = presets::all();
+    if json {
+        let list: Vec<_> = all
+            .iter()
+            .map(|p| json!({"name": p.name, "reproduces": p.reproduces}))
+            .collect();
+        writeln!(out, "{}", serde_json::Value::Array(list))?;
+    } else {
+        for preset in all {
+            writeln!(out, "{:<22} {}", preset.name, preset.reproduces)?;
+        }
+    }
+    Ok(())
+}
+
+/// The parameters of one effect as (path, value, unit).
+fn effect_parameters(params: &Params, effect: EffectId) -> Vec<(String, serde_json::Value, &'static str)> {
+    let prefix = format!("effects.{}.", effect.id());
+    params
+        .leaf_paths()
+        .into_iter()
+        .filter(|path| path.starts_with(&prefix) && !path.ends_with(".enabled"))
+        .map(|path| {
+            let value = params.get(&path).unwrap_or(serde_json::Value::Null);
+            let unit = unit_of(&path);
+            (path, value, unit)
+        })
+        .collect()
+}
+
+fn list_effects(json: bool, out: &mut dyn Write) -> Result<(), CliError> {
+    let defaults = Params::default();
+    if json {
+        let list: Vec<_> = EffectId::ALL
+            .iter()
+            .map(|&effect| {
+                let parameters: Vec<_> = effect_parameters(&defaults, effect)
+                    .into_iter()
+                    .map(|(path, value, unit)| json!({"path": path, "default": value, "unit": unit}))
+                    .collect();
+                json!({"id": effect.id(), "physics": effect.physics(), "parameters": parameters})
+            })
+            .collect();
+        writeln!(out, "{}", serde_json::Value::Array(list))?;
+    } else {
+        for effect in EffectId::ALL {
+            writeln!(out, "{:<18} {}", effect.id(), effect.physics())?;
+            for (path, value, unit) in effect_parameters(&defaults, effect) {
+                writeln!(out, "{:<18}   {path} = {value} {unit}", "")?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn print_params(params: &Params, json: bool, out: &mut dyn Write) -> Result<(), CliError> {
+    let mut map = serde_json::Map::new();
+    for path in params.leaf_paths() {
+        let value = params.get(&path)?;
+        let unit = unit_of(&path);
+        if json {
+            map.insert(path, json!({"value": value, "unit": unit}));
+        } else {
+            writeln!(out, "{path} = {value} {unit}")?;
+        }
+    }
+    if json {
+        writeln!(out, "{}", serde_json::Value::Object(map))?;
+    }
+    Ok(())
+}

@@ -70,7 +70,7 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Simulated duration, s.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub seconds: f64,
     /// Seed of the noise and excitation generators.
     #[arg(long, default_value_t = 1)]
@@ -157,7 +157,10 @@ pub fn params_from_config_text(text: &str) -> Result<Params, ParamError> {
 
 /// Parses the arguments and runs the command, writing to `out`. Clap's own errors (bad
 /// flags, `--help`) are returned as `Err(clap::Error)` for the caller to print.
-pub fn run_from_args<I, T>(args: I, out: &mut dyn Write) -> Result<Result<(), CliError>, clap::Error>
+pub fn run_from_args<I, T>(
+    args: I,
+    out: &mut dyn Write,
+) -> Result<Result<(), CliError>, clap::Error>
 where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
@@ -192,7 +195,11 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         write_trace_csv(path, &params, &trace)?;
     }
     if args.json {
-        writeln!(out, "{}", serde_json::to_string(&summary).unwrap_or_default())?;
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string(&summary).unwrap_or_default()
+        )?;
     } else {
         writeln!(out, "status: {}", simulation.status())?;
         writeln!(out, "simulated: {:.2} s", summary.simulated_secs)?;
@@ -210,7 +217,11 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
             )?,
             None => writeln!(out, "limit cycle: none")?,
         }
-        writeln!(out, "tires slipping: {:.1} % of samples", 100.0 * summary.slip_fraction)?;
+        writeln!(
+            out,
+            "tires slipping: {:.1} % of samples",
+            100.0 * summary.slip_fraction
+        )?;
     }
     Ok(())
 }
@@ -254,7 +265,11 @@ pub fn write_trace_csv(
 /// Writes the trace CSV to any writer.
 pub fn trace_csv(out: &mut dyn Write, params: &Params, trace: &[Sample]) -> std::io::Result<()> {
     writeln!(out, "# stick_length_m: {}", params.stick.length_m)?;
-    writeln!(out, "# sample_time_s: {}", params.interface.sample_time_secs)?;
+    writeln!(
+        out,
+        "# sample_time_s: {}",
+        params.interface.sample_time_secs
+    )?;
     writeln!(out, "# cart_mass_kg: {}", params.cart.mass_kg)?;
     writeln!(out, "# stick_mass_kg: {}", params.stick.mass_kg)?;
     writeln!(
@@ -304,7 +319,10 @@ fn list_presets(json: bool, out: &mut dyn Write) -> Result<(), CliError> {
 }
 
 /// The parameters of one effect as (path, value, unit).
-fn effect_parameters(params: &Params, effect: EffectId) -> Vec<(String, serde_json::Value, &'static str)> {
+fn effect_parameters(
+    params: &Params,
+    effect: EffectId,
+) -> Vec<(String, serde_json::Value, &'static str)> {
     let prefix = format!("effects.{}.", effect.id());
     params
         .leaf_paths()
@@ -326,7 +344,9 @@ fn list_effects(json: bool, out: &mut dyn Write) -> Result<(), CliError> {
             .map(|&effect| {
                 let parameters: Vec<_> = effect_parameters(&defaults, effect)
                     .into_iter()
-                    .map(|(path, value, unit)| json!({"path": path, "default": value, "unit": unit}))
+                    .map(
+                        |(path, value, unit)| json!({"path": path, "default": value, "unit": unit}),
+                    )
                     .collect();
                 json!({"id": effect.id(), "physics": effect.physics(), "parameters": parameters})
             })

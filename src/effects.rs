@@ -244,7 +244,10 @@ impl Effects {
             -1.0,
             0.0,
         )?;
-        check_finite("effects.angle_offset.offset_rad", self.angle_offset.offset_rad)?;
+        check_finite(
+            "effects.angle_offset.offset_rad",
+            self.angle_offset.offset_rad,
+        )?;
         check_finite(
             "effects.angle_offset.drift_rad_per_s",
             self.angle_offset.drift_rad_per_s,
@@ -255,7 +258,10 @@ impl Effects {
             self.battery_sag.internal_resistance_ohm,
         )?;
         for (path, bits) in [
-            ("effects.quantization.angle_bits", self.quantization.angle_bits),
+            (
+                "effects.quantization.angle_bits",
+                self.quantization.angle_bits,
+            ),
             (
                 "effects.quantization.position_bits",
                 self.quantization.position_bits,

@@ -13,8 +13,13 @@ pub enum ParamError {
         value: f64,
         reason: String,
     },
-    #[error("`{text}` is not a valid value for `{path}`")]
-    BadValue { path: String, text: String },
+    #[error("`{text}` is not a valid value for `{path}`{reason}")]
+    BadValue {
+        path: String,
+        text: String,
+        /// Empty, or ": " and why.
+        reason: String,
+    },
     #[error("unknown effect `{id}`; valid effects are: {}", valid.join(", "))]
     UnknownEffect { id: String, valid: Vec<String> },
     #[error("unknown preset `{name}`; valid presets are: {}", valid.join(", "))]

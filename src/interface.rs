@@ -19,7 +19,9 @@ use crate::plant::PlantState;
 pub fn quantize(value: f64, range: f64, bits: u32) -> f64 {
     let levels = f64::from(2_u32.pow(bits.min(30)));
     let step = 2.0 * range / levels;
-    let code = (value / step).round().clamp(-levels / 2.0, levels / 2.0 - 1.0);
+    let code = (value / step)
+        .round()
+        .clamp(-levels / 2.0, levels / 2.0 - 1.0);
     code * step
 }
 
@@ -34,7 +36,8 @@ pub fn measure(
     let interface = &params.interface;
     let mut angle_rad = state.angle_rad;
     if effects.angle_offset.enabled {
-        angle_rad += effects.angle_offset.offset_rad + effects.angle_offset.drift_rad_per_s * time_secs;
+        angle_rad +=
+            effects.angle_offset.offset_rad + effects.angle_offset.drift_rad_per_s * time_secs;
     }
     if effects.sensor_noise.enabled {
         let standard: f64 = StandardNormal.sample(rng);
@@ -42,7 +45,11 @@ pub fn measure(
     }
     let mut position_m = state.wheel_travel_m;
     if effects.quantization.enabled {
-        angle_rad = quantize(angle_rad, interface.angle_range_rad, effects.quantization.angle_bits);
+        angle_rad = quantize(
+            angle_rad,
+            interface.angle_range_rad,
+            effects.quantization.angle_bits,
+        );
         position_m = quantize(
             position_m,
             interface.position_range_m,

@@ -65,10 +65,22 @@ pub fn force_model_eq_4_5(params: &Params) -> StateSpace {
     let d = 4.0 * m_c + m_p;
     StateSpace {
         a: Matrix4::new(
-            0.0, 1.0, 0.0, 0.0, //
-            0.0, 0.0, -3.0 * g * m_p / d, 0.0, //
-            0.0, 0.0, 0.0, 1.0, //
-            0.0, 0.0, 3.0 * g * (m_c + m_p) / (l * d), 0.0,
+            0.0,
+            1.0,
+            0.0,
+            0.0, //
+            0.0,
+            0.0,
+            -3.0 * g * m_p / d,
+            0.0, //
+            0.0,
+            0.0,
+            0.0,
+            1.0, //
+            0.0,
+            0.0,
+            3.0 * g * (m_c + m_p) / (l * d),
+            0.0,
         ),
         b: Vector4::new(0.0, 4.0 / d, 0.0, -3.0 / (l * d)),
         sample_time_secs: None,
@@ -95,10 +107,22 @@ pub fn voltage_model_eq_4_15(params: &Params) -> StateSpace {
     let gain = k_m * k_c / (r_m * grw);
     StateSpace {
         a: Matrix4::new(
-            0.0, 1.0, 0.0, 0.0, //
-            0.0, -4.0 * damping / d, -3.0 * g * m_p / d, 0.0, //
-            0.0, 0.0, 0.0, 1.0, //
-            0.0, 3.0 * damping / (l * d), 3.0 * g * (m_c + m_p) / (l * d), 0.0,
+            0.0,
+            1.0,
+            0.0,
+            0.0, //
+            0.0,
+            -4.0 * damping / d,
+            -3.0 * g * m_p / d,
+            0.0, //
+            0.0,
+            0.0,
+            0.0,
+            1.0, //
+            0.0,
+            3.0 * damping / (l * d),
+            3.0 * g * (m_c + m_p) / (l * d),
+            0.0,
         ),
         b: Vector4::new(0.0, 4.0 * gain / d, 0.0, -3.0 * gain / (l * d)),
         sample_time_secs: None,

@@ -15,7 +15,7 @@ use crate::error::ParamError;
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
 
 /// The whole configuration of a run: plant, interface, effects, controller, excitation, start.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Params {
     /// The cart body and its track.
@@ -36,22 +36,6 @@ pub struct Params {
     pub initial: InitialParams,
     /// Numerical integration settings.
     pub integration: IntegrationParams,
-}
-
-impl Default for Params {
-    fn default() -> Self {
-        Self {
-            cart: CartParams::default(),
-            stick: StickParams::default(),
-            motor: MotorParams::default(),
-            interface: InterfaceParams::default(),
-            effects: Effects::default(),
-            controller: crate::control::ControllerParams::default(),
-            excitation: crate::excitation::ExcitationParams::default(),
-            initial: InitialParams::default(),
-            integration: IntegrationParams::default(),
-        }
-    }
 }
 
 /// The cart body.
@@ -302,7 +286,10 @@ impl Params {
             ),
             ("interface.control_range_v", self.interface.control_range_v),
             ("interface.angle_range_rad", self.interface.angle_range_rad),
-            ("interface.position_range_m", self.interface.position_range_m),
+            (
+                "interface.position_range_m",
+                self.interface.position_range_m,
+            ),
         ];
         for (path, value) in positive {
             check_positive(path, value)?;
@@ -384,9 +371,7 @@ impl Params {
             serde_json::to_value(&*self).map_err(|e| ParamError::Invalid(e.to_string()))?;
         let mut node = &mut tree;
         for key in path.split('.') {
-            node = node
-                .get_mut(key)
-                .ok_or_else(|| self.unknown_path(path))?;
+            node = node.get_mut(key).ok_or_else(|| self.unknown_path(path))?;
         }
         if node.is_object() {
             return Err(self.unknown_path(path));
@@ -394,11 +379,13 @@ impl Params {
         let new_value = parse_like(node, value_text).ok_or_else(|| ParamError::BadValue {
             path: path.into(),
             text: value_text.into(),
+            reason: String::new(),
         })?;
         *node = new_value;
         let candidate: Params = serde_json::from_value(tree).map_err(|e| ParamError::BadValue {
             path: path.into(),
-            text: format!("{value_text} ({e})"),
+            text: value_text.into(),
+            reason: format!(": {e}"),
         })?;
         candidate.validate()?;
         *self = candidate;

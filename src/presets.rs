@@ -95,6 +95,17 @@ fn no_worm() -> Params {
     params
 }
 
+fn all_effects() -> Params {
+    let mut params = thesis_cart();
+    for effect in EffectId::ALL {
+        params.effects.set_enabled(effect, true);
+    }
+    // With backlash, drive friction and the delay on top, the position loop needs more damping:
+    // 1.2 V s/m leaves the track at 29 s, 2.0 V s/m balances (measured, seeds 1 and 2).
+    params.controller.position.kxd_v_secs_per_m = 2.0;
+    params
+}
+
 fn lqr() -> Params {
     let mut params = thesis_cart();
     params.controller.mode = ControllerMode::Lqr;
@@ -149,6 +160,12 @@ pub fn all() -> Vec<Preset> {
             reproduces: "section 3.6 and 10.3: with a transmission the wheels can back-drive, the \
                          limit cycle of `worm-limit-cycle` shrinks",
             build: no_worm,
+        },
+        Preset {
+            name: "all-effects",
+            reproduces: "chapter 3's conclusion that the cart works with all its flaws at once: \
+                         every effect on, the 1 m stick balanced within 1 m by PID + PD position",
+            build: all_effects,
         },
         Preset {
             name: "lqr",

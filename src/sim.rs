@@ -70,7 +70,10 @@ pub enum Command {
     /// Start again from the initial condition with the same seed.
     Reset,
     /// Add a pulse of `amplitude_v` to the control voltage for `duration_secs`, from now.
-    Pulse { amplitude_v: f64, duration_secs: f64 },
+    Pulse {
+        amplitude_v: f64,
+        duration_secs: f64,
+    },
 }
 
 /// Why a command or a simulation could not be set up.
@@ -203,7 +206,8 @@ impl Simulation {
                 if !angular_velocity_rad_per_s.is_finite() {
                     return Err(SimError::BadNudge(angular_velocity_rad_per_s));
                 }
-                self.plant.nudge(&mut self.state, angular_velocity_rad_per_s);
+                self.plant
+                    .nudge(&mut self.state, angular_velocity_rad_per_s);
             }
             Command::SetParams(params) => {
                 params.validate()?;
@@ -300,9 +304,12 @@ impl Simulation {
         let mut result = Ok(Default::default());
         let mut peak_mesh_force_n: f64 = 0.0;
         if split > 0 {
-            result = self
-                .plant
-                .advance(&mut self.state, early_v, f64::from(split) * step_secs, split);
+            result = self.plant.advance(
+                &mut self.state,
+                early_v,
+                f64::from(split) * step_secs,
+                split,
+            );
             if let Ok(report) = &result {
                 peak_mesh_force_n = report.peak_mesh_force_n;
             }

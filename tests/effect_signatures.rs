@@ -165,7 +165,10 @@ fn slip_lowers_the_mean_acceleration_and_the_encoder_leaves_the_true_position() 
         slip_offset_m > 5e-3,
         "the encoder should leave the true position: {slip_offset_m} m"
     );
-    assert!(grip_offset_m < 1e-12, "without slip it cannot: {grip_offset_m} m");
+    assert!(
+        grip_offset_m < 1e-12,
+        "without slip it cannot: {grip_offset_m} m"
+    );
 }
 
 #[test]
@@ -219,7 +222,10 @@ fn pivot_stiction_causes_a_limit_cycle_that_grows_with_it() {
     let (none_rad, _) = oscillation_with_pivot_stiction(None);
     let (medium_rad, medium_secs) = oscillation_with_pivot_stiction(Some(8e-3));
     let (strong_rad, _) = oscillation_with_pivot_stiction(Some(1.2e-2));
-    assert_eq!(none_rad, 0.0, "no limit cycle without stiction, got {none_rad} rad");
+    assert_eq!(
+        none_rad, 0.0,
+        "no limit cycle without stiction, got {none_rad} rad"
+    );
     assert!(
         medium_rad > 0.0 && medium_secs > 0.0,
         "stiction should cause a limit cycle, got {medium_rad} rad, {medium_secs} s"
@@ -318,7 +324,13 @@ fn coulomb_friction_holds_the_drive_below_breakaway() {
     let force_per_v = motor.driver_gain * motor.torque_constant_nm_per_a
         / (motor.armature_resistance_ohm * motor.travel_per_motor_rad_m());
     let mut held = plant.initial_state(0.0, 0.0);
-    drive(&plant, &mut held, 0.8 * friction.static_force_n / force_per_v, 0.5, |_, _| {});
+    drive(
+        &plant,
+        &mut held,
+        0.8 * friction.static_force_n / force_per_v,
+        0.5,
+        |_, _| {},
+    );
     assert!(
         held.cart_position_m.abs() < 1e-12,
         "moved below breakaway: {}",
@@ -356,5 +368,8 @@ fn a_nudge_is_caught_by_the_controller() {
     let trace = simulation.run(5.0);
     let peak = trace.iter().map(|s| s.angle_rad.abs()).fold(0.0, f64::max);
     assert!(simulation.status().is_running(), "{}", simulation.status());
-    assert!(peak > 5e-3, "the nudge should tilt the stick, peak {peak} rad");
+    assert!(
+        peak > 5e-3,
+        "the nudge should tilt the stick, peak {peak} rad"
+    );
 }

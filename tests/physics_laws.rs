@@ -71,7 +71,10 @@ fn switching_contacts_never_add_energy() {
         );
         previous_j = energy_j;
     }
-    assert!(events > 0, "the contacts should have switched at least once");
+    assert!(
+        events > 0,
+        "the contacts should have switched at least once"
+    );
 }
 
 #[test]
@@ -130,7 +133,10 @@ fn the_cart_is_mirror_symmetric() {
             b.position_m
         );
     }
-    assert!(plus.iter().any(|s| s.position_m.abs() > 1e-3), "the cart should move");
+    assert!(
+        plus.iter().any(|s| s.position_m.abs() > 1e-3),
+        "the cart should move"
+    );
 }
 
 fn max_relative_difference(a: &StateSpace, b: &StateSpace) -> f64 {

@@ -20,7 +20,9 @@ fn main() -> ExitCode {
             let _ = out.flush();
             ExitCode::SUCCESS
         }
-        Ok(Err(pendulab::cli::CliError::Output(e))) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+        Ok(Err(pendulab::cli::CliError::Output(e)))
+            if e.kind() == std::io::ErrorKind::BrokenPipe =>
+        {
             ExitCode::SUCCESS
         }
         Ok(Err(error)) => {

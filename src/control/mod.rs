@@ -149,8 +149,14 @@ impl ControllerParams {
     pub(crate) fn validate(&self) -> Result<(), ParamError> {
         let finite = [
             ("controller.pid.kp_v_per_rad", self.pid.kp_v_per_rad),
-            ("controller.pid.ki_v_per_rad_secs", self.pid.ki_v_per_rad_secs),
-            ("controller.pid.kd_v_secs_per_rad", self.pid.kd_v_secs_per_rad),
+            (
+                "controller.pid.ki_v_per_rad_secs",
+                self.pid.ki_v_per_rad_secs,
+            ),
+            (
+                "controller.pid.kd_v_secs_per_rad",
+                self.pid.kd_v_secs_per_rad,
+            ),
             ("controller.position.kx_v_per_m", self.position.kx_v_per_m),
             (
                 "controller.position.kxd_v_secs_per_m",
@@ -207,7 +213,10 @@ impl ControllerParams {
             check_non_negative(path, value)?;
         }
         check_positive("controller.pid.anti_windup_secs", self.pid.anti_windup_secs)?;
-        check_positive("controller.auto_zero.window_secs", self.auto_zero.window_secs)?;
+        check_positive(
+            "controller.auto_zero.window_secs",
+            self.auto_zero.window_secs,
+        )?;
         check_positive(
             "controller.lqr.voltage_weight_per_v2",
             self.lqr.voltage_weight_per_v2,
@@ -303,8 +312,8 @@ impl Controller {
     /// Applies new parameters live, keeping the controller's memory (no reset).
     pub fn retune(&mut self, params: &Params) -> Result<(), ControlError> {
         let lqr_gain = if params.controller.mode == ControllerMode::Lqr {
-            let model = crate::linear::linearize(params)?
-                .discretize(params.interface.sample_time_secs);
+            let model =
+                crate::linear::linearize(params)?.discretize(params.interface.sample_time_secs);
             Some(lqr::discrete_lqr_gain(&model, &params.controller.lqr)?)
         } else {
             None
@@ -364,10 +373,12 @@ impl Controller {
         let mut output_v = match p.mode {
             ControllerMode::Off => 0.0,
             ControllerMode::Pid | ControllerMode::ZeroShift => {
-                self.pid.output_v(&p.pid, error_rad, measurement.angle_rad, ts)
+                self.pid
+                    .output_v(&p.pid, error_rad, measurement.angle_rad, ts)
             }
             ControllerMode::PidPosition => {
-                self.pid.output_v(&p.pid, error_rad, measurement.angle_rad, ts)
+                self.pid
+                    .output_v(&p.pid, error_rad, measurement.angle_rad, ts)
                     + p.position.kx_v_per_m * measurement.position_m
                     + p.position.kxd_v_secs_per_m * velocity
             }

@@ -62,8 +62,8 @@ impl PidState {
     ) -> f64 {
         let previous = self.previous_angle_rad.unwrap_or(angle_rad);
         let tau = gains.derivative_filter_secs.max(0.0);
-        self.derivative_rad_per_s = (tau * self.derivative_rad_per_s + (angle_rad - previous))
-            / (tau + sample_time_secs);
+        self.derivative_rad_per_s =
+            (tau * self.derivative_rad_per_s + (angle_rad - previous)) / (tau + sample_time_secs);
         self.previous_angle_rad = Some(angle_rad);
         gains.kp_v_per_rad * error_rad
             + gains.ki_v_per_rad_secs * self.integral_rad_secs

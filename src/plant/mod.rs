@@ -278,8 +278,10 @@ impl Plant {
     /// energy. Conserved with the motor disconnected and every friction off.
     pub fn energy_j(&self, state: &PlantState) -> f64 {
         let mass = self.cart_stick_mass(state.angle_rad);
-        mass.kinetic_energy_j([state.cart_velocity_m_per_s, state.angular_velocity_rad_per_s])
-            + 0.5 * self.motor_mass_kg * state.motor_velocity_m_per_s.powi(2)
+        mass.kinetic_energy_j([
+            state.cart_velocity_m_per_s,
+            state.angular_velocity_rad_per_s,
+        ]) + 0.5 * self.motor_mass_kg * state.motor_velocity_m_per_s.powi(2)
             + 0.5 * self.wheel_mass_kg * state.wheel_velocity_m_per_s.powi(2)
             + cart_stick::potential_energy_j(
                 self.stick_mass_kg,
@@ -497,7 +499,8 @@ impl Plant {
             force[CART] += traction_n;
             force[WHEEL] -= traction_n;
         }
-        if let (Some(friction), Contact::Sliding { direction }) = (&self.drive_friction, modes.drive)
+        if let (Some(friction), Contact::Sliding { direction }) =
+            (&self.drive_friction, modes.drive)
         {
             force[MOTOR] -= friction.sliding_force_n * direction;
         }
@@ -588,8 +591,7 @@ impl Plant {
             {
                 if let Ok((_, lambdas)) = self.evaluate(&y, &state.modes, control_v) {
                     if self.is_back_driven(state, lambdas, control_v) {
-                        let moving =
-                            state.motor_velocity_m_per_s.abs() > REST_VELOCITY_M_PER_S;
+                        let moving = state.motor_velocity_m_per_s.abs() > REST_VELOCITY_M_PER_S;
                         state.modes.worm = Worm::Locked {
                             motor_share: if moving { efficiency } else { 0.0 },
                         };
@@ -618,7 +620,11 @@ impl Plant {
             if let (Some(friction), Contact::Holding) = (&self.drive_friction, state.modes.drive) {
                 let force_n = lambdas.0[DRIVE];
                 let limit_n = friction.static_force_n.max(1e-12);
-                consider((force_n.abs() - limit_n) / limit_n, DRIVE, -force_n.signum());
+                consider(
+                    (force_n.abs() - limit_n) / limit_n,
+                    DRIVE,
+                    -force_n.signum(),
+                );
             }
             if let (Some(friction), Contact::Holding) = (&self.pivot_friction, state.modes.pivot) {
                 let torque_nm = lambdas.0[PIVOT];
@@ -819,9 +825,7 @@ impl Plant {
                 _ => {}
             }
             let impulse_n_s = self.project_velocities(state)?;
-            report.peak_mesh_force_n = report
-                .peak_mesh_force_n
-                .max(impulse_n_s.abs() / step_secs);
+            report.peak_mesh_force_n = report.peak_mesh_force_n.max(impulse_n_s.abs() / step_secs);
             self.update_modes(state, control_v);
             remaining_secs -= event_secs;
         }
@@ -857,18 +861,21 @@ fn solve_small(matrix: &mut [[f64; 4]; 4], rhs: &mut [f64; 4], n: usize) -> Opti
         _ => {}
     }
     for col in 0..n {
-        let pivot = (col..n).max_by(|&a, &b| matrix[a][col].abs().total_cmp(&matrix[b][col].abs()))?;
+        let pivot =
+            (col..n).max_by(|&a, &b| matrix[a][col].abs().total_cmp(&matrix[b][col].abs()))?;
         if matrix[pivot][col].abs() < 1e-300 || !matrix[pivot][col].is_finite() {
             return None;
         }
         matrix.swap(col, pivot);
         rhs.swap(col, pivot);
+        let pivot_row = matrix[col];
+        let pivot_rhs = rhs[col];
         for row in col + 1..n {
-            let factor = matrix[row][col] / matrix[col][col];
-            for k in col..n {
-                matrix[row][k] -= factor * matrix[col][k];
+            let factor = matrix[row][col] / pivot_row[col];
+            for (entry, pivot_entry) in matrix[row][col..n].iter_mut().zip(&pivot_row[col..n]) {
+                *entry -= factor * pivot_entry;
             }
-            rhs[row] -= factor * rhs[col];
+            rhs[row] -= factor * pivot_rhs;
         }
     }
     let mut x = [0.0; 4];

@@ -107,7 +107,8 @@ impl Driver {
                 if commanded_v.abs() <= emf_v - internal_ohm * unsaturated_a.abs() {
                     unsaturated_a
                 } else {
-                    (emf_v.copysign(commanded_v) - back_emf_v) / (self.resistance_ohm + internal_ohm)
+                    (emf_v.copysign(commanded_v) - back_emf_v)
+                        / (self.resistance_ohm + internal_ohm)
                 }
             }
         }
@@ -124,7 +125,8 @@ impl Driver {
             return 0.0;
         }
         let motor_v = self.motor_v(self.commanded_v(control_v), current_a);
-        (motor_v - self.resistance_ohm * current_a
+        (motor_v
+            - self.resistance_ohm * current_a
             - self.back_emf_v_per_m_per_s * motor_velocity_m_per_s)
             / self.inductance_h
     }

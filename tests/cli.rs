@@ -1,0 +1,243 @@
+//! The `pendulab` binary as a user runs it.
+
+use std::process::Command;
+
+fn pendulab(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pendulab"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stdout_json(args: &[&str]) -> serde_json::Value {
+    let output = pendulab(args);
+    assert!(
+        output.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("stdout is one JSON object")
+}
+
+#[test]
+fn simulate_json_has_the_documented_fields() {
+    let summary = stdout_json(&[
+        "simulate",
+        "--preset",
+        "thesis-1m",
+        "--seconds",
+        "10",
+        "--json",
+    ]);
+    assert_eq!(summary["balanced"], true);
+    assert!(summary["fell_at_secs"].is_null());
+    for key in ["max_abs_angle_rad", "max_abs_position_m", "rms_angle_rad"] {
+        assert!(
+            summary[key].as_f64().is_some_and(f64::is_finite),
+            "{key}: {summary}"
+        );
+    }
+    assert!(summary.get("limit_cycle").is_some());
+}
+
+#[test]
+fn a_fall_is_reported_with_its_time() {
+    let summary = stdout_json(&[
+        "simulate",
+        "--set",
+        "controller.mode=off",
+        "--seconds",
+        "10",
+        "--json",
+    ]);
+    assert_eq!(summary["balanced"], false);
+    assert_eq!(summary["status"], "fell");
+    let fell = summary["fell_at_secs"].as_f64().expect("a time");
+    assert!(fell > 0.3 && fell < 5.0, "fell at {fell} s");
+}
+
+#[test]
+fn enable_and_disable_switch_effects() {
+    let params = stdout_json(&[
+        "params",
+        "--preset",
+        "thesis-1m",
+        "--enable",
+        "backlash",
+        "--disable",
+        "tire_slip",
+        "--json",
+    ]);
+    assert_eq!(params["effects.backlash.enabled"]["value"], true);
+    assert_eq!(params["effects.tire_slip.enabled"]["value"], false);
+    assert_eq!(params["motor.armature_resistance_ohm"]["unit"], "ohm");
+    assert_eq!(params["motor.armature_resistance_ohm"]["value"], 2.25);
+    assert_eq!(params["interface.sample_time_secs"]["unit"], "s");
+}
+
+#[test]
+fn params_json_round_trips_through_config() {
+    let dir = std::env::temp_dir().join(format!("pendulab-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("config.json");
+    let printed = pendulab(&[
+        "params",
+        "--preset",
+        "brass-30cm",
+        "--set",
+        "cart.mass_kg=0.5",
+        "--json",
+    ]);
+    std::fs::write(&path, &printed.stdout).expect("write");
+    let again = stdout_json(&[
+        "params",
+        "--config",
+        path.to_str().expect("utf-8"),
+        "--json",
+    ]);
+    let first: serde_json::Value = serde_json::from_slice(&printed.stdout).expect("json");
+    assert_eq!(first, again);
+}
+
+#[test]
+fn trace_csv_has_the_measured_columns_first_and_the_header_facts() {
+    let dir = std::env::temp_dir().join(format!("pendulab-trace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("trace.csv");
+    let output = pendulab(&[
+        "simulate",
+        "--seconds",
+        "2",
+        "--out",
+        path.to_str().expect("utf-8"),
+    ]);
+    assert!(output.status.success());
+    let text = std::fs::read_to_string(&path).expect("trace written");
+    assert!(text.contains("# stick_length_m: 1"));
+    assert!(text.contains("# sample_time_s: 0.01"));
+    let header = text
+        .lines()
+        .find(|line| !line.starts_with('#'))
+        .expect("a header");
+    assert!(header.starts_with("t,vc,x,phi,x_true,"), "{header}");
+    let rows = text.lines().filter(|l| !l.starts_with('#')).count() - 1;
+    assert_eq!(rows, 200);
+}
+
+#[test]
+fn lists_name_every_preset_and_effect() {
+    let presets = stdout_json(&["presets", "--json"]);
+    let names: Vec<&str> = presets
+        .as_array()
+        .expect("array")
+        .iter()
+        .filter_map(|p| p["name"].as_str())
+        .collect();
+    for name in [
+        "thesis-1m",
+        "thesis-1m-angle-only",
+        "aluminium-30cm",
+        "brass-30cm",
+        "batteries",
+        "zero-adjust",
+        "worm-limit-cycle",
+        "no-worm",
+        "lqr",
+    ] {
+        assert!(names.contains(&name), "{name} missing from {names:?}");
+    }
+    let effects = stdout_json(&["effects", "--json"]);
+    let ids: Vec<&str> = effects
+        .as_array()
+        .expect("array")
+        .iter()
+        .filter_map(|e| e["id"].as_str())
+        .collect();
+    assert_eq!(
+        ids,
+        [
+            "dead_zone",
+            "backlash",
+            "worm_self_locking",
+            "tire_slip",
+            "coulomb_friction",
+            "pivot_friction",
+            "angle_offset",
+            "battery_sag",
+            "quantization",
+            "sensor_noise",
+            "input_delay"
+        ]
+    );
+    let slip = &effects[3]["parameters"];
+    assert!(slip
+        .as_array()
+        .expect("parameters")
+        .iter()
+        .any(|p| p["unit"] == "m/s"));
+}
+
+/// Bad input: a clear message on stderr, a failing exit code, no panic.
+#[test]
+fn bad_arguments_are_refused_clearly() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["simulate", "--set", "motor.nonsense=1"],
+            "valid paths are",
+        ),
+        (
+            &["simulate", "--set", "stick.mass_kg=-0.1"],
+            "stick.mass_kg",
+        ),
+        (&["simulate", "--set", "stick.length_m=0"], "stick.length_m"),
+        (
+            &["simulate", "--set", "motor.armature_resistance_ohm=-2"],
+            "armature_resistance_ohm",
+        ),
+        (&["simulate", "--set", "cart.mass_kg=NaN"], "cart.mass_kg"),
+        (&["simulate", "--set", "cart.mass_kg"], "PATH=VALUE"),
+        (
+            &["simulate", "--set", "controller.mode=sideways"],
+            "controller.mode",
+        ),
+        (
+            &["simulate", "--set", "effects.quantization.angle_bits=0"],
+            "angle_bits",
+        ),
+        (&["simulate", "--enable", "warp_drive"], "valid effects are"),
+        (&["simulate", "--preset", "thesis-2m"], "valid presets are"),
+        (&["simulate", "--seconds", "-1"], "duration"),
+        (
+            &["simulate", "--config", "/nonexistent/config.json"],
+            "/nonexistent/config.json",
+        ),
+    ];
+    for (args, expected) in cases {
+        let output = pendulab(args);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{args:?} should fail");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?} panicked: {stderr}");
+    }
+}
+
+#[test]
+fn a_malformed_config_file_is_refused() {
+    let dir = std::env::temp_dir().join(format!("pendulab-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    for (name, text) in [
+        ("truncated.json", "{\"cart\": {\"mass_kg\": 0.4"),
+        ("unknown.json", "{\"cart\": {\"mass_lb\": 1.0}}"),
+        ("impossible.json", "{\"stick\": {\"length_m\": -1.0}}"),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).expect("write");
+        let output = pendulab(&["simulate", "--config", path.to_str().expect("utf-8")]);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{name} accepted");
+        assert!(
+            stderr.starts_with("error:") && !stderr.contains("panicked"),
+            "{name}: {stderr}"
+        );
+    }
+}

@@ -145,9 +145,9 @@ pub struct MotorParams {
     pub torque_constant_nm_per_a: f64,
     /// Rotor inertia J, kg m². Default 1.3e-6, estimated: the RS-385SH armature (about 20 g of
     /// iron and copper within a 10 mm radius) gives about 1e-6; we take the value that makes the
-    /// motor-based position model's time constant τ_f about 0.1 s (section 4.4, from [11]) with
+    /// motor-based position model's time constant τ_f about 0.1 s (section 4.4, from the thesis's reference 11) with
     /// the cart and 1 m stick: τ_f = (J/(G r_w)² + m_c + m_p) / (K_m K_b/(R_m (G r_w)²) + f/(G r_w)²)
-    /// ≈ 0.096 s.
+    /// ≈ 0.095 s.
     pub rotor_inertia_kg_m2: f64,
     /// Viscous friction f of the motor, N m s/rad (eq. 4.18). Default 1e-6, estimated: a
     /// no-load current of about 0.2 A at about 1300 rad/s, as usual for this motor size, means

@@ -198,41 +198,46 @@ fn angle_offset_makes_the_cart_wander() {
     );
 }
 
-/// The limit cycle's amplitude and period in the second half of a two-minute run (0 when
-/// there is none). The sensor noise stays on: without it stiction can hold the stick still
-/// within one ADC step and everything comes to rest.
-fn oscillation_with_pivot_stiction(static_torque_nm: Option<f64>) -> (f64, f64) {
+/// The limit cycle's amplitude and period in the second half of a two-minute run, averaged
+/// over four seeds (0 for a seed without one). The sensor noise stays on: without it stiction
+/// can hold the stick still within one ADC step and everything comes to rest. One seed is not
+/// enough: the noisy closed loop is chaotic, and single runs scatter by about 20 %.
+fn oscillation_with_pivot_stiction(static_torque_nm: Option<f64>) -> (f64, f64, usize) {
     let mut params = Params::default();
     if let Some(torque_nm) = static_torque_nm {
         params.effects.pivot_friction.enabled = true;
         params.effects.pivot_friction.static_torque_nm = torque_nm;
     }
-    let mut simulation = Simulation::new(params, 1).expect("valid");
-    let trace = simulation.run(120.0);
-    assert!(simulation.status().is_running());
-    let summary = metrics::summarize(&trace, simulation.status(), 0.01);
-    match summary.limit_cycle {
-        Some(cycle) => (cycle.amplitude_rad, cycle.period_secs),
-        None => (0.0, 0.0),
+    let seeds = [1, 2, 3, 4];
+    let (mut amplitude_rad, mut period_secs, mut cycles) = (0.0, 0.0, 0);
+    for seed in seeds {
+        let mut simulation = Simulation::new(params.clone(), seed).expect("valid");
+        let trace = simulation.run(120.0);
+        assert!(simulation.status().is_running(), "{}", simulation.status());
+        let summary = metrics::summarize(&trace, simulation.status(), 0.01);
+        if let Some(cycle) = summary.limit_cycle {
+            amplitude_rad += cycle.amplitude_rad / seeds.len() as f64;
+            period_secs += cycle.period_secs / seeds.len() as f64;
+            cycles += 1;
+        }
     }
+    (amplitude_rad, period_secs, cycles)
 }
 
 #[test]
 fn pivot_stiction_causes_a_limit_cycle_that_grows_with_it() {
-    let (none_rad, _) = oscillation_with_pivot_stiction(None);
-    let (medium_rad, medium_secs) = oscillation_with_pivot_stiction(Some(8e-3));
-    let (strong_rad, _) = oscillation_with_pivot_stiction(Some(1.2e-2));
+    let (_, _, none_cycles) = oscillation_with_pivot_stiction(None);
+    let (medium_rad, medium_secs, medium_cycles) = oscillation_with_pivot_stiction(Some(1.2e-2));
+    let (strong_rad, strong_secs, _) = oscillation_with_pivot_stiction(Some(1.6e-2));
+    assert_eq!(none_cycles, 0, "no limit cycle without stiction");
     assert_eq!(
-        none_rad, 0.0,
-        "no limit cycle without stiction, got {none_rad} rad"
+        medium_cycles, 4,
+        "stiction should cause a limit cycle for every seed"
     );
     assert!(
-        medium_rad > 0.0 && medium_secs > 0.0,
-        "stiction should cause a limit cycle, got {medium_rad} rad, {medium_secs} s"
-    );
-    assert!(
-        strong_rad > medium_rad,
-        "more stiction, bigger limit cycle: {strong_rad} rad vs {medium_rad} rad"
+        strong_rad > 2.0 * medium_rad && strong_secs > medium_secs,
+        "more stiction, bigger and slower limit cycle: {strong_rad} rad, {strong_secs} s vs \
+         {medium_rad} rad, {medium_secs} s"
     );
 }
 

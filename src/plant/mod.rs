@@ -46,6 +46,33 @@ const WHEEL: usize = 3;
 /// Velocities at or below this are "at rest" for the self-locking decision, m/s.
 const REST_VELOCITY_M_PER_S: f64 = 1e-9;
 
+/// How far (N, N m or m/s) a mode must be violated before [`Plant::update_modes`] switches it
+/// outside an event: it keeps a switch located at an event from flipping straight back.
+const SWITCH_TOLERANCE: f64 = 1e-9;
+
+/// The event functions of [`Plant::margins`].
+const EVENT_TIRE_GRIPS: usize = 0;
+const EVENT_DRIVE_STICKS: usize = 1;
+const EVENT_PIVOT_STICKS: usize = 2;
+const EVENT_GAP_CLOSES_FORWARD: usize = 3;
+const EVENT_GAP_CLOSES_BACKWARD: usize = 4;
+const EVENT_TIRE_SLIPS: usize = 5;
+const EVENT_DRIVE_BREAKS: usize = 6;
+const EVENT_PIVOT_BREAKS: usize = 7;
+const EVENT_MESH_SEPARATES: usize = 8;
+const EVENT_WORM_FLIPS: usize = 9;
+const EVENT_LOCKED_WORM_STOPS: usize = 10;
+const EVENT_MOTOR_REVERSES: usize = 11;
+const EVENTS: usize = 12;
+/// The events that end a holding mode because its force is out of bounds.
+const RELEASES: [usize; 5] = [
+    EVENT_TIRE_SLIPS,
+    EVENT_DRIVE_BREAKS,
+    EVENT_PIVOT_BREAKS,
+    EVENT_MESH_SEPARATES,
+    EVENT_WORM_FLIPS,
+];
+
 /// A contact that either holds or slides in a direction (+1 or -1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Contact {
@@ -73,14 +100,23 @@ pub enum Worm {
     /// The motor drives the load, or the worm can be back-driven.
     Reversible,
     /// Self-locked against back-driving: of the load's push, the share `motor_share` (<= 0,
-    /// mesh friction braking the worm; 0 at rest, where the mesh simply holds) reaches the worm.
-    Locked { motor_share: f64 },
+    /// mesh friction braking the worm moving in `direction`; both 0 at rest, where the mesh
+    /// simply holds) reaches the worm.
+    Locked { motor_share: f64, direction: f64 },
 }
 
 impl Worm {
     pub fn is_locked(self) -> bool {
         matches!(self, Worm::Locked { .. })
     }
+}
+
+/// The direction a worm is driven in, and whether it comes from its motion (else from the
+/// motor's force at rest).
+#[derive(Clone, Copy, Debug)]
+struct WormReference {
+    direction: f64,
+    from_motion: bool,
 }
 
 /// The discrete part of the hybrid state.
@@ -240,7 +276,7 @@ impl Plant {
                 pivot: Contact::Holding,
             },
         };
-        self.update_modes(&mut state, 0.0);
+        self.update_modes(&mut state, 0.0, None);
         state
     }
 
@@ -271,7 +307,7 @@ impl Plant {
         }
         // A singular projection leaves the velocities; the contacts then resolve over a step.
         let _ = self.project_velocities(state);
-        self.update_modes(state, 0.0);
+        self.update_modes(state, 0.0, None);
     }
 
     /// Total mechanical energy, J: kinetic energy of all four bodies plus the stick's potential
@@ -303,11 +339,18 @@ impl Plant {
         let steps = steps.max(1);
         let step_secs = duration_secs / f64::from(steps);
         let mut report = StepReport::default();
+        // The modes were decided for the previous control voltage: a new one can at once ask
+        // more of a holding contact than it can give (the tire slipping as the voltage jumps).
+        self.update_modes(state, control_v, None);
+        let mut cache = None;
         for _ in 0..steps {
-            self.step_with_events(state, control_v, step_secs, &mut report)?;
+            self.step_with_events(state, control_v, step_secs, &mut report, &mut cache)?;
         }
-        let (_, lambdas) = self.evaluate(&to_y(state), &state.modes, control_v)?;
-        report.mesh_force_n = self.mesh_force_on_wheel_n(&state.modes, lambdas, state);
+        let lambdas = match cache {
+            Some((_, lambdas)) => lambdas,
+            None => self.evaluate(&to_y(state), &state.modes, control_v)?.1,
+        };
+        report.mesh_force_n = self.mesh_force_on_wheel_n(&state.modes, lambdas);
         report.traction_force_n = self.traction_on_cart_n(&state.modes, lambdas, state);
         report.motor_current_a = self.current_a(state, control_v);
         Ok(report)
@@ -328,7 +371,7 @@ impl Plant {
         // The holding contacts pass the impulse on to the cart. A singular projection leaves
         // the velocities as they are; the next mode update resolves the contacts.
         let _ = self.project_velocities(state);
-        self.update_modes(state, 0.0);
+        self.update_modes(state, 0.0, None);
     }
 
     /// The derivative of the reduced state (x, ẋ, φ, φ̇) with every contact holding and the
@@ -399,7 +442,7 @@ impl Plant {
             // Locked against back-driving: the load's push reaches the worm only as mesh
             // friction, a fraction `back_drive_efficiency` (<= 0: braking) of it, and none at rest.
             let w = match modes.worm {
-                Worm::Locked { motor_share } => [0.0, 0.0, motor_share, -1.0],
+                Worm::Locked { motor_share, .. } => [0.0, 0.0, motor_share, -1.0],
                 Worm::Reversible => g,
             };
             rows[MESH] = Some((g, w));
@@ -559,7 +602,7 @@ impl Plant {
         Ok((dy, lambdas))
     }
 
-    fn mesh_force_on_wheel_n(&self, modes: &Modes, lambdas: Lambdas, _state: &PlantState) -> f64 {
+    fn mesh_force_on_wheel_n(&self, modes: &Modes, lambdas: Lambdas) -> f64 {
         match modes.mesh {
             Mesh::Engaged { .. } => -lambdas.0[MESH],
             Mesh::Free => 0.0,
@@ -576,85 +619,51 @@ impl Plant {
         }
     }
 
-    /// Decides the modes for the coming step: releases holding contacts whose force exceeds
-    /// its limit (one at a time, the worst first), separates the mesh under tension, and
-    /// decides whether the worm is locked against back-driving.
-    fn update_modes(&self, state: &mut PlantState, control_v: f64) {
+    /// Makes the modes consistent at the current state: releases holding contacts whose force
+    /// exceeds its limit (one at a time, the worst first), separates the mesh under tension, and
+    /// flips the worm between reversible and locked, each only when violated by more than
+    /// [`SWITCH_TOLERANCE`], so that a switch located by an event does not flip back.
+    /// `known` are the contact forces at this state in the current modes, when already computed.
+    /// Returns whether any mode changed.
+    fn update_modes(&self, state: &mut PlantState, control_v: f64, known: Option<Lambdas>) -> bool {
         if !self.has_switching_contacts() {
-            return;
+            return false;
         }
+        let mut changed = false;
+        let mut known = known;
         for _ in 0..8 {
             let y = to_y(state);
-            state.modes.worm = Worm::Reversible;
-            if let (Mesh::Engaged { .. }, Some(efficiency)) =
-                (state.modes.mesh, self.back_drive_efficiency)
-            {
-                if let Ok((_, lambdas)) = self.evaluate(&y, &state.modes, control_v) {
-                    if self.is_back_driven(state, lambdas, control_v) {
-                        let moving = state.motor_velocity_m_per_s.abs() > REST_VELOCITY_M_PER_S;
-                        state.modes.worm = Worm::Locked {
-                            motor_share: if moving { efficiency } else { 0.0 },
-                        };
-                    }
+            let lambdas = match known.take() {
+                Some(lambdas) => lambdas,
+                None => match self.evaluate(&y, &state.modes, control_v) {
+                    Ok((_, lambdas)) => lambdas,
+                    Err(_) => return changed,
+                },
+            };
+            let reference = self.worm_reference(&y, control_v);
+            let margins = self.margins(&y, &state.modes, lambdas, reference);
+            let mut worst: Option<(f64, usize)> = None;
+            for k in RELEASES {
+                if margins[k] < -SWITCH_TOLERANCE && worst.is_none_or(|(m, _)| margins[k] < m) {
+                    worst = Some((margins[k], k));
                 }
             }
-            let Ok((_, lambdas)) = self.evaluate(&y, &state.modes, control_v) else {
-                return;
-            };
-            let mut worst: Option<(f64, usize, f64)> = None;
-            let mut consider = |excess: f64, which: usize, direction: f64| {
-                if excess > 0.0 && worst.is_none_or(|(e, _, _)| excess > e) {
-                    worst = Some((excess, which, direction));
-                }
-            };
-            if state.modes.tire.is_holding() && self.slip.is_some() {
-                let (static_mu, _) = self.tire_coefficients(state.cart_velocity_m_per_s);
-                let traction_n = -lambdas.0[TIRE];
-                let limit_n = static_mu * self.tire_normal_force_n;
-                consider(
-                    (traction_n.abs() - limit_n) / limit_n.max(1e-12),
-                    TIRE,
-                    traction_n.signum(),
-                );
+            if let Some((_, which)) = worst {
+                self.switch(state, which, lambdas);
+                changed = true;
+                continue;
             }
-            if let (Some(friction), Contact::Holding) = (&self.drive_friction, state.modes.drive) {
-                let force_n = lambdas.0[DRIVE];
-                let limit_n = friction.static_force_n.max(1e-12);
-                consider(
-                    (force_n.abs() - limit_n) / limit_n,
-                    DRIVE,
-                    -force_n.signum(),
-                );
-            }
-            if let (Some(friction), Contact::Holding) = (&self.pivot_friction, state.modes.pivot) {
-                let torque_nm = lambdas.0[PIVOT];
-                let limit_nm = friction.static_torque_nm.max(1e-12);
-                consider(
-                    (torque_nm.abs() - limit_nm) / limit_nm,
-                    PIVOT,
-                    -torque_nm.signum(),
-                );
-            }
-            if let Mesh::Engaged { side } = state.modes.mesh {
-                if side != 0 {
-                    let on_wheel_n = -lambdas.0[MESH];
-                    // Compressive when the mesh pushes the wheel towards the flank's side.
-                    if on_wheel_n * f64::from(side) < 0.0 {
-                        consider(f64::INFINITY, MESH, 0.0);
-                    }
+            // A locked worm that has started moving by its own force brakes from now on.
+            if let Worm::Locked { direction: 0.0, .. } = state.modes.worm {
+                if state.motor_velocity_m_per_s.abs() > REST_VELOCITY_M_PER_S {
+                    state.modes.worm = self.locked_worm(state.motor_velocity_m_per_s);
+                    changed = true;
+                    continue;
                 }
             }
-            let Some((_, which, direction)) = worst else {
-                return;
-            };
-            let direction = if direction == 0.0 { 1.0 } else { direction };
-            match which {
-                TIRE => state.modes.tire = Contact::Sliding { direction },
-                DRIVE => state.modes.drive = Contact::Sliding { direction },
-                PIVOT => state.modes.pivot = Contact::Sliding { direction },
-                _ => state.modes.mesh = Mesh::Free,
-            }
+            return changed;
         }
+        changed
     }
 
     /// Whether any contact can change mode (otherwise every contact always holds).
@@ -666,22 +675,178 @@ impl Plant {
             || self.pivot_friction.is_some()
     }
 
-    /// Whether the load drives the worm back (the mesh pushes the motor along its own motion,
-    /// or along the motor's own force when at rest): then a self-locking worm locks.
-    fn is_back_driven(&self, state: &PlantState, lambdas: Lambdas, control_v: f64) -> bool {
-        let on_motor_n = lambdas.0[MESH];
-        let velocity = state.motor_velocity_m_per_s;
-        let reference = if velocity.abs() > REST_VELOCITY_M_PER_S {
-            velocity.signum()
-        } else {
-            let own_force_n =
-                self.driver.force_per_current_n_per_a() * self.current_a(state, control_v);
-            if own_force_n == 0.0 {
-                return on_motor_n != 0.0;
+    /// The locked worm for a motor velocity: braking in the direction of motion, or holding at
+    /// rest.
+    fn locked_worm(&self, motor_velocity_m_per_s: f64) -> Worm {
+        let efficiency = self.back_drive_efficiency.unwrap_or(0.0);
+        if motor_velocity_m_per_s.abs() > REST_VELOCITY_M_PER_S {
+            Worm::Locked {
+                motor_share: efficiency,
+                direction: motor_velocity_m_per_s.signum(),
             }
-            own_force_n.signum()
+        } else {
+            Worm::Locked {
+                motor_share: 0.0,
+                direction: 0.0,
+            }
+        }
+    }
+
+    /// The direction the worm is being driven in: its motion, or at rest its motor's own force
+    /// (0 when there is neither).
+    fn worm_reference(&self, y: &Y, control_v: f64) -> WormReference {
+        if y[6].abs() > REST_VELOCITY_M_PER_S {
+            return WormReference {
+                direction: y[6].signum(),
+                from_motion: true,
+            };
+        }
+        let current_a = if self.driver.has_inductance() {
+            y[8]
+        } else {
+            self.driver.quasi_static_current_a(control_v, y[6])
         };
-        on_motor_n * reference > 0.0
+        let own_force_n = self.driver.force_per_current_n_per_a() * current_a;
+        WormReference {
+            direction: if own_force_n == 0.0 {
+                0.0
+            } else {
+                own_force_n.signum()
+            },
+            from_motion: false,
+        }
+    }
+
+    /// Event functions of the state in the given modes, with the contact forces there:
+    /// positive while the mode is valid, crossing zero at the event, infinite when the event
+    /// cannot happen. Indexed by the `EVENT_*` constants.
+    ///
+    /// `reference` is the worm's driven direction at the start of the step
+    /// ([`Self::worm_reference`]), held over the step: the worm's mode is decided relative to
+    /// it, and its motion reversing is an event of its own.
+    fn margins(
+        &self,
+        y: &Y,
+        modes: &Modes,
+        lambdas: Lambdas,
+        reference: WormReference,
+    ) -> [f64; EVENTS] {
+        let mut m = [f64::INFINITY; EVENTS];
+        let l = lambdas.0;
+        match modes.tire {
+            Contact::Sliding { direction } => m[EVENT_TIRE_GRIPS] = (y[5] - y[1]) * direction,
+            Contact::Holding => {
+                if self.slip.is_some() {
+                    let (static_mu, _) = self.tire_coefficients(y[1]);
+                    m[EVENT_TIRE_SLIPS] = static_mu * self.tire_normal_force_n - l[TIRE].abs();
+                }
+            }
+        }
+        if let Some(friction) = &self.drive_friction {
+            match modes.drive {
+                Contact::Sliding { direction } => m[EVENT_DRIVE_STICKS] = y[6] * direction,
+                Contact::Holding => {
+                    m[EVENT_DRIVE_BREAKS] = friction.static_force_n - l[DRIVE].abs()
+                }
+            }
+        }
+        if let Some(friction) = &self.pivot_friction {
+            match modes.pivot {
+                Contact::Sliding { direction } => m[EVENT_PIVOT_STICKS] = y[3] * direction,
+                Contact::Holding => {
+                    m[EVENT_PIVOT_BREAKS] = friction.static_torque_nm - l[PIVOT].abs()
+                }
+            }
+        }
+        match (modes.mesh, self.play_m) {
+            (Mesh::Free, Some(play)) => {
+                m[EVENT_GAP_CLOSES_FORWARD] = 0.5 * play - y[7];
+                m[EVENT_GAP_CLOSES_BACKWARD] = y[7] + 0.5 * play;
+            }
+            (Mesh::Engaged { side }, _) => {
+                let on_wheel_n = -l[MESH];
+                if side != 0 {
+                    // Compressive while the mesh pushes the wheel towards the flank's side.
+                    m[EVENT_MESH_SEPARATES] = on_wheel_n * f64::from(side);
+                }
+                if self.back_drive_efficiency.is_some() {
+                    if reference.from_motion {
+                        m[EVENT_MOTOR_REVERSES] = y[6] * reference.direction;
+                    }
+                    let reference = reference.direction;
+                    m[EVENT_WORM_FLIPS] = match modes.worm {
+                        // Valid while the mesh does not push the worm along: not back-driven.
+                        Worm::Reversible if reference == 0.0 => -l[MESH].abs(),
+                        Worm::Reversible => -l[MESH] * reference,
+                        // Valid while the mesh brakes the wheel (or simply holds at rest).
+                        Worm::Locked { .. } if reference == 0.0 => f64::INFINITY,
+                        Worm::Locked { .. } => -on_wheel_n * reference,
+                    };
+                    if let Worm::Locked { direction, .. } = modes.worm {
+                        if direction != 0.0 {
+                            m[EVENT_LOCKED_WORM_STOPS] = y[6] * direction;
+                        }
+                    }
+                }
+            }
+            (Mesh::Free, None) => {}
+        }
+        m
+    }
+
+    /// Applies the mode switch of one event at the current state.
+    fn switch(&self, state: &mut PlantState, event: usize, lambdas: Lambdas) {
+        let l = lambdas.0;
+        let direction_of = |force: f64| if force < 0.0 { -1.0 } else { 1.0 };
+        match event {
+            EVENT_TIRE_GRIPS => state.modes.tire = Contact::Holding,
+            EVENT_DRIVE_STICKS => state.modes.drive = Contact::Holding,
+            EVENT_PIVOT_STICKS => state.modes.pivot = Contact::Holding,
+            EVENT_GAP_CLOSES_FORWARD | EVENT_GAP_CLOSES_BACKWARD => {
+                let play = self.play_m.unwrap_or(0.0);
+                let side: i8 = if event == EVENT_GAP_CLOSES_FORWARD {
+                    1
+                } else {
+                    -1
+                };
+                state.mesh_gap_m = 0.5 * play * f64::from(side);
+                state.modes.mesh = Mesh::Engaged { side };
+            }
+            // The wheel slips the way the tire was pushing the cart (traction -λ).
+            EVENT_TIRE_SLIPS => {
+                state.modes.tire = Contact::Sliding {
+                    direction: direction_of(-l[TIRE]),
+                }
+            }
+            // The drive or stick moves against the holding force that could not hold it.
+            EVENT_DRIVE_BREAKS => {
+                state.modes.drive = Contact::Sliding {
+                    direction: -direction_of(l[DRIVE]),
+                }
+            }
+            EVENT_PIVOT_BREAKS => {
+                state.modes.pivot = Contact::Sliding {
+                    direction: -direction_of(l[PIVOT]),
+                }
+            }
+            EVENT_MESH_SEPARATES => {
+                state.modes.mesh = Mesh::Free;
+                state.modes.worm = Worm::Reversible;
+            }
+            EVENT_WORM_FLIPS => {
+                state.modes.worm = match state.modes.worm {
+                    Worm::Reversible => self.locked_worm(state.motor_velocity_m_per_s),
+                    Worm::Locked { .. } => Worm::Reversible,
+                };
+            }
+            EVENT_LOCKED_WORM_STOPS => {
+                state.modes.worm = Worm::Locked {
+                    motor_share: 0.0,
+                    direction: 0.0,
+                };
+            }
+            _ => {}
+        }
     }
 
     /// Applies the inelastic impulse that makes every holding contact's velocity constraint
@@ -724,48 +889,35 @@ impl Plant {
         })
     }
 
-    fn rk4(&self, y: &Y, modes: &Modes, control_v: f64, h: f64) -> Result<(Y, f64), PlantError> {
-        let rows = self.constraints(modes);
-        let (k1, l1) = self.evaluate_with(y, modes, &rows, control_v)?;
-        let (k2, _) = self.evaluate_with(&axpy(y, 0.5 * h, &k1), modes, &rows, control_v)?;
-        let (k3, _) = self.evaluate_with(&axpy(y, 0.5 * h, &k2), modes, &rows, control_v)?;
-        let (k4, _) = self.evaluate_with(&axpy(y, h, &k3), modes, &rows, control_v)?;
+    /// One RK4 step of `h` in frozen modes from `y` whose derivative `k1` is known.
+    fn rk4(
+        &self,
+        y: &Y,
+        k1: &Y,
+        modes: &Modes,
+        rows: &Rows,
+        control_v: f64,
+        h: f64,
+    ) -> Result<Y, PlantError> {
+        let (k2, _) = self.evaluate_with(&axpy(y, 0.5 * h, k1), modes, rows, control_v)?;
+        let (k3, _) = self.evaluate_with(&axpy(y, 0.5 * h, &k2), modes, rows, control_v)?;
+        let (k4, _) = self.evaluate_with(&axpy(y, h, &k3), modes, rows, control_v)?;
         let mut out = *y;
         for i in 0..9 {
             out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
-        let mesh_force_n = match modes.mesh {
-            Mesh::Engaged { .. } => -l1.0[MESH],
-            Mesh::Free => 0.0,
-        };
-        Ok((out, mesh_force_n))
+        Ok(out)
     }
 
-    /// Event functions: positive while the mode is valid, crossing zero at the event.
-    fn event_values(&self, y: &Y, modes: &Modes) -> [f64; 5] {
-        let mut values = [f64::INFINITY; 5];
-        if let Contact::Sliding { direction } = modes.tire {
-            values[0] = (y[5] - y[1]) * direction;
-        }
-        if let Contact::Sliding { direction } = modes.drive {
-            values[1] = y[6] * direction;
-        }
-        if let Contact::Sliding { direction } = modes.pivot {
-            values[2] = y[3] * direction;
-        }
-        if let (Mesh::Free, Some(play)) = (modes.mesh, self.play_m) {
-            values[3] = 0.5 * play - y[7];
-            values[4] = y[7] + 0.5 * play;
-        }
-        values
-    }
-
+    /// One integration step with its events. `cache` carries the derivative and contact forces
+    /// at the current state between steps while the modes do not change.
     fn step_with_events(
         &self,
         state: &mut PlantState,
         control_v: f64,
         step_secs: f64,
         report: &mut StepReport,
+        cache: &mut Option<(Y, Lambdas)>,
     ) -> Result<(), PlantError> {
         const MAX_EVENTS_PER_STEP: u32 = 8;
         let mut remaining_secs = step_secs;
@@ -773,60 +925,61 @@ impl Plant {
         while remaining_secs > 0.0 {
             let y0 = to_y(state);
             let modes = state.modes;
-            let (y1, mesh_force_n) = self.rk4(&y0, &modes, control_v, remaining_secs)?;
-            report.peak_mesh_force_n = report.peak_mesh_force_n.max(mesh_force_n.abs());
-            let g0 = self.event_values(&y0, &modes);
-            let g1 = self.event_values(&y1, &modes);
-            // The earliest crossing from valid (> 0) to invalid (<= 0).
+            let rows = self.constraints(&modes);
+            let (k0, l0) = match cache.take() {
+                Some(known) => known,
+                None => self.evaluate_with(&y0, &modes, &rows, control_v)?,
+            };
+            report.peak_mesh_force_n = report
+                .peak_mesh_force_n
+                .max(self.mesh_force_on_wheel_n(&modes, l0).abs());
+            let y1 = self.rk4(&y0, &k0, &modes, &rows, control_v, remaining_secs)?;
+            let (k1, l1) = self.evaluate_with(&y1, &modes, &rows, control_v)?;
+            let reference = self.worm_reference(&y0, control_v);
+            let g0 = self.margins(&y0, &modes, l0, reference);
+            let g1 = self.margins(&y1, &modes, l1, reference);
+            // The earliest crossing from valid (> 0) to invalid (<= 0), or a mode that starts on
+            // its boundary and leaves the valid side (entered with the wrong sign): at once.
             let mut earliest: Option<(f64, usize)> = None;
-            for k in 0..5 {
-                if !g0[k].is_finite() || g1[k] > 0.0 {
+            for k in 0..EVENTS {
+                if !g0[k].is_finite() || !g1[k].is_finite() || g1[k] > 0.0 {
                     continue;
                 }
-                // Crossing inside the step, or starting on the boundary and leaving the valid
-                // side (a mode entered with the wrong sign): switch at once.
-                let crossing = g0[k] > 0.0;
-                let leaving = g0[k] <= 0.0 && g1[k] < g0[k];
-                if crossing || leaving {
-                    let fraction = if crossing {
-                        (g0[k] / (g0[k] - g1[k])).clamp(0.0, 1.0)
-                    } else {
-                        0.0
-                    };
-                    if earliest.is_none_or(|(f, _)| fraction < f) {
-                        earliest = Some((fraction, k));
-                    }
+                let fraction = if g0[k] > 0.0 {
+                    (g0[k] / (g0[k] - g1[k])).clamp(0.0, 1.0)
+                } else if g1[k] < g0[k] && g1[k] < -SWITCH_TOLERANCE {
+                    0.0
+                } else {
+                    continue;
+                };
+                if earliest.is_none_or(|(f, _)| fraction < f) {
+                    earliest = Some((fraction, k));
                 }
             }
             let Some((fraction, which)) = earliest.filter(|_| events < MAX_EVENTS_PER_STEP) else {
                 from_y(state, &y1);
                 check_finite(state)?;
-                self.update_modes(state, control_v);
+                if !self.update_modes(state, control_v, Some(l1)) {
+                    *cache = Some((k1, l1));
+                }
                 return Ok(());
             };
             events += 1;
             report.events += 1;
             let event_secs = fraction * remaining_secs;
             if event_secs > 0.0 {
-                let (y_event, _) = self.rk4(&y0, &modes, control_v, event_secs)?;
+                let y_event = self.rk4(&y0, &k0, &modes, &rows, control_v, event_secs)?;
                 from_y(state, &y_event);
                 check_finite(state)?;
             }
-            match which {
-                0 => state.modes.tire = Contact::Holding,
-                1 => state.modes.drive = Contact::Holding,
-                2 => state.modes.pivot = Contact::Holding,
-                3 | 4 => {
-                    let play = self.play_m.unwrap_or(0.0);
-                    let side: i8 = if which == 3 { 1 } else { -1 };
-                    state.mesh_gap_m = 0.5 * play * f64::from(side);
-                    state.modes.mesh = Mesh::Engaged { side };
-                }
-                _ => {}
+            let (_, at_event) = self.evaluate_with(&to_y(state), &modes, &rows, control_v)?;
+            self.switch(state, which, at_event);
+            if which <= EVENT_GAP_CLOSES_BACKWARD {
+                let impulse_n_s = self.project_velocities(state)?;
+                report.peak_mesh_force_n =
+                    report.peak_mesh_force_n.max(impulse_n_s.abs() / step_secs);
             }
-            let impulse_n_s = self.project_velocities(state)?;
-            report.peak_mesh_force_n = report.peak_mesh_force_n.max(impulse_n_s.abs() / step_secs);
-            self.update_modes(state, control_v);
+            self.update_modes(state, control_v, None);
             remaining_secs -= event_secs;
         }
         Ok(())

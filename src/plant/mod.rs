@@ -113,7 +113,7 @@ impl Worm {
 
 /// The direction a worm is driven in, and whether it comes from its motion (else from the
 /// motor's force at rest).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct WormReference {
     direction: f64,
     from_motion: bool,
@@ -201,8 +201,27 @@ pub struct Plant {
 /// (x, ẋ, φ, φ̇, wheel travel, v_w, v_m, gap, I_m).
 type Y = [f64; 9];
 
-/// The active contacts' constraint rows g and force columns w, by contact index.
-type Rows = [Option<([f64; 4], [f64; 4])>; 4];
+/// The event functions of a state, see [`Plant::margins`].
+type Margins = [f64; EVENTS];
+
+/// The holding contacts of a mode: for each, its index (`MESH`, `TIRE`, ...), its constraint
+/// row g (g·u = 0) and the column w along which its force λ acts.
+#[derive(Clone, Copy, Debug, Default)]
+struct Rows {
+    count: usize,
+    contact: [usize; 4],
+    g: [[f64; 4]; 4],
+    w: [[f64; 4]; 4],
+}
+
+impl Rows {
+    fn push(&mut self, contact: usize, g: [f64; 4], w: [f64; 4]) {
+        self.contact[self.count] = contact;
+        self.g[self.count] = g;
+        self.w[self.count] = w;
+        self.count += 1;
+    }
+}
 
 /// Contact forces of one evaluation: mesh (on the motor, reversible sign), tire, drive, pivot.
 #[derive(Clone, Copy, Debug, Default)]
@@ -347,7 +366,7 @@ impl Plant {
             self.step_with_events(state, control_v, step_secs, &mut report, &mut cache)?;
         }
         let lambdas = match cache {
-            Some((_, lambdas)) => lambdas,
+            Some((_, lambdas, _)) => lambdas,
             None => self.evaluate(&to_y(state), &state.modes, control_v)?.1,
         };
         report.mesh_force_n = self.mesh_force_on_wheel_n(&state.modes, lambdas);
@@ -436,28 +455,28 @@ impl Plant {
 
     /// The active constraint rows g and force columns w, at most four.
     fn constraints(&self, modes: &Modes) -> Rows {
-        let mut rows = [None; 4];
+        let mut rows = Rows::default();
         if let Mesh::Engaged { .. } = modes.mesh {
             let g = [0.0, 0.0, 1.0, -1.0];
             // Locked against back-driving: the load's push reaches the worm only as mesh
-            // friction, a fraction `back_drive_efficiency` (<= 0: braking) of it, and none at rest.
+            // friction, a fraction `motor_share` (<= 0: braking) of it, and none at rest.
             let w = match modes.worm {
                 Worm::Locked { motor_share, .. } => [0.0, 0.0, motor_share, -1.0],
                 Worm::Reversible => g,
             };
-            rows[MESH] = Some((g, w));
+            rows.push(MESH, g, w);
         }
         if modes.tire.is_holding() {
             let g = [-1.0, 0.0, 0.0, 1.0];
-            rows[TIRE] = Some((g, g));
+            rows.push(TIRE, g, g);
         }
         if self.drive_friction.is_some() && modes.drive.is_holding() {
             let g = [0.0, 0.0, 1.0, 0.0];
-            rows[DRIVE] = Some((g, g));
+            rows.push(DRIVE, g, g);
         }
         if self.pivot_friction.is_some() && modes.pivot.is_holding() {
             let g = [0.0, 1.0, 0.0, 0.0];
-            rows[PIVOT] = Some((g, g));
+            rows.push(PIVOT, g, g);
         }
         rows
     }
@@ -473,46 +492,39 @@ impl Plant {
         ]
     }
 
-    /// Solves for the contact forces λ that keep the active constraints' `g·a = -rate`, given
-    /// the free accelerations `free` = M⁻¹ f. Inactive contacts get λ = 0.
+    /// Solves for the contact forces λ that keep the holding contacts' `g·a = -rate`, given
+    /// the free accelerations `free` = M⁻¹ f; returns them with the accelerations
+    /// `free + Σ M⁻¹ w λ`. Contacts that do not hold get λ = 0.
     fn solve_contacts(
         &self,
         mass: &CartStickMass,
         rows: &Rows,
         free: [f64; 4],
         rate: [f64; 4],
-    ) -> Result<Lambdas, PlantError> {
-        // Compact the active contacts into an n x n system (n <= 4).
-        let mut active = [0usize; 4];
-        let mut n = 0;
-        for (j, row) in rows.iter().enumerate() {
-            if row.is_some() {
-                active[n] = j;
-                n += 1;
-            }
-        }
+    ) -> Result<(Lambdas, [f64; 4]), PlantError> {
+        let n = rows.count;
         let mut responses = [[0.0; 4]; 4];
-        for (k, &j) in active[..n].iter().enumerate() {
-            if let Some((_, w)) = &rows[j] {
-                responses[k] = self.inverse_mass(mass, *w);
-            }
+        for k in 0..n {
+            responses[k] = self.inverse_mass(mass, rows.w[k]);
         }
         let mut matrix = [[0.0; 4]; 4];
         let mut rhs = [0.0; 4];
-        for (r, &i) in active[..n].iter().enumerate() {
-            if let Some((g, _)) = &rows[i] {
-                for c in 0..n {
-                    matrix[r][c] = dot(g, &responses[c]);
-                }
-                rhs[r] = -dot(g, &free) - rate[i];
+        for r in 0..n {
+            for c in 0..n {
+                matrix[r][c] = dot(&rows.g[r], &responses[c]);
             }
+            rhs[r] = -dot(&rows.g[r], &free) - rate[rows.contact[r]];
         }
         let solution = solve_small(&mut matrix, &mut rhs, n).ok_or(PlantError::Singular)?;
         let mut lambdas = Lambdas::default();
-        for (k, &j) in active[..n].iter().enumerate() {
-            lambdas.0[j] = solution[k];
+        let mut accel = free;
+        for k in 0..n {
+            lambdas.0[rows.contact[k]] = solution[k];
+            for (a, r) in accel.iter_mut().zip(&responses[k]) {
+                *a += r * solution[k];
+            }
         }
-        Ok(lambdas)
+        Ok((lambdas, accel))
     }
 
     /// Generalized forces other than the contacts' holding forces.
@@ -578,16 +590,7 @@ impl Plant {
             cos,
         );
         let free = self.inverse_mass(&mass, force);
-        let lambdas = self.solve_contacts(&mass, rows, free, [0.0; 4])?;
-        let mut total = force;
-        for (j, row) in rows.iter().enumerate() {
-            if let Some((_, w)) = row {
-                for k in 0..4 {
-                    total[k] += w[k] * lambdas.0[j];
-                }
-            }
-        }
-        let accel = self.inverse_mass(&mass, total);
+        let (lambdas, accel) = self.solve_contacts(&mass, rows, free, [0.0; 4])?;
         let dy = [
             y[1],
             accel[CART],
@@ -623,9 +626,15 @@ impl Plant {
     /// exceeds its limit (one at a time, the worst first), separates the mesh under tension, and
     /// flips the worm between reversible and locked, each only when violated by more than
     /// [`SWITCH_TOLERANCE`], so that a switch located by an event does not flip back.
-    /// `known` are the contact forces at this state in the current modes, when already computed.
+    /// `known` are the contact forces and margins at this state in the current modes, when
+    /// already computed.
     /// Returns whether any mode changed.
-    fn update_modes(&self, state: &mut PlantState, control_v: f64, known: Option<Lambdas>) -> bool {
+    fn update_modes(
+        &self,
+        state: &mut PlantState,
+        control_v: f64,
+        known: Option<(Lambdas, Margins)>,
+    ) -> bool {
         if !self.has_switching_contacts() {
             return false;
         }
@@ -633,15 +642,16 @@ impl Plant {
         let mut known = known;
         for _ in 0..8 {
             let y = to_y(state);
-            let lambdas = match known.take() {
-                Some(lambdas) => lambdas,
+            let (lambdas, margins) = match known.take() {
+                Some(known) => known,
                 None => match self.evaluate(&y, &state.modes, control_v) {
-                    Ok((_, lambdas)) => lambdas,
+                    Ok((_, lambdas)) => {
+                        let reference = self.worm_reference(&y, control_v);
+                        (lambdas, self.margins(&y, &state.modes, lambdas, reference))
+                    }
                     Err(_) => return changed,
                 },
             };
-            let reference = self.worm_reference(&y, control_v);
-            let margins = self.margins(&y, &state.modes, lambdas, reference);
             let mut worst: Option<(f64, usize)> = None;
             for k in RELEASES {
                 if margins[k] < -SWITCH_TOLERANCE && worst.is_none_or(|(m, _)| margins[k] < m) {
@@ -695,6 +705,12 @@ impl Plant {
     /// The direction the worm is being driven in: its motion, or at rest its motor's own force
     /// (0 when there is neither).
     fn worm_reference(&self, y: &Y, control_v: f64) -> WormReference {
+        if self.back_drive_efficiency.is_none() {
+            return WormReference {
+                direction: 0.0,
+                from_motion: false,
+            };
+        }
         if y[6].abs() > REST_VELOCITY_M_PER_S {
             return WormReference {
                 direction: y[6].signum(),
@@ -863,22 +879,12 @@ impl Plant {
         modes.worm = Worm::Reversible;
         let rows = self.constraints(&modes);
         let mut violation = [0.0; 4];
-        for (i, row) in rows.iter().enumerate() {
-            if let Some((g, _)) = row {
-                violation[i] = dot(g, &u);
-            }
+        for k in 0..rows.count {
+            violation[rows.contact[k]] = dot(&rows.g[k], &u);
         }
         let mass = self.cart_stick_mass(state.angle_rad);
-        let impulses = self.solve_contacts(&mass, &rows, [0.0; 4], violation)?;
-        let mut total = [0.0; 4];
-        for (j, row) in rows.iter().enumerate() {
-            if let Some((_, w)) = row {
-                for k in 0..4 {
-                    total[k] += w[k] * impulses.0[j];
-                }
-            }
-        }
-        let du = self.inverse_mass(&mass, total);
+        // The impulses Λ that zero g·(u + M⁻¹ w Λ): the same system with "accelerations" du.
+        let (impulses, du) = self.solve_contacts(&mass, &rows, [0.0; 4], violation)?;
         state.cart_velocity_m_per_s += du[CART];
         state.angular_velocity_rad_per_s += du[STICK];
         state.motor_velocity_m_per_s += du[MOTOR];
@@ -917,7 +923,7 @@ impl Plant {
         control_v: f64,
         step_secs: f64,
         report: &mut StepReport,
-        cache: &mut Option<(Y, Lambdas)>,
+        cache: &mut Option<(Y, Lambdas, Margins)>,
     ) -> Result<(), PlantError> {
         const MAX_EVENTS_PER_STEP: u32 = 8;
         let mut remaining_secs = step_secs;
@@ -926,17 +932,19 @@ impl Plant {
             let y0 = to_y(state);
             let modes = state.modes;
             let rows = self.constraints(&modes);
-            let (k0, l0) = match cache.take() {
+            let reference = self.worm_reference(&y0, control_v);
+            let (k0, l0, g0) = match cache.take() {
                 Some(known) => known,
-                None => self.evaluate_with(&y0, &modes, &rows, control_v)?,
+                None => {
+                    let (k0, l0) = self.evaluate_with(&y0, &modes, &rows, control_v)?;
+                    (k0, l0, self.margins(&y0, &modes, l0, reference))
+                }
             };
             report.peak_mesh_force_n = report
                 .peak_mesh_force_n
                 .max(self.mesh_force_on_wheel_n(&modes, l0).abs());
             let y1 = self.rk4(&y0, &k0, &modes, &rows, control_v, remaining_secs)?;
             let (k1, l1) = self.evaluate_with(&y1, &modes, &rows, control_v)?;
-            let reference = self.worm_reference(&y0, control_v);
-            let g0 = self.margins(&y0, &modes, l0, reference);
             let g1 = self.margins(&y1, &modes, l1, reference);
             // The earliest crossing from valid (> 0) to invalid (<= 0), or a mode that starts on
             // its boundary and leaves the valid side (entered with the wrong sign): at once.
@@ -959,8 +967,15 @@ impl Plant {
             let Some((fraction, which)) = earliest.filter(|_| events < MAX_EVENTS_PER_STEP) else {
                 from_y(state, &y1);
                 check_finite(state)?;
-                if !self.update_modes(state, control_v, Some(l1)) {
-                    *cache = Some((k1, l1));
+                // The margins at y1 hold for the next step if the worm's reference is the same.
+                let next_reference = self.worm_reference(&y1, control_v);
+                let g1 = if next_reference == reference {
+                    g1
+                } else {
+                    self.margins(&y1, &modes, l1, next_reference)
+                };
+                if !self.update_modes(state, control_v, Some((l1, g1))) {
+                    *cache = Some((k1, l1, g1));
                 }
                 return Ok(());
             };

@@ -542,7 +542,7 @@ impl Default for SensorNoise {
 #[serde(default, deny_unknown_fields)]
 pub struct InputDelay {
     pub enabled: bool,
-    /// Delay, s, resolved to one integration step. Default 2e-3 s, an estimate: a 486DX66
+    /// Delay, s, at most 1 s. Default 2e-3 s, an estimate: a 486DX66
     /// computing the controller and the i2c transfer to the DAC (section 2.4, 2.5).
     pub delay_secs: f64,
 }

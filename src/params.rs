@@ -241,20 +241,21 @@ impl Default for InitialParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IntegrationParams {
-    /// RK4 steps per controller sample. Default 5 (2 ms steps at T_s = 10 ms). The plant has
+    /// RK4 steps per controller sample. Default 3 (3.3 ms steps at T_s = 10 ms). The plant has
     /// no stiff springs (contacts are constraints), so the fastest smooth modes are the motor
     /// alone, J R_m / K_m² ≈ 68 ms, the loaded drive, about 0.1 s, and the stick, about 7 rad/s
-    /// for 30 cm; contact switches are located as events inside the step. Measured on a 1 s
-    /// open-loop run under a ±1 V random binary voltage: against 200 steps per sample, 5 steps
-    /// are off by 1e-10 m with every effect off and by at most 1.5e-5 m and 4e-5 rad with one
-    /// switching effect on (tire slip, backlash, worm, drive or pivot friction).
+    /// for 30 cm; contact switches are events located inside the step (secant plus one
+    /// regula-falsi refinement). Measured on 1 s of open-loop drive by a ±1 V random binary
+    /// voltage, against 300 steps per sample: 3 steps are within 7.3e-6 m and 5.7e-5 rad with
+    /// any one switching effect on (tire slip, backlash, worm, drive or pivot friction), and
+    /// 1e-9 m with every effect off (`tests/physics_laws.rs` keeps this true).
     pub steps_per_sample: u32,
 }
 
 impl Default for IntegrationParams {
     fn default() -> Self {
         Self {
-            steps_per_sample: 5,
+            steps_per_sample: 3,
         }
     }
 }

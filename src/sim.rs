@@ -275,17 +275,21 @@ impl Simulation {
         let excitation_v = self.excitation_v(time_secs);
         let control_v = interface::dac_v(&self.params, output.control_v + excitation_v);
 
-        // The output delay, in integration steps: whole samples from the history, then the
-        // previous output for the first `split` steps of this sample.
+        // The output delay: whole samples from the history, then the previous output for the
+        // first `early_secs` of this sample, which gets its share of the integration steps.
         let steps = self.params.integration.steps_per_sample;
-        let step_secs = ts / f64::from(steps);
-        let delay_steps = if self.params.effects.input_delay.enabled {
-            (self.params.effects.input_delay.delay_secs / step_secs).round() as u64
+        let delay_secs = if self.params.effects.input_delay.enabled {
+            self.params.effects.input_delay.delay_secs
+        } else {
+            0.0
+        };
+        let whole = (delay_secs / ts).floor() as usize;
+        let early_secs = delay_secs - whole as f64 * ts;
+        let early_steps = if early_secs > 1e-12 * ts {
+            ((f64::from(steps) * early_secs / ts).round() as u32).clamp(1, steps.max(2) - 1)
         } else {
             0
         };
-        let whole = (delay_steps / u64::from(steps)) as usize;
-        let split = (delay_steps % u64::from(steps)) as u32;
         self.sent_v.push_back(control_v);
         while self.sent_v.len() > whole + 2 {
             self.sent_v.pop_front();
@@ -303,24 +307,19 @@ impl Simulation {
         let before = self.state.clone();
         let mut result = Ok(Default::default());
         let mut peak_mesh_force_n: f64 = 0.0;
-        if split > 0 {
-            result = self.plant.advance(
-                &mut self.state,
-                early_v,
-                f64::from(split) * step_secs,
-                split,
-            );
+        if early_steps > 0 {
+            result = self
+                .plant
+                .advance(&mut self.state, early_v, early_secs, early_steps);
             if let Ok(report) = &result {
                 peak_mesh_force_n = report.peak_mesh_force_n;
             }
         }
         if result.is_ok() {
-            result = self.plant.advance(
-                &mut self.state,
-                late_v,
-                f64::from(steps - split) * step_secs,
-                steps - split,
-            );
+            let late_steps = steps.saturating_sub(early_steps).max(1);
+            result = self
+                .plant
+                .advance(&mut self.state, late_v, ts - early_secs, late_steps);
         }
         self.sample_index += 1;
         let report = match result {

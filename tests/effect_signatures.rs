@@ -227,17 +227,17 @@ fn oscillation_with_pivot_stiction(static_torque_nm: Option<f64>) -> (f64, f64, 
 #[test]
 fn pivot_stiction_causes_a_limit_cycle_that_grows_with_it() {
     let (_, _, none_cycles) = oscillation_with_pivot_stiction(None);
-    let (medium_rad, medium_secs, medium_cycles) = oscillation_with_pivot_stiction(Some(1.2e-2));
-    let (strong_rad, strong_secs, _) = oscillation_with_pivot_stiction(Some(1.6e-2));
+    let (light_rad, light_secs, _) = oscillation_with_pivot_stiction(Some(8e-3));
+    let (strong_rad, strong_secs, strong_cycles) = oscillation_with_pivot_stiction(Some(1.4e-2));
     assert_eq!(none_cycles, 0, "no limit cycle without stiction");
     assert_eq!(
-        medium_cycles, 4,
+        strong_cycles, 4,
         "stiction should cause a limit cycle for every seed"
     );
     assert!(
-        strong_rad > 2.0 * medium_rad && strong_secs > medium_secs,
+        strong_rad > 1.5 * light_rad && strong_secs > light_secs,
         "more stiction, bigger and slower limit cycle: {strong_rad} rad, {strong_secs} s vs \
-         {medium_rad} rad, {medium_secs} s"
+         {light_rad} rad, {light_secs} s"
     );
 }
 

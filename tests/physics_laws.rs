@@ -205,6 +205,55 @@ fn small_angle_run_agrees_with_the_linear_model() {
     );
 }
 
+/// The default integration agrees with a fine one through every kind of contact switch: a
+/// second of open-loop drive by a ±1 V random binary voltage, the stick let fall freely.
+#[test]
+fn default_steps_agree_with_a_fine_integration_through_contact_switches() {
+    let run = |effect: Option<EffectId>, steps: u32| {
+        let mut params = Params::default();
+        params.effects = Effects::none();
+        if let Some(effect) = effect {
+            params.effects.set_enabled(effect, true);
+        }
+        params.controller.mode = ControllerMode::Off;
+        params.excitation.kind = pendulab::excitation::ExcitationKind::RandomBinary;
+        params.excitation.amplitude_v = 1.0;
+        params.excitation.start_secs = 0.0;
+        params.initial.angle_rad = 0.0;
+        params.stick.fall_angle_rad = 1.5;
+        params.cart.track_half_length_m = 100.0;
+        params.integration.steps_per_sample = steps;
+        Simulation::new(params, 3).expect("valid").run(0.9)
+    };
+    let default_steps = Params::default().integration.steps_per_sample;
+    for effect in [
+        None,
+        Some(EffectId::TireSlip),
+        Some(EffectId::Backlash),
+        Some(EffectId::WormSelfLocking),
+        Some(EffectId::CoulombFriction),
+        Some(EffectId::PivotFriction),
+    ] {
+        let fine = run(effect, 100);
+        let coarse = run(effect, default_steps);
+        assert_eq!(fine.len(), coarse.len());
+        let worst_m = fine
+            .iter()
+            .zip(&coarse)
+            .map(|(a, b)| (a.position_m - b.position_m).abs())
+            .fold(0.0, f64::max);
+        let worst_rad = fine
+            .iter()
+            .zip(&coarse)
+            .map(|(a, b)| (a.angle_rad - b.angle_rad).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst_m < 2e-5 && worst_rad < 2e-4,
+            "{effect:?}: {default_steps} steps are off by {worst_m:e} m and {worst_rad:e} rad"
+        );
+    }
+}
+
 #[test]
 fn the_thesis_numbers_follow_from_the_defaults() {
     let motor = Params::default().motor;

@@ -152,6 +152,8 @@ pub struct PlantState {
     /// Armature current I_m, A (a state only with inductance).
     pub motor_current_a: f64,
     pub modes: Modes,
+    /// The control voltage the modes were last decided for, V (a new voltage re-decides them).
+    pub modes_control_v: f64,
 }
 
 /// What one step of the plant reports besides its new state.
@@ -186,8 +188,12 @@ pub struct Plant {
     half_length_m: f64,
     gravity_m_per_s2: f64,
     motor_mass_kg: f64,
+    /// 1 / motor_mass_kg: `inverse_mass` runs in every evaluation, and a multiply is much
+    /// cheaper than a divide.
+    inverse_motor_mass_per_kg: f64,
     motor_damping_n_s_per_m: f64,
     wheel_mass_kg: f64,
+    inverse_wheel_mass_per_kg: f64,
     driver: Driver,
     tire_normal_force_n: f64,
     slip: Option<crate::effects::TireSlip>,
@@ -203,6 +209,9 @@ type Y = [f64; 9];
 
 /// The event functions of a state, see [`Plant::margins`].
 type Margins = [f64; EVENTS];
+
+/// A state's derivative, contact forces and event functions in given modes.
+type Evaluation = (Y, Lambdas, Margins);
 
 /// The holding contacts of a mode: for each, its index (`MESH`, `TIRE`, ...), its constraint
 /// row g (g·u = 0) and the column w along which its force λ acts.
@@ -244,8 +253,10 @@ impl Plant {
             half_length_m: params.stick.half_length_m(),
             gravity_m_per_s2: GRAVITY_M_PER_S2,
             motor_mass_kg: motor.rotor_inertia_kg_m2 / (travel_m * travel_m),
+            inverse_motor_mass_per_kg: (travel_m * travel_m) / motor.rotor_inertia_kg_m2,
             motor_damping_n_s_per_m: motor.viscous_friction_nm_s_per_rad / (travel_m * travel_m),
             wheel_mass_kg: motor.wheel_inertia_kg_m2 / motor.wheel_radius_m.powi(2),
+            inverse_wheel_mass_per_kg: motor.wheel_radius_m.powi(2) / motor.wheel_inertia_kg_m2,
             driver: Driver::new(motor, effects),
             tire_normal_force_n: params.cart.driven_axle_load_fraction
                 * (params.cart.mass_kg + params.stick.mass_kg)
@@ -285,6 +296,7 @@ impl Plant {
             motor_velocity_m_per_s: 0.0,
             mesh_gap_m: self.play_m.map_or(0.0, |play| 0.5 * play),
             motor_current_a: 0.0,
+            modes_control_v: 0.0,
             modes: Modes {
                 mesh: Mesh::Engaged {
                     side: if self.play_m.is_some() { 1 } else { 0 },
@@ -360,8 +372,10 @@ impl Plant {
         let mut report = StepReport::default();
         // The modes were decided for the previous control voltage: a new one can at once ask
         // more of a holding contact than it can give (the tire slipping as the voltage jumps).
-        self.update_modes(state, control_v, None);
         let mut cache = None;
+        if state.modes_control_v != control_v {
+            cache = self.update_modes(state, control_v, None);
+        }
         for _ in 0..steps {
             self.step_with_events(state, control_v, step_secs, &mut report, &mut cache)?;
         }
@@ -448,7 +462,13 @@ impl Plant {
 
     /// Stribeck torque magnitude at the pivot while sliding, N m (Figure 3.6).
     fn pivot_sliding_torque_nm(friction: &crate::effects::PivotFriction, omega: f64) -> f64 {
-        let stribeck = (-(omega / friction.stribeck_velocity_rad_per_s).powi(2)).exp();
+        let ratio = omega / friction.stribeck_velocity_rad_per_s;
+        // Beyond six Stribeck velocities exp(-36) < 3e-16: the hump is gone to double precision.
+        let stribeck = if ratio.abs() < 6.0 {
+            (-ratio * ratio).exp()
+        } else {
+            0.0
+        };
         friction.coulomb_torque_nm
             + (friction.static_torque_nm - friction.coulomb_torque_nm) * stribeck
     }
@@ -487,8 +507,8 @@ impl Plant {
         [
             cart_stick[0],
             cart_stick[1],
-            force[MOTOR] / self.motor_mass_kg,
-            force[WHEEL] / self.wheel_mass_kg,
+            force[MOTOR] * self.inverse_motor_mass_per_kg,
+            force[WHEEL] * self.inverse_wheel_mass_per_kg,
         ]
     }
 
@@ -504,8 +524,8 @@ impl Plant {
     ) -> Result<(Lambdas, [f64; 4]), PlantError> {
         let n = rows.count;
         let mut responses = [[0.0; 4]; 4];
-        for k in 0..n {
-            responses[k] = self.inverse_mass(mass, rows.w[k]);
+        for (response, w) in responses.iter_mut().zip(&rows.w).take(n) {
+            *response = self.inverse_mass(mass, *w);
         }
         let mut matrix = [[0.0; 4]; 4];
         let mut rhs = [0.0; 4];
@@ -626,32 +646,36 @@ impl Plant {
     /// exceeds its limit (one at a time, the worst first), separates the mesh under tension, and
     /// flips the worm between reversible and locked, each only when violated by more than
     /// [`SWITCH_TOLERANCE`], so that a switch located by an event does not flip back.
-    /// `known` are the contact forces and margins at this state in the current modes, when
-    /// already computed.
-    /// Returns whether any mode changed.
+    ///
+    /// `known` is the evaluation (derivative, contact forces, margins) at this state in the
+    /// current modes, when already computed. Returns the evaluation in the final modes, when
+    /// one was made, for the next step to start from.
     fn update_modes(
         &self,
         state: &mut PlantState,
         control_v: f64,
-        known: Option<(Lambdas, Margins)>,
-    ) -> bool {
+        known: Option<Evaluation>,
+    ) -> Option<Evaluation> {
+        state.modes_control_v = control_v;
         if !self.has_switching_contacts() {
-            return false;
+            return known;
         }
-        let mut changed = false;
         let mut known = known;
         for _ in 0..8 {
             let y = to_y(state);
-            let (lambdas, margins) = match known.take() {
-                Some(known) => known,
-                None => match self.evaluate(&y, &state.modes, control_v) {
-                    Ok((_, lambdas)) => {
-                        let reference = self.worm_reference(&y, control_v);
-                        (lambdas, self.margins(&y, &state.modes, lambdas, reference))
-                    }
-                    Err(_) => return changed,
-                },
+            let evaluation = match known.take() {
+                Some(evaluation) => evaluation,
+                None => {
+                    let (dy, lambdas) = self.evaluate(&y, &state.modes, control_v).ok()?;
+                    let reference = self.worm_reference(&y, control_v);
+                    (
+                        dy,
+                        lambdas,
+                        self.margins(&y, &state.modes, lambdas, reference),
+                    )
+                }
             };
+            let (_, lambdas, margins) = evaluation;
             let mut worst: Option<(f64, usize)> = None;
             for k in RELEASES {
                 if margins[k] < -SWITCH_TOLERANCE && worst.is_none_or(|(m, _)| margins[k] < m) {
@@ -660,20 +684,18 @@ impl Plant {
             }
             if let Some((_, which)) = worst {
                 self.switch(state, which, lambdas);
-                changed = true;
                 continue;
             }
             // A locked worm that has started moving by its own force brakes from now on.
             if let Worm::Locked { direction: 0.0, .. } = state.modes.worm {
                 if state.motor_velocity_m_per_s.abs() > REST_VELOCITY_M_PER_S {
                     state.modes.worm = self.locked_worm(state.motor_velocity_m_per_s);
-                    changed = true;
                     continue;
                 }
             }
-            return changed;
+            return Some(evaluation);
         }
-        changed
+        None
     }
 
     /// Whether any contact can change mode (otherwise every contact always holds).
@@ -923,7 +945,7 @@ impl Plant {
         control_v: f64,
         step_secs: f64,
         report: &mut StepReport,
-        cache: &mut Option<(Y, Lambdas, Margins)>,
+        cache: &mut Option<Evaluation>,
     ) -> Result<(), PlantError> {
         const MAX_EVENTS_PER_STEP: u32 = 8;
         let mut remaining_secs = step_secs;
@@ -974,13 +996,35 @@ impl Plant {
                 } else {
                     self.margins(&y1, &modes, l1, next_reference)
                 };
-                if !self.update_modes(state, control_v, Some((l1, g1))) {
-                    *cache = Some((k1, l1, g1));
-                }
+                *cache = self.update_modes(state, control_v, Some((k1, l1, g1)));
                 return Ok(());
             };
             events += 1;
             report.events += 1;
+            // One regula-falsi refinement of the secant's event time: integrate to it, look at
+            // the event function there, and interpolate again within the bracket that holds
+            // the crossing.
+            let mut fraction = fraction;
+            if fraction > 0.0 && fraction < 1.0 {
+                let y_guess = self.rk4(
+                    &y0,
+                    &k0,
+                    &modes,
+                    &rows,
+                    control_v,
+                    fraction * remaining_secs,
+                )?;
+                let (_, l_guess) = self.evaluate_with(&y_guess, &modes, &rows, control_v)?;
+                let g_guess = self.margins(&y_guess, &modes, l_guess, reference)[which];
+                if g_guess.is_finite() {
+                    fraction = if g_guess > 0.0 {
+                        fraction + (1.0 - fraction) * g_guess / (g_guess - g1[which])
+                    } else {
+                        fraction * g0[which] / (g0[which] - g_guess)
+                    }
+                    .clamp(0.0, 1.0);
+                }
+            }
             let event_secs = fraction * remaining_secs;
             if event_secs > 0.0 {
                 let y_event = self.rk4(&y0, &k0, &modes, &rows, control_v, event_secs)?;
@@ -994,7 +1038,7 @@ impl Plant {
                 report.peak_mesh_force_n =
                     report.peak_mesh_force_n.max(impulse_n_s.abs() / step_secs);
             }
-            self.update_modes(state, control_v, None);
+            *cache = self.update_modes(state, control_v, None);
             remaining_secs -= event_secs;
         }
         Ok(())
@@ -1019,12 +1063,34 @@ fn solve_small(matrix: &mut [[f64; 4]; 4], rhs: &mut [f64; 4], n: usize) -> Opti
             if !usable(det) {
                 return None;
             }
+            let inverse_det = 1.0 / det;
             return Some([
-                (rhs[0] * matrix[1][1] - matrix[0][1] * rhs[1]) / det,
-                (matrix[0][0] * rhs[1] - matrix[1][0] * rhs[0]) / det,
+                (rhs[0] * matrix[1][1] - matrix[0][1] * rhs[1]) * inverse_det,
+                (matrix[0][0] * rhs[1] - matrix[1][0] * rhs[0]) * inverse_det,
                 0.0,
                 0.0,
             ]);
+        }
+        3 => {
+            // Cramer's rule again: the mesh, tire and one friction contact holding.
+            let m = &*matrix;
+            let det3 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+                a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                    + a[2] * (b[0] * c[1] - b[1] * c[0])
+            };
+            let row = |r: usize| [m[r][0], m[r][1], m[r][2]];
+            let det = det3(row(0), row(1), row(2));
+            if !usable(det) {
+                return None;
+            }
+            let with_rhs = |col: usize| {
+                let mut rows = [row(0), row(1), row(2)];
+                for (r, values) in rows.iter_mut().enumerate() {
+                    values[col] = rhs[r];
+                }
+                det3(rows[0], rows[1], rows[2]) / det
+            };
+            return Some([with_rhs(0), with_rhs(1), with_rhs(2), 0.0]);
         }
         _ => {}
     }

@@ -28,6 +28,8 @@ pub struct Driver {
     gain: f64,
     supply_v: f64,
     resistance_ohm: f64,
+    /// 1 / R_m: the current is computed in every evaluation.
+    conductance_s: f64,
     inductance_h: f64,
     back_emf_v_per_m_per_s: f64,
     force_per_current_n_per_a: f64,
@@ -43,6 +45,7 @@ impl Driver {
             gain: motor.driver_gain,
             supply_v: motor.supply_voltage_v,
             resistance_ohm: motor.armature_resistance_ohm,
+            conductance_s: 1.0 / motor.armature_resistance_ohm,
             inductance_h: motor.armature_inductance_h,
             back_emf_v_per_m_per_s: motor.torque_constant_nm_per_a / travel_m,
             force_per_current_n_per_a: motor.torque_constant_nm_per_a / travel_m,
@@ -101,9 +104,9 @@ impl Driver {
         let back_emf_v = self.back_emf_v_per_m_per_s * motor_velocity_m_per_s;
         let commanded_v = self.commanded_v(control_v);
         match self.battery {
-            None => (self.motor_v(commanded_v, 0.0) - back_emf_v) / self.resistance_ohm,
+            None => (self.motor_v(commanded_v, 0.0) - back_emf_v) * self.conductance_s,
             Some((emf_v, internal_ohm)) => {
-                let unsaturated_a = (commanded_v - back_emf_v) / self.resistance_ohm;
+                let unsaturated_a = (commanded_v - back_emf_v) * self.conductance_s;
                 if commanded_v.abs() <= emf_v - internal_ohm * unsaturated_a.abs() {
                     unsaturated_a
                 } else {

@@ -2,7 +2,8 @@
 //! seconds per wall second. Criterion reports throughput in samples per second; one sample is
 //! T_s = 10 ms of simulated time, so divide by 100 for simulated seconds per wall second.
 //!
-//! Measured figures and the machine are in BENCHMARKS.md.
+//! Measured on the 2-core Xeon of BENCHMARKS.md (2026-12-14): all-effects 1.95 to 2.10 ms per
+//! 10 s simulated (4 760 to 5 130 times real time), thesis-1m 1.52 to 1.62 ms (6 170 to 6 560).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use pendulab::{presets, Simulation};

@@ -20,6 +20,8 @@ pub struct Summary {
     pub balanced: bool,
     /// `balanced`, `fell`, `left_track` or `diverged`.
     pub status: String,
+    /// The status in words, with the reason for a divergence.
+    pub status_message: String,
     pub fell_at_secs: Option<f64>,
     pub ended_at_secs: Option<f64>,
     pub simulated_secs: f64,
@@ -55,6 +57,7 @@ pub fn summarize(trace: &[Sample], status: &Status, sample_time_secs: f64) -> Su
             Status::Diverged { .. } => "diverged",
         }
         .into(),
+        status_message: status.to_string(),
         fell_at_secs: match status {
             Status::Fell { time_secs } => Some(*time_secs),
             _ => None,

@@ -137,3 +137,35 @@ fn a_run_that_falls_ends_with_a_status_and_finite_figures() {
         assert!(sample.angle_rad.is_finite() && sample.motor_current_a.is_finite());
     }
 }
+
+#[test]
+fn a_diverging_integration_ends_with_a_status_not_nan() {
+    // Rotor and wheels a million times too light: the sliding tire leaves the drive a stiff
+    // system that 3 RK4 steps per sample cannot follow.
+    let mut params = Params::default();
+    params.effects.tire_slip.enabled = true;
+    params.motor.rotor_inertia_kg_m2 = 1e-12;
+    params.motor.wheel_inertia_kg_m2 = 1e-12;
+    params.initial.angle_rad = 0.05;
+    let mut simulation = Simulation::new(params, 1).expect("valid parameters");
+    let trace = simulation.run(5.0);
+    assert!(
+        matches!(simulation.status(), Status::Diverged { .. }),
+        "{}",
+        simulation.status()
+    );
+    let summary = metrics::summarize(&trace, simulation.status(), 0.01);
+    assert!(
+        summary.status_message.contains("steps_per_sample"),
+        "{summary:?}"
+    );
+    let json = serde_json::to_string(&summary).expect("serializes");
+    assert!(!json.contains("NaN"), "{json}");
+    assert!(trace
+        .iter()
+        .all(|s| s.angle_rad.is_finite() && s.position_m.is_finite()));
+    assert!(
+        simulation.state().angle_rad.is_finite(),
+        "the last finite state is kept"
+    );
+}

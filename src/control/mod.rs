@@ -82,6 +82,12 @@ impl Default for ZeroShiftParams {
 
 /// Automatic zero adjustment (section 3.3): the angle's zero is the mean measured angle over a
 /// window of past samples.
+///
+/// What the simulation shows: with the controller holding the measured angle at its zero, the
+/// mean measured angle is that zero itself, so this estimate cannot see the sensor's offset,
+/// and it does not stop the wander (`thesis-1m-angle-only` leaves the track at 3.8 s with or
+/// without it, measured). Position control by the zero (section 9.3, the `zero-adjust` preset)
+/// does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AutoZeroParams {
@@ -411,5 +417,91 @@ impl Controller {
             control_v: saturated_v,
             angle_zero_rad,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn controller(configure: impl FnOnce(&mut Params)) -> Controller {
+        let mut params = Params::default();
+        configure(&mut params);
+        Controller::new(&params).expect("valid")
+    }
+
+    fn at(angle_rad: f64) -> Measurement {
+        Measurement {
+            position_m: 0.0,
+            angle_rad,
+        }
+    }
+
+    #[test]
+    fn dead_zone_compensation_adds_the_dead_zone_away_from_zero() {
+        let mut c = controller(|p| {
+            p.controller.mode = ControllerMode::Pid;
+            p.controller.pid = PidParams {
+                kp_v_per_rad: 10.0,
+                ki_v_per_rad_secs: 0.0,
+                kd_v_secs_per_rad: 0.0,
+                ..PidParams::default()
+            };
+            p.controller.dead_zone_compensation.enabled = true;
+            p.controller.dead_zone_compensation.threshold_v = 0.1;
+        });
+        assert!((c.update(at(0.01)).control_v - 0.2).abs() < 1e-12);
+        assert!((c.update(at(-0.01)).control_v + 0.2).abs() < 1e-12);
+        assert_eq!(c.update(at(0.0)).control_v, 0.0);
+    }
+
+    #[test]
+    fn anti_windup_keeps_the_integral_from_running_away_in_saturation() {
+        let gains = PidParams::default();
+        let run = |tracking: bool| {
+            let mut c = controller(|p| {
+                p.controller.mode = ControllerMode::Pid;
+                p.controller.pid = gains.clone();
+                if !tracking {
+                    p.controller.pid.anti_windup_secs = 1e9;
+                }
+            });
+            // Five seconds saturated by a large error, then the error reverses; 0.3 s later the
+            // derivative's kick has died away and the proportional part asks for -0.5 V.
+            for _ in 0..500 {
+                c.update(at(0.2));
+            }
+            (0..30)
+                .map(|_| c.update(at(-0.02)).control_v)
+                .last()
+                .unwrap_or(0.0)
+        };
+        let with = run(true);
+        let without = run(false);
+        assert!(
+            with < 0.0,
+            "with anti-windup the output follows the error: {with} V"
+        );
+        assert!(
+            without > 1.0,
+            "a wound-up integral holds it positive: {without} V"
+        );
+    }
+
+    #[test]
+    fn auto_zero_is_the_mean_measured_angle_over_the_window() {
+        let mut c = controller(|p| {
+            p.controller.mode = ControllerMode::Pid;
+            p.controller.auto_zero.enabled = true;
+            p.controller.auto_zero.window_secs = 1.0;
+        });
+        let mut last = None;
+        for k in 0..300 {
+            // A reading that alternates around 0.012 rad.
+            let angle = if k % 2 == 0 { 0.010 } else { 0.014 };
+            last = Some(c.update(at(angle)));
+        }
+        let zero = last.map_or(0.0, |o| o.angle_zero_rad);
+        assert!((zero - 0.012).abs() < 1e-12, "zero estimate {zero}");
     }
 }

@@ -174,9 +174,15 @@ pub struct StepReport {
 /// Why the plant could not be stepped.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PlantError {
-    #[error("the state became non-finite")]
+    #[error(
+        "the state became non-finite (the integration step may be too long for these \
+         parameters: raise integration.steps_per_sample)"
+    )]
     NonFinite,
-    #[error("the contact equations are singular")]
+    #[error(
+        "the contact equations are singular (parameters too extreme for the integration step: \
+         raise integration.steps_per_sample)"
+    )]
     Singular,
 }
 

@@ -124,16 +124,27 @@ impl std::fmt::Display for EffectId {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct Effects {
+    /// See [`DeadZone`].
     pub dead_zone: DeadZone,
+    /// See [`Backlash`].
     pub backlash: Backlash,
+    /// See [`WormSelfLocking`].
     pub worm_self_locking: WormSelfLocking,
+    /// See [`TireSlip`].
     pub tire_slip: TireSlip,
+    /// See [`CoulombFriction`].
     pub coulomb_friction: CoulombFriction,
+    /// See [`PivotFriction`].
     pub pivot_friction: PivotFriction,
+    /// See [`AngleOffset`].
     pub angle_offset: AngleOffset,
+    /// See [`BatterySag`].
     pub battery_sag: BatterySag,
+    /// See [`Quantization`].
     pub quantization: Quantization,
+    /// See [`SensorNoise`].
     pub sensor_noise: SensorNoise,
+    /// See [`InputDelay`].
     pub input_delay: InputDelay,
 }
 
@@ -307,6 +318,7 @@ fn check_at_least(path: &str, value: f64, other_path: &str, other: f64) -> Resul
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DeadZone {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Control voltage below which the motor does not move, V. Default 0.1 V: an estimate,
     /// about 9 DAC steps; it is what the start-up friction of the RS-385SH (roughly 0.2 A no-load
@@ -328,6 +340,7 @@ impl Default for DeadZone {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Backlash {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Total play, expressed as wheel-surface travel, m. Default 0.5e-3 m: the motor shaft moving
     /// sideways by a fraction of a millimetre lets the worm skip about a tenth of a gear tooth
@@ -350,6 +363,7 @@ impl Default for Backlash {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WormSelfLocking {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Back-drive efficiency η_b of the worm, dimensionless, at most 0 for a self-locking worm:
     /// the share of the load's push that reaches the moving worm (negative: it brakes the worm).
@@ -374,6 +388,7 @@ impl Default for WormSelfLocking {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TireSlip {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Peak ("static") coefficient μ_p,s of eq. 3.3, dimensionless. Default 0.8: rubber slicks
     /// on wood (section 3.5), a typical dry rubber-on-wood value.
@@ -401,6 +416,7 @@ impl Default for TireSlip {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CoulombFriction {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Sliding friction force, N. Default 0.6 N, an estimate: about a tenth of the stall force
     /// K_m K_c 1.5 V / (R_m G r_w) ≈ 32 N, less the motor's own viscous part.
@@ -424,6 +440,7 @@ impl Default for CoulombFriction {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PivotFriction {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Breakaway torque τ_s, N m. Default 2e-3 N m, an estimate: the thesis says the friction is
     /// so small that a stick placed upright falls at once (section 3.2); the 1 m stick's gravity
@@ -454,6 +471,7 @@ impl Default for PivotFriction {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AngleOffset {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Zero error φ_0, rad. Default 0.01 rad (about 4 ADC steps), an estimate of a hand-set zero.
     pub offset_rad: f64,
@@ -476,6 +494,7 @@ impl Default for AngleOffset {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BatterySag {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Open-circuit voltage E, V. Default 9 V (six 1.5 V cells, the same V_dd).
     pub emf_v: f64,
@@ -497,6 +516,7 @@ impl Default for BatterySag {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Quantization {
+    /// Whether the effect is on. Default on.
     pub enabled: bool,
     /// Angle ADC bits over ±`interface.angle_range_rad`. Default 8 (step 2.73e-3 rad).
     pub angle_bits: u32,
@@ -522,6 +542,7 @@ impl Default for Quantization {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SensorNoise {
+    /// Whether the effect is on. Default on.
     pub enabled: bool,
     /// Standard deviation, rad. Default 1e-3 rad, an estimate: below one ADC step, as an optical
     /// switch on a printed gradient flag (Figure 2.2) gives.
@@ -541,6 +562,7 @@ impl Default for SensorNoise {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct InputDelay {
+    /// Whether the effect is on. Default off.
     pub enabled: bool,
     /// Delay, s, at most 1 s. Default 2e-3 s, an estimate: a 486DX66
     /// computing the controller and the i2c transfer to the DAC (section 2.4, 2.5).

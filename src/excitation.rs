@@ -22,6 +22,7 @@ pub enum ExcitationKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExcitationParams {
+    /// Shape. Default `none`.
     pub kind: ExcitationKind,
     /// Amplitude, V. Default 0.1 V.
     pub amplitude_v: f64,

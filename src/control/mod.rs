@@ -91,6 +91,7 @@ impl Default for ZeroShiftParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AutoZeroParams {
+    /// Whether the zero is adjusted. Default off.
     pub enabled: bool,
     /// Averaging window, s. Default 4 s, several periods of the balancing motion.
     pub window_secs: f64,
@@ -110,6 +111,7 @@ impl Default for AutoZeroParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DeadZoneCompensation {
+    /// Whether the compensation is on. Default off.
     pub enabled: bool,
     /// The dead zone the controller believes in, V. Default 0.1 V (the `dead_zone` default).
     pub threshold_v: f64,
@@ -128,12 +130,19 @@ impl Default for DeadZoneCompensation {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControllerParams {
+    /// The control law. Default `pid_position`.
     pub mode: ControllerMode,
+    /// PID on the angle (all modes but `lqr` and `off`).
     pub pid: PidParams,
+    /// Position feedback (`pid_position`).
     pub position: PositionParams,
+    /// Position control by the angle's zero (`zero_shift`).
     pub zero_shift: ZeroShiftParams,
+    /// Automatic zero adjustment (any mode).
     pub auto_zero: AutoZeroParams,
+    /// MACS dead-zone compensation (any mode).
     pub dead_zone_compensation: DeadZoneCompensation,
+    /// LQR weights (`lqr`).
     pub lqr: LqrParams,
 }
 

@@ -5,6 +5,7 @@
 //! [`interface`] (sensors and the 8-bit interface), [`control`] (the MACS controllers),
 //! [`sim`] (the closed loop at T_s), [`linear`] (linear models), [`metrics`], [`presets`].
 
+pub mod analysis;
 pub mod cli;
 pub mod control;
 pub mod effects;

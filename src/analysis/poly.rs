@@ -1,0 +1,259 @@
+//! Real polynomials, highest power first (as python-control and the JSON output write them),
+//! with the few operations the linear analysis needs: products, sums, evaluation at a complex
+//! point, characteristic polynomials and roots.
+//!
+//! Hand-written: the maintained polynomial crates either lack complex roots of real
+//! polynomials or bring a heavy dependency, and the root locus needs warm-started root
+//! finding (Aberth-Ehrlich) so that 1000 parameter values cost about a millisecond and roots
+//! keep their identity between neighbouring values.
+
+use nalgebra::{Complex, DMatrix};
+
+/// A complex number, as nalgebra re-exports it.
+pub type C64 = Complex<f64>;
+
+/// A real polynomial; `coefficients[0]` multiplies the highest power.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Poly {
+    pub coefficients: Vec<f64>,
+}
+
+impl Poly {
+    pub fn new(coefficients: Vec<f64>) -> Self {
+        Self { coefficients }.trimmed()
+    }
+
+    pub fn constant(value: f64) -> Self {
+        Self::new(vec![value])
+    }
+
+    /// a s + b.
+    pub fn linear(a: f64, b: f64) -> Self {
+        Self::new(vec![a, b])
+    }
+
+    pub fn degree(&self) -> usize {
+        self.coefficients.len().saturating_sub(1)
+    }
+
+    pub fn is_zero(&self) -> bool {
+        self.coefficients.iter().all(|c| *c == 0.0)
+    }
+
+    /// Drops leading coefficients that are exactly zero or negligible (below 1e-14 of the
+    /// largest coefficient), keeping at least one.
+    fn trimmed(mut self) -> Self {
+        let scale = self
+            .coefficients
+            .iter()
+            .fold(0.0_f64, |m, c| m.max(c.abs()));
+        let first = self
+            .coefficients
+            .iter()
+            .position(|c| c.abs() > 1e-14 * scale)
+            .unwrap_or(self.coefficients.len().saturating_sub(1));
+        self.coefficients.drain(..first);
+        if self.coefficients.is_empty() {
+            self.coefficients.push(0.0);
+        }
+        self
+    }
+
+    pub fn leading(&self) -> f64 {
+        self.coefficients.first().copied().unwrap_or(0.0)
+    }
+
+    pub fn mul(&self, other: &Poly) -> Poly {
+        let mut out = vec![0.0; self.coefficients.len() + other.coefficients.len() - 1];
+        for (i, a) in self.coefficients.iter().enumerate() {
+            for (j, b) in other.coefficients.iter().enumerate() {
+                out[i + j] += a * b;
+            }
+        }
+        Poly::new(out)
+    }
+
+    pub fn add(&self, other: &Poly) -> Poly {
+        let n = self.coefficients.len().max(other.coefficients.len());
+        let mut out = vec![0.0; n];
+        for (k, c) in self.coefficients.iter().rev().enumerate() {
+            out[n - 1 - k] += c;
+        }
+        for (k, c) in other.coefficients.iter().rev().enumerate() {
+            out[n - 1 - k] += c;
+        }
+        Poly::new(out)
+    }
+
+    pub fn scale(&self, factor: f64) -> Poly {
+        Poly::new(self.coefficients.iter().map(|c| c * factor).collect())
+    }
+
+    pub fn sub(&self, other: &Poly) -> Poly {
+        self.add(&other.scale(-1.0))
+    }
+
+    /// Horner evaluation at a complex point.
+    pub fn eval(&self, s: C64) -> C64 {
+        self.coefficients
+            .iter()
+            .fold(C64::new(0.0, 0.0), |acc, c| acc * s + c)
+    }
+
+    pub fn derivative(&self) -> Poly {
+        let n = self.degree();
+        if n == 0 {
+            return Poly::constant(0.0);
+        }
+        Poly::new(
+            self.coefficients[..n]
+                .iter()
+                .enumerate()
+                .map(|(i, c)| c * (n - i) as f64)
+                .collect(),
+        )
+    }
+
+    /// The characteristic polynomial det(sI - A) by the Faddeev-LeVerrier recursion
+    /// (Gantmacher, The Theory of Matrices, vol. 1, IV.4); exact in exact arithmetic and well
+    /// conditioned for the small, well-scaled matrices here (n <= 8).
+    pub fn characteristic(a: &DMatrix<f64>) -> Poly {
+        let n = a.nrows();
+        let mut coefficients = vec![0.0; n + 1];
+        coefficients[0] = 1.0;
+        let identity = DMatrix::<f64>::identity(n, n);
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        for k in 1..=n {
+            m = a * &m + &identity * coefficients[k - 1];
+            let am = a * &m;
+            coefficients[k] = -am.trace() / k as f64;
+        }
+        Poly::new(coefficients)
+    }
+
+    /// All complex roots by the Aberth-Ehrlich iteration, started from `guess` when it has the
+    /// right number of points (the previous roots of a root locus), else from a circle. The
+    /// roots come back in the order of the guesses they grew from.
+    pub fn roots_from(&self, guess: Option<&[C64]>) -> Vec<C64> {
+        let n = self.degree();
+        if n == 0 || self.is_zero() {
+            return Vec::new();
+        }
+        let monic: Vec<f64> = self
+            .coefficients
+            .iter()
+            .map(|c| c / self.coefficients[0])
+            .collect();
+        let p = Poly {
+            coefficients: monic,
+        };
+        let dp = p.derivative();
+        let mut z: Vec<C64> = match guess {
+            // Real guesses would keep the iteration on the real axis, where it cannot find a
+            // complex pair: start each a little off the axis, alternately up and down.
+            Some(g) if g.len() == n => g
+                .iter()
+                .enumerate()
+                .map(|(k, z)| {
+                    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                    z + C64::new(0.0, sign * 1e-6 * (1.0 + z.norm()))
+                })
+                .collect(),
+            _ => {
+                // Cauchy's bound for the root radius, points spread off the real axis.
+                let radius = 1.0
+                    + p.coefficients[1..]
+                        .iter()
+                        .fold(0.0_f64, |m, c| m.max(c.abs()));
+                (0..n)
+                    .map(|k| {
+                        let angle = 2.0 * std::f64::consts::PI * k as f64 / n as f64 + 0.4;
+                        C64::from_polar(0.5 * radius, angle)
+                    })
+                    .collect()
+            }
+        };
+        // Nudge coincident guesses apart: the iteration divides by their differences.
+        for i in 0..n {
+            for j in 0..i {
+                if (z[i] - z[j]).norm() < 1e-12 {
+                    let nudge = C64::new(1e-7 * (1.0 + z[i].norm()), 1e-7);
+                    z[i] += nudge;
+                }
+            }
+        }
+        let mut converged = false;
+        for _ in 0..200 {
+            let mut largest_step: f64 = 0.0;
+            for i in 0..n {
+                let value = p.eval(z[i]);
+                if value.norm() == 0.0 {
+                    continue;
+                }
+                let ratio = value / dp.eval(z[i]);
+                let repulsion: C64 = (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| C64::new(1.0, 0.0) / (z[i] - z[j]))
+                    .sum();
+                let step = ratio / (C64::new(1.0, 0.0) - ratio * repulsion);
+                if step.re.is_finite() && step.im.is_finite() {
+                    z[i] -= step;
+                    largest_step = largest_step.max(step.norm() / (1.0 + z[i].norm()));
+                }
+            }
+            if largest_step < 1e-14 {
+                converged = true;
+                break;
+            }
+        }
+        if !converged && guess.is_some() {
+            // A warm start that does not settle (roots meeting at a breakaway point) starts
+            // over from the circle.
+            return self.roots_from(None);
+        }
+        // Real polynomials: snap numerically real roots onto the axis.
+        for root in &mut z {
+            if root.im.abs() < 1e-9 * (1.0 + root.re.abs()) {
+                root.im = 0.0;
+            }
+        }
+        z
+    }
+
+    /// All roots, sorted by real then imaginary part.
+    pub fn roots(&self) -> Vec<C64> {
+        let mut roots = self.roots_from(None);
+        roots.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+        roots
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roots_of_a_known_polynomial() {
+        // (s + 1)(s - 2)(s² + 2 s + 5): roots -1, 2, -1 ± 2j.
+        let p = Poly::linear(1.0, 1.0)
+            .mul(&Poly::linear(1.0, -2.0))
+            .mul(&Poly::new(vec![1.0, 2.0, 5.0]));
+        let roots = p.roots();
+        let expected = [
+            C64::new(-1.0, -2.0),
+            C64::new(-1.0, 0.0),
+            C64::new(-1.0, 2.0),
+            C64::new(2.0, 0.0),
+        ];
+        for (root, want) in roots.iter().zip(expected) {
+            assert!((root - want).norm() < 1e-10, "{roots:?}");
+        }
+    }
+
+    #[test]
+    fn characteristic_polynomial_matches_the_eigenvalues() {
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -6.0, -11.0, -6.0]);
+        let p = Poly::characteristic(&a);
+        assert_eq!(p.coefficients, vec![1.0, 6.0, 11.0, 6.0]);
+    }
+}

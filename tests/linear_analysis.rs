@@ -1,0 +1,313 @@
+//! Linear analysis: transfer functions, root loci against an independent route, Table 4.1.
+
+use pendulab::analysis::loops;
+use pendulab::analysis::model::{LinearModel, ModelKind, ANGLE, POSITION};
+use pendulab::analysis::poly::C64;
+use pendulab::analysis::rlocus::{self, LocusParam, LocusRequest};
+use pendulab::analysis::table41::{self, DesignParam};
+use pendulab::analysis::AnalysisError;
+use pendulab::control::ControllerMode;
+use pendulab::params::Params;
+
+/// Every eigenvalue of `matrix` has a root within `tolerance` (relative) in `roots`, one to one.
+/// The sampled realization keeps the previous angle and position as states: a non-minimal
+/// realization whose extra eigenvalues sit at z = 0 and cancel; they are checked and set aside.
+fn assert_same_set(roots: &[C64], matrix: &nalgebra::DMatrix<f64>, tolerance: f64, what: &str) {
+    let mut eigen: Vec<C64> = matrix.complex_eigenvalues().iter().copied().collect();
+    while eigen.len() > roots.len() {
+        let (j, smallest) = eigen
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))
+            .map(|(j, e)| (j, *e))
+            .expect("eigenvalues");
+        assert!(
+            smallest.norm() < 1e-7,
+            "{what}: extra eigenvalue {smallest} is not at 0"
+        );
+        eigen.remove(j);
+    }
+    assert_eq!(roots.len(), eigen.len(), "{what}: {roots:?} vs {eigen:?}");
+    let mut used = vec![false; eigen.len()];
+    for root in roots {
+        let (j, distance) = eigen
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| !used[*j])
+            .map(|(j, e)| (j, (e - root).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("an eigenvalue left");
+        used[j] = true;
+        assert!(
+            distance <= tolerance * (1.0 + root.norm()),
+            "{what}: root {root} is {distance:e} from the nearest eigenvalue\n{roots:?}\n{eigen:?}"
+        );
+    }
+}
+
+fn locus_matches_eigenvalues(params: &Params, param: LocusParam, discrete: bool, delay: u32) {
+    let mut request = LocusRequest::default_for(param, params, discrete);
+    request.steps = 25;
+    request.delay_samples = delay;
+    let locus = rlocus::root_locus(params, &request).expect("computes");
+    for (k, &value) in locus.values.iter().enumerate() {
+        let (p, gain) = match param {
+            LocusParam::Gain => (params.clone(), value),
+            other => (other.with_value(params, value), 1.0),
+        };
+        let mut p = p;
+        p.controller.pid.kp_v_per_rad *= gain;
+        p.controller.pid.ki_v_per_rad_secs *= gain;
+        p.controller.pid.kd_v_secs_per_rad *= gain;
+        p.controller.position.kx_v_per_m *= gain;
+        p.controller.position.kxd_v_secs_per_m *= gain;
+        let model = LinearModel::new(ModelKind::Plant, &p).expect("linearizes");
+        let model = if discrete {
+            model.sampled(p.interface.sample_time_secs, delay)
+        } else {
+            model
+        };
+        let matrix = loops::closed_loop_matrix(&model, &p.controller).expect("closed loop");
+        let roots: Vec<C64> = locus.branches.iter().map(|b| b[k]).collect();
+        // 5e-5: a double root (two integrators at k_x = 0) among the roots clustered near
+        // z = 1 is only found to about the square root of the rounding error relative to its
+        // neighbours' spacing; everywhere else the routes agree to about 1e-9.
+        assert_same_set(
+            &roots,
+            &matrix,
+            5e-5,
+            &format!("{param:?} = {value}, z {discrete}"),
+        );
+    }
+}
+
+#[test]
+fn root_locus_points_are_the_closed_loop_eigenvalues() {
+    let params = Params::default();
+    for param in [
+        LocusParam::Kp,
+        LocusParam::Ki,
+        LocusParam::Kd,
+        LocusParam::Kx,
+        LocusParam::StickLength,
+        LocusParam::Gain,
+    ] {
+        locus_matches_eigenvalues(&params, param, false, 0);
+        locus_matches_eigenvalues(&params, param, true, 0);
+        locus_matches_eigenvalues(&params, param, true, 1);
+    }
+    let mut zero_shift = Params::default();
+    zero_shift.controller.mode = ControllerMode::ZeroShift;
+    locus_matches_eigenvalues(&zero_shift, LocusParam::Kx, false, 0);
+    locus_matches_eigenvalues(&zero_shift, LocusParam::Kp, true, 1);
+}
+
+#[test]
+fn branches_do_not_jump_between_values() {
+    let params = Params::default();
+    let mut request = LocusRequest::default_for(LocusParam::Kp, &params, false);
+    request.steps = 1000;
+    let locus = rlocus::root_locus(&params, &request).expect("computes");
+    for branch in &locus.branches {
+        for pair in branch.windows(2) {
+            // Any other branch's point is farther than the step along this one.
+            let step = (pair[1] - pair[0]).norm();
+            assert!(
+                step < 0.5 + 0.05 * pair[0].norm(),
+                "jump of {step} at {:?}",
+                pair
+            );
+        }
+    }
+}
+
+#[test]
+fn the_current_poles_of_the_default_loop_are_stable_and_on_the_locus() {
+    let params = Params::default();
+    for discrete in [false, true] {
+        let request = LocusRequest::default_for(LocusParam::Kp, &params, discrete);
+        let locus = rlocus::root_locus(&params, &request).expect("computes");
+        // PID + position leaves one marginal pole (s = 0, z = 1): the integral of the angle
+        // and the position trade against each other, a line of equilibria. The rest are
+        // stable.
+        let margin = |z: &C64| if discrete { z.norm() - 1.0 } else { z.re };
+        let marginal = locus
+            .current_poles
+            .iter()
+            .filter(|z| margin(z).abs() < 1e-6)
+            .count();
+        assert_eq!(marginal, 1, "{:?}", locus.current_poles);
+        assert!(
+            locus.current_poles.iter().all(|z| margin(z) < 1e-6),
+            "{:?}",
+            locus.current_poles
+        );
+        // The 1 m stick is unstable without control: a crossing into stability exists.
+        assert!(
+            locus.crossings.iter().any(|c| !c.destabilizing),
+            "{:?}",
+            locus.crossings
+        );
+    }
+}
+
+#[test]
+fn placing_a_pole_gives_back_the_gain_that_put_it_there() {
+    let params = Params::default();
+    let family = rlocus::LocusFamily::new(&params, LocusParam::Kp, false, 0).expect("family");
+    let poles = family.characteristic(17.0).expect("poly").roots();
+    let mut placed = 0;
+    for pole in poles {
+        let Ok((value, off_real)) = family.value_for_pole(pole) else {
+            // The marginal pole at the origin belongs to every kp.
+            assert!(
+                pole.norm() < 1e-9,
+                "only the fixed pole may be refused: {pole}"
+            );
+            continue;
+        };
+        placed += 1;
+        assert!(
+            (value - 17.0).abs() < 1e-6,
+            "pole {pole} gives kp = {value}"
+        );
+        assert!(off_real < 1e-6);
+    }
+    assert!(placed >= 6);
+}
+
+#[test]
+fn bad_requests_get_clear_errors() {
+    let params = Params::default();
+    assert!(matches!(
+        LocusParam::from_name("kq"),
+        Err(AnalysisError::UnknownParam { .. })
+    ));
+    let mut request = LocusRequest::default_for(LocusParam::Kp, &params, false);
+    request.from = 10.0;
+    request.to = 10.0;
+    assert!(matches!(
+        rlocus::root_locus(&params, &request),
+        Err(AnalysisError::BadRange { .. })
+    ));
+    request.from = 20.0;
+    request.to = 10.0;
+    assert!(matches!(
+        rlocus::root_locus(&params, &request),
+        Err(AnalysisError::BadRange { .. })
+    ));
+    request.from = 0.0;
+    request.to = f64::NAN;
+    assert!(rlocus::root_locus(&params, &request).is_err());
+    request.to = 10.0;
+    request.steps = 1;
+    assert!(matches!(
+        rlocus::root_locus(&params, &request),
+        Err(AnalysisError::BadSteps(1))
+    ));
+    let mut stick = LocusRequest::default_for(LocusParam::StickLength, &params, false);
+    stick.from = -0.5;
+    assert!(rlocus::root_locus(&params, &stick).is_err());
+    let mut lqr = params.clone();
+    lqr.controller.mode = ControllerMode::Lqr;
+    let request = LocusRequest::default_for(LocusParam::Kp, &lqr, false);
+    assert!(matches!(
+        rlocus::root_locus(&lqr, &request),
+        Err(AnalysisError::NeedsPid(_))
+    ));
+    let mut pid_only = params.clone();
+    pid_only.controller.mode = ControllerMode::Pid;
+    let request = LocusRequest::default_for(LocusParam::Kx, &pid_only, false);
+    assert!(matches!(
+        rlocus::root_locus(&pid_only, &request),
+        Err(AnalysisError::NoEffect(_))
+    ));
+    let mut impossible = params.clone();
+    impossible.cart.mass_kg = -1.0;
+    assert!(LinearModel::new(ModelKind::Plant, &impossible).is_err());
+}
+
+#[test]
+fn transfer_functions_share_the_poles_and_match_the_state_space() {
+    let params = Params::default();
+    let model = LinearModel::new(ModelKind::Voltage, &params).expect("model");
+    let angle = model.transfer_function(ANGLE);
+    let position = model.transfer_function(POSITION);
+    assert_eq!(angle.den, position.den);
+    // Eq. 4.16 is s over a cubic; on the 4-state model (with the position) numerator and
+    // denominator share one more s: a double zero at the origin, one cancelling the
+    // position's integrator pole. The gain is negative.
+    let zeros = angle.zeros();
+    assert_eq!(zeros.len(), 2, "{zeros:?}");
+    assert!(zeros.iter().all(|z| z.norm() < 1e-9), "{zeros:?}");
+    assert!(angle.poles().iter().any(|p| p.norm() < 1e-9));
+    assert!(angle.zpk_gain() < 0.0);
+    // At a test point the transfer function equals C (sI - A)^-1 B.
+    let s = C64::new(0.3, 2.0);
+    let a = pendulab::analysis::model::to_complex_resolvent(&model, s);
+    let direct = a[ANGLE];
+    assert!(
+        (angle.eval(s) - direct).norm() < 1e-9 * direct.norm(),
+        "{} vs {}",
+        angle.eval(s),
+        direct
+    );
+}
+
+/// Table 4.1, row by row, for a 20 % change.
+#[test]
+fn table_4_1_row_by_row() {
+    let params = Params::default();
+    let row =
+        |param, factor| table41::what_if(ModelKind::Voltage, &params, param, factor).expect("row");
+    let unstable = |poles: &[[f64; 2]]| poles.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
+    let far_stable = |poles: &[[f64; 2]]| poles.iter().map(|p| p[0]).fold(f64::MAX, f64::min);
+    // G: decreasing the gear ratio increases the gain.
+    let g = row(DesignParam::GearRatio, 0.8);
+    assert!(g.gain_after.abs() > g.gain_before.abs(), "{g:?}");
+    // l: a longer stick pulls the unstable pole towards the origin and lowers the gain.
+    let l = row(DesignParam::HalfLength, 1.2);
+    assert!(
+        unstable(&l.poles_after) < unstable(&l.poles_before),
+        "{l:?}"
+    );
+    assert!(l.gain_after.abs() < l.gain_before.abs(), "{l:?}");
+    // m_c: a heavier cart lowers the gain; the far stable pole moves towards the origin.
+    let mc = row(DesignParam::CartMass, 1.2);
+    assert!(mc.gain_after.abs() < mc.gain_before.abs(), "{mc:?}");
+    assert!(
+        far_stable(&mc.poles_after) > far_stable(&mc.poles_before),
+        "{mc:?}"
+    );
+    // m_p: a heavier stick moves the unstable pole away from the origin, lowers the gain.
+    let mp = row(DesignParam::StickMass, 1.2);
+    assert!(
+        unstable(&mp.poles_after) > unstable(&mp.poles_before),
+        "{mp:?}"
+    );
+    assert!(mp.gain_after.abs() < mp.gain_before.abs(), "{mp:?}");
+    // r_w: decreasing the wheel radius acts as decreasing G.
+    let rw = row(DesignParam::WheelRadius, 0.8);
+    assert!(rw.gain_after.abs() > rw.gain_before.abs(), "{rw:?}");
+    assert!((rw.gain_after / rw.gain_before - g.gain_after / g.gain_before).abs() < 1e-9);
+}
+
+#[test]
+fn the_motor_based_position_model_has_the_thesis_constants() {
+    let (position, angle, k_f, tau_f) =
+        pendulab::analysis::model::motor_position_models(&Params::default());
+    // Section 4.4: K_f about 4/3, τ_f about 0.1 s.
+    assert!((k_f - 4.0 / 3.0).abs() < 0.1, "K_f = {k_f}");
+    assert!((tau_f - 0.1).abs() < 0.01, "τ_f = {tau_f}");
+    // Eq. 4.20: one pole at the origin, one at -1/τ_f.
+    let poles = position.poles();
+    assert!(poles.iter().any(|p| p.norm() < 1e-12));
+    assert!(poles.iter().any(|p| (p.re + 1.0 / tau_f).abs() < 1e-9));
+    // Eq. 4.22: the stick's poles ±sqrt(3 g / (4 l)) and -1/τ_f.
+    let root = (3.0 * 9.81 / (4.0 * 0.5_f64)).sqrt();
+    let angle_poles = angle.poles();
+    assert!(
+        angle_poles.iter().any(|p| (p.re - root).abs() < 1e-9),
+        "{angle_poles:?}"
+    );
+}

@@ -35,6 +35,10 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The linearized model around upright: state space, transfer functions, poles and zeros.
+    Linearize(LinearizeArgs),
+    /// The root locus of the controlled cart in a parameter.
+    Rlocus(RlocusArgs),
     /// Print every parameter value with its unit.
     Params {
         #[command(flatten)]
@@ -83,6 +87,53 @@ pub struct SimulateArgs {
     pub json: bool,
 }
 
+#[derive(Debug, Args)]
+pub struct LinearizeArgs {
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// With the motor (default): the plant's own linearization, input V_c, beside the
+    /// thesis's eq. 4.15.
+    #[arg(long, overrides_with = "no_motor")]
+    pub motor: bool,
+    /// Without the motor: eq. 4.5, input the traction force F.
+    #[arg(long = "no-motor")]
+    pub no_motor: bool,
+    /// Sampled at T_s with a zero-order hold.
+    #[arg(long)]
+    pub discrete: bool,
+    /// Samples of input delay of the sampled model (the computation delay).
+    #[arg(long, default_value_t = 0)]
+    pub delay_samples: u32,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct RlocusArgs {
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// kp, ki, kd, kx, stick_length or gain.
+    #[arg(long, default_value = "gain")]
+    pub param: String,
+    /// Start of the range (default 0, or 0.3 m for the stick length).
+    #[arg(long, allow_negative_numbers = true)]
+    pub from: Option<f64>,
+    /// End of the range (default three times the current value, or 1.5 m).
+    #[arg(long, allow_negative_numbers = true)]
+    pub to: Option<f64>,
+    /// Number of parameter values.
+    #[arg(long, default_value_t = 200)]
+    pub steps: usize,
+    /// In the z-plane at T_s with the zero-order hold and the computation delay.
+    #[arg(long)]
+    pub discrete: bool,
+    /// Samples of computation delay in the z-plane (default 1).
+    #[arg(long, default_value_t = 1)]
+    pub delay_samples: u32,
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// Everything that can go wrong in a command, with a message for the user.
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
@@ -96,6 +147,8 @@ pub enum CliError {
     BadDuration(f64),
     #[error("{path}: {message}")]
     Io { path: String, message: String },
+    #[error(transparent)]
+    Analysis(#[from] crate::analysis::AnalysisError),
     #[error("could not write output: {0}")]
     Output(#[from] std::io::Error),
 }
@@ -176,6 +229,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Presets { json } => list_presets(json, out),
         Command::Effects { json } => list_effects(json, out),
         Command::Params { config, json } => print_params(&config.build()?, json, out),
+        Command::Linearize(args) => linearize(&args, out),
+        Command::Rlocus(args) => rlocus(&args, out),
     }
 }
 
@@ -376,6 +431,138 @@ fn print_params(params: &Params, json: bool, out: &mut dyn Write) -> Result<(), 
     }
     if json {
         writeln!(out, "{}", serde_json::Value::Object(map))?;
+    }
+    Ok(())
+}
+
+fn pairs(points: &[crate::analysis::poly::C64]) -> Vec<[f64; 2]> {
+    points.iter().map(|z| [z.re, z.im]).collect()
+}
+
+fn tf_json(tf: &crate::analysis::model::TransferFunction) -> serde_json::Value {
+    json!({"num": tf.num.coefficients, "den": tf.den.coefficients})
+}
+
+fn linearize(args: &LinearizeArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    use crate::analysis::model::{self, LinearModel, ModelKind, ANGLE, POSITION};
+    let params = args.config.build()?;
+    let kind = if args.no_motor {
+        ModelKind::Force
+    } else {
+        ModelKind::Plant
+    };
+    let continuous = LinearModel::new(kind, &params)?;
+    let analytic = match kind {
+        ModelKind::Force => None,
+        _ => Some(LinearModel::new(ModelKind::Voltage, &params)?),
+    };
+    let sample = |m: &LinearModel| {
+        if args.discrete {
+            m.sampled(params.interface.sample_time_secs, args.delay_samples)
+        } else {
+            m.clone()
+        }
+    };
+    let describe = |m: &LinearModel| {
+        let angle = m.transfer_function(ANGLE);
+        let position = m.transfer_function(POSITION);
+        json!({
+            "A": model::rows4(&m.state_space.a),
+            "B": model::column4(&m.state_space.b),
+            "tf": {"angle": tf_json(&angle), "position": tf_json(&position)},
+            "poles": pairs(&angle.poles()),
+            "zeros": {"angle": pairs(&angle.zeros()), "position": pairs(&position.zeros())},
+        })
+    };
+    let main = sample(&continuous);
+    let mut value = describe(&main);
+    value["model"] = json!(kind);
+    value["input"] = json!(kind.input_name());
+    value["C"] = json!([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]);
+    value["D"] = json!([[0.0], [0.0]]);
+    value["states"] = json!(crate::linear::STATES);
+    value["outputs"] = json!(["x", "phi"]);
+    value["sample_time_secs"] = json!(main.sample_time_secs());
+    value["delay_samples"] = json!(main.delay_samples);
+    if let Some(analytic) = &analytic {
+        value["eq_4_15"] = describe(&sample(analytic));
+    }
+    if args.json {
+        writeln!(out, "{value}")?;
+    } else {
+        writeln!(out, "model: {kind:?}, input {}", kind.input_name())?;
+        writeln!(out, "A = {:?}", value["A"])?;
+        writeln!(out, "B = {:?}", value["B"])?;
+        writeln!(out, "angle tf: {}", value["tf"]["angle"])?;
+        writeln!(out, "position tf: {}", value["tf"]["position"])?;
+        writeln!(out, "poles: {}", value["poles"])?;
+    }
+    Ok(())
+}
+
+fn rlocus(args: &RlocusArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    use crate::analysis::rlocus::{root_locus, LocusParam, LocusRequest};
+    let params = args.config.build()?;
+    let param = LocusParam::from_name(&args.param)?;
+    let mut request = LocusRequest::default_for(param, &params, args.discrete);
+    if let Some(from) = args.from {
+        request.from = from;
+    }
+    if let Some(to) = args.to {
+        request.to = to;
+    }
+    request.steps = args.steps;
+    request.delay_samples = if args.discrete { args.delay_samples } else { 0 };
+    let locus = root_locus(&params, &request)?;
+    let value = json!({
+        "param": param.name(),
+        "plane": if locus.plane_is_z { "z" } else { "s" },
+        "values": locus.values,
+        "branches": locus.branches.iter().map(|b| pairs(b)).collect::<Vec<_>>(),
+        "open_loop_poles": pairs(&locus.open_loop_poles),
+        "open_loop_zeros": pairs(&locus.open_loop_zeros),
+        "current_value": locus.current_value,
+        "current_poles": pairs(&locus.current_poles),
+        "crossings": locus.crossings,
+        "asymptotes": locus.asymptotes,
+        "breakaway": locus.breakaway,
+    });
+    if args.json {
+        writeln!(out, "{value}")?;
+    } else {
+        writeln!(
+            out,
+            "root locus in {} from {} to {} ({} values, {}-plane)",
+            param.name(),
+            request.from,
+            request.to,
+            request.steps,
+            value["plane"].as_str().unwrap_or("s")
+        )?;
+        writeln!(
+            out,
+            "current poles ({} = {}):",
+            param.name(),
+            locus.current_value
+        )?;
+        for pole in &locus.current_poles {
+            writeln!(out, "  {:.4} {:+.4}j", pole.re, pole.im)?;
+        }
+        for crossing in &locus.crossings {
+            writeln!(
+                out,
+                "{} at {} = {:.4} (point {:.4} {:+.4}j)",
+                if crossing.destabilizing {
+                    "destabilizes"
+                } else {
+                    "stabilizes"
+                },
+                param.name(),
+                crossing.value,
+                crossing.point[0],
+                crossing.point[1]
+            )?;
+        }
     }
     Ok(())
 }

@@ -241,3 +241,88 @@ fn a_malformed_config_file_is_refused() {
         );
     }
 }
+
+#[test]
+fn linearize_json_has_the_state_space_and_transfer_functions() {
+    let value = stdout_json(&["linearize", "--preset", "thesis-1m", "--json"]);
+    assert_eq!(
+        value["states"],
+        serde_json::json!(["x", "x_dot", "phi", "phi_dot"])
+    );
+    for key in ["A", "B", "C", "D"] {
+        assert!(value[key].is_array(), "{key}: {value}");
+    }
+    assert_eq!(value["A"].as_array().map(Vec::len), Some(4));
+    let den = value["tf"]["angle"]["den"].as_array().expect("den");
+    assert_eq!(den.len(), 5, "s^4 .. s^0");
+    assert!(value["eq_4_15"]["A"].is_array());
+    let force = stdout_json(&["linearize", "--no-motor", "--json"]);
+    assert_eq!(force["input"], "force_n");
+    let sampled = stdout_json(&["linearize", "--discrete", "--json"]);
+    assert_eq!(sampled["sample_time_secs"], 0.01);
+}
+
+#[test]
+fn rlocus_json_has_branches_matching_values() {
+    let value = stdout_json(&[
+        "rlocus", "--param", "kp", "--from", "0", "--to", "60", "--steps", "50", "--json",
+    ]);
+    assert_eq!(value["param"], "kp");
+    let values = value["values"].as_array().expect("values");
+    assert_eq!(values.len(), 50);
+    let branches = value["branches"].as_array().expect("branches");
+    assert!(!branches.is_empty());
+    for branch in branches {
+        assert_eq!(branch.as_array().map(Vec::len), Some(50));
+    }
+    assert!(value["current_poles"]
+        .as_array()
+        .is_some_and(|p| p.len() == branches.len()));
+    assert!(value["crossings"].is_array() && value["open_loop_poles"].is_array());
+    let z = stdout_json(&[
+        "rlocus",
+        "--param",
+        "stick_length",
+        "--discrete",
+        "--steps",
+        "20",
+        "--json",
+    ]);
+    assert_eq!(z["plane"], "z");
+}
+
+#[test]
+fn rlocus_refuses_bad_requests() {
+    for (args, expected) in [
+        (&["rlocus", "--param", "kq"][..], "valid parameters are"),
+        (
+            &["rlocus", "--param", "kp", "--from", "5", "--to", "1"][..],
+            "range",
+        ),
+        (&["rlocus", "--param", "kp", "--steps", "1"][..], "steps"),
+        (
+            &[
+                "rlocus",
+                "--param",
+                "stick_length",
+                "--from",
+                "-1",
+                "--to",
+                "1",
+            ][..],
+            "range",
+        ),
+        (
+            &["rlocus", "--set", "controller.mode=lqr"][..],
+            "PID controller mode",
+        ),
+    ] {
+        let output = pendulab(args);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{args:?} should fail");
+        assert!(
+            stderr.contains(expected) && !stderr.contains("panicked"),
+            "{args:?}: {stderr}"
+        );
+    }
+}

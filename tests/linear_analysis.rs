@@ -69,13 +69,15 @@ fn locus_matches_eigenvalues(params: &Params, param: LocusParam, discrete: bool,
         };
         let matrix = loops::closed_loop_matrix(&model, &p.controller).expect("closed loop");
         let roots: Vec<C64> = locus.branches.iter().map(|b| b[k]).collect();
-        // 5e-5: a double root (two integrators at k_x = 0) among the roots clustered near
-        // z = 1 is only found to about the square root of the rounding error relative to its
-        // neighbours' spacing; everywhere else the routes agree to about 1e-9.
+        // 2e-4: in the z-plane at 10 ms the slow roots cluster within a few thousandths of
+        // z = 1, and a double root there (two integrators at k_x = 0) is only fixed by the
+        // polynomial's coefficients to about the cube root of their rounding error; the
+        // eigenvalues of the closed-loop matrix do better. 2e-4 in z is 0.02 rad/s in s.
+        // Elsewhere the routes agree to about 1e-9.
         assert_same_set(
             &roots,
             &matrix,
-            5e-5,
+            2e-4,
             &format!("{param:?} = {value}, z {discrete}"),
         );
     }
@@ -310,4 +312,91 @@ fn the_motor_based_position_model_has_the_thesis_constants() {
         angle_poles.iter().any(|p| (p.re - root).abs() < 1e-9),
         "{angle_poles:?}"
     );
+}
+
+#[test]
+fn margins_of_a_known_loop() {
+    use pendulab::analysis::freq;
+    use pendulab::analysis::model::TransferFunction;
+    use pendulab::analysis::poly::Poly;
+    // L = 8 / (s + 1)^3: phase -180° at ω = sqrt(3), |L| = 1 there, so the gain margin is
+    // 0 dB... take L = 4 / (s + 1)^3: gain margin 20 log10(8/4) = 6.02 dB; gain crossover
+    // where (1 + ω²)^(3/2) = 4, ω = sqrt(4^(2/3) - 1) = 1.233, phase margin 180 - 3 atan(ω).
+    let cube = Poly::linear(1.0, 1.0)
+        .mul(&Poly::linear(1.0, 1.0))
+        .mul(&Poly::linear(1.0, 1.0));
+    let open_loop = TransferFunction {
+        num: Poly::constant(4.0),
+        den: cube,
+    };
+    let bode = freq::bode(&open_loop, None, 0.01, 100.0, 4000);
+    let margins = freq::margins(&bode);
+    let gm = margins.gain_margin_db.expect("a phase crossover");
+    assert!(
+        (gm - 20.0 * 2.0_f64.log10()).abs() < 0.01,
+        "gain margin {gm} dB"
+    );
+    let wpc = margins
+        .phase_crossover_rad_per_s
+        .expect("a phase crossover");
+    assert!((wpc - 3.0_f64.sqrt()).abs() < 1e-3, "phase crossover {wpc}");
+    let wgc = (4.0_f64.powf(2.0 / 3.0) - 1.0).sqrt();
+    let pm = margins.phase_margin_deg.expect("a gain crossover");
+    assert!(
+        (pm - (180.0 - 3.0 * wgc.atan().to_degrees())).abs() < 0.05,
+        "phase margin {pm}"
+    );
+}
+
+#[test]
+fn the_impulse_responses_have_the_shapes_of_figures_4_4_and_4_5() {
+    use pendulab::analysis::response::{response, Input};
+    let params = Params::default();
+    // Figure 4.4: the angle after a positive impulse on V_c first goes negative (the cart
+    // runs out from under the stick) and then falls away unstably.
+    for kind in [ModelKind::Voltage, ModelKind::Plant] {
+        let model = LinearModel::new(kind, &params).expect("model");
+        let r = response(&model, None, Input::Impulse, 1.5, 1e-3).expect("response");
+        let last = r.angle_rad.len() - 1;
+        assert!(r.angle_rad[50] < 0.0, "{kind:?}: {}", r.angle_rad[50]);
+        assert!(
+            r.angle_rad[last].abs() > 10.0 * r.angle_rad[50].abs(),
+            "{kind:?}"
+        );
+        // Figure 4.5 (b): with the motor the position does not stop but runs on.
+        assert!(r.position_m[last] > r.position_m[last / 2], "{kind:?}");
+    }
+}
+
+#[test]
+fn the_closed_loop_step_response_settles() {
+    use pendulab::analysis::response::{response, Input};
+    // The default PID + position loop: its slowest poles, about -0.18 ± 0.8j, decay by e
+    // in 5.6 s, so after a minute a voltage impulse has died out in the angle.
+    let params = Params::default();
+    let model = LinearModel::new(ModelKind::Plant, &params).expect("model");
+    let r = response(&model, Some(&params.controller), Input::Impulse, 60.0, 1e-3).expect("closed");
+    let last = r.angle_rad.len() - 1;
+    let early = r.angle_rad[..500]
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    assert!(
+        r.angle_rad[last].abs() < 1e-3 * early,
+        "{} vs {early}",
+        r.angle_rad[last]
+    );
+    let sampled = model.sampled(0.01, 1);
+    let r = response(
+        &sampled,
+        Some(&params.controller),
+        Input::Impulse,
+        60.0,
+        0.01,
+    )
+    .expect("z");
+    let early = r.angle_rad[..50]
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let end = r.angle_rad[r.angle_rad.len() - 1];
+    assert!(end.abs() < 1e-3 * early, "{end} vs {early}");
 }

@@ -100,6 +100,22 @@ impl Poly {
             .fold(C64::new(0.0, 0.0), |acc, c| acc * s + c)
     }
 
+    /// p(s) and p'(s) in one Horner pass.
+    pub fn eval_with_derivative(&self, s: C64) -> (C64, C64) {
+        let mut value = C64::new(0.0, 0.0);
+        let mut slope = C64::new(0.0, 0.0);
+        for c in &self.coefficients {
+            slope = slope * s + value;
+            value = value * s + c;
+        }
+        (value, slope)
+    }
+
+    /// Horner evaluation at a real point.
+    pub fn eval_real(&self, x: f64) -> f64 {
+        self.coefficients.iter().fold(0.0, |acc, c| acc * x + c)
+    }
+
     pub fn derivative(&self) -> Poly {
         let n = self.degree();
         if n == 0 {
@@ -139,6 +155,42 @@ impl Poly {
         if n == 0 || self.is_zero() {
             return Vec::new();
         }
+        // Roots at exactly zero (negligible trailing coefficients, 1e-13 of the largest: what
+        // rounding leaves of a factor s) are split off first: the iteration would only crawl
+        // towards a multiple root there.
+        let scale = self
+            .coefficients
+            .iter()
+            .fold(0.0_f64, |m, c| m.max(c.abs()));
+        let zeros_at_origin = self
+            .coefficients
+            .iter()
+            .rev()
+            .take_while(|c| c.abs() <= 1e-13 * scale)
+            .count()
+            .min(n);
+        if zeros_at_origin > 0 {
+            let rest = Poly {
+                coefficients: self.coefficients[..=n - zeros_at_origin].to_vec(),
+            };
+            // Keep the guesses that are not the ones nearest the origin, in their order.
+            let mut keep: Vec<usize> = (0..n).collect();
+            if let Some(g) = guess.filter(|g| g.len() == n) {
+                keep.sort_by(|&a, &b| g[a].norm().total_cmp(&g[b].norm()));
+                let mut others = keep[zeros_at_origin..].to_vec();
+                others.sort_unstable();
+                let rest_guess: Vec<C64> = others.iter().map(|&i| g[i]).collect();
+                let rest_roots = rest.roots_from(Some(&rest_guess));
+                let mut out = vec![C64::new(0.0, 0.0); n];
+                for (k, &i) in others.iter().enumerate() {
+                    out[i] = rest_roots.get(k).copied().unwrap_or_default();
+                }
+                return out;
+            }
+            let mut out = rest.roots_from(None);
+            out.extend(std::iter::repeat_n(C64::new(0.0, 0.0), zeros_at_origin));
+            return out;
+        }
         let monic: Vec<f64> = self
             .coefficients
             .iter()
@@ -147,7 +199,6 @@ impl Poly {
         let p = Poly {
             coefficients: monic,
         };
-        let dp = p.derivative();
         let mut z: Vec<C64> = match guess {
             // Real guesses would keep the iteration on the real axis, where it cannot find a
             // complex pair: start each a little off the axis, alternately up and down.
@@ -182,26 +233,40 @@ impl Poly {
                 }
             }
         }
+        // A root is done when |p(z)| is down to the rounding error of evaluating p there,
+        // 16 ε Σ |c_k| |z|^k (a backward-error test): further steps only chase noise, which
+        // near the clustered roots of a sampled loop (all close to z = 1) never settles.
+        let absolute = Poly {
+            coefficients: p.coefficients.iter().map(|c| c.abs()).collect(),
+        };
+        let mut done = vec![false; n];
         let mut converged = false;
         for _ in 0..200 {
             let mut largest_step: f64 = 0.0;
             for i in 0..n {
-                let value = p.eval(z[i]);
-                if value.norm() == 0.0 {
+                if done[i] {
                     continue;
                 }
-                let ratio = value / dp.eval(z[i]);
-                let repulsion: C64 = (0..n)
-                    .filter(|&j| j != i)
-                    .map(|j| C64::new(1.0, 0.0) / (z[i] - z[j]))
-                    .sum();
+                let (value, slope) = p.eval_with_derivative(z[i]);
+                let bound = 16.0 * f64::EPSILON * absolute.eval_real(z[i].norm());
+                if value.norm() <= bound {
+                    done[i] = true;
+                    continue;
+                }
+                let ratio = value / slope;
+                let mut repulsion = C64::new(0.0, 0.0);
+                for (j, other) in z.iter().enumerate() {
+                    if j != i {
+                        repulsion += (z[i] - other).inv();
+                    }
+                }
                 let step = ratio / (C64::new(1.0, 0.0) - ratio * repulsion);
                 if step.re.is_finite() && step.im.is_finite() {
                     z[i] -= step;
                     largest_step = largest_step.max(step.norm() / (1.0 + z[i].norm()));
                 }
             }
-            if largest_step < 1e-14 {
+            if done.iter().all(|d| *d) || largest_step < 1e-14 {
                 converged = true;
                 break;
             }
@@ -245,8 +310,12 @@ mod tests {
             C64::new(-1.0, 2.0),
             C64::new(2.0, 0.0),
         ];
-        for (root, want) in roots.iter().zip(expected) {
-            assert!((root - want).norm() < 1e-10, "{roots:?}");
+        assert_eq!(roots.len(), expected.len());
+        for want in expected {
+            assert!(
+                roots.iter().any(|root| (root - want).norm() < 1e-10),
+                "{want} missing from {roots:?}"
+            );
         }
     }
 

@@ -308,7 +308,16 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
         let poly = family.characteristic(value)?;
         let roots = match columns.last() {
             Some(previous) if previous.len() == poly.degree() => {
-                let roots = poly.roots_from(Some(previous));
+                // Predictor: continue each branch along its last step, then correct.
+                let guess: Vec<C64> = match columns.len().checked_sub(2).map(|i| &columns[i]) {
+                    Some(before) if before.len() == previous.len() => previous
+                        .iter()
+                        .zip(before)
+                        .map(|(p, b)| p * 2.0 - b)
+                        .collect(),
+                    _ => previous.clone(),
+                };
+                let roots = poly.roots_from(Some(&guess));
                 match_to(previous, roots)
             }
             _ => poly.roots(),
@@ -335,20 +344,32 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
             z.re
         }
     };
+    // A pole that stays on the boundary (the marginal pole of PID + position, a fixed root
+    // of every member of the family) only jitters by rounding: points within this band count
+    // as neither side, and crossings are taken between the last points clearly on each side.
+    let band = |z: C64| 1e-7 * (1.0 + z.norm());
     let mut crossings = Vec::new();
     for (b, branch) in branches.iter().enumerate() {
-        for k in 1..branch.len() {
-            let (m0, m1) = (boundary(branch[k - 1]), boundary(branch[k]));
-            if (m0 < 0.0) != (m1 < 0.0) && m0 != m1 {
-                let f = m0 / (m0 - m1);
-                let point = branch[k - 1] + (branch[k] - branch[k - 1]) * f;
-                crossings.push(Crossing {
-                    value: values[k - 1] + f * (values[k] - values[k - 1]),
-                    point: [point.re, point.im],
-                    branch: b,
-                    destabilizing: m0 < 0.0,
-                });
+        let mut last_clear: Option<usize> = None;
+        for k in 0..branch.len() {
+            let m1 = boundary(branch[k]);
+            if m1.abs() <= band(branch[k]) {
+                continue;
             }
+            if let Some(j) = last_clear {
+                let m0 = boundary(branch[j]);
+                if (m0 < 0.0) != (m1 < 0.0) {
+                    let f = m0 / (m0 - m1);
+                    let point = branch[j] + (branch[k] - branch[j]) * f;
+                    crossings.push(Crossing {
+                        value: values[j] + f * (values[k] - values[j]),
+                        point: [point.re, point.im],
+                        branch: b,
+                        destabilizing: m0 < 0.0,
+                    });
+                }
+            }
+            last_clear = Some(k);
         }
     }
 

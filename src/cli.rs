@@ -486,6 +486,15 @@ fn linearize(args: &LinearizeArgs, out: &mut dyn Write) -> Result<(), CliError> 
     value["delay_samples"] = json!(main.delay_samples);
     if let Some(analytic) = &analytic {
         value["eq_4_15"] = describe(&sample(analytic));
+        let (position, angle, k_f, tau_f) = model::motor_position_models(&params);
+        value["eq_4_20_4_22"] = json!({
+            "k_f_m_per_v_s": k_f,
+            "tau_f_secs": tau_f,
+            "position": tf_json(&position),
+            "angle": tf_json(&angle),
+            "position_poles": pairs(&position.poles()),
+            "angle_poles": pairs(&angle.poles()),
+        });
     }
     if args.json {
         writeln!(out, "{value}")?;

@@ -256,6 +256,10 @@ fn linearize_json_has_the_state_space_and_transfer_functions() {
     let den = value["tf"]["angle"]["den"].as_array().expect("den");
     assert_eq!(den.len(), 5, "s^4 .. s^0");
     assert!(value["eq_4_15"]["A"].is_array());
+    let k_f = value["eq_4_20_4_22"]["k_f_m_per_v_s"]
+        .as_f64()
+        .expect("K_f");
+    assert!((k_f - 4.0 / 3.0).abs() < 0.1, "K_f {k_f}");
     let force = stdout_json(&["linearize", "--no-motor", "--json"]);
     assert_eq!(force["input"], "force_n");
     let sampled = stdout_json(&["linearize", "--discrete", "--json"]);

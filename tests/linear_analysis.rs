@@ -400,3 +400,70 @@ fn the_closed_loop_step_response_settles() {
     let end = r.angle_rad[r.angle_rad.len() - 1];
     assert!(end.abs() < 1e-3 * early, "{end} vs {early}");
 }
+
+#[test]
+fn asymptotes_and_breakaway_points_follow_the_rules() {
+    let mut params = Params::default();
+    params.controller.mode = ControllerMode::Pid;
+    let request = LocusRequest {
+        param: LocusParam::Gain,
+        from: 0.0,
+        to: 5.0,
+        steps: 400,
+        discrete: false,
+        delay_samples: 0,
+    };
+    let locus = rlocus::root_locus(&params, &request).expect("locus");
+    let asymptotes = locus.asymptotes.as_ref().expect("more poles than zeros");
+    let excess = locus.open_loop_poles.len() - locus.open_loop_zeros.len();
+    assert_eq!(asymptotes.angles_deg.len(), excess);
+    let sum = |v: &[C64]| v.iter().map(|z| z.re).sum::<f64>();
+    let centroid = (sum(&locus.open_loop_poles) - sum(&locus.open_loop_zeros)) / excess as f64;
+    assert!((asymptotes.centroid - centroid).abs() < 1e-9);
+    // For a very large gain the far roots lie along the asymptotes.
+    let family = rlocus::LocusFamily::new(&params, LocusParam::Gain, false, 0).expect("family");
+    let far: Vec<C64> = family
+        .characteristic(1e8)
+        .expect("poly")
+        .roots()
+        .into_iter()
+        .filter(|z| z.norm() > 100.0)
+        .collect();
+    assert_eq!(far.len(), excess, "{far:?}");
+    for root in far {
+        let angle = (root - C64::new(asymptotes.centroid, 0.0))
+            .arg()
+            .to_degrees()
+            .rem_euclid(360.0);
+        let nearest = asymptotes
+            .angles_deg
+            .iter()
+            .map(|a| ((a - angle + 540.0).rem_euclid(360.0) - 180.0).abs())
+            .fold(f64::MAX, f64::min);
+        assert!(
+            nearest < 2.0,
+            "root {root} at {angle}° is off {:?}",
+            asymptotes.angles_deg
+        );
+    }
+    // At a breakaway point two branches meet: the characteristic polynomial and its
+    // derivative vanish there together.
+    assert!(
+        !locus.breakaway.is_empty(),
+        "the PID loop's real poles meet and part"
+    );
+    for point in &locus.breakaway {
+        let poly = family.characteristic(point.value).expect("poly");
+        let s = C64::new(point.point[0], 0.0);
+        let scale = poly
+            .coefficients
+            .iter()
+            .fold(0.0_f64, |m, c| m.max(c.abs()));
+        let (value, slope) = poly.eval_with_derivative(s);
+        let size = (1.0 + s.norm()).powi(poly.degree() as i32) * scale;
+        assert!(
+            value.norm() < 1e-8 * size && slope.norm() < 1e-6 * size,
+            "{point:?}"
+        );
+    }
+}

@@ -1,0 +1,106 @@
+//! The cart, drawn with the egui painter: track with its ±1 m ends, cart body, wheels (red
+//! while slipping), the stick on its pivot, the tilt limits, and the sensor's reading beside
+//! the true angle.
+
+use egui::{Pos2, Sense, Stroke};
+use glam::DVec2;
+
+use super::state::AppState;
+use super::theme;
+
+/// Draws the cart in the space given.
+pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) {
+    let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::hover());
+    let rect = response.rect;
+    let params = state.params();
+    let plant = state.simulation.state();
+    let half_track_m = params.cart.track_half_length_m;
+    let stick_m = params.stick.length_m;
+    // Metres to points: the track and the tallest stick fit.
+    let scale = (rect.width() / (2.4 * half_track_m as f32))
+        .min(rect.height() / (1.3 * stick_m as f32 + 0.2));
+    let ground_y = rect.bottom() - 0.1 * rect.height();
+    let to_screen = |p: DVec2| {
+        Pos2::new(
+            rect.center().x + p.x as f32 * scale,
+            ground_y - p.y as f32 * scale,
+        )
+    };
+
+    // Track and its ends (the cable length).
+    let left = to_screen(DVec2::new(-half_track_m, 0.0));
+    let right = to_screen(DVec2::new(half_track_m, 0.0));
+    painter.line_segment([left, right], Stroke::new(2.0, theme::TRACK));
+    for end in [left, right] {
+        painter.line_segment(
+            [end, end - egui::vec2(0.0, 12.0)],
+            Stroke::new(3.0, theme::WARNING),
+        );
+    }
+
+    // Cart: a 20 cm plank (section 3.1) on wheels of 2 cm radius.
+    let x = plant.cart_position_m;
+    let wheel_m = params.motor.wheel_radius_m;
+    let body_min = to_screen(DVec2::new(x - 0.1, 2.0 * wheel_m + 0.04));
+    let body_max = to_screen(DVec2::new(x + 0.1, 2.0 * wheel_m));
+    painter.rect_filled(
+        egui::Rect::from_two_pos(body_min, body_max),
+        2.0,
+        theme::CART,
+    );
+    let slipping = !plant.modes.tire.is_holding();
+    for dx in [-0.07, 0.07] {
+        let centre = to_screen(DVec2::new(x + dx, wheel_m));
+        painter.circle_filled(centre, wheel_m as f32 * scale, theme::WHEEL);
+        // A spoke turning with the wheel's own travel shows slip against the floor.
+        let turn = plant.wheel_travel_m / wheel_m;
+        let spoke = DVec2::new(turn.sin(), turn.cos()) * wheel_m;
+        let tip = to_screen(DVec2::new(x + dx, wheel_m) + spoke);
+        let colour = if slipping { theme::SLIP } else { theme::STICK };
+        painter.line_segment([centre, tip], Stroke::new(2.0, colour));
+    }
+
+    // The stick from the pivot on top of the cart, and the ±20° limits.
+    let pivot = DVec2::new(x, 2.0 * wheel_m + 0.04);
+    let along = |angle: f64| DVec2::new(angle.sin(), angle.cos()) * stick_m;
+    let fall = params.stick.fall_angle_rad;
+    for limit in [-fall, fall] {
+        painter.line_segment(
+            [to_screen(pivot), to_screen(pivot + along(limit) * 0.4)],
+            Stroke::new(1.0, theme::GRID),
+        );
+    }
+    painter.line_segment(
+        [to_screen(pivot), to_screen(pivot + along(plant.angle_rad))],
+        Stroke::new(5.0, theme::STICK),
+    );
+    if let Some(sample) = state.trace.back() {
+        painter.line_segment(
+            [
+                to_screen(pivot),
+                to_screen(pivot + along(sample.measured_angle_rad) * 0.5),
+            ],
+            Stroke::new(2.0, theme::MEASURED),
+        );
+    }
+    painter.circle_filled(to_screen(pivot), 4.0, theme::WHEEL);
+    let mesh = match plant.modes.mesh {
+        crate::plant::Mesh::Free => "worm: free in its play",
+        crate::plant::Mesh::Engaged { .. } if plant.modes.worm.is_locked() => "worm: locked",
+        crate::plant::Mesh::Engaged { .. } => "worm: driving",
+    };
+    painter.text(
+        rect.left_top() + egui::vec2(8.0, 8.0),
+        egui::Align2::LEFT_TOP,
+        format!(
+            "angle {:+.4} rad (sensor {:+.4})   x {:+.3} m   {}{}",
+            plant.angle_rad,
+            state.trace.back().map_or(0.0, |s| s.measured_angle_rad),
+            x,
+            mesh,
+            if slipping { "   tires slipping" } else { "" }
+        ),
+        egui::FontId::proportional(14.0),
+        ui.visuals().text_color(),
+    );
+}

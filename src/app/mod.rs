@@ -1,0 +1,425 @@
+//! The teaching app (eframe, web and native). It draws the model's state and sends
+//! [`AppCommand`]s; [`state::AppState`] applies them. The only module that imports egui.
+
+pub mod cart_view;
+pub mod state;
+pub mod theme;
+
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
+
+use crate::analysis::rlocus::LocusParam;
+use crate::control::ControllerMode;
+use crate::effects::EffectId;
+use crate::params::{Params, StickMaterial, StickParams};
+use crate::presets;
+pub use state::{AppCommand, AppState};
+
+/// Storage key of the saved configuration.
+const STORAGE_KEY: &str = "pendulab-params";
+
+/// The app: its model and the few settings that are only about the view.
+pub struct PendulabApp {
+    pub state: AppState,
+    pub lecture_mode: bool,
+    pub show_help: bool,
+    last_frame_secs: Option<f64>,
+}
+
+impl PendulabApp {
+    /// The app with a configuration.
+    pub fn with_params(params: Params) -> Self {
+        Self {
+            state: AppState::new(params),
+            lecture_mode: false,
+            show_help: false,
+            last_frame_secs: None,
+        }
+    }
+
+    /// The app as eframe creates it, restoring the saved configuration when there is one.
+    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        let params = cc
+            .storage
+            .and_then(|storage| eframe::get_value::<Params>(storage, STORAGE_KEY))
+            .unwrap_or_default();
+        Self::with_params(params)
+    }
+
+    /// One frame: advance the simulation by the frame's time, handle keys, draw everything.
+    pub fn show(&mut self, ui: &mut egui::Ui) {
+        let now = ui.input(|i| i.time);
+        if let Some(last) = self.last_frame_secs {
+            self.state.advance(now - last);
+        }
+        self.last_frame_secs = Some(now);
+        self.keys(ui);
+        theme::apply(ui.ctx(), self.lecture_mode);
+
+        egui::Panel::top("run_bar").show(ui, |ui| self.run_bar_ui(ui));
+        if !self.lecture_mode {
+            egui::Panel::left("tuning")
+                .resizable(true)
+                .default_size(300.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| self.tuning_ui(ui));
+                });
+            egui::Panel::right("analysis")
+                .resizable(true)
+                .default_size(360.0)
+                .show(ui, |ui| self.locus_ui(ui));
+        }
+        egui::CentralPanel::default().show(ui, |ui| {
+            let height = ui.available_height();
+            ui.allocate_ui(egui::vec2(ui.available_width(), height * 0.45), |ui| {
+                cart_view::cart_ui(ui, &self.state);
+            });
+            self.traces_ui(ui);
+        });
+        if self.show_help {
+            egui::Window::new("Keyboard shortcuts")
+                .collapsible(false)
+                .show(ui.ctx(), |ui| {
+                    for (key, what) in [
+                        ("Space", "play / pause"),
+                        ("S", "one sample"),
+                        ("R", "reset"),
+                        ("← →", "nudge the stick"),
+                        ("L", "lecture mode"),
+                        ("?", "this help"),
+                    ] {
+                        ui.label(format!("{key:>6}   {what}"));
+                    }
+                });
+        }
+        if self.state.playing {
+            ui.ctx().request_repaint();
+        }
+    }
+
+    fn keys(&mut self, ui: &egui::Ui) {
+        let pressed = |key| ui.input(|i| i.key_pressed(key));
+        if ui.ctx().egui_wants_keyboard_input() {
+            return;
+        }
+        if pressed(egui::Key::Space) {
+            self.state.apply(AppCommand::TogglePlay);
+        }
+        if pressed(egui::Key::S) {
+            self.state.apply(AppCommand::Step);
+        }
+        if pressed(egui::Key::R) {
+            self.state.apply(AppCommand::Reset);
+        }
+        if pressed(egui::Key::ArrowRight) {
+            self.state.apply(AppCommand::Nudge(0.15));
+        }
+        if pressed(egui::Key::ArrowLeft) {
+            self.state.apply(AppCommand::Nudge(-0.15));
+        }
+        if pressed(egui::Key::L) {
+            self.lecture_mode = !self.lecture_mode;
+        }
+        if ui.input(|i| {
+            i.events
+                .iter()
+                .any(|e| matches!(e, egui::Event::Text(t) if t == "?"))
+        }) {
+            self.show_help = !self.show_help;
+        }
+    }
+
+    fn run_bar_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            let play_label = if self.state.playing { "Pause" } else { "Play" };
+            if ui.button(play_label).clicked() {
+                self.state.apply(AppCommand::TogglePlay);
+            }
+            if ui.button("Step").clicked() {
+                self.state.apply(AppCommand::Step);
+            }
+            if ui.button("Reset").clicked() {
+                self.state.apply(AppCommand::Reset);
+            }
+            if ui.button("Nudge").clicked() {
+                self.state.apply(AppCommand::Nudge(0.15));
+            }
+            let mut speed = self.state.speed;
+            if ui
+                .add(
+                    egui::Slider::new(&mut speed, 0.1..=10.0)
+                        .logarithmic(true)
+                        .text("speed"),
+                )
+                .changed()
+            {
+                self.state.apply(AppCommand::SetSpeed(speed));
+            }
+            let current = self.state.preset.clone().unwrap_or_else(|| "custom".into());
+            egui::ComboBox::from_label("preset")
+                .selected_text(current)
+                .show_ui(ui, |ui| {
+                    for preset in presets::all() {
+                        if ui
+                            .selectable_label(
+                                self.state.preset.as_deref() == Some(preset.name),
+                                preset.name,
+                            )
+                            .on_hover_text(preset.reproduces)
+                            .clicked()
+                        {
+                            self.state.apply(AppCommand::LoadPreset(preset.name.into()));
+                        }
+                    }
+                });
+            ui.checkbox(&mut self.lecture_mode, "Lecture mode");
+            if ui.button("?").clicked() {
+                self.show_help = !self.show_help;
+            }
+            ui.separator();
+            let status = self.state.simulation.status().to_string();
+            let t = self.state.simulation.time_secs();
+            ui.label(format!("t = {t:.2} s   {status}"));
+            if let Some(message) = &self.state.message {
+                ui.colored_label(theme::WARNING, message);
+            }
+        });
+    }
+
+    fn tuning_ui(&mut self, ui: &mut egui::Ui) {
+        let mut params = self.state.params().clone();
+        let before = params.clone();
+        ui.heading("Controller");
+        egui::ComboBox::from_label("mode")
+            .selected_text(format!("{:?}", params.controller.mode))
+            .show_ui(ui, |ui| {
+                for mode in [
+                    ControllerMode::Pid,
+                    ControllerMode::PidPosition,
+                    ControllerMode::ZeroShift,
+                    ControllerMode::Lqr,
+                    ControllerMode::Off,
+                ] {
+                    ui.selectable_value(&mut params.controller.mode, mode, format!("{mode:?}"));
+                }
+            });
+        let c = &mut params.controller;
+        ui.add(egui::Slider::new(&mut c.pid.kp_v_per_rad, 0.0..=80.0).text("kp (V/rad)"));
+        ui.add(egui::Slider::new(&mut c.pid.ki_v_per_rad_secs, 0.0..=20.0).text("ki (V/(rad s))"));
+        ui.add(egui::Slider::new(&mut c.pid.kd_v_secs_per_rad, 0.0..=8.0).text("kd (V s/rad)"));
+        ui.add(egui::Slider::new(&mut c.position.kx_v_per_m, 0.0..=6.0).text("kx (V/m)"));
+        ui.add(egui::Slider::new(&mut c.position.kxd_v_secs_per_m, 0.0..=6.0).text("kxd (V s/m)"));
+        ui.checkbox(
+            &mut c.dead_zone_compensation.enabled,
+            "dead-zone compensation",
+        );
+        ui.checkbox(&mut c.auto_zero.enabled, "automatic zero adjustment");
+
+        ui.separator();
+        ui.heading("Stick and cart");
+        let mut length_m = params.stick.length_m;
+        let per_m = params.stick.mass_kg / params.stick.length_m;
+        let mut material = if (per_m - StickMaterial::Brass.mass_per_length_kg_per_m()).abs() < 1e-9
+        {
+            StickMaterial::Brass
+        } else {
+            StickMaterial::Aluminium
+        };
+        let length_changed = ui
+            .add(egui::Slider::new(&mut length_m, 0.3..=1.5).text("stick length (m)"))
+            .changed();
+        let material_changed = ui
+            .horizontal(|ui| {
+                ui.radio_value(&mut material, StickMaterial::Aluminium, "aluminium")
+                    .changed()
+                    | ui.radio_value(&mut material, StickMaterial::Brass, "brass")
+                        .changed()
+            })
+            .inner;
+        if length_changed || material_changed {
+            let fall = params.stick.fall_angle_rad;
+            params.stick = StickParams::of(material, length_m);
+            params.stick.fall_angle_rad = fall;
+        }
+        ui.add(egui::Slider::new(&mut params.cart.mass_kg, 0.2..=1.5).text("cart mass (kg)"));
+
+        ui.separator();
+        ui.heading("Effects");
+        for effect in EffectId::ALL {
+            let mut enabled = params.effects.is_enabled(effect);
+            if ui
+                .checkbox(&mut enabled, effect.id())
+                .on_hover_text(effect.physics())
+                .changed()
+            {
+                params.effects.set_enabled(effect, enabled);
+            }
+        }
+        let e = &mut params.effects;
+        egui::CollapsingHeader::new("effect parameters").show(ui, |ui| {
+            ui.add(
+                egui::Slider::new(&mut e.dead_zone.threshold_v, 0.0..=0.5).text("dead zone (V)"),
+            );
+            ui.add(egui::Slider::new(&mut e.backlash.play_m, 0.0..=3e-3).text("backlash play (m)"));
+            ui.add(
+                egui::Slider::new(&mut e.tire_slip.static_friction_coefficient, 0.1..=1.5)
+                    .text("tire μ static"),
+            );
+            e.tire_slip.sliding_friction_coefficient = e
+                .tire_slip
+                .sliding_friction_coefficient
+                .min(e.tire_slip.static_friction_coefficient);
+            ui.add(
+                egui::Slider::new(&mut e.pivot_friction.static_torque_nm, 0.0..=0.03)
+                    .text("pivot stiction (N m)"),
+            );
+            e.pivot_friction.coulomb_torque_nm = e
+                .pivot_friction
+                .coulomb_torque_nm
+                .min(e.pivot_friction.static_torque_nm);
+            ui.add(
+                egui::Slider::new(&mut e.angle_offset.offset_rad, -0.03..=0.03)
+                    .text("angle zero error (rad)"),
+            );
+            ui.add(
+                egui::Slider::new(&mut e.sensor_noise.angle_std_rad, 0.0..=0.01)
+                    .text("angle noise (rad)"),
+            );
+            ui.add(
+                egui::Slider::new(&mut e.input_delay.delay_secs, 0.0..=0.05)
+                    .text("output delay (s)"),
+            );
+        });
+        if params != before {
+            self.state.apply(AppCommand::SetParams(Box::new(params)));
+        }
+    }
+
+    fn traces_ui(&mut self, ui: &mut egui::Ui) {
+        let trace = &self.state.trace;
+        let series = |f: fn(&crate::sim::Sample) -> f64| -> PlotPoints<'static> {
+            trace
+                .iter()
+                .map(|s| [s.time_secs, f(s)])
+                .collect::<Vec<_>>()
+                .into()
+        };
+        let height = (ui.available_height() / 3.0).max(60.0);
+        Plot::new("angle_trace")
+            .height(height)
+            .legend(Legend::default())
+            .y_axis_label("angle (rad)")
+            .show(ui, |plot| {
+                plot.line(Line::new("angle, true", series(|s| s.angle_rad)).color(theme::TRUE));
+                plot.line(
+                    Line::new("angle, measured", series(|s| s.measured_angle_rad))
+                        .color(theme::MEASURED),
+                );
+            });
+        Plot::new("position_trace")
+            .height(height)
+            .legend(Legend::default())
+            .y_axis_label("position (m)")
+            .show(ui, |plot| {
+                plot.line(Line::new("position, true", series(|s| s.position_m)).color(theme::TRUE));
+                plot.line(
+                    Line::new("position, encoder", series(|s| s.measured_position_m))
+                        .color(theme::MEASURED),
+                );
+            });
+        Plot::new("drive_trace")
+            .height(height)
+            .legend(Legend::default())
+            .x_axis_label("t (s)")
+            .show(ui, |plot| {
+                plot.line(
+                    Line::new("control voltage (V)", series(|s| s.control_v)).color(theme::CONTROL),
+                );
+                plot.line(
+                    Line::new("motor current (A)", series(|s| s.motor_current_a))
+                        .color(theme::CURRENT),
+                );
+            });
+    }
+
+    fn locus_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Root locus");
+        let mut param = self.state.locus_param;
+        let mut discrete = self.state.locus_discrete;
+        ui.horizontal(|ui| {
+            egui::ComboBox::from_label("in")
+                .selected_text(param.name())
+                .show_ui(ui, |ui| {
+                    for p in LocusParam::ALL {
+                        ui.selectable_value(&mut param, p, p.name());
+                    }
+                });
+            ui.checkbox(&mut discrete, "z-plane (10 ms, 1 sample delay)");
+        });
+        if param != self.state.locus_param || discrete != self.state.locus_discrete {
+            self.state.apply(AppCommand::SetLocus { param, discrete });
+        }
+        match self.state.locus() {
+            Err(message) => {
+                ui.colored_label(theme::WARNING, message.clone());
+            }
+            Ok(locus) => {
+                Plot::new("root_locus")
+                    .data_aspect(1.0)
+                    .legend(Legend::default())
+                    .x_axis_label("Re")
+                    .y_axis_label("Im")
+                    .show(ui, |plot| {
+                        for (b, branch) in locus.branches.iter().enumerate() {
+                            let points: Vec<[f64; 2]> =
+                                branch.iter().map(|z| [z.re, z.im]).collect();
+                            plot.line(
+                                Line::new(format!("branch {b}"), PlotPoints::from(points))
+                                    .color(theme::BRANCH),
+                            );
+                        }
+                        let current: Vec<[f64; 2]> =
+                            locus.current_poles.iter().map(|z| [z.re, z.im]).collect();
+                        plot.points(
+                            Points::new("closed-loop poles", PlotPoints::from(current))
+                                .radius(5.0)
+                                .color(theme::POLE),
+                        );
+                        if locus.plane_is_z {
+                            let circle: Vec<[f64; 2]> = (0..=200)
+                                .map(|k| {
+                                    let a = std::f64::consts::TAU * k as f64 / 200.0;
+                                    [a.cos(), a.sin()]
+                                })
+                                .collect();
+                            plot.line(
+                                Line::new("unit circle", PlotPoints::from(circle))
+                                    .color(theme::GRID),
+                            );
+                        }
+                    });
+                for crossing in &locus.crossings {
+                    ui.label(format!(
+                        "{} at {} = {:.3}",
+                        if crossing.destabilizing {
+                            "unstable above"
+                        } else {
+                            "stable above"
+                        },
+                        locus.param.name(),
+                        crossing.value
+                    ));
+                }
+            }
+        }
+    }
+}
+
+impl eframe::App for PendulabApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.show(ui);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        eframe::set_value(storage, STORAGE_KEY, self.state.params());
+    }
+}

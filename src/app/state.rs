@@ -1,0 +1,215 @@
+//! The app's model: the running simulation, run control, the trace ring buffer and the root
+//! locus cache. No egui here: the widgets send [`AppCommand`]s, [`AppState::apply`] carries
+//! them out, and tests drive it without a window.
+
+use std::collections::VecDeque;
+
+use crate::analysis::rlocus::{root_locus, LocusParam, LocusRequest, RootLocus};
+use crate::effects::EffectId;
+use crate::params::Params;
+use crate::presets;
+use crate::sim::{Command, Sample, Simulation};
+
+/// How many seconds of trace are kept (a ring buffer: memory stays bounded).
+pub const TRACE_SECS: f64 = 60.0;
+
+/// The largest simulated time advanced in one frame, s: a frame that took long (a hidden
+/// tab) does not make the simulation jump.
+const MAX_FRAME_SECS: f64 = 0.1;
+
+/// Something a user asks of the app.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AppCommand {
+    Play,
+    Pause,
+    TogglePlay,
+    /// One controller sample while paused.
+    Step,
+    Reset,
+    /// Simulation speed, 0.1 to 10 times real time.
+    SetSpeed(f64),
+    /// Kick the stick, rad/s.
+    Nudge(f64),
+    LoadPreset(String),
+    /// Apply new parameters live.
+    SetParams(Box<Params>),
+    SetEffect(EffectId, bool),
+    /// Parameter and plane of the root-locus panel.
+    SetLocus {
+        param: LocusParam,
+        discrete: bool,
+    },
+}
+
+/// Everything the app shows, without the widgets.
+pub struct AppState {
+    pub simulation: Simulation,
+    pub seed: u64,
+    pub playing: bool,
+    pub speed: f64,
+    pub preset: Option<String>,
+    pub trace: VecDeque<Sample>,
+    accumulator_secs: f64,
+    pub locus_param: LocusParam,
+    pub locus_discrete: bool,
+    locus: Option<(Params, LocusParam, bool, Result<RootLocus, String>)>,
+    /// The last error from a command, for the status line.
+    pub message: Option<String>,
+}
+
+impl AppState {
+    /// The app at a configuration; invalid parameters fall back to the defaults with a message.
+    pub fn new(params: Params) -> Self {
+        let (simulation, message) = match Simulation::new(params, 1) {
+            Ok(sim) => (sim, None),
+            Err(error) => (
+                Simulation::new(Params::default(), 1).expect("the default parameters are valid"),
+                Some(format!("saved configuration refused: {error}")),
+            ),
+        };
+        Self {
+            simulation,
+            seed: 1,
+            playing: true,
+            speed: 1.0,
+            preset: None,
+            trace: VecDeque::new(),
+            accumulator_secs: 0.0,
+            locus_param: LocusParam::Kp,
+            locus_discrete: false,
+            locus: None,
+            message,
+        }
+    }
+
+    pub fn params(&self) -> &Params {
+        self.simulation.params()
+    }
+
+    /// Carries out a command. A refused command leaves everything as it was and says why.
+    pub fn apply(&mut self, command: AppCommand) {
+        let result: Result<(), String> = match command {
+            AppCommand::Play => {
+                self.playing = true;
+                Ok(())
+            }
+            AppCommand::Pause => {
+                self.playing = false;
+                Ok(())
+            }
+            AppCommand::TogglePlay => {
+                self.playing = !self.playing;
+                Ok(())
+            }
+            AppCommand::Step => {
+                self.playing = false;
+                self.step_once();
+                Ok(())
+            }
+            AppCommand::Reset => {
+                self.trace.clear();
+                self.accumulator_secs = 0.0;
+                self.simulation
+                    .apply(Command::Reset)
+                    .map_err(|e| e.to_string())
+            }
+            AppCommand::SetSpeed(speed) => {
+                if speed.is_finite() {
+                    self.speed = speed.clamp(0.1, 10.0);
+                    Ok(())
+                } else {
+                    Err("the speed must be a number".into())
+                }
+            }
+            AppCommand::Nudge(rate) => self
+                .simulation
+                .apply(Command::Nudge {
+                    angular_velocity_rad_per_s: rate,
+                })
+                .map_err(|e| e.to_string()),
+            AppCommand::LoadPreset(name) => match presets::find(&name) {
+                Ok(params) => match Simulation::new(params, self.seed) {
+                    Ok(sim) => {
+                        self.simulation = sim;
+                        self.trace.clear();
+                        self.accumulator_secs = 0.0;
+                        self.preset = Some(name);
+                        Ok(())
+                    }
+                    Err(e) => Err(e.to_string()),
+                },
+                Err(e) => Err(e.to_string()),
+            },
+            AppCommand::SetParams(params) => {
+                self.preset = None;
+                self.simulation
+                    .apply(Command::SetParams(params))
+                    .map_err(|e| e.to_string())
+            }
+            AppCommand::SetEffect(effect, enabled) => {
+                let mut params = self.params().clone();
+                params.effects.set_enabled(effect, enabled);
+                self.simulation
+                    .apply(Command::SetParams(Box::new(params)))
+                    .map_err(|e| e.to_string())
+            }
+            AppCommand::SetLocus { param, discrete } => {
+                self.locus_param = param;
+                self.locus_discrete = discrete;
+                Ok(())
+            }
+        };
+        self.message = result.err();
+    }
+
+    fn step_once(&mut self) {
+        if let Some(sample) = self.simulation.step() {
+            self.trace.push_back(sample);
+            let keep = (TRACE_SECS / self.params().interface.sample_time_secs).round() as usize;
+            while self.trace.len() > keep {
+                self.trace.pop_front();
+            }
+        }
+    }
+
+    /// Advances the simulation by the frame's wall time times the speed, in whole samples
+    /// from an accumulator.
+    pub fn advance(&mut self, frame_secs: f64) {
+        if !self.playing || !frame_secs.is_finite() {
+            return;
+        }
+        let ts = self.params().interface.sample_time_secs;
+        self.accumulator_secs += frame_secs.clamp(0.0, MAX_FRAME_SECS) * self.speed;
+        while self.accumulator_secs >= ts {
+            self.accumulator_secs -= ts;
+            if !self.simulation.status().is_running() {
+                self.accumulator_secs = 0.0;
+                break;
+            }
+            self.step_once();
+        }
+    }
+
+    /// The root locus for the current parameters, recomputed only when they change.
+    pub fn locus(&mut self) -> &Result<RootLocus, String> {
+        let params = self.params().clone();
+        let stale = !matches!(&self.locus, Some((p, q, d, _))
+            if *p == params && *q == self.locus_param && *d == self.locus_discrete);
+        if stale {
+            let mut request =
+                LocusRequest::default_for(self.locus_param, &params, self.locus_discrete);
+            request.steps = 400;
+            let result = root_locus(&params, &request).map_err(|e| e.to_string());
+            self.locus = Some((params, self.locus_param, self.locus_discrete, result));
+        }
+        match &self.locus {
+            Some((_, _, _, result)) => result,
+            None => unreachable_locus(),
+        }
+    }
+}
+
+fn unreachable_locus() -> &'static Result<RootLocus, String> {
+    static NONE: std::sync::OnceLock<Result<RootLocus, String>> = std::sync::OnceLock::new();
+    NONE.get_or_init(|| Err("no locus".into()))
+}

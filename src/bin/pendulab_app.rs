@@ -17,31 +17,99 @@ fn main() -> eframe::Result {
 
 #[cfg(target_arch = "wasm32")]
 fn main() {
-    use eframe::wasm_bindgen::JsCast as _;
-    wasm_bindgen_futures::spawn_local(async {
-        let Some(document) = web_sys::window().and_then(|w| w.document()) else {
+    web::start();
+}
+
+#[cfg(target_arch = "wasm32")]
+mod web {
+    use std::cell::RefCell;
+
+    use eframe::wasm_bindgen::{self, prelude::wasm_bindgen, JsCast as _};
+    use pendulab::app::PendulabApp;
+
+    thread_local! {
+        static RUNNER: RefCell<Option<eframe::WebRunner>> = const { RefCell::new(None) };
+    }
+
+    /// Applies what the page's URL asks for: `?preset=NAME`, or `?params=JSON` (URL-encoded
+    /// configuration). A bad link is refused with a message; the saved state stays.
+    fn apply_url(app: &mut PendulabApp) {
+        let Some(search) = web_sys::window().and_then(|w| w.location().search().ok()) else {
             return;
         };
-        let Some(canvas) = document
-            .get_element_by_id("the_canvas_id")
-            .and_then(|e| e.dyn_into::<web_sys::HtmlCanvasElement>().ok())
-        else {
+        let Ok(query) = web_sys::UrlSearchParams::new_with_str(&search) else {
             return;
         };
-        let result = eframe::WebRunner::new()
-            .start(
-                canvas,
-                eframe::WebOptions::default(),
-                Box::new(|cc| Ok(Box::new(pendulab::app::PendulabApp::new(cc)))),
-            )
-            .await;
-        if let Some(loading) = document.get_element_by_id("loading") {
-            match result {
-                Ok(()) => loading.remove(),
-                Err(error) => {
-                    loading.set_inner_html(&format!("<p>Pendulab could not start: {error:?}</p>"))
-                }
+        if let Some(name) = query.get("preset") {
+            app.state.apply(pendulab::app::AppCommand::LoadPreset(name));
+        } else if let Some(json) = query.get("params") {
+            match pendulab::Params::from_json(&json) {
+                Ok(params) => *app = PendulabApp::with_params(params),
+                Err(error) => app.state.message = Some(format!("link refused: {error}")),
             }
         }
-    });
+    }
+
+    pub fn start() {
+        wasm_bindgen_futures::spawn_local(async {
+            let Some(document) = web_sys::window().and_then(|w| w.document()) else {
+                return;
+            };
+            let Some(canvas) = document
+                .get_element_by_id("the_canvas_id")
+                .and_then(|e| e.dyn_into::<web_sys::HtmlCanvasElement>().ok())
+            else {
+                return;
+            };
+            let runner = eframe::WebRunner::new();
+            let result = runner
+                .start(
+                    canvas,
+                    eframe::WebOptions::default(),
+                    Box::new(|cc| {
+                        let mut app = PendulabApp::new(cc);
+                        apply_url(&mut app);
+                        Ok(Box::new(app))
+                    }),
+                )
+                .await;
+            RUNNER.with(|r| *r.borrow_mut() = Some(runner));
+            if let Some(loading) = document.get_element_by_id("loading") {
+                match result {
+                    Ok(()) => loading.remove(),
+                    Err(error) => loading
+                        .set_inner_html(&format!("<p>Pendulab could not start: {error:?}</p>")),
+                }
+            }
+        });
+    }
+
+    /// The app's state as JSON, for browser tests (window.wasmBindings.pendulab_state()).
+    #[wasm_bindgen]
+    pub fn pendulab_state() -> String {
+        RUNNER.with(|r| {
+            let runner = r.borrow();
+            let Some(app) = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>()) else {
+                return "null".into();
+            };
+            let sim = &app.state.simulation;
+            serde_json::json!({
+                "time_secs": sim.time_secs(),
+                "angle_rad": sim.state().angle_rad,
+                "angular_velocity_rad_per_s": sim.state().angular_velocity_rad_per_s,
+                "status": sim.status().to_string(),
+                "stick_length_m": sim.params().stick.length_m,
+                "preset": app.state.preset,
+                "playing": app.state.playing,
+                "message": app.state.message,
+            })
+            .to_string()
+        })
+    }
+
+    /// Whether the app has panicked (the page then shows the message instead of a dead canvas).
+    #[wasm_bindgen]
+    pub fn pendulab_has_panicked() -> bool {
+        RUNNER.with(|r| r.borrow().as_ref().is_some_and(|r| r.has_panicked()))
+    }
 }

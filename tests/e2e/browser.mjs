@@ -1,0 +1,93 @@
+// End-to-end test of the web build in headless Chromium (playwright-core, Debian's chromium).
+// Run by scripts/test after `trunk build`: node tests/e2e/browser.mjs dist
+// Checks that the app renders (not a blank canvas), that a key press nudges the stick, that
+// a URL with a preset loads it, and that the console shows no errors; prints timings.
+import { spawn } from 'node:child_process';
+import http from 'node:http';
+
+const dist = process.argv[2] || 'dist';
+// playwright-core lives in .tools (installed by scripts/test); PLAYWRIGHT_CORE points at it.
+const { chromium } = await import(process.env.PLAYWRIGHT_CORE || 'playwright-core');
+const port = 18000 + Math.floor(Math.random() * 1000);
+const server = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dist], { stdio: 'ignore' });
+const base = `http://127.0.0.1:${port}/`;
+
+function fail(message) {
+  console.error(`FAIL: ${message}`);
+  process.exitCode = 1;
+}
+
+async function waitForServer() {
+  for (let i = 0; i < 100; i++) {
+    const ok = await new Promise((resolve) => {
+      http.get(base, (res) => { res.resume(); resolve(res.statusCode === 200); }).on('error', () => resolve(false));
+    });
+    if (ok) return;
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  throw new Error('the static server did not start');
+}
+
+const browser = await (async () => {
+  await waitForServer();
+  return chromium.launch({
+    executablePath: '/usr/bin/chromium',
+    args: ['--no-sandbox', '--no-first-run', '--disable-background-networking', '--disable-component-update',
+      '--disable-sync', '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  });
+})();
+
+try {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const errors = [];
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  page.on('pageerror', (e) => errors.push(String(e)));
+  const state = async () => JSON.parse(await page.evaluate(() => window.wasmBindings.pendulab_state()));
+
+  const started = Date.now();
+  await page.goto(base);
+  await page.waitForFunction(() => window.wasmBindings && window.wasmBindings.pendulab_state
+    && window.wasmBindings.pendulab_state() !== 'null', null, { timeout: 60000 });
+  const firstFrameMs = Date.now() - started;
+
+  // Frames per second with the simulation running, traces filling and the locus live.
+  await page.waitForTimeout(1000);
+  const fps = await page.evaluate(() => new Promise((resolve) => {
+    let frames = 0;
+    const start = performance.now();
+    function tick() { frames++; if (performance.now() - start < 3000) requestAnimationFrame(tick); else resolve(frames / ((performance.now() - start) / 1000)); }
+    requestAnimationFrame(tick);
+  }));
+
+  // Rendered, not blank: a page of text, plots and the cart compresses far worse than a
+  // uniform canvas (about 5 KB at this size).
+  const shot = await page.screenshot();
+  if (shot.length < 30000) fail(`the canvas looks blank (${shot.length} bytes of PNG)`);
+
+  // Keyboard: Space pauses, the right arrow nudges the stick by +0.15 rad/s.
+  await page.mouse.click(640, 200);
+  await page.keyboard.press('Space');
+  await page.waitForTimeout(300);
+  const paused = await state();
+  if (paused.playing) fail('Space did not pause');
+  await page.keyboard.press('ArrowRight');
+  await page.waitForTimeout(300);
+  const nudged = await state();
+  const kick = nudged.angular_velocity_rad_per_s - paused.angular_velocity_rad_per_s;
+  if (!(kick > 0.1)) fail(`the arrow key did not nudge the stick (change ${kick} rad/s)`);
+
+  // A link with a preset opens that cart.
+  await page.goto(`${base}?preset=brass-30cm`);
+  await page.waitForFunction(() => window.wasmBindings && window.wasmBindings.pendulab_state
+    && window.wasmBindings.pendulab_state() !== 'null', null, { timeout: 60000 });
+  const linked = await state();
+  if (linked.preset !== 'brass-30cm' || Math.abs(linked.stick_length_m - 0.3) > 1e-9) {
+    fail(`the URL preset did not load: ${JSON.stringify(linked)}`);
+  }
+  if (await page.evaluate(() => window.wasmBindings.pendulab_has_panicked())) fail('the app panicked');
+  if (errors.length > 0) fail(`console errors: ${errors.join(' | ')}`);
+  console.log(JSON.stringify({ first_frame_ms: firstFrameMs, fps, screenshot_bytes: shot.length, nudge_rad_per_s: kick }));
+} finally {
+  await browser.close();
+  server.kill();
+}

@@ -369,12 +369,12 @@ impl PendulabApp {
                     .x_axis_label("Re")
                     .y_axis_label("Im")
                     .show(ui, |plot| {
-                        for (b, branch) in locus.branches.iter().enumerate() {
+                        // One legend entry for all branches: egui_plot groups items by name.
+                        for branch in &locus.branches {
                             let points: Vec<[f64; 2]> =
                                 branch.iter().map(|z| [z.re, z.im]).collect();
                             plot.line(
-                                Line::new(format!("branch {b}"), PlotPoints::from(points))
-                                    .color(theme::BRANCH),
+                                Line::new("locus", PlotPoints::from(points)).color(theme::BRANCH),
                             );
                         }
                         let current: Vec<[f64; 2]> =

@@ -296,12 +296,21 @@ impl PendulabApp {
 
     fn traces_ui(&mut self, ui: &mut egui::Ui) {
         let trace = &self.state.trace;
+        // At most about 1500 points a line: a full 60 s trace has 6000 samples, more than the
+        // plot has pixels. Every `stride`-th sample is kept, and the newest always.
+        let stride = trace.len().div_ceil(1500).max(1);
         let series = |f: fn(&crate::sim::Sample) -> f64| -> PlotPoints<'static> {
-            trace
+            let mut points: Vec<[f64; 2]> = trace
                 .iter()
+                .step_by(stride)
                 .map(|s| [s.time_secs, f(s)])
-                .collect::<Vec<_>>()
-                .into()
+                .collect();
+            if let Some(last) = trace.back() {
+                if stride > 1 {
+                    points.push([last.time_secs, f(last)]);
+                }
+            }
+            points.into()
         };
         let height = (ui.available_height() / 3.0).max(60.0);
         Plot::new("angle_trace")

@@ -260,14 +260,7 @@ pub fn closed_loop_matrix(
             }
             row_u[4] += ki;
             let mut m = DMatrix::<f64>::zeros(n, n);
-            for i in 0..4 {
-                for j in 0..4 {
-                    m[(i, j)] = a[(i, j)];
-                }
-                for j in 0..n {
-                    m[(i, j)] += b[i] * row_u[j];
-                }
-            }
+            plant_rows(&mut m, a, b, &row_u);
             for j in 0..n {
                 m[(4, j)] = row_e[j];
             }
@@ -315,14 +308,7 @@ pub fn closed_loop_matrix(
                 r[9 + delay - 1] = 1.0;
                 r
             };
-            for i in 0..4 {
-                for j in 0..4 {
-                    m[(i, j)] = a[(i, j)];
-                }
-                for j in 0..n {
-                    m[(i, j)] += b[i] * applied[j];
-                }
-            }
+            plant_rows(&mut m, a, b, &applied);
             for j in 0..n {
                 m[(4, j)] = if j == 4 { 1.0 } else { 0.0 } + ts * row_e[j];
                 m[(5, j)] = row_d[j];
@@ -341,6 +327,24 @@ pub fn closed_loop_matrix(
                 }
             }
             Ok(m)
+        }
+    }
+}
+
+/// Fills the plant's rows of a closed-loop matrix: A x + B u with the input u = `input` · s
+/// over the closed-loop state s.
+fn plant_rows(
+    m: &mut DMatrix<f64>,
+    a: &nalgebra::Matrix4<f64>,
+    b: &nalgebra::Vector4<f64>,
+    input: &[f64],
+) {
+    for i in 0..4 {
+        for j in 0..4 {
+            m[(i, j)] = a[(i, j)];
+        }
+        for (j, u) in input.iter().enumerate() {
+            m[(i, j)] += b[i] * u;
         }
     }
 }

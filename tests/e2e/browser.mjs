@@ -64,15 +64,26 @@ try {
   const shot = await page.screenshot();
   if (shot.length < 30000) fail(`the canvas looks blank (${shot.length} bytes of PNG)`);
 
-  // Keyboard: Space pauses, the right arrow nudges the stick by +0.15 rad/s.
-  await page.mouse.click(640, 200);
+  // Keyboard: Space pauses, the right arrow nudges the stick by +0.15 rad/s. The canvas takes
+  // the focus directly (a click could land on a widget and press it); each check polls the
+  // app's state for a few seconds, since a frame in software rendering takes 100 to 300 ms.
+  const waitForState = async (predicate, timeoutMs) => {
+    const deadline = Date.now() + timeoutMs;
+    for (;;) {
+      const s = await state();
+      if (predicate(s) || Date.now() > deadline) return s;
+      await page.waitForTimeout(100);
+    }
+  };
+  const before = await state();
+  if (!before.playing) fail('the app did not start playing');
+  await page.focus('#the_canvas_id');
   await page.keyboard.press('Space');
-  await page.waitForTimeout(300);
-  const paused = await state();
+  const paused = await waitForState((s) => !s.playing, 5000);
   if (paused.playing) fail('Space did not pause');
   await page.keyboard.press('ArrowRight');
-  await page.waitForTimeout(300);
-  const nudged = await state();
+  const nudged = await waitForState(
+    (s) => s.angular_velocity_rad_per_s - paused.angular_velocity_rad_per_s > 0.1, 5000);
   const kick = nudged.angular_velocity_rad_per_s - paused.angular_velocity_rad_per_s;
   if (!(kick > 0.1)) fail(`the arrow key did not nudge the stick (change ${kick} rad/s)`);
 

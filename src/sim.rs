@@ -127,6 +127,34 @@ pub struct Sample {
     pub worm_locked: bool,
 }
 
+/// How an output delay of `delay_secs` falls on the sample grid: the plant sees the output of
+/// `whole + 1` samples ago for the first `early_secs` of a sample (integrated in `early_steps`
+/// of the sample's RK4 steps) and the output of `whole` samples ago for the rest.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DelaySplit {
+    pub whole: usize,
+    pub early_secs: f64,
+    pub early_steps: u32,
+}
+
+impl DelaySplit {
+    /// The split of `delay_secs` (≥ 0) for sample time `ts` and `steps` RK4 steps a sample.
+    pub fn new(delay_secs: f64, ts: f64, steps: u32) -> Self {
+        let whole = (delay_secs.max(0.0) / ts).floor() as usize;
+        let early_secs = delay_secs.max(0.0) - whole as f64 * ts;
+        let early_steps = if early_secs > 1e-12 * ts {
+            ((f64::from(steps) * early_secs / ts).round() as u32).clamp(1, steps.max(2) - 1)
+        } else {
+            0
+        };
+        Self {
+            whole,
+            early_secs: if early_steps > 0 { early_secs } else { 0.0 },
+            early_steps,
+        }
+    }
+}
+
 /// A closed-loop simulation.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -283,13 +311,11 @@ impl Simulation {
         } else {
             0.0
         };
-        let whole = (delay_secs / ts).floor() as usize;
-        let early_secs = delay_secs - whole as f64 * ts;
-        let early_steps = if early_secs > 1e-12 * ts {
-            ((f64::from(steps) * early_secs / ts).round() as u32).clamp(1, steps.max(2) - 1)
-        } else {
-            0
-        };
+        let DelaySplit {
+            whole,
+            early_secs,
+            early_steps,
+        } = DelaySplit::new(delay_secs, ts, steps);
         self.sent_v.push_back(control_v);
         while self.sent_v.len() > whole + 2 {
             self.sent_v.pop_front();

@@ -1,0 +1,178 @@
+//! Mystery carts: measurement files as the real cart would write them, with one hidden effect.
+//!
+//! A cart is the full model with plausible parameters drawn around the defaults (masses ±15 %,
+//! driver gain ±15 %, rotor inertia ±25 %, viscous friction within a factor 2), the 8-bit
+//! interface and sensor noise, balanced in closed loop (PID on the angle plus PD on the
+//! position) with a random binary excitation added to the control voltage (Figure 5.2), and one
+//! hidden effect at a strength drawn from the range the thesis's cart makes plausible, away
+//! from the default. The file states the stick length, the sample time and the masses, as an
+//! experimenter would know them.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::effects::{EffectId, Effects};
+use crate::excitation::{ExcitationKind, ExcitationParams};
+use crate::measurement::Record;
+use crate::params::Params;
+use crate::sim::Simulation;
+
+use super::IdentifyError;
+
+/// What a mystery cart really is, for checking an answer.
+#[derive(Clone, Debug, Serialize)]
+pub struct MysteryCart {
+    /// The hidden effect, or `None`.
+    pub hidden: Option<EffectId>,
+    /// The hidden effect's strength parameter (dotted path) and its value.
+    pub strength: Option<(String, f64)>,
+    /// The full parameters the run was simulated with.
+    pub params: Params,
+}
+
+/// Draws the cart for `hidden` and `seed`.
+pub fn mystery_params(hidden: Option<EffectId>, seed: u64) -> Result<MysteryCart, IdentifyError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(7);
+    let mut around = |value: f64, spread: f64| value * rng.random_range(1.0 - spread..1.0 + spread);
+    let mut params = Params::default();
+    params.effects = Effects::none();
+    params.effects.set_enabled(EffectId::Quantization, true);
+    params.effects.set_enabled(EffectId::SensorNoise, true);
+    params.cart.mass_kg = around(params.cart.mass_kg, 0.15);
+    params.stick.mass_kg = around(params.stick.mass_kg, 0.15);
+    params.motor.driver_gain = around(params.motor.driver_gain, 0.15);
+    params.motor.rotor_inertia_kg_m2 = around(params.motor.rotor_inertia_kg_m2, 0.25);
+    params.motor.viscous_friction_nm_s_per_rad =
+        params.motor.viscous_friction_nm_s_per_rad * 2f64.powf(around(1.0, 1.0) - 1.0);
+    params.effects.sensor_noise.angle_std_rad = around(1e-3, 0.3);
+    params.excitation = ExcitationParams {
+        kind: ExcitationKind::RandomBinary,
+        amplitude_v: around(0.3, 0.2),
+        start_secs: 0.5,
+        duration_secs: 1e9,
+        hold_secs: 0.1,
+    };
+    params.initial.angle_rad = 0.0;
+    let mut draw = |lo: f64, hi: f64| rng.random_range(lo..hi);
+    let strength = match hidden {
+        None => None,
+        Some(effect) => {
+            params.effects.set_enabled(effect, true);
+            let e = &mut params.effects;
+            let (path, value) = match effect {
+                EffectId::DeadZone => {
+                    e.dead_zone.threshold_v = draw(0.06, 0.2);
+                    ("effects.dead_zone.threshold_v", e.dead_zone.threshold_v)
+                }
+                EffectId::Backlash => {
+                    e.backlash.play_m = draw(0.8e-3, 2.5e-3);
+                    ("effects.backlash.play_m", e.backlash.play_m)
+                }
+                EffectId::WormSelfLocking => {
+                    e.worm_self_locking.back_drive_efficiency = draw(-0.8, -0.3);
+                    (
+                        "effects.worm_self_locking.back_drive_efficiency",
+                        e.worm_self_locking.back_drive_efficiency,
+                    )
+                }
+                EffectId::TireSlip => {
+                    let mu = draw(0.25, 0.45);
+                    e.tire_slip.static_friction_coefficient = mu;
+                    e.tire_slip.sliding_friction_coefficient = 0.75 * mu;
+                    ("effects.tire_slip.static_friction_coefficient", mu)
+                }
+                EffectId::CoulombFriction => {
+                    let force = draw(0.3, 0.9);
+                    e.coulomb_friction.sliding_force_n = force;
+                    e.coulomb_friction.static_force_n = 1.5 * force;
+                    ("effects.coulomb_friction.sliding_force_n", force)
+                }
+                EffectId::PivotFriction => {
+                    let torque = draw(2e-3, 5e-3);
+                    e.pivot_friction.coulomb_torque_nm = torque;
+                    e.pivot_friction.static_torque_nm = 2.0 * torque;
+                    ("effects.pivot_friction.coulomb_torque_nm", torque)
+                }
+                EffectId::AngleOffset => {
+                    let sign = if draw(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+                    e.angle_offset.offset_rad = sign * draw(0.006, 0.02);
+                    ("effects.angle_offset.offset_rad", e.angle_offset.offset_rad)
+                }
+                EffectId::BatterySag => {
+                    e.battery_sag.internal_resistance_ohm = draw(1.5, 4.0);
+                    (
+                        "effects.battery_sag.internal_resistance_ohm",
+                        e.battery_sag.internal_resistance_ohm,
+                    )
+                }
+                EffectId::InputDelay => {
+                    e.input_delay.delay_secs = draw(4e-3, 12e-3);
+                    ("effects.input_delay.delay_secs", e.input_delay.delay_secs)
+                }
+                EffectId::Quantization | EffectId::SensorNoise => {
+                    return Err(IdentifyError::NotACandidate(effect.id().into()))
+                }
+            };
+            Some((path.to_string(), value))
+        }
+    };
+    Ok(MysteryCart {
+        hidden,
+        strength,
+        params,
+    })
+}
+
+/// Simulates `cart` for `duration_secs` and writes what its interface recorded.
+pub fn record_run(
+    cart: &MysteryCart,
+    seed: u64,
+    duration_secs: f64,
+) -> Result<Record, IdentifyError> {
+    let mut simulation = Simulation::new(cart.params.clone(), seed)
+        .map_err(|e| IdentifyError::Simulation(e.to_string()))?;
+    let samples = simulation.run(duration_secs);
+    if let Some(ended) = simulation.status().ended_at_secs() {
+        return Err(IdentifyError::Simulation(format!(
+            "the cart did not stay balanced: {} at {ended:.2} s",
+            simulation.status()
+        )));
+    }
+    let params = &cart.params;
+    let mut facts = std::collections::BTreeMap::new();
+    let mut fact = |key: &str, value: String| {
+        facts.insert(key.to_string(), value);
+    };
+    fact("stick_length_m", format!("{}", params.stick.length_m));
+    fact(
+        "sample_time_s",
+        format!("{}", params.interface.sample_time_secs),
+    );
+    fact("cart_mass_kg", format!("{:.4}", params.cart.mass_kg));
+    fact("stick_mass_kg", format!("{:.4}", params.stick.mass_kg));
+    fact("source", "pendulab generate (a mystery cart)".into());
+    Ok(Record {
+        stick_length_m: params.stick.length_m,
+        sample_time_secs: params.interface.sample_time_secs,
+        cart_mass_kg: Some((params.cart.mass_kg * 1e4).round() / 1e4),
+        stick_mass_kg: Some((params.stick.mass_kg * 1e4).round() / 1e4),
+        facts,
+        time_secs: samples.iter().map(|s| s.time_secs).collect(),
+        control_v: samples.iter().map(|s| s.control_v).collect(),
+        position_m: samples.iter().map(|s| s.measured_position_m).collect(),
+        angle_rad: samples.iter().map(|s| s.measured_angle_rad).collect(),
+    })
+}
+
+/// A mystery cart and its 20 s record (or `duration_secs`).
+pub fn generate(
+    hidden: Option<EffectId>,
+    seed: u64,
+    duration_secs: f64,
+) -> Result<(MysteryCart, Record), IdentifyError> {
+    let cart = mystery_params(hidden, seed)?;
+    let record = record_run(&cart, seed, duration_secs)?;
+    Ok((cart, record))
+}

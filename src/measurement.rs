@@ -1,0 +1,473 @@
+//! Measured runs: the CSV file format of a closed-loop identification experiment (Figure 5.2)
+//! and its import, with a column and unit mapping for files in other conventions.
+//!
+//! The file: `# key: value` comment lines with known facts (at least `stick_length_m` and
+//! `sample_time_s`), a header line, then one line per sample with the columns `t` (s), `vc`
+//! (V, what the computer sent), `x` (m, measured position) and `phi` (rad, measured angle).
+//! Further columns are ignored. A malformed file is refused with the line that is wrong; the
+//! caller's record stays as it was (parsing never touches it).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+
+/// Largest file accepted, bytes: 64 MiB, about two hours at 100 Hz.
+pub const MAX_FILE_BYTES: usize = 64 << 20;
+/// Fewest samples a record may have: 2 s at 10 ms, shorter than any fit can use.
+pub const MIN_SAMPLES: usize = 200;
+/// Largest relative deviation of a time step from the median step before the record counts as
+/// irregularly sampled.
+pub const MAX_STEP_DEVIATION: f64 = 0.05;
+/// Largest |angle| a sensor reading may have, rad: the ADC range of section 2.4 (±0.349 rad)
+/// with room for one 8-bit step.
+pub const ANGLE_RANGE_RAD: f64 = 0.352;
+/// Largest |position|, m: the ±1 m track and the 8-bit count's range, with room for one step.
+pub const POSITION_RANGE_M: f64 = 1.008;
+/// Largest |control voltage|, V: the ±1.5 V DAC (section 2.4) with room for one step.
+pub const CONTROL_RANGE_V: f64 = 1.52;
+
+/// Why a measurement file was refused. Line numbers count from 1, comment lines included.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MeasurementError {
+    #[error("the file is empty")]
+    Empty,
+    #[error("the file is {bytes} bytes, over the limit of {limit} bytes")]
+    TooLarge { bytes: usize, limit: usize },
+    #[error("line {line}: {message}")]
+    Line { line: usize, message: String },
+    #[error("the header has no column `{column}` (it has: {found})")]
+    MissingColumn { column: String, found: String },
+    #[error("the header names column `{column}` twice")]
+    DuplicateColumn { column: String },
+    #[error("missing fact `# {key}: ...` before the header")]
+    MissingFact { key: String },
+    #[error("fact `{key}`: {message}")]
+    BadFact { key: String, message: String },
+    #[error("only {samples} samples; a fit needs at least {minimum}")]
+    TooFewSamples { samples: usize, minimum: usize },
+    #[error("the time steps are irregular: {message}")]
+    Irregular { message: String },
+    #[error("bad column mapping: {0}")]
+    Mapping(String),
+}
+
+fn line_error(line: usize, message: impl Into<String>) -> MeasurementError {
+    MeasurementError::Line {
+        line,
+        message: message.into(),
+    }
+}
+
+/// Unit of the time column.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeUnit {
+    #[default]
+    S,
+    Ms,
+}
+
+/// Unit of the position column.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LengthUnit {
+    #[default]
+    M,
+    Cm,
+    Mm,
+}
+
+/// Unit of the angle column.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AngleUnit {
+    #[default]
+    Rad,
+    Deg,
+}
+
+impl TimeUnit {
+    fn to_si(self) -> f64 {
+        match self {
+            Self::S => 1.0,
+            Self::Ms => 1e-3,
+        }
+    }
+}
+
+impl LengthUnit {
+    fn to_si(self) -> f64 {
+        match self {
+            Self::M => 1.0,
+            Self::Cm => 1e-2,
+            Self::Mm => 1e-3,
+        }
+    }
+}
+
+impl AngleUnit {
+    fn to_si(self) -> f64 {
+        match self {
+            Self::Rad => 1.0,
+            Self::Deg => std::f64::consts::PI / 180.0,
+        }
+    }
+}
+
+/// Which header names hold the four signals, and in which units. The default reads the
+/// native format (`t,vc,x,phi` in s, V, m, rad).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ColumnMapping {
+    pub time: String,
+    pub control: String,
+    pub position: String,
+    pub angle: String,
+    pub time_unit: TimeUnit,
+    pub position_unit: LengthUnit,
+    pub angle_unit: AngleUnit,
+}
+
+impl Default for ColumnMapping {
+    fn default() -> Self {
+        Self {
+            time: "t".into(),
+            control: "vc".into(),
+            position: "x".into(),
+            angle: "phi".into(),
+            time_unit: TimeUnit::S,
+            position_unit: LengthUnit::M,
+            angle_unit: AngleUnit::Rad,
+        }
+    }
+}
+
+impl ColumnMapping {
+    /// Parses a mapping written as `signal=column` pairs separated by commas, with optional
+    /// units after a colon: `t=time:ms,x=pos:mm,phi=angle:deg,vc=u`. Signals not named keep
+    /// their defaults.
+    pub fn parse(text: &str) -> Result<Self, MeasurementError> {
+        let mut mapping = Self::default();
+        for pair in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let (signal, rest) = pair.split_once('=').ok_or_else(|| {
+                MeasurementError::Mapping(format!("`{pair}` is not signal=column"))
+            })?;
+            let (column, unit) = match rest.split_once(':') {
+                Some((column, unit)) => (column.trim(), Some(unit.trim())),
+                None => (rest.trim(), None),
+            };
+            if column.is_empty() {
+                return Err(MeasurementError::Mapping(format!(
+                    "`{pair}` names no column"
+                )));
+            }
+            let bad_unit = |unit: &str, allowed: &str| {
+                MeasurementError::Mapping(format!("unit `{unit}` for {signal}: use {allowed}"))
+            };
+            match signal.trim() {
+                "t" => {
+                    mapping.time = column.into();
+                    mapping.time_unit = match unit {
+                        None | Some("s") => TimeUnit::S,
+                        Some("ms") => TimeUnit::Ms,
+                        Some(other) => return Err(bad_unit(other, "s or ms")),
+                    };
+                }
+                "vc" => {
+                    mapping.control = column.into();
+                    if let Some(other) = unit.filter(|u| *u != "V") {
+                        return Err(bad_unit(other, "V"));
+                    }
+                }
+                "x" => {
+                    mapping.position = column.into();
+                    mapping.position_unit = match unit {
+                        None | Some("m") => LengthUnit::M,
+                        Some("cm") => LengthUnit::Cm,
+                        Some("mm") => LengthUnit::Mm,
+                        Some(other) => return Err(bad_unit(other, "m, cm or mm")),
+                    };
+                }
+                "phi" => {
+                    mapping.angle = column.into();
+                    mapping.angle_unit = match unit {
+                        None | Some("rad") => AngleUnit::Rad,
+                        Some("deg") => AngleUnit::Deg,
+                        Some(other) => return Err(bad_unit(other, "rad or deg")),
+                    };
+                }
+                other => {
+                    return Err(MeasurementError::Mapping(format!(
+                        "unknown signal `{other}`: use t, vc, x or phi"
+                    )))
+                }
+            }
+        }
+        Ok(mapping)
+    }
+}
+
+/// A measured closed-loop run, in SI units, uniformly sampled.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Half-length is half of this: the whole stick, m (fact `stick_length_m`).
+    pub stick_length_m: f64,
+    /// T_s, s (fact `sample_time_s`).
+    pub sample_time_secs: f64,
+    /// Cart mass when the file states it, kg (fact `cart_mass_kg`).
+    pub cart_mass_kg: Option<f64>,
+    /// Stick mass when the file states it, kg (fact `stick_mass_kg`).
+    pub stick_mass_kg: Option<f64>,
+    /// Every `# key: value` fact of the file, as written.
+    pub facts: BTreeMap<String, String>,
+    /// t, s.
+    pub time_secs: Vec<f64>,
+    /// V_c sent, V.
+    pub control_v: Vec<f64>,
+    /// Measured position, m.
+    pub position_m: Vec<f64>,
+    /// Measured angle, rad.
+    pub angle_rad: Vec<f64>,
+}
+
+impl Record {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.time_secs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.time_secs.is_empty()
+    }
+
+    /// Duration from the first to the last sample, s.
+    pub fn duration_secs(&self) -> f64 {
+        match (self.time_secs.first(), self.time_secs.last()) {
+            (Some(first), Some(last)) => last - first,
+            _ => 0.0,
+        }
+    }
+
+    /// Parses a file in the native format.
+    pub fn from_csv(text: &str) -> Result<Self, MeasurementError> {
+        Self::from_csv_mapped(text, &ColumnMapping::default())
+    }
+
+    /// Parses a file whose columns and units `mapping` names.
+    pub fn from_csv_mapped(text: &str, mapping: &ColumnMapping) -> Result<Self, MeasurementError> {
+        if text.len() > MAX_FILE_BYTES {
+            return Err(MeasurementError::TooLarge {
+                bytes: text.len(),
+                limit: MAX_FILE_BYTES,
+            });
+        }
+        if text.trim().is_empty() {
+            return Err(MeasurementError::Empty);
+        }
+        // Facts: the `# key: value` comments before the first data-bearing line.
+        let mut facts = BTreeMap::new();
+        let mut header_line = None;
+        for raw in text.lines() {
+            let content = raw.trim();
+            if let Some(comment) = content.strip_prefix('#') {
+                if let Some((key, value)) = comment.split_once(':') {
+                    facts.insert(key.trim().to_string(), value.trim().to_string());
+                }
+            } else if !content.is_empty() {
+                header_line = Some(content);
+                break;
+            }
+        }
+        let Some(header_line) = header_line else {
+            return Err(MeasurementError::Line {
+                line: text.lines().count(),
+                message: "no header line (only comments)".into(),
+            });
+        };
+        let delimiter = [b',', b';', b'\t']
+            .into_iter()
+            .find(|d| header_line.as_bytes().contains(d))
+            .unwrap_or(b',');
+        let mut reader = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .delimiter(delimiter)
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let wanted = [
+            mapping.time.as_str(),
+            mapping.control.as_str(),
+            mapping.position.as_str(),
+            mapping.angle.as_str(),
+        ];
+        let scales = [
+            mapping.time_unit.to_si(),
+            1.0,
+            mapping.position_unit.to_si(),
+            mapping.angle_unit.to_si(),
+        ];
+        let header = reader
+            .headers()
+            .map_err(|error| line_error(csv_line(&error), error.to_string()))?
+            .clone();
+        let names: Vec<&str> = header.iter().collect();
+        let mut positions = [0_usize; 4];
+        for (signal, column) in wanted.iter().enumerate() {
+            let mut found = names.iter().enumerate().filter(|(_, n)| *n == column);
+            positions[signal] = match (found.next(), found.next()) {
+                (Some((i, _)), None) => i,
+                (Some(_), Some(_)) => {
+                    return Err(MeasurementError::DuplicateColumn {
+                        column: column.to_string(),
+                    })
+                }
+                (None, _) => {
+                    return Err(MeasurementError::MissingColumn {
+                        column: column.to_string(),
+                        found: names.join(", "),
+                    })
+                }
+            };
+        }
+        let mut columns = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+        for row in reader.records() {
+            let row = row.map_err(|error| line_error(csv_line(&error), error.to_string()))?;
+            let line = row.position().map_or(0, |p| p.line() as usize);
+            if row.len() != names.len() {
+                return Err(line_error(
+                    line,
+                    format!("{} cells where the header has {}", row.len(), names.len()),
+                ));
+            }
+            for (signal, &position) in positions.iter().enumerate() {
+                let cell = &row[position];
+                let value: f64 = cell.parse().map_err(|_| {
+                    line_error(
+                        line,
+                        format!("`{cell}` in column `{}` is not a number", wanted[signal]),
+                    )
+                })?;
+                if !value.is_finite() {
+                    return Err(line_error(
+                        line,
+                        format!("`{cell}` in column `{}` is not finite", wanted[signal]),
+                    ));
+                }
+                columns[signal].push(value * scales[signal]);
+            }
+            let i = columns[0].len() - 1;
+            check_ranges(line, columns[1][i], columns[2][i], columns[3][i])?;
+            if i > 0 && columns[0][i] <= columns[0][i - 1] {
+                return Err(line_error(line, "time does not increase"));
+            }
+        }
+        let [time_secs, control_v, position_m, angle_rad] = columns;
+        let fact = |key: &str| -> Result<Option<f64>, MeasurementError> {
+            let Some(text) = facts.get(key) else {
+                return Ok(None);
+            };
+            let value: f64 = text.parse().map_err(|_| MeasurementError::BadFact {
+                key: key.into(),
+                message: format!("`{text}` is not a number"),
+            })?;
+            if !(value.is_finite() && value > 0.0) {
+                return Err(MeasurementError::BadFact {
+                    key: key.into(),
+                    message: format!("{value} must be positive"),
+                });
+            }
+            Ok(Some(value))
+        };
+        let required =
+            |key: &str| fact(key)?.ok_or_else(|| MeasurementError::MissingFact { key: key.into() });
+        let stick_length_m = required("stick_length_m")?;
+        if !(0.1..=3.0).contains(&stick_length_m) {
+            return Err(MeasurementError::BadFact {
+                key: "stick_length_m".into(),
+                message: format!("{stick_length_m} m is not a stick for this cart (0.1 to 3 m)"),
+            });
+        }
+        let sample_time_secs = required("sample_time_s")?;
+        let record = Self {
+            stick_length_m,
+            sample_time_secs,
+            cart_mass_kg: fact("cart_mass_kg")?,
+            stick_mass_kg: fact("stick_mass_kg")?,
+            facts,
+            time_secs,
+            control_v,
+            position_m,
+            angle_rad,
+        };
+        record.check_sampling()?;
+        Ok(record)
+    }
+
+    fn check_sampling(&self) -> Result<(), MeasurementError> {
+        if self.len() < MIN_SAMPLES {
+            return Err(MeasurementError::TooFewSamples {
+                samples: self.len(),
+                minimum: MIN_SAMPLES,
+            });
+        }
+        let ts = self.sample_time_secs;
+        for (i, pair) in self.time_secs.windows(2).enumerate() {
+            let step = pair[1] - pair[0];
+            if (step - ts).abs() > MAX_STEP_DEVIATION * ts {
+                return Err(MeasurementError::Irregular {
+                    message: format!(
+                        "step {step:.6} s between samples {} and {} where sample_time_s is {ts} s",
+                        i + 1,
+                        i + 2
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The record in the native format, facts first.
+    pub fn to_csv(&self) -> String {
+        let mut text = String::new();
+        for (key, value) in &self.facts {
+            let _ = writeln!(text, "# {key}: {value}");
+        }
+        text.push_str("t,vc,x,phi\n");
+        for i in 0..self.len() {
+            let _ = writeln!(
+                text,
+                "{:.4},{:.6},{:.6},{:.6}",
+                self.time_secs[i], self.control_v[i], self.position_m[i], self.angle_rad[i]
+            );
+        }
+        text
+    }
+}
+
+/// The line a csv error points at (0 when it has none).
+fn csv_line(error: &csv::Error) -> usize {
+    error.position().map_or(0, |p| p.line() as usize)
+}
+
+fn check_ranges(line: usize, vc: f64, x: f64, phi: f64) -> Result<(), MeasurementError> {
+    if vc.abs() > CONTROL_RANGE_V {
+        return Err(line_error(
+            line,
+            format!("control voltage {vc} V is outside the DAC's ±1.5 V"),
+        ));
+    }
+    if x.abs() > POSITION_RANGE_M {
+        return Err(line_error(
+            line,
+            format!("position {x} m is outside the ±1 m track (is the unit mm or cm?)"),
+        ));
+    }
+    if phi.abs() > ANGLE_RANGE_RAD {
+        return Err(line_error(
+            line,
+            format!("angle {phi} rad is outside the sensor's ±0.349 rad (is the unit degrees?)"),
+        ));
+    }
+    Ok(())
+}

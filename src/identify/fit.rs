@@ -415,6 +415,16 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 }
 
+/// Whether `value` lies within 1 % of the search range from one of `free`'s bounds.
+fn near_bound(free: &FreeParam, value: f64) -> bool {
+    let (a, b, v) = if free.log {
+        (free.lo.ln(), free.hi.ln(), value.max(free.lo).ln())
+    } else {
+        (free.lo, free.hi, value)
+    };
+    (v - a).abs() < 0.01 * (b - a) || (b - v).abs() < 0.01 * (b - a)
+}
+
 /// Fits `free` of `params` to `record`, starting from the values in `params`.
 pub fn fit(
     params: &Params,
@@ -482,21 +492,24 @@ pub fn fit(
         * (correlation_time_samples(&r.as_slice()[..n])
             + correlation_time_samples(&r.as_slice()[n..]));
     let cost = r.norm_squared();
-    let std_u = if free.is_empty() {
-        Vec::new()
-    } else {
-        problem
-            .jacobian_at(&problem.u, &r)
-            .and_then(|j| (j.transpose() * &j).try_inverse())
-            .map(|inverse| {
+    // Covariance over the parameters inside their bounds (one at a bound has a flat
+    // logistic and no meaningful spread).
+    let inside: Vec<usize> = (0..free.len())
+        .filter(|&i| !near_bound(&free[i], free[i].from_u(problem.u[i])))
+        .collect();
+    let mut std_u = vec![f64::NAN; free.len()];
+    if !inside.is_empty() {
+        if let Some(jacobian) = problem.jacobian_at(&problem.u, &r) {
+            let columns = jacobian.select_columns(inside.iter());
+            if let Some(inverse) = (columns.transpose() * &columns).try_inverse() {
                 let dof = (r.len().saturating_sub(free.len())).max(1) as f64;
                 let variance = cost / dof * tau;
-                (0..free.len())
-                    .map(|i| (inverse[(i, i)] * variance).sqrt())
-                    .collect()
-            })
-            .unwrap_or_else(|| vec![f64::NAN; free.len()])
-    };
+                for (row, &i) in inside.iter().enumerate() {
+                    std_u[i] = (inverse[(row, row)] * variance).sqrt();
+                }
+            }
+        }
+    }
     let fitted = free
         .iter()
         .zip(problem.u.iter())
@@ -511,8 +524,7 @@ pub fn fit(
                 unit: f.unit.into(),
                 lo: f.lo,
                 hi: f.hi,
-                at_bound: (value - f.lo).abs() < 0.01 * (f.hi - f.lo)
-                    || (f.hi - value).abs() < 0.01 * (f.hi - f.lo),
+                at_bound: near_bound(f, value),
             }
         })
         .collect();

@@ -2,7 +2,7 @@
 //!
 //! A cart is the full model with plausible parameters drawn around the defaults (masses ±15 %,
 //! driver gain ±15 %, rotor inertia ±25 %, viscous friction within a factor 2), the 8-bit
-//! interface and sensor noise, balanced in closed loop (PID on the angle plus PD on the
+//! interface and sensor noise, balanced in closed loop (PD on the angle and on the
 //! position) with a random binary excitation added to the control voltage (Figure 5.2), and one
 //! hidden effect at a strength drawn from the range the thesis's cart makes plausible, away
 //! from the default. The file states the stick length, the sample time and the masses, as an
@@ -55,6 +55,9 @@ pub fn mystery_params(hidden: Option<EffectId>, seed: u64) -> Result<MysteryCart
         hold_secs: 0.1,
     };
     params.initial.angle_rad = 0.0;
+    // PD on the angle and on the position (no integral): with the integral, a sensor zero
+    // error has a line of equilibria and the cart wanders off the track within the record.
+    params.controller.pid.ki_v_per_rad_secs = 0.0;
     let mut draw = |lo: f64, hi: f64| rng.random_range(lo..hi);
     let strength = match hidden {
         None => None,
@@ -78,7 +81,7 @@ pub fn mystery_params(hidden: Option<EffectId>, seed: u64) -> Result<MysteryCart
                     )
                 }
                 EffectId::TireSlip => {
-                    let mu = draw(0.25, 0.45);
+                    let mu = draw(0.6, 0.8);
                     e.tire_slip.static_friction_coefficient = mu;
                     e.tire_slip.sliding_friction_coefficient = 0.75 * mu;
                     ("effects.tire_slip.static_friction_coefficient", mu)
@@ -166,13 +169,24 @@ pub fn record_run(
     })
 }
 
-/// A mystery cart and its 20 s record (or `duration_secs`).
+/// A mystery cart and its record of `duration_secs`. As an experimenter would, it turns the
+/// excitation down (to 0.6 of the amplitude, up to four times) while the cart does not stay
+/// balanced: a cart whose tires slip falls under the full excitation.
 pub fn generate(
     hidden: Option<EffectId>,
     seed: u64,
     duration_secs: f64,
 ) -> Result<(MysteryCart, Record), IdentifyError> {
-    let cart = mystery_params(hidden, seed)?;
-    let record = record_run(&cart, seed, duration_secs)?;
-    Ok((cart, record))
+    let mut cart = mystery_params(hidden, seed)?;
+    let mut attempt = 0;
+    loop {
+        match record_run(&cart, seed, duration_secs) {
+            Ok(record) => return Ok((cart, record)),
+            Err(error) if attempt >= 4 => return Err(error),
+            Err(_) => {
+                attempt += 1;
+                cart.params.excitation.amplitude_v *= 0.6;
+            }
+        }
+    }
 }

@@ -13,7 +13,7 @@
 use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
-use crate::plant::{Mesh, Plant, PlantState};
+use crate::plant::{Contact, Mesh, Plant, PlantState};
 use crate::sim::DelaySplit;
 
 use super::IdentifyError;
@@ -139,6 +139,13 @@ fn estimated_state(plant: &Plant, params: &Params, record: &Record, k: usize) ->
             state.modes.mesh = Mesh::Engaged { side };
             state.mesh_gap_m = state.mesh_gap_m.abs() * f64::from(side);
         }
+    }
+    // A stick turning at the restart is not held by pivot stiction (holding would cancel the
+    // estimated φ̇ in the projection onto the holding contacts).
+    if params.effects.is_enabled(EffectId::PivotFriction) && phi_dot != 0.0 {
+        state.modes.pivot = Contact::Sliding {
+            direction: phi_dot.signum(),
+        };
     }
     plant.reconcile(&mut state);
     state

@@ -1,6 +1,8 @@
 //! The `pendulab` command line: the same library calls the app makes, for tests, benchmarks
 //! and scripting. Output goes to a writer so tests can run commands without a process.
 
+mod identify;
+
 use std::io::Write;
 
 use clap::{Args, Parser, Subcommand};
@@ -39,6 +41,14 @@ pub enum Command {
     Linearize(LinearizeArgs),
     /// The root locus of the controlled cart in a parameter.
     Rlocus(RlocusArgs),
+    /// Compare the model with a measured run: k-step and free-run fits, residual tests, ARX.
+    Compare(identify::RecordArgs),
+    /// Fit the model's physical parameters (and chosen effects) to a measured run.
+    Fit(identify::FitArgs),
+    /// Find the physical effect the model lacks, ranked by BIC.
+    Diagnose(identify::RecordArgs),
+    /// Write a mystery cart's measurement file, with one hidden effect (or `none`).
+    Generate(identify::GenerateArgs),
     /// Print every parameter value with its unit.
     Params {
         #[command(flatten)]
@@ -149,6 +159,8 @@ pub enum CliError {
     Io { path: String, message: String },
     #[error(transparent)]
     Analysis(#[from] crate::analysis::AnalysisError),
+    #[error(transparent)]
+    Identify(#[from] crate::identify::IdentifyError),
     #[error("could not write output: {0}")]
     Output(#[from] std::io::Error),
 }
@@ -231,6 +243,10 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Params { config, json } => print_params(&config.build()?, json, out),
         Command::Linearize(args) => linearize(&args, out),
         Command::Rlocus(args) => rlocus(&args, out),
+        Command::Compare(args) => identify::compare(&args, out),
+        Command::Fit(args) => identify::fit_command(&args, out),
+        Command::Diagnose(args) => identify::diagnose_command(&args, out),
+        Command::Generate(args) => identify::generate_command(&args, out),
     }
 }
 

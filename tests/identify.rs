@@ -1,0 +1,100 @@
+//! Model versus measurement on mystery carts: diagnose names the hidden effect (and nothing
+//! when there is none), adding it raises the fit, and the fitted strength is recovered.
+
+use pendulab::effects::EffectId;
+use pendulab::identify::diagnose::diagnose;
+use pendulab::identify::fit::FitOptions;
+use pendulab::identify::generate::generate;
+use pendulab::identify::predict::{fit_percent, predict};
+use pendulab::identify::residuals::{autocorrelation, correlation_time_samples};
+use pendulab::identify::white_box_model;
+
+/// Effects the diagnosis names on 20 s mystery carts, and the relative error within which it
+/// recovers their strength (as measured on these seeds: dead zone and backlash within 7 %, the
+/// zero error within 10 %, Coulomb friction, the delay and the battery's resistance within
+/// 35 %). The worm's back-drive efficiency is not identifiable: once the worm locks, how
+/// strongly it would resist does not show in the data, so only the verdict is checked.
+/// Tire slip and pivot friction at the generator's strengths are not named (see the notes).
+const IDENTIFIED: [(EffectId, f64); 7] = [
+    (EffectId::DeadZone, 0.10),
+    (EffectId::Backlash, 0.10),
+    (EffectId::WormSelfLocking, f64::INFINITY),
+    (EffectId::CoulombFriction, 0.40),
+    (EffectId::AngleOffset, 0.15),
+    (EffectId::InputDelay, 0.40),
+    (EffectId::BatterySag, 0.50),
+];
+
+#[test]
+fn diagnose_names_the_hidden_effect_and_recovers_its_strength() {
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    for (effect, tolerance) in IDENTIFIED {
+        let seeds: &[u64] = if effect == EffectId::BatterySag { &[1] } else { &[1, 2] };
+        for &seed in seeds {
+            let (cart, record) = generate(Some(effect), seed, 20.0).expect("a balanced run");
+            let model = white_box_model(&record);
+            let diagnosis = diagnose(&model, &record, &FitOptions::default()).expect("diagnosis");
+            assert_eq!(diagnosis.verdict, Some(effect), "seed {seed}: {}", diagnosis.summary);
+            let best = &diagnosis.candidates[0];
+            assert!(
+                best.fits.mean() > diagnosis.baseline.mean() + 0.2,
+                "{effect} seed {seed}: the fit rose only from {:?} to {:?}",
+                diagnosis.baseline,
+                best.fits
+            );
+            let (path, truth) = cart.strength.clone().expect("a strength");
+            let fitted = best.params.iter().find(|p| p.path == path).expect("fitted strength");
+            let error = (fitted.value - truth).abs() / truth.abs();
+            report.push(format!("{effect} seed {seed}: {truth:.4e} -> {:.4e}", fitted.value));
+            if error >= tolerance {
+                failures.push(format!(
+                    "{effect} seed {seed}: fitted {} for {truth} ({:.0} % off)",
+                    fitted.value,
+                    100.0 * error
+                ));
+            }
+        }
+    }
+    println!("{}", report.join("\n"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn diagnose_names_nothing_when_nothing_is_hidden() {
+    for seed in [1, 2, 3] {
+        let (_, record) = generate(None, seed, 20.0).expect("a balanced run");
+        let diagnosis = diagnose(&white_box_model(&record), &record, &FitOptions::default())
+            .expect("diagnosis");
+        assert_eq!(diagnosis.verdict, None, "seed {seed}: {}", diagnosis.summary);
+    }
+}
+
+#[test]
+fn the_true_model_predicts_a_cart_better_than_the_white_box() {
+    let (cart, record) = generate(Some(EffectId::DeadZone), 3, 20.0).expect("run");
+    let horizon = 50;
+    let white = predict(&white_box_model(&record), &record, horizon).expect("white");
+    let truth = predict(&cart.params, &record, horizon).expect("truth");
+    assert!(truth.fits(&record).mean() > white.fits(&record).mean() + 1.0);
+}
+
+#[test]
+fn fit_and_correlation_measures_behave() {
+    let y: Vec<f64> = (0..500).map(|k| (k as f64 * 0.1).sin()).collect();
+    assert_eq!(fit_percent(&y, &y), 100.0);
+    let mean = vec![y.iter().sum::<f64>() / y.len() as f64; y.len()];
+    assert!(fit_percent(&y, &mean).abs() < 1e-9);
+    let rho = autocorrelation(&y, 10);
+    assert!((rho[0] - 1.0).abs() < 1e-12 && rho[1] > 0.9);
+    // White noise from a fixed linear congruential sequence: correlation time about one sample.
+    let mut state: u64 = 12345;
+    let white: Vec<f64> = (0..5000)
+        .map(|_| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        })
+        .collect();
+    assert!(correlation_time_samples(&white) < 1.2);
+    assert!(correlation_time_samples(&y) > 5.0);
+}

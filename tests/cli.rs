@@ -330,3 +330,92 @@ fn rlocus_refuses_bad_requests() {
         );
     }
 }
+
+#[test]
+fn generate_then_compare_fit_and_diagnose_speak_json() {
+    let dir = std::env::temp_dir().join(format!("pendulab-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("cart.csv");
+    let answer = dir.join("answer.json");
+    let path = file.to_str().expect("utf-8 path");
+    let output = pendulab(&[
+        "generate",
+        "--hidden",
+        "dead_zone",
+        "--seed",
+        "4",
+        "--out",
+        path,
+        "--answer",
+        answer.to_str().expect("utf-8 path"),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let secret: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&answer).expect("answer")).expect("json");
+    assert_eq!(secret["hidden"], "dead_zone");
+
+    let compare = stdout_json(&["compare", path, "--horizon-secs", "0.5", "--json"]);
+    for key in ["fit_x", "fit_phi", "horizon_secs"] {
+        assert!(
+            compare[key].as_f64().is_some_and(f64::is_finite),
+            "{key}: {compare}"
+        );
+    }
+    let fit = stdout_json(&["fit", path, "--effects", "dead_zone", "--json"]);
+    let threshold = fit["params"]
+        .as_array()
+        .and_then(|p| {
+            p.iter()
+                .find(|p| p["path"] == "effects.dead_zone.threshold_v")
+        })
+        .expect("the dead zone's threshold");
+    assert!(threshold["value"].as_f64().is_some_and(|v| v > 0.0));
+    assert!(fit["fit_x"].as_f64().expect("fit_x") > compare["fit_x"].as_f64().expect("fit_x"));
+
+    let diagnosis = stdout_json(&["diagnose", path, "--json"]);
+    assert_eq!(diagnosis["verdict"], "dead_zone", "{diagnosis}");
+    assert!(diagnosis["baseline"]["fit_x"].as_f64().is_some());
+    let candidates = diagnosis["candidates"].as_array().expect("candidates");
+    assert_eq!(candidates.len(), 9);
+    let scores: Vec<f64> = candidates
+        .iter()
+        .filter_map(|c| c["score"].as_f64())
+        .collect();
+    assert!(
+        scores.windows(2).all(|w| w[0] >= w[1]),
+        "best first: {scores:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn identification_commands_refuse_bad_files_clearly() {
+    let dir = std::env::temp_dir().join(format!("pendulab-cli-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let bad = dir.join("bad.csv");
+    std::fs::write(
+        &bad,
+        "# stick_length_m: 1\n# sample_time_s: 0.01\nt,vc,x,phi\n0,0,0,x\n",
+    )
+    .expect("write");
+    for command in ["compare", "fit", "diagnose"] {
+        let output = pendulab(&[command, bad.to_str().expect("path")]);
+        assert!(!output.status.success());
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            stderr.contains("line 4") && stderr.contains("not a number"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    let output = pendulab(&["compare", dir.join("missing.csv").to_str().expect("path")]);
+    assert!(!output.status.success());
+    let output = pendulab(&["generate", "--hidden", "gremlins", "--out", "x.csv"]);
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("gremlins"));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -30,12 +30,21 @@ fn diagnose_names_the_hidden_effect_and_recovers_its_strength() {
     let mut report = Vec::new();
     let mut failures = Vec::new();
     for (effect, tolerance) in IDENTIFIED {
-        let seeds: &[u64] = if effect == EffectId::BatterySag { &[1] } else { &[1, 2] };
+        let seeds: &[u64] = if effect == EffectId::BatterySag {
+            &[1]
+        } else {
+            &[1, 2]
+        };
         for &seed in seeds {
             let (cart, record) = generate(Some(effect), seed, 20.0).expect("a balanced run");
             let model = white_box_model(&record);
             let diagnosis = diagnose(&model, &record, &FitOptions::default()).expect("diagnosis");
-            assert_eq!(diagnosis.verdict, Some(effect), "seed {seed}: {}", diagnosis.summary);
+            assert_eq!(
+                diagnosis.verdict,
+                Some(effect),
+                "seed {seed}: {}",
+                diagnosis.summary
+            );
             let best = &diagnosis.candidates[0];
             assert!(
                 best.fits.mean() > diagnosis.baseline.mean() + 0.2,
@@ -44,9 +53,16 @@ fn diagnose_names_the_hidden_effect_and_recovers_its_strength() {
                 best.fits
             );
             let (path, truth) = cart.strength.clone().expect("a strength");
-            let fitted = best.params.iter().find(|p| p.path == path).expect("fitted strength");
+            let fitted = best
+                .params
+                .iter()
+                .find(|p| p.path == path)
+                .expect("fitted strength");
             let error = (fitted.value - truth).abs() / truth.abs();
-            report.push(format!("{effect} seed {seed}: {truth:.4e} -> {:.4e}", fitted.value));
+            report.push(format!(
+                "{effect} seed {seed}: {truth:.4e} -> {:.4e}",
+                fitted.value
+            ));
             if error >= tolerance {
                 failures.push(format!(
                     "{effect} seed {seed}: fitted {} for {truth} ({:.0} % off)",
@@ -66,7 +82,11 @@ fn diagnose_names_nothing_when_nothing_is_hidden() {
         let (_, record) = generate(None, seed, 20.0).expect("a balanced run");
         let diagnosis = diagnose(&white_box_model(&record), &record, &FitOptions::default())
             .expect("diagnosis");
-        assert_eq!(diagnosis.verdict, None, "seed {seed}: {}", diagnosis.summary);
+        assert_eq!(
+            diagnosis.verdict, None,
+            "seed {seed}: {}",
+            diagnosis.summary
+        );
     }
 }
 
@@ -91,7 +111,9 @@ fn fit_and_correlation_measures_behave() {
     let mut state: u64 = 12345;
     let white: Vec<f64> = (0..5000)
         .map(|_| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         })
         .collect();

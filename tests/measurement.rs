@@ -4,7 +4,9 @@
 use pendulab::measurement::{ColumnMapping, MeasurementError, Record, MAX_FILE_BYTES};
 
 fn good_lines(samples: usize) -> String {
-    let mut text = String::from("# stick_length_m: 1.0\n# sample_time_s: 0.01\n# cart_mass_kg: 0.5\nt,vc,x,phi\n");
+    let mut text = String::from(
+        "# stick_length_m: 1.0\n# sample_time_s: 0.01\n# cart_mass_kg: 0.5\nt,vc,x,phi\n",
+    );
     for k in 0..samples {
         let t = k as f64 * 0.01;
         text.push_str(&format!(
@@ -36,7 +38,9 @@ fn a_native_file_reads_and_writes_back_the_same() {
 #[test]
 fn other_headers_and_units_import_through_a_mapping() {
     let native = Record::from_csv(&good_lines(300)).expect("native");
-    let mut text = String::from("# stick_length_m: 1.0\n# sample_time_s: 0.01\ntime_ms;u;pos_mm;angle_deg;extra\n");
+    let mut text = String::from(
+        "# stick_length_m: 1.0\n# sample_time_s: 0.01\ntime_ms;u;pos_mm;angle_deg;extra\n",
+    );
     for k in 0..native.len() {
         text.push_str(&format!(
             "{};{};{};{};7\n",
@@ -46,8 +50,8 @@ fn other_headers_and_units_import_through_a_mapping() {
             native.angle_rad[k].to_degrees()
         ));
     }
-    let mapping = ColumnMapping::parse("t=time_ms:ms,vc=u,x=pos_mm:mm,phi=angle_deg:deg")
-        .expect("a mapping");
+    let mapping =
+        ColumnMapping::parse("t=time_ms:ms,vc=u,x=pos_mm:mm,phi=angle_deg:deg").expect("a mapping");
     let mapped = Record::from_csv_mapped(&text, &mapping).expect("mapped file");
     for k in 0..native.len() {
         assert!((mapped.time_secs[k] - native.time_secs[k]).abs() < 1e-12);
@@ -79,10 +83,26 @@ fn malformed_files_are_refused_with_the_line() {
         (with_line(10, "0.10,0.1,NaN,0.0"), Some(15), "not finite"),
         (with_line(10, "0.10,0.1,inf,0.0"), Some(15), "not finite"),
         (with_line(10, "0.10,0.1,0.0"), Some(15), "cells"),
-        (with_line(10, "0.05,0.1,0.0,0.0"), Some(15), "time does not increase"),
-        (with_line(10, "0.10,0.1,0.0,0.5"), Some(15), "outside the sensor"),
-        (with_line(10, "0.10,0.1,1.5,0.0"), Some(15), "outside the ±1 m"),
-        (with_line(10, "0.10,3.0,0.0,0.0"), Some(15), "outside the DAC"),
+        (
+            with_line(10, "0.05,0.1,0.0,0.0"),
+            Some(15),
+            "time does not increase",
+        ),
+        (
+            with_line(10, "0.10,0.1,0.0,0.5"),
+            Some(15),
+            "outside the sensor",
+        ),
+        (
+            with_line(10, "0.10,0.1,1.5,0.0"),
+            Some(15),
+            "outside the ±1 m",
+        ),
+        (
+            with_line(10, "0.10,3.0,0.0,0.0"),
+            Some(15),
+            "outside the DAC",
+        ),
         (with_line(10, "0.10,0.1,,0.0"), Some(15), "not a number"),
     ];
     for (text, line, words) in cases {
@@ -103,21 +123,42 @@ fn malformed_files_are_refused_with_a_clear_message() {
     let cases: Vec<(String, &str)> = vec![
         (String::new(), "empty"),
         ("   \n\n".into(), "empty"),
-        ("# stick_length_m: 1\n# sample_time_s: 0.01\n".into(), "no header"),
+        (
+            "# stick_length_m: 1\n# sample_time_s: 0.01\n".into(),
+            "no header",
+        ),
         (good.replace("t,vc,x,phi", "t,vc,x"), "no column `phi`"),
         (good.replace("t,vc,x,phi", "t,vc,x,x,phi"), "twice"),
-        (good.replace("# stick_length_m: 1.0\n", ""), "stick_length_m"),
+        (
+            good.replace("# stick_length_m: 1.0\n", ""),
+            "stick_length_m",
+        ),
         (good.replace("# sample_time_s: 0.01\n", ""), "sample_time_s"),
-        (good.replace("# stick_length_m: 1.0", "# stick_length_m: long"), "not a number"),
-        (good.replace("# stick_length_m: 1.0", "# stick_length_m: -1"), "positive"),
-        (good.replace("# stick_length_m: 1.0", "# stick_length_m: 40"), "not a stick"),
+        (
+            good.replace("# stick_length_m: 1.0", "# stick_length_m: long"),
+            "not a number",
+        ),
+        (
+            good.replace("# stick_length_m: 1.0", "# stick_length_m: -1"),
+            "positive",
+        ),
+        (
+            good.replace("# stick_length_m: 1.0", "# stick_length_m: 40"),
+            "not a stick",
+        ),
         (good_lines(50), "only 50 samples"),
         (irregular, "irregular"),
-        (good.replace("# sample_time_s: 0.01", "# sample_time_s: 0.02"), "irregular"),
+        (
+            good.replace("# sample_time_s: 0.01", "# sample_time_s: 0.02"),
+            "irregular",
+        ),
     ];
     for (text, words) in cases {
         let error = Record::from_csv(&text).expect_err("a bad file");
-        assert!(error.to_string().contains(words), "`{error}` lacks `{words}`");
+        assert!(
+            error.to_string().contains(words),
+            "`{error}` lacks `{words}`"
+        );
     }
     let huge = "#".repeat(MAX_FILE_BYTES + 1);
     let error = Record::from_csv(&huge).expect_err("too large");
@@ -135,7 +176,10 @@ fn bad_mappings_are_refused() {
         ("speed=v", "unknown signal"),
     ] {
         let error = ColumnMapping::parse(text).expect_err(text);
-        assert!(error.to_string().contains(words), "`{error}` lacks `{words}`");
+        assert!(
+            error.to_string().contains(words),
+            "`{error}` lacks `{words}`"
+        );
     }
     let mapping = ColumnMapping::parse("x=pos").expect("mapping");
     let error = Record::from_csv_mapped(&good_lines(300), &mapping).expect_err("no pos");

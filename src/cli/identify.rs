@@ -205,7 +205,9 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
         result.fits.fit_x, result.fits.fit_phi, result.termination
     )?;
     for p in &result.fitted {
-        let std = p.std.map_or("undetermined".to_string(), |s| format!("{s:.3e}"));
+        let std = p
+            .std
+            .map_or("undetermined".to_string(), |s| format!("{s:.3e}"));
         writeln!(
             out,
             "  {} = {:.4e} ± {std} {}{}",

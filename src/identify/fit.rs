@@ -58,7 +58,7 @@ impl FreeParam {
         (self.write)(params, value.clamp(self.lo, self.hi));
     }
 
-    fn to_u(&self, value: f64) -> f64 {
+    fn search_of(&self, value: f64) -> f64 {
         let fraction = if self.log {
             (value.max(self.lo).ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
         } else {
@@ -68,7 +68,7 @@ impl FreeParam {
         (fraction / (1.0 - fraction)).ln()
     }
 
-    fn from_u(&self, u: f64) -> f64 {
+    fn value_of(&self, u: f64) -> f64 {
         let fraction = 1.0 / (1.0 + (-u).exp());
         if self.log {
             (self.lo.ln() + (self.hi.ln() - self.lo.ln()) * fraction).exp()
@@ -82,7 +82,7 @@ impl FreeParam {
         let fraction = 1.0 / (1.0 + (-u).exp());
         let dfraction = fraction * (1.0 - fraction);
         if self.log {
-            self.from_u(u) * (self.hi.ln() - self.lo.ln()) * dfraction
+            self.value_of(u) * (self.hi.ln() - self.lo.ln()) * dfraction
         } else {
             (self.hi - self.lo) * dfraction
         }
@@ -351,7 +351,7 @@ impl Problem<'_> {
     fn params_at(&self, u: &DVector<f64>) -> Params {
         let mut params = self.base.clone();
         for (free, &ui) in self.free.iter().zip(u.iter()) {
-            free.set(&mut params, free.from_u(ui));
+            free.set(&mut params, free.value_of(ui));
         }
         params
     }
@@ -438,7 +438,10 @@ pub fn fit(
             horizon_samples: horizon,
         });
     }
-    let u0 = DVector::from_iterator(free.len(), free.iter().map(|f| f.to_u(f.value(params))));
+    let u0 = DVector::from_iterator(
+        free.len(),
+        free.iter().map(|f| f.search_of(f.value(params))),
+    );
     let problem = Problem {
         base: params.clone(),
         free,
@@ -495,7 +498,7 @@ pub fn fit(
     // Covariance over the parameters inside their bounds (one at a bound has a flat
     // logistic and no meaningful spread).
     let inside: Vec<usize> = (0..free.len())
-        .filter(|&i| !near_bound(&free[i], free[i].from_u(problem.u[i])))
+        .filter(|&i| !near_bound(&free[i], free[i].value_of(problem.u[i])))
         .collect();
     let mut std_u = vec![f64::NAN; free.len()];
     if !inside.is_empty() {
@@ -515,7 +518,7 @@ pub fn fit(
         .zip(problem.u.iter())
         .zip(std_u.iter())
         .map(|((f, &u), &su)| {
-            let value = f.from_u(u);
+            let value = f.value_of(u);
             let std = su * f.slope(u).abs();
             FittedParam {
                 path: f.path.into(),

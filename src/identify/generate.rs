@@ -44,8 +44,7 @@ pub fn mystery_params(hidden: Option<EffectId>, seed: u64) -> Result<MysteryCart
     params.stick.mass_kg = around(params.stick.mass_kg, 0.15);
     params.motor.driver_gain = around(params.motor.driver_gain, 0.15);
     params.motor.rotor_inertia_kg_m2 = around(params.motor.rotor_inertia_kg_m2, 0.25);
-    params.motor.viscous_friction_nm_s_per_rad =
-        params.motor.viscous_friction_nm_s_per_rad * 2f64.powf(around(1.0, 1.0) - 1.0);
+    params.motor.viscous_friction_nm_s_per_rad *= 2f64.powf(around(1.0, 1.0) - 1.0);
     params.effects.sensor_noise.angle_std_rad = around(1e-3, 0.3);
     params.excitation = ExcitationParams {
         kind: ExcitationKind::RandomBinary,

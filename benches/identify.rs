@@ -1,0 +1,30 @@
+//! Diagnose and compare of a 20 s record at 100 Hz (a mystery cart with backlash): the issue's
+//! goal is a diagnose with all candidates within 2 s on the 2-core machine.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use pendulab::effects::EffectId;
+use pendulab::identify::diagnose::diagnose;
+use pendulab::identify::fit::FitOptions;
+use pendulab::identify::generate::generate;
+use pendulab::identify::predict::predict;
+use pendulab::identify::white_box_model;
+
+fn identify(c: &mut Criterion) {
+    let (_, record) = match generate(Some(EffectId::Backlash), 1, 20.0) {
+        Ok(run) => run,
+        Err(error) => panic!("the bench's record: {error}"),
+    };
+    let model = white_box_model(&record);
+    let mut group = c.benchmark_group("identify_20s");
+    group.sample_size(10);
+    group.bench_function("compare_0.5s_horizon", |b| {
+        b.iter(|| predict(&model, &record, 50).map(|p| p.fits(&record)))
+    });
+    group.bench_function("diagnose_all_candidates", |b| {
+        b.iter(|| diagnose(&model, &record, &FitOptions::default()).map(|d| d.verdict))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, identify);
+criterion_main!(benches);

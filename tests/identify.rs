@@ -10,18 +10,18 @@ use pendulab::identify::residuals::{autocorrelation, correlation_time_samples};
 use pendulab::identify::white_box_model;
 
 /// Effects the diagnosis names on 20 s mystery carts, and the relative error within which it
-/// recovers their strength (as measured on these seeds: dead zone and backlash within 7 %, the
-/// zero error within 10 %, Coulomb friction, the delay and the battery's resistance within
-/// 35 %). The worm's back-drive efficiency is not identifiable: once the worm locks, how
+/// recovers their strength (as measured on these seeds: dead zone within 6 %, the delay within
+/// 8 %, backlash within 9 %, the zero error within 10 %, Coulomb friction within 23 %, the
+/// battery's resistance within 33 %). The worm's back-drive efficiency is not identifiable: once the worm locks, how
 /// strongly it would resist does not show in the data, so only the verdict is checked.
 /// Tire slip and pivot friction at the generator's strengths are not named (see the notes).
 const IDENTIFIED: [(EffectId, f64); 7] = [
     (EffectId::DeadZone, 0.10),
-    (EffectId::Backlash, 0.10),
+    (EffectId::Backlash, 0.15),
     (EffectId::WormSelfLocking, f64::INFINITY),
     (EffectId::CoulombFriction, 0.40),
     (EffectId::AngleOffset, 0.15),
-    (EffectId::InputDelay, 0.40),
+    (EffectId::InputDelay, 0.20),
     (EffectId::BatterySag, 0.50),
 ];
 

@@ -20,7 +20,9 @@ use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
-use super::fit::{effect_free, fit, white_box_free, FitOptions, FitResult, FittedParam, Weighting};
+use super::fit::{
+    effect_free, white_box_free, FitOptions, FitResult, FitSession, FittedParam, Weighting,
+};
 use super::predict::{horizon_samples, predict, Fits};
 use super::residuals::{analyse, Signatures};
 use super::{IdentifyError, CANDIDATES};
@@ -112,104 +114,264 @@ pub fn diagnose(
     record: &Record,
     options: &FitOptions,
 ) -> Result<Diagnosis, IdentifyError> {
-    let base_free = white_box_free();
-    let baseline = fit(model, &base_free, record, options)?;
-    let n_eff = (record.len() as f64 / baseline.correlation_time_samples).max(2.0);
-    let baseline_bic = bic(
-        baseline.cost,
-        baseline.residual_count,
-        n_eff,
-        base_free.len(),
-    );
-    let prediction = predict(
-        &baseline.params,
-        record,
-        horizon_samples(record, options.horizon_secs),
-    )?;
-    let signatures = analyse(record, &prediction).signatures;
-    let mut candidates = Vec::new();
-    for effect in CANDIDATES {
-        if model.effects.is_enabled(effect) {
-            continue;
+    let mut session = DiagnoseSession::new(model, record, options)?;
+    while session.step()? {}
+    session
+        .diagnosis()
+        .cloned()
+        .ok_or_else(|| IdentifyError::NotConverged("the diagnosis did not finish".into()))
+}
+
+/// A diagnosis in progress, a small piece of work per [`DiagnoseSession::step`]: one grid
+/// point of a candidate's strength or one Levenberg-Marquardt iteration.
+pub struct DiagnoseSession {
+    record: Record,
+    options: FitOptions,
+    weighting: Weighting,
+    stage: Stage,
+    baseline: Option<Baseline>,
+    pending: Vec<EffectId>,
+    candidates: Vec<Candidate>,
+    diagnosis: Option<Diagnosis>,
+}
+
+struct Baseline {
+    result: FitResult,
+    bic: f64,
+    n_eff: f64,
+    signatures: Signatures,
+}
+
+enum Stage {
+    Baseline(Box<FitSession>),
+    Grid {
+        effect: EffectId,
+        start: Box<Params>,
+        point: usize,
+        best: (f64, f64),
+    },
+    Fitting {
+        effect: EffectId,
+        session: Box<FitSession>,
+    },
+    Done,
+}
+
+impl DiagnoseSession {
+    pub fn new(
+        model: &Params,
+        record: &Record,
+        options: &FitOptions,
+    ) -> Result<Self, IdentifyError> {
+        let baseline = FitSession::new(model, &white_box_free(), record, options)?;
+        Ok(Self {
+            record: record.clone(),
+            options: options.clone(),
+            weighting: Weighting::new(record),
+            stage: Stage::Baseline(Box::new(baseline)),
+            baseline: None,
+            pending: CANDIDATES
+                .into_iter()
+                .filter(|e| !model.effects.is_enabled(*e))
+                .rev()
+                .collect(),
+            candidates: Vec::new(),
+            diagnosis: None,
+        })
+    }
+
+    /// What runs now, in words, and the mean fit of the model being fitted.
+    pub fn progress(&self) -> (String, Option<f64>) {
+        match &self.stage {
+            Stage::Baseline(session) => {
+                ("fitting the baseline".into(), Some(session.fits().mean()))
+            }
+            Stage::Grid { effect, .. } => (format!("trying strengths of {effect}"), None),
+            Stage::Fitting { effect, session } => (
+                format!("fitting with {effect}"),
+                Some(session.fits().mean()),
+            ),
+            Stage::Done => ("done".into(), None),
         }
-        let fitted = fit_candidate(&baseline, effect, record, options)?;
-        let k = base_free.len() + effect_free(effect)?.len();
-        let score = baseline_bic - bic(fitted.cost, fitted.residual_count, n_eff, k);
-        candidates.push(Candidate {
+    }
+
+    /// Candidates fitted so far, in the order they were fitted.
+    pub fn candidates(&self) -> &[Candidate] {
+        &self.candidates
+    }
+
+    /// The baseline's fits, once fitted.
+    pub fn baseline_fits(&self) -> Option<Fits> {
+        self.baseline.as_ref().map(|b| b.result.fits)
+    }
+
+    /// The finished diagnosis.
+    pub fn diagnosis(&self) -> Option<&Diagnosis> {
+        self.diagnosis.as_ref()
+    }
+
+    /// One piece of work. Returns whether more remains.
+    pub fn step(&mut self) -> Result<bool, IdentifyError> {
+        let stage = std::mem::replace(&mut self.stage, Stage::Done);
+        self.stage = match stage {
+            Stage::Baseline(mut session) => {
+                if session.step() {
+                    Stage::Baseline(session)
+                } else {
+                    let result = session.result()?;
+                    let n_eff =
+                        (self.record.len() as f64 / result.correlation_time_samples).max(2.0);
+                    let bic = bic(
+                        result.cost,
+                        result.residual_count,
+                        n_eff,
+                        white_box_free().len(),
+                    );
+                    let prediction = predict(
+                        &result.params,
+                        &self.record,
+                        horizon_samples(&self.record, self.options.horizon_secs),
+                    )?;
+                    let signatures = analyse(&self.record, &prediction).signatures;
+                    self.baseline = Some(Baseline {
+                        result,
+                        bic,
+                        n_eff,
+                        signatures,
+                    });
+                    self.next_candidate()?
+                }
+            }
+            Stage::Grid {
+                effect,
+                mut start,
+                point,
+                mut best,
+            } => {
+                let strength = effect_free(effect)?;
+                let main = strength[0];
+                let fraction = (point as f64 + 0.5) / GRID_POINTS as f64;
+                let value = if main.log {
+                    (main.lo.ln() + (main.hi.ln() - main.lo.ln()) * fraction).exp()
+                } else {
+                    main.lo + (main.hi - main.lo) * fraction
+                };
+                let mut trial = (*start).clone();
+                main.set(&mut trial, value);
+                let horizon = horizon_samples(&self.record, self.options.horizon_secs);
+                if let Ok(r) = self.weighting.residuals(&trial, &self.record, horizon) {
+                    let cost = r.norm_squared();
+                    if cost.is_finite() && cost < best.0 {
+                        best = (cost, value);
+                    }
+                }
+                if point + 1 < GRID_POINTS {
+                    Stage::Grid {
+                        effect,
+                        start,
+                        point: point + 1,
+                        best,
+                    }
+                } else {
+                    main.set(&mut start, best.1);
+                    let mut free = strength;
+                    free.extend(white_box_free());
+                    let session = FitSession::new(&start, &free, &self.record, &self.options)?;
+                    Stage::Fitting {
+                        effect,
+                        session: Box::new(session),
+                    }
+                }
+            }
+            Stage::Fitting {
+                effect,
+                mut session,
+            } => {
+                if session.step() {
+                    Stage::Fitting { effect, session }
+                } else {
+                    self.add_candidate(effect, &session.result()?)?;
+                    self.next_candidate()?
+                }
+            }
+            Stage::Done => Stage::Done,
+        };
+        Ok(!matches!(self.stage, Stage::Done))
+    }
+
+    fn next_candidate(&mut self) -> Result<Stage, IdentifyError> {
+        let Some(baseline) = &self.baseline else {
+            return Ok(Stage::Done);
+        };
+        match self.pending.pop() {
+            Some(effect) => {
+                let strength = effect_free(effect)?;
+                let mut start = baseline.result.params.clone();
+                start.effects.set_enabled(effect, true);
+                let value = strength[0].value(&start);
+                Ok(Stage::Grid {
+                    effect,
+                    start: Box::new(start),
+                    point: 0,
+                    best: (f64::INFINITY, value),
+                })
+            }
+            None => {
+                self.finish();
+                Ok(Stage::Done)
+            }
+        }
+    }
+
+    fn add_candidate(&mut self, effect: EffectId, fitted: &FitResult) -> Result<(), IdentifyError> {
+        let Some(baseline) = &self.baseline else {
+            return Ok(());
+        };
+        let k = white_box_free().len() + effect_free(effect)?.len();
+        let score = baseline.bic - bic(fitted.cost, fitted.residual_count, baseline.n_eff, k);
+        self.candidates.push(Candidate {
             effect,
             fits: fitted.fits,
-            params: fitted.fitted,
+            params: fitted.fitted.clone(),
             score,
             converged: fitted.converged,
             physics: effect.physics().to_string(),
-            signature: signature_words(effect, &signatures),
+            signature: signature_words(effect, &baseline.signatures),
+        });
+        Ok(())
+    }
+
+    fn finish(&mut self) {
+        let Some(baseline) = &self.baseline else {
+            return;
+        };
+        let mut candidates = self.candidates.clone();
+        candidates.sort_by(|a, b| b.score.total_cmp(&a.score));
+        let verdict = candidates
+            .first()
+            .filter(|c| c.score > VERDICT_SCORE)
+            .map(|c| c.effect);
+        let base = baseline.result.fits;
+        let summary = match (verdict, candidates.first()) {
+            (Some(effect), Some(best)) => format!(
+                "missing: {effect}: adding it raises the fit from {:.1} % to {:.1} % (x) and \
+                 from {:.1} % to {:.1} % (φ), BIC score {:.0}",
+                base.fit_x, best.fits.fit_x, base.fit_phi, best.fits.fit_phi, best.score
+            ),
+            (None, Some(best)) => format!(
+                "nothing significant is missing: the best candidate, {}, scores {:.1} (below {})",
+                best.effect, best.score, VERDICT_SCORE
+            ),
+            (None, None) | (Some(_), None) => "the model already has every candidate effect".into(),
+        };
+        self.diagnosis = Some(Diagnosis {
+            baseline: base,
+            baseline_params: baseline.result.fitted.clone(),
+            candidates,
+            verdict,
+            effective_samples: baseline.n_eff,
+            horizon_secs: self.options.horizon_secs,
+            summary,
         });
     }
-    candidates.sort_by(|a, b| b.score.total_cmp(&a.score));
-    let verdict = candidates
-        .first()
-        .filter(|c| c.score > VERDICT_SCORE)
-        .map(|c| c.effect);
-    let summary = match (verdict, candidates.first()) {
-        (Some(effect), Some(best)) => format!(
-            "missing: {effect}: adding it raises the fit from {:.1} % to {:.1} % (x) and from \
-             {:.1} % to {:.1} % (φ), BIC score {:.0}",
-            baseline.fits.fit_x,
-            best.fits.fit_x,
-            baseline.fits.fit_phi,
-            best.fits.fit_phi,
-            best.score
-        ),
-        (None, Some(best)) => format!(
-            "nothing significant is missing: the best candidate, {}, scores {:.1} (below {})",
-            best.effect, best.score, VERDICT_SCORE
-        ),
-        (None, None) | (Some(_), None) => "the model already has every candidate effect".into(),
-    };
-    Ok(Diagnosis {
-        baseline: baseline.fits,
-        baseline_params: baseline.fitted,
-        candidates,
-        verdict,
-        effective_samples: n_eff,
-        horizon_secs: options.horizon_secs,
-        summary,
-    })
-}
-
-/// The baseline's fit with `effect` added: strength from a grid, then a joint local fit.
-pub fn fit_candidate(
-    baseline: &FitResult,
-    effect: EffectId,
-    record: &Record,
-    options: &FitOptions,
-) -> Result<FitResult, IdentifyError> {
-    let strength = effect_free(effect)?;
-    let mut start = baseline.params.clone();
-    start.effects.set_enabled(effect, true);
-    let horizon = horizon_samples(record, options.horizon_secs);
-    let weighting = Weighting::new(record);
-    if let Some(main) = strength.first() {
-        let mut best = (f64::INFINITY, main.value(&start));
-        for i in 0..GRID_POINTS {
-            let fraction = (i as f64 + 0.5) / GRID_POINTS as f64;
-            let value = if main.log {
-                (main.lo.ln() + (main.hi.ln() - main.lo.ln()) * fraction).exp()
-            } else {
-                main.lo + (main.hi - main.lo) * fraction
-            };
-            let mut trial = start.clone();
-            main.set(&mut trial, value);
-            if let Ok(r) = weighting.residuals(&trial, record, horizon) {
-                let cost = r.norm_squared();
-                if cost < best.0 {
-                    best = (cost, value);
-                }
-            }
-        }
-        main.set(&mut start, best.1);
-    }
-    let mut free = strength;
-    free.extend(white_box_free());
-    fit(&start, &free, record, options)
 }

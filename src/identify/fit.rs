@@ -1,6 +1,6 @@
 //! Gray-box fit (chapter 6): chosen physical parameters of the nonlinear model estimated from a
-//! record by Levenberg-Marquardt (the `levenberg-marquardt` crate, a port of MINPACK's `lmder`;
-//! Moré, "The Levenberg-Marquardt algorithm: implementation and theory", 1978).
+//! record by Levenberg-Marquardt (Marquardt 1963; Moré, "The Levenberg-Marquardt algorithm:
+//! implementation and theory", 1978), one iteration at a time ([`FitSession`]).
 //!
 //! The residual is the k-step prediction error of both outputs, each divided by the spread of
 //! its measured signal, so that the cost is ||r_x||² + ||r_φ||² with ||r_y|| = 1 - fit_y / 100.
@@ -15,10 +15,7 @@
 //! sample size), since k-step prediction errors are not white. Left out: the bias of the
 //! covariance near a bound, and correlation between the two outputs' errors.
 
-use std::cell::RefCell;
-
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
-use nalgebra::{DMatrix, DVector, Dyn, Owned};
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::effects::EffectId;
@@ -234,9 +231,8 @@ pub struct FitOptions {
     /// Prediction horizon, s. Default 0.5 s: twice the unstable pole's time constant, so the
     /// dynamics show in the error while the prediction has not yet left the data.
     pub horizon_secs: f64,
-    /// Patience of the Levenberg-Marquardt search: at most patience (p + 1) cost evaluations
-    /// besides the Jacobians. Default 8.
-    pub patience: usize,
+    /// Most Levenberg-Marquardt iterations. Default 20.
+    pub max_iterations: usize,
     /// Relative tolerance on the cost and the step. Default 1e-4 (the fits to 0.01 %).
     pub tolerance: f64,
 }
@@ -245,7 +241,7 @@ impl Default for FitOptions {
     fn default() -> Self {
         Self {
             horizon_secs: 0.5,
-            patience: 8,
+            max_iterations: 20,
             tolerance: 1e-4,
         }
     }
@@ -278,7 +274,7 @@ pub struct FitResult {
     pub residual_count: usize,
     /// Correlation time of the residuals, samples (1 for white residuals).
     pub correlation_time_samples: f64,
-    /// Best mean fit so far after each cost evaluation, percent: the error falling.
+    /// Mean fit after each iteration, percent: the error falling.
     pub history: Vec<f64>,
     /// How the search ended, in words.
     pub termination: String,
@@ -335,44 +331,97 @@ fn fits_of(r: &DVector<f64>) -> Fits {
 }
 
 const JACOBIAN_STEP_U: f64 = 0.02;
+/// Largest damping before a step counts as impossible (the cost has no descent direction the
+/// finite differences can see).
+const MAX_DAMPING: f64 = 1e8;
 
-struct Problem<'a> {
+/// A fit in progress, one Levenberg-Marquardt iteration per [`FitSession::step`], so that the
+/// app can draw the error falling between iterations while the page stays responsive.
+///
+/// Each iteration: the Jacobian J by forward differences in u, then the damped Gauss-Newton
+/// step (JᵀJ + λ diag(JᵀJ)) δ = -Jᵀr (Marquardt 1963, with Moré's diagonal scaling); a step
+/// that lowers the cost is taken and λ divided by 3, one that does not multiplies λ by 4 and
+/// is tried again within the same iteration. Converged when an iteration lowers the cost by
+/// less than `tolerance` relative, or moves u by less than `tolerance` (relative to |u| + 1).
+pub struct FitSession {
     base: Params,
-    free: &'a [FreeParam],
-    record: &'a Record,
+    free: Vec<FreeParam>,
+    record: Record,
     weighting: Weighting,
     horizon: usize,
     u: DVector<f64>,
-    history: RefCell<Vec<f64>>,
-    failure: RefCell<Option<IdentifyError>>,
+    r: DVector<f64>,
+    damping: f64,
+    iterations: usize,
+    max_iterations: usize,
+    tolerance: f64,
+    history: Vec<f64>,
+    state: SessionState,
 }
 
-impl Problem<'_> {
-    fn params_at(&self, u: &DVector<f64>) -> Params {
-        let mut params = self.base.clone();
-        for (free, &ui) in self.free.iter().zip(u.iter()) {
-            free.set(&mut params, free.value_of(ui));
+#[derive(Clone, Debug, PartialEq)]
+enum SessionState {
+    Running,
+    Converged(String),
+    Stopped(String),
+}
+
+impl FitSession {
+    /// Starts fitting `free` of `params` to `record` from the values in `params`.
+    pub fn new(
+        params: &Params,
+        free: &[FreeParam],
+        record: &Record,
+        options: &FitOptions,
+    ) -> Result<Self, IdentifyError> {
+        let horizon = horizon_samples(record, options.horizon_secs);
+        if horizon >= record.len() {
+            return Err(IdentifyError::HorizonTooLong {
+                horizon_samples: horizon,
+            });
         }
-        params
+        let u = DVector::from_iterator(
+            free.len(),
+            free.iter().map(|f| f.search_of(f.value(params))),
+        );
+        let weighting = Weighting::new(record);
+        let r = weighting.residuals(&apply(params, free, &u), record, horizon)?;
+        if !r.iter().all(|v| v.is_finite()) {
+            return Err(IdentifyError::NotConverged(
+                "the starting model's prediction is not finite".into(),
+            ));
+        }
+        let state = if free.is_empty() {
+            SessionState::Converged("nothing to fit".into())
+        } else {
+            SessionState::Running
+        };
+        Ok(Self {
+            base: params.clone(),
+            free: free.to_vec(),
+            record: record.clone(),
+            weighting,
+            horizon,
+            history: vec![fits_of(&r).mean()],
+            u,
+            r,
+            damping: 1e-3,
+            iterations: 0,
+            max_iterations: options.max_iterations.max(1),
+            tolerance: options.tolerance,
+            state,
+        })
     }
 
     fn residuals_at(&self, u: &DVector<f64>) -> Option<DVector<f64>> {
-        match self
-            .weighting
-            .residuals(&self.params_at(u), self.record, self.horizon)
-        {
-            Ok(r) if r.iter().all(|v| v.is_finite()) => Some(r),
-            Ok(_) => {
-                *self.failure.borrow_mut() = Some(IdentifyError::NotConverged(
-                    "the prediction is not finite".into(),
-                ));
-                None
-            }
-            Err(error) => {
-                *self.failure.borrow_mut() = Some(error);
-                None
-            }
-        }
+        self.weighting
+            .residuals(
+                &apply(&self.base, &self.free, u),
+                &self.record,
+                self.horizon,
+            )
+            .ok()
+            .filter(|r| r.iter().all(|v| v.is_finite()))
     }
 
     fn jacobian_at(&self, u: &DVector<f64>, r0: &DVector<f64>) -> Option<DMatrix<f64>> {
@@ -385,34 +434,158 @@ impl Problem<'_> {
         }
         Some(jacobian)
     }
+
+    /// Whether the search still runs.
+    pub fn is_running(&self) -> bool {
+        self.state == SessionState::Running
+    }
+
+    /// The fits at the current parameters.
+    pub fn fits(&self) -> Fits {
+        fits_of(&self.r)
+    }
+
+    /// Iterations done.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// Best mean fit after each iteration, percent.
+    pub fn history(&self) -> &[f64] {
+        &self.history
+    }
+
+    /// One iteration. Returns whether the search still runs.
+    pub fn step(&mut self) -> bool {
+        if !self.is_running() {
+            return false;
+        }
+        let cost = self.r.norm_squared();
+        let Some(jacobian) = self.jacobian_at(&self.u, &self.r) else {
+            self.state = SessionState::Stopped("the model cannot predict near here".into());
+            return false;
+        };
+        let jtj = jacobian.transpose() * &jacobian;
+        let gradient = jacobian.transpose() * &self.r;
+        loop {
+            let mut damped = jtj.clone();
+            for i in 0..damped.nrows() {
+                damped[(i, i)] += self.damping * jtj[(i, i)].max(1e-12);
+            }
+            let step = damped.cholesky().map(|c| c.solve(&(-&gradient)));
+            if let Some(step) = step {
+                let trial_u = &self.u + &step;
+                if let Some(trial_r) = self.residuals_at(&trial_u) {
+                    let trial_cost = trial_r.norm_squared();
+                    if trial_cost < cost {
+                        let small_cost = cost - trial_cost <= self.tolerance * cost;
+                        let small_step = step.norm() <= self.tolerance * (self.u.norm() + 1.0);
+                        self.u = trial_u;
+                        self.r = trial_r;
+                        self.damping = (self.damping / 3.0).max(1e-12);
+                        self.iterations += 1;
+                        self.history.push(fits_of(&self.r).mean());
+                        if small_cost || small_step {
+                            self.state = SessionState::Converged("converged".into());
+                        } else if self.iterations >= self.max_iterations {
+                            self.state = SessionState::Stopped(format!(
+                                "stopped after {} iterations before convergence",
+                                self.iterations
+                            ));
+                        }
+                        return self.is_running();
+                    }
+                }
+            }
+            self.damping *= 4.0;
+            if self.damping > MAX_DAMPING {
+                // No step lowers the cost: a (local) minimum at the resolution of the
+                // finite differences.
+                self.iterations += 1;
+                self.history.push(fits_of(&self.r).mean());
+                self.state = SessionState::Converged("converged (no lower cost nearby)".into());
+                return false;
+            }
+        }
+    }
+
+    /// Runs to the end.
+    pub fn run(mut self) -> Result<FitResult, IdentifyError> {
+        while self.step() {}
+        self.result()
+    }
+
+    /// The outcome at the current parameters, with the standard deviations.
+    pub fn result(&self) -> Result<FitResult, IdentifyError> {
+        let free = &self.free;
+        let r = &self.r;
+        let n = self.record.len();
+        let tau = 0.5
+            * (correlation_time_samples(&r.as_slice()[..n])
+                + correlation_time_samples(&r.as_slice()[n..]));
+        let cost = r.norm_squared();
+        // Covariance over the parameters inside their bounds (one at a bound has a flat
+        // logistic and no meaningful spread).
+        let inside: Vec<usize> = (0..free.len())
+            .filter(|&i| !near_bound(&free[i], free[i].value_of(self.u[i])))
+            .collect();
+        let mut std_u = vec![f64::NAN; free.len()];
+        if !inside.is_empty() {
+            if let Some(jacobian) = self.jacobian_at(&self.u, r) {
+                let columns = jacobian.select_columns(inside.iter());
+                if let Some(inverse) = (columns.transpose() * &columns).try_inverse() {
+                    let dof = (r.len().saturating_sub(free.len())).max(1) as f64;
+                    let variance = cost / dof * tau;
+                    for (row, &i) in inside.iter().enumerate() {
+                        std_u[i] = (inverse[(row, row)] * variance).sqrt();
+                    }
+                }
+            }
+        }
+        let fitted = free
+            .iter()
+            .zip(self.u.iter())
+            .zip(std_u.iter())
+            .map(|((f, &u), &su)| {
+                let value = f.value_of(u);
+                let std = su * f.slope(u).abs();
+                FittedParam {
+                    path: f.path.into(),
+                    value,
+                    std: std.is_finite().then_some(std),
+                    unit: f.unit.into(),
+                    lo: f.lo,
+                    hi: f.hi,
+                    at_bound: near_bound(f, value),
+                }
+            })
+            .collect();
+        let (termination, converged) = match &self.state {
+            SessionState::Running => ("still running".to_string(), false),
+            SessionState::Converged(words) => (words.clone(), true),
+            SessionState::Stopped(words) => (words.clone(), false),
+        };
+        Ok(FitResult {
+            params: apply(&self.base, free, &self.u),
+            fitted,
+            fits: fits_of(r),
+            cost,
+            residual_count: r.len(),
+            correlation_time_samples: tau,
+            history: self.history.clone(),
+            termination,
+            converged,
+        })
+    }
 }
 
-impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
-    type ResidualStorage = Owned<f64, Dyn>;
-    type JacobianStorage = Owned<f64, Dyn, Dyn>;
-    type ParameterStorage = Owned<f64, Dyn>;
-
-    fn set_params(&mut self, u: &DVector<f64>) {
-        self.u.copy_from(u);
+/// `params` with the free parameters at search coordinates `u`.
+fn apply(params: &Params, free: &[FreeParam], u: &DVector<f64>) -> Params {
+    let mut params = params.clone();
+    for (f, &ui) in free.iter().zip(u.iter()) {
+        f.set(&mut params, f.value_of(ui));
     }
-
-    fn params(&self) -> DVector<f64> {
-        self.u.clone()
-    }
-
-    fn residuals(&self) -> Option<DVector<f64>> {
-        let r = self.residuals_at(&self.u)?;
-        let fit = fits_of(&r).mean();
-        let mut history = self.history.borrow_mut();
-        let best = history.last().map_or(fit, |b: &f64| b.max(fit));
-        history.push(best);
-        Some(r)
-    }
-
-    fn jacobian(&self) -> Option<DMatrix<f64>> {
-        let r0 = self.residuals_at(&self.u)?;
-        self.jacobian_at(&self.u, &r0)
-    }
+    params
 }
 
 /// Whether `value` lies within 1 % of the search range from one of `free`'s bounds.
@@ -432,117 +605,5 @@ pub fn fit(
     record: &Record,
     options: &FitOptions,
 ) -> Result<FitResult, IdentifyError> {
-    let horizon = horizon_samples(record, options.horizon_secs);
-    if horizon >= record.len() {
-        return Err(IdentifyError::HorizonTooLong {
-            horizon_samples: horizon,
-        });
-    }
-    let u0 = DVector::from_iterator(
-        free.len(),
-        free.iter().map(|f| f.search_of(f.value(params))),
-    );
-    let problem = Problem {
-        base: params.clone(),
-        free,
-        record,
-        weighting: Weighting::new(record),
-        horizon,
-        u: u0.clone(),
-        history: RefCell::new(Vec::new()),
-        failure: RefCell::new(None),
-    };
-    let (problem, termination, converged) = if free.is_empty() {
-        (problem, "nothing to fit".to_string(), true)
-    } else {
-        let (problem, report) = LevenbergMarquardt::new()
-            .with_patience(options.patience.max(1))
-            .with_ftol(options.tolerance)
-            .with_xtol(options.tolerance)
-            .with_gtol(1e-8)
-            .minimize(problem);
-        if let Some(error) = problem.failure.borrow_mut().take() {
-            if matches!(report.termination, TerminationReason::User(_)) {
-                return Err(error);
-            }
-        }
-        let converged = matches!(
-            report.termination,
-            TerminationReason::Converged { .. }
-                | TerminationReason::Orthogonal
-                | TerminationReason::ResidualsZero
-                | TerminationReason::NoImprovementPossible(_)
-        );
-        let words = match report.termination {
-            TerminationReason::Converged { .. } => "converged".to_string(),
-            TerminationReason::Orthogonal => "converged (gradient zero)".to_string(),
-            TerminationReason::LostPatience => {
-                "stopped: evaluation budget used before convergence".to_string()
-            }
-            TerminationReason::NoImprovementPossible(what) => {
-                format!("converged ({what} at machine precision)")
-            }
-            other => format!("stopped: {other:?}"),
-        };
-        (problem, words, converged)
-    };
-    let params_fit = problem.params_at(&problem.u);
-    let r = problem
-        .residuals_at(&problem.u)
-        .ok_or_else(|| IdentifyError::NotConverged("the fitted model cannot predict".into()))?;
-    let n = record.len();
-    let tau = 0.5
-        * (correlation_time_samples(&r.as_slice()[..n])
-            + correlation_time_samples(&r.as_slice()[n..]));
-    let cost = r.norm_squared();
-    // Covariance over the parameters inside their bounds (one at a bound has a flat
-    // logistic and no meaningful spread).
-    let inside: Vec<usize> = (0..free.len())
-        .filter(|&i| !near_bound(&free[i], free[i].value_of(problem.u[i])))
-        .collect();
-    let mut std_u = vec![f64::NAN; free.len()];
-    if !inside.is_empty() {
-        if let Some(jacobian) = problem.jacobian_at(&problem.u, &r) {
-            let columns = jacobian.select_columns(inside.iter());
-            if let Some(inverse) = (columns.transpose() * &columns).try_inverse() {
-                let dof = (r.len().saturating_sub(free.len())).max(1) as f64;
-                let variance = cost / dof * tau;
-                for (row, &i) in inside.iter().enumerate() {
-                    std_u[i] = (inverse[(row, row)] * variance).sqrt();
-                }
-            }
-        }
-    }
-    let fitted = free
-        .iter()
-        .zip(problem.u.iter())
-        .zip(std_u.iter())
-        .map(|((f, &u), &su)| {
-            let value = f.value_of(u);
-            let std = su * f.slope(u).abs();
-            FittedParam {
-                path: f.path.into(),
-                value,
-                std: std.is_finite().then_some(std),
-                unit: f.unit.into(),
-                lo: f.lo,
-                hi: f.hi,
-                at_bound: near_bound(f, value),
-            }
-        })
-        .collect();
-    let mut history = problem.history.into_inner();
-    let fits = fits_of(&r);
-    history.push(history.last().map_or(fits.mean(), |b| b.max(fits.mean())));
-    Ok(FitResult {
-        params: params_fit,
-        fitted,
-        fits,
-        cost,
-        residual_count: r.len(),
-        correlation_time_samples: tau,
-        history,
-        termination,
-        converged,
-    })
+    FitSession::new(params, free, record, options)?.run()
 }

@@ -114,3 +114,138 @@ fn the_simulation_runs_while_playing_and_keeps_a_bounded_trace() {
         state.simulation.status()
     );
 }
+
+/// Frames until the workspace's fit or diagnosis has finished (at most `limit`).
+fn run_until_idle(harness: &mut Harness<'static, PendulabApp>, limit: usize) {
+    for _ in 0..limit {
+        if !harness.state().measure.is_busy() {
+            return;
+        }
+        harness.step();
+    }
+    panic!("the job did not finish in {limit} frames");
+}
+
+#[test]
+fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
+    let mut harness = harness();
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("mystery cart #12").click();
+    harness.run_steps(2);
+    let app = harness.state();
+    assert!(app.measure.record.is_some(), "{:?}", app.measure.message);
+    assert_eq!(app.measure.ledger.len(), 1);
+    let white_box = app.measure.ledger[0].fits.mean();
+    let hidden = app.measure.mystery.as_ref().and_then(|m| m.hidden);
+
+    // Add the effect the cart hides (or none), fit, and the fit rises over the white box.
+    if let Some(effect) = hidden {
+        harness.get_by_label(effect.id()).click();
+        harness.run_steps(2);
+        assert!(harness.state().measure.model.effects.is_enabled(effect));
+    }
+    harness.get_by_label("Fit").click();
+    harness.run_steps(2);
+    assert!(
+        harness.state().measure.is_busy(),
+        "the fit runs over frames"
+    );
+    run_until_idle(&mut harness, 200);
+    let app = harness.state();
+    let last = app.measure.ledger.last().expect("a ledger entry");
+    assert!(last.label.starts_with("fit"), "{}", last.label);
+    assert!(
+        last.fits.mean() >= white_box,
+        "{} -> {}",
+        white_box,
+        last.fits.mean()
+    );
+
+    // The lab checks an answer.
+    let answer = hidden.map_or("none", |e| e.id());
+    harness.get_by_label(&format!("answer: {answer}")).click();
+    harness.run_steps(2);
+    let verdict = harness
+        .state()
+        .measure
+        .lab_verdict
+        .clone()
+        .expect("a verdict");
+    assert!(verdict.starts_with("Right"), "{verdict}");
+}
+
+#[test]
+fn the_workspace_diagnoses_over_frames() {
+    let mut harness = harness();
+    harness.state_mut().workspace = pendulab::app::Workspace::Measurement;
+    harness
+        .state_mut()
+        .measure
+        .apply(pendulab::app::MeasureCommand::LoadMystery {
+            hidden: Some(pendulab::effects::EffectId::DeadZone),
+            seed: 1,
+        });
+    harness.run_steps(2);
+    harness.get_by_label("Diagnose").click();
+    harness.run_steps(3);
+    assert!(harness.state().measure.is_busy());
+    run_until_idle(&mut harness, 2000);
+    let diagnosis = harness
+        .state()
+        .measure
+        .diagnosis
+        .clone()
+        .expect("a diagnosis");
+    assert_eq!(
+        diagnosis.verdict,
+        Some(pendulab::effects::EffectId::DeadZone)
+    );
+}
+
+#[test]
+fn a_bad_file_is_refused_and_the_loaded_run_stays() {
+    let mut harness = harness();
+    let good = {
+        let (_, record) = pendulab::identify::generate::generate(None, 3, 5.0).expect("a record");
+        record.to_csv()
+    };
+    harness
+        .state()
+        .inbox
+        .push("good.csv".into(), Ok(good.into_bytes()));
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().workspace,
+        pendulab::app::Workspace::Measurement
+    );
+    assert_eq!(harness.state().measure.source, "good.csv");
+    let samples = harness.state().measure.record.as_ref().map(|r| r.len());
+    for (name, bytes) in [
+        (
+            "bad.csv",
+            b"# stick_length_m: 1\n# sample_time_s: 0.01\nt,vc,x\n0,0,0\n".to_vec(),
+        ),
+        ("binary.csv", vec![0xff, 0xfe, 0x00, 0x80]),
+    ] {
+        harness.state().inbox.push(name.into(), Ok(bytes));
+        harness.run_steps(2);
+        let app = harness.state();
+        let message = app.measure.message.clone().unwrap_or_default();
+        assert!(message.contains(name), "{message}");
+        assert_eq!(app.measure.source, "good.csv");
+        assert_eq!(app.measure.record.as_ref().map(|r| r.len()), samples);
+    }
+    harness
+        .state()
+        .inbox
+        .push("gone.csv".into(), Err("permission denied".into()));
+    harness.run_steps(2);
+    assert!(harness
+        .state()
+        .measure
+        .message
+        .clone()
+        .unwrap_or_default()
+        .contains("permission"));
+}

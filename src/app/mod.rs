@@ -2,6 +2,8 @@
 //! [`AppCommand`]s; [`state::AppState`] applies them. The only module that imports egui.
 
 pub mod cart_view;
+pub mod measure_state;
+pub mod measure_view;
 pub mod state;
 pub mod theme;
 
@@ -12,7 +14,17 @@ use crate::control::ControllerMode;
 use crate::effects::EffectId;
 use crate::params::{Params, StickMaterial, StickParams};
 use crate::presets;
+pub use measure_state::{MeasureCommand, MeasureState};
 pub use state::{AppCommand, AppState};
+
+/// The app's two workspaces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Workspace {
+    /// The simulated cart, its tuning, traces and root locus.
+    Simulator,
+    /// A measured run against the model.
+    Measurement,
+}
 
 /// Storage key of the saved configuration.
 const STORAGE_KEY: &str = "pendulab-params";
@@ -20,6 +32,11 @@ const STORAGE_KEY: &str = "pendulab-params";
 /// The app: its model and the few settings that are only about the view.
 pub struct PendulabApp {
     pub state: AppState,
+    pub workspace: Workspace,
+    pub measure: MeasureState,
+    /// The column mapping typed for dropped files (empty: the native `t,vc,x,phi`).
+    pub mapping_text: String,
+    pub inbox: measure_view::FileInbox,
     pub lecture_mode: bool,
     pub show_help: bool,
     last_frame_secs: Option<f64>,
@@ -30,6 +47,10 @@ impl PendulabApp {
     pub fn with_params(params: Params) -> Self {
         Self {
             state: AppState::new(params),
+            workspace: Workspace::Simulator,
+            measure: MeasureState::default(),
+            mapping_text: String::new(),
+            inbox: measure_view::FileInbox::default(),
             lecture_mode: false,
             show_help: false,
             last_frame_secs: None,
@@ -54,9 +75,26 @@ impl PendulabApp {
         self.last_frame_secs = Some(now);
         self.keys(ui);
         theme::apply(ui.ctx(), self.lecture_mode);
+        self.measurement_frame(ui);
 
         egui::Panel::top("run_bar").show(ui, |ui| self.run_bar_ui(ui));
-        if !self.lecture_mode {
+        if self.workspace == Workspace::Measurement {
+            egui::Panel::left("measure_controls")
+                .resizable(true)
+                .default_size(330.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        measure_view::controls_ui(
+                            ui,
+                            &mut self.measure,
+                            &mut self.mapping_text,
+                            &self.inbox,
+                        );
+                    });
+                });
+            egui::CentralPanel::default()
+                .show(ui, |ui| measure_view::figures_ui(ui, &self.measure));
+        } else if !self.lecture_mode {
             egui::Panel::left("tuning")
                 .resizable(true)
                 .default_size(300.0)
@@ -68,6 +106,36 @@ impl PendulabApp {
                 .default_size(360.0)
                 .show(ui, |ui| self.locus_ui(ui));
         }
+        if self.workspace == Workspace::Simulator {
+            self.simulator_central(ui);
+        }
+        self.help_window(ui);
+        if self.state.playing || self.measure.is_busy() {
+            ui.ctx().request_repaint();
+        }
+    }
+
+    /// Files that arrived, and one step of a running fit or diagnosis, each frame.
+    fn measurement_frame(&mut self, ui: &egui::Ui) {
+        self.inbox.receive_dropped(ui);
+        let mapping = match crate::measurement::ColumnMapping::parse(&self.mapping_text) {
+            Ok(mapping) => mapping,
+            Err(error) => {
+                self.measure.message = Some(format!("columns: {error}"));
+                crate::measurement::ColumnMapping::default()
+            }
+        };
+        for arrived in self.inbox.take(&mapping) {
+            match arrived {
+                Ok(command) => self.measure.apply(command),
+                Err(message) => self.measure.message = Some(message),
+            }
+            self.workspace = Workspace::Measurement;
+        }
+        self.measure.tick();
+    }
+
+    fn simulator_central(&mut self, ui: &mut egui::Ui) {
         egui::CentralPanel::default().show(ui, |ui| {
             let height = ui.available_height();
             ui.allocate_ui(egui::vec2(ui.available_width(), height * 0.45), |ui| {
@@ -75,6 +143,9 @@ impl PendulabApp {
             });
             self.traces_ui(ui);
         });
+    }
+
+    fn help_window(&mut self, ui: &mut egui::Ui) {
         if self.show_help {
             egui::Window::new("Keyboard shortcuts")
                 .collapsible(false)
@@ -90,9 +161,6 @@ impl PendulabApp {
                         ui.label(format!("{key:>6}   {what}"));
                     }
                 });
-        }
-        if self.state.playing {
-            ui.ctx().request_repaint();
         }
     }
 
@@ -130,6 +198,13 @@ impl PendulabApp {
 
     fn run_bar_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal_wrapped(|ui| {
+            ui.selectable_value(&mut self.workspace, Workspace::Simulator, "Simulator");
+            ui.selectable_value(
+                &mut self.workspace,
+                Workspace::Measurement,
+                "Model vs measurement",
+            );
+            ui.separator();
             let play_label = if self.state.playing { "Pause" } else { "Play" };
             if ui.button(play_label).clicked() {
                 self.state.apply(AppCommand::TogglePlay);

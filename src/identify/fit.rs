@@ -445,6 +445,11 @@ impl FitSession {
         fits_of(&self.r)
     }
 
+    /// The model at the current parameters.
+    pub fn current_params(&self) -> Params {
+        apply(&self.base, &self.free, &self.u)
+    }
+
     /// Iterations done.
     pub fn iterations(&self) -> usize {
         self.iterations

@@ -1,0 +1,308 @@
+//! The model-versus-measurement workspace's model (no egui): the loaded record, the model as
+//! it grows effect by effect, the comparison, the residual analysis, the effect ledger with its
+//! history, the running fit or diagnosis (stepped once a frame), and the mystery-cart lab.
+
+use crate::effects::EffectId;
+use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
+use crate::identify::fit::{effect_free, white_box_free, FitOptions, FitSession};
+use crate::identify::generate::{generate, MysteryCart};
+use crate::identify::predict::{horizon_samples, predict, Fits, Prediction};
+use crate::identify::residuals::{analyse, ResidualAnalysis};
+use crate::identify::{white_box_model, CANDIDATES};
+use crate::measurement::{ColumnMapping, Record};
+use crate::params::Params;
+
+/// What the user asks of the workspace.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeasureCommand {
+    /// A measurement file's text (dropped, picked or read), with its name and column mapping.
+    LoadCsv {
+        name: String,
+        text: String,
+        mapping: ColumnMapping,
+    },
+    /// A bundled mystery cart: `hidden` secret, `seed` for its parameters and run.
+    LoadMystery { hidden: Option<EffectId>, seed: u64 },
+    /// Add or remove an effect from the model (at its current strength).
+    SetEffect(EffectId, bool),
+    /// Fit the white-box parameters and the strengths of the model's effects.
+    Fit,
+    /// Rank the effects the model lacks.
+    Diagnose,
+    /// Stop the running fit or diagnosis (the model keeps its last values).
+    Cancel,
+    /// Prediction horizon, s.
+    SetHorizon(f64),
+    /// Back to the white-box model of chapter 4.
+    ResetModel,
+    /// The student's answer to the mystery-cart lab.
+    Guess(Option<EffectId>),
+}
+
+/// One line of the ledger's history: what was done and the fits after it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LedgerEntry {
+    pub label: String,
+    pub fits: Fits,
+}
+
+/// A running job, stepped once a frame.
+pub enum Job {
+    Fit(Box<FitSession>),
+    Diagnose(Box<DiagnoseSession>),
+}
+
+/// The workspace.
+pub struct MeasureState {
+    pub record: Option<Record>,
+    pub source: String,
+    pub model: Params,
+    pub horizon_secs: f64,
+    pub prediction: Option<Prediction>,
+    pub analysis: Option<ResidualAnalysis>,
+    pub fits: Option<Fits>,
+    pub ledger: Vec<LedgerEntry>,
+    pub job: Option<Job>,
+    pub diagnosis: Option<Diagnosis>,
+    /// The loaded mystery cart's secret, for the lab's check.
+    pub mystery: Option<MysteryCart>,
+    pub lab_verdict: Option<String>,
+    pub message: Option<String>,
+}
+
+impl Default for MeasureState {
+    fn default() -> Self {
+        Self {
+            record: None,
+            source: String::new(),
+            model: Params::default(),
+            horizon_secs: FitOptions::default().horizon_secs,
+            prediction: None,
+            analysis: None,
+            fits: None,
+            ledger: Vec::new(),
+            job: None,
+            diagnosis: None,
+            mystery: None,
+            lab_verdict: None,
+            message: None,
+        }
+    }
+}
+
+impl MeasureState {
+    fn options(&self) -> FitOptions {
+        FitOptions {
+            horizon_secs: self.horizon_secs,
+            ..FitOptions::default()
+        }
+    }
+
+    /// Whether a fit or diagnosis is running.
+    pub fn is_busy(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Applies a command. A bad file or an impossible request leaves everything as it was and
+    /// says why in `message`.
+    pub fn apply(&mut self, command: MeasureCommand) {
+        match command {
+            MeasureCommand::LoadCsv {
+                name,
+                text,
+                mapping,
+            } => match Record::from_csv_mapped(&text, &mapping) {
+                Ok(record) => {
+                    self.load(record, name);
+                    self.mystery = None;
+                }
+                Err(error) => self.message = Some(format!("{name} not loaded: {error}")),
+            },
+            MeasureCommand::LoadMystery { hidden, seed } => match generate(hidden, seed, 20.0) {
+                Ok((cart, record)) => {
+                    self.load(record, format!("mystery cart #{seed}"));
+                    self.mystery = Some(cart);
+                }
+                Err(error) => self.message = Some(format!("mystery cart not made: {error}")),
+            },
+            MeasureCommand::SetEffect(effect, enabled) => {
+                if !CANDIDATES.contains(&effect) {
+                    self.message = Some(format!("{effect} is part of every model"));
+                    return;
+                }
+                self.job = None;
+                self.model.effects.set_enabled(effect, enabled);
+                self.refresh();
+                let sign = if enabled { "+" } else { "−" };
+                self.push_ledger(format!("{sign} {effect}"));
+            }
+            MeasureCommand::Fit => self.start_fit(),
+            MeasureCommand::Diagnose => match &self.record {
+                Some(record) => match DiagnoseSession::new(&self.model, record, &self.options()) {
+                    Ok(session) => {
+                        self.diagnosis = None;
+                        self.job = Some(Job::Diagnose(Box::new(session)));
+                    }
+                    Err(error) => self.message = Some(format!("cannot diagnose: {error}")),
+                },
+                None => self.message = Some("load a measurement first".into()),
+            },
+            MeasureCommand::Cancel => self.job = None,
+            MeasureCommand::SetHorizon(secs) => {
+                if secs.is_finite() && (0.02..=5.0).contains(&secs) {
+                    self.horizon_secs = secs;
+                    self.refresh();
+                } else {
+                    self.message = Some(format!("a horizon of {secs} s is outside 0.02 to 5 s"));
+                }
+            }
+            MeasureCommand::ResetModel => {
+                if let Some(record) = &self.record {
+                    self.model = white_box_model(record);
+                    self.job = None;
+                    self.refresh();
+                    self.push_ledger("white box (chapter 4)".into());
+                }
+            }
+            MeasureCommand::Guess(guess) => {
+                self.lab_verdict = self.mystery.as_ref().map(|cart| {
+                    let name = |e: Option<EffectId>| {
+                        e.map_or("no hidden effect".into(), |e| e.id().to_string())
+                    };
+                    if guess == cart.hidden {
+                        format!("Right: the cart had {}.", name(cart.hidden))
+                    } else {
+                        format!("Not {}: look again at the residuals.", name(guess))
+                    }
+                });
+            }
+        }
+    }
+
+    fn load(&mut self, record: Record, name: String) {
+        self.model = white_box_model(&record);
+        self.record = Some(record);
+        self.source = name;
+        self.job = None;
+        self.diagnosis = None;
+        self.lab_verdict = None;
+        self.ledger.clear();
+        self.message = None;
+        self.refresh();
+        self.push_ledger("white box (chapter 4)".into());
+    }
+
+    fn push_ledger(&mut self, label: String) {
+        if let Some(fits) = self.fits {
+            self.ledger.push(LedgerEntry { label, fits });
+        }
+    }
+
+    fn start_fit(&mut self) {
+        let Some(record) = &self.record else {
+            self.message = Some("load a measurement first".into());
+            return;
+        };
+        let mut free = Vec::new();
+        for effect in CANDIDATES {
+            if self.model.effects.is_enabled(effect) {
+                if let Ok(strength) = effect_free(effect) {
+                    free.extend(strength);
+                }
+            }
+        }
+        free.extend(white_box_free());
+        match FitSession::new(&self.model, &free, record, &self.options()) {
+            Ok(session) => self.job = Some(Job::Fit(Box::new(session))),
+            Err(error) => self.message = Some(format!("cannot fit: {error}")),
+        }
+    }
+
+    /// Recomputes the comparison and the residual analysis of the current model.
+    pub fn refresh(&mut self) {
+        let Some(record) = &self.record else {
+            return;
+        };
+        match predict(
+            &self.model,
+            record,
+            horizon_samples(record, self.horizon_secs),
+        ) {
+            Ok(prediction) => {
+                self.fits = Some(prediction.fits(record));
+                self.analysis = Some(analyse(record, &prediction));
+                self.prediction = Some(prediction);
+            }
+            Err(error) => self.message = Some(format!("the model cannot predict: {error}")),
+        }
+    }
+
+    /// Advances the running job by one step (one fit iteration or one grid point): a few
+    /// predictions of the record, some milliseconds, so a frame stays short.
+    pub fn tick(&mut self) {
+        let Some(job) = self.job.take() else {
+            return;
+        };
+        match job {
+            Job::Fit(mut session) => {
+                if session.step() {
+                    // The model's traces follow the fit, iteration by iteration.
+                    if let Some(record) = &self.record {
+                        let horizon = horizon_samples(record, self.horizon_secs);
+                        if let Ok(prediction) = predict(&session.current_params(), record, horizon)
+                        {
+                            self.fits = Some(prediction.fits(record));
+                            self.prediction = Some(prediction);
+                        }
+                    }
+                    self.job = Some(Job::Fit(session));
+                    return;
+                }
+                match session.result() {
+                    Ok(result) => {
+                        self.model = result.params;
+                        self.refresh();
+                        let effects: Vec<&str> = CANDIDATES
+                            .iter()
+                            .filter(|e| self.model.effects.is_enabled(**e))
+                            .map(|e| e.id())
+                            .collect();
+                        let with = if effects.is_empty() {
+                            "white box".to_string()
+                        } else {
+                            effects.join(" + ")
+                        };
+                        self.push_ledger(format!("fit: {with}"));
+                        if !result.converged {
+                            self.message = Some(format!("the fit {}", result.termination));
+                        }
+                    }
+                    Err(error) => self.message = Some(format!("the fit failed: {error}")),
+                }
+            }
+            Job::Diagnose(mut session) => match session.step() {
+                Ok(true) => self.job = Some(Job::Diagnose(session)),
+                Ok(false) => self.diagnosis = session.diagnosis().cloned(),
+                Err(error) => self.message = Some(format!("the diagnosis failed: {error}")),
+            },
+        }
+    }
+
+    /// The running job's progress: a sentence and the history of mean fits it has made.
+    pub fn progress(&self) -> Option<(String, Vec<f64>)> {
+        match self.job.as_ref()? {
+            Job::Fit(session) => Some((
+                format!("fitting: iteration {}", session.iterations()),
+                session.history().to_vec(),
+            )),
+            Job::Diagnose(session) => {
+                let (words, _) = session.progress();
+                let done = session.candidates().len();
+                Some((
+                    format!("diagnosing: {words} ({done} of the candidates fitted)"),
+                    session.candidates().iter().map(|c| c.fits.mean()).collect(),
+                ))
+            }
+        }
+    }
+}

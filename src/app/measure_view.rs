@@ -1,0 +1,437 @@
+//! The "Model vs measurement" workspace: load a run, see model and data overlaid with the fit,
+//! the residual with its failing segments, the signatures, the effect ledger with its Fit
+//! button and history, the diagnosis, and the mystery-cart lab. Draws [`MeasureState`] and
+//! sends [`MeasureCommand`]s.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, PlotPoints, Points, Span};
+
+use crate::effects::EffectId;
+use crate::identify::fit::effect_free;
+use crate::identify::CANDIDATES;
+use crate::measurement::ColumnMapping;
+
+use super::measure_state::{MeasureCommand, MeasureState};
+use super::theme;
+
+/// Mystery carts bundled with the app: (label, seed). The hidden effect follows from the seed.
+const MYSTERY_SEEDS: [u64; 6] = [11, 12, 13, 14, 15, 16];
+
+/// The hidden effect of bundled mystery cart `seed`: one of the candidates or none.
+pub fn mystery_hidden(seed: u64) -> Option<EffectId> {
+    let choices = CANDIDATES.len() as u64 + 1;
+    let pick = (seed.wrapping_mul(2654435761) >> 7) % choices;
+    CANDIDATES.get(pick as usize).copied()
+}
+
+/// Points of at most about 1500 a line.
+fn thin(t: &[f64], y: &[f64]) -> PlotPoints<'static> {
+    let stride = t.len().div_ceil(1500).max(1);
+    t.iter()
+        .zip(y)
+        .step_by(stride)
+        .map(|(t, y)| [*t, *y])
+        .collect::<Vec<_>>()
+        .into()
+}
+
+/// Files that arrived (dropped on the window, or picked in the browser), read or failed.
+/// Natively a dropped file is read at once; in the browser reading is asynchronous, so the
+/// file lands here when the browser has read it.
+#[derive(Clone, Default)]
+pub struct FileInbox(Rc<RefCell<Vec<ArrivedFile>>>);
+
+/// A file's name and its bytes, or why they could not be read.
+type ArrivedFile = (String, Result<Vec<u8>, String>);
+
+impl FileInbox {
+    /// Takes the files dropped on the window this frame.
+    pub fn receive_dropped(&self, ui: &egui::Ui) {
+        let dropped = ui.input(|i| i.raw.dropped_files.clone());
+        for file in dropped {
+            let path = file.path();
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| path.display().to_string());
+            #[cfg(not(target_arch = "wasm32"))]
+            self.0.borrow_mut().push((name, file.bytes()));
+            #[cfg(target_arch = "wasm32")]
+            {
+                let inbox = self.clone();
+                let ctx = ui.ctx().clone();
+                wasm_bindgen_futures::spawn_local(async move {
+                    let bytes = file.bytes_async().await;
+                    inbox.0.borrow_mut().push((name, bytes));
+                    ctx.request_repaint();
+                });
+            }
+        }
+    }
+
+    /// Puts a file in (the browser's file picker does).
+    pub fn push(&self, name: String, bytes: Result<Vec<u8>, String>) {
+        self.0.borrow_mut().push((name, bytes));
+    }
+
+    /// The files that arrived, as load commands; a file that could not be read or is not text
+    /// becomes a message.
+    pub fn take(&self, mapping: &ColumnMapping) -> Vec<Result<MeasureCommand, String>> {
+        self.0
+            .borrow_mut()
+            .drain(..)
+            .map(|(name, bytes)| {
+                let bytes = bytes.map_err(|e| format!("{name} could not be read: {e}"))?;
+                let text = String::from_utf8(bytes)
+                    .map_err(|_| format!("{name} is not a text (CSV) file"))?;
+                Ok(MeasureCommand::LoadCsv {
+                    name,
+                    text,
+                    mapping: mapping.clone(),
+                })
+            })
+            .collect()
+    }
+}
+
+/// Opens the browser's file picker; the chosen file arrives in `inbox`.
+#[cfg(target_arch = "wasm32")]
+pub fn pick_file(inbox: &FileInbox, ctx: &egui::Context) {
+    use wasm_bindgen::JsCast as _;
+    let Some(document) = web_sys::window().and_then(|w| w.document()) else {
+        return;
+    };
+    let Ok(input) = document
+        .create_element("input")
+        .map(|e| e.unchecked_into::<web_sys::HtmlInputElement>())
+    else {
+        return;
+    };
+    input.set_type("file");
+    input.set_accept(".csv,text/csv,text/plain");
+    let inbox = inbox.clone();
+    let ctx = ctx.clone();
+    let picked = input.clone();
+    let on_change = wasm_bindgen::closure::Closure::once_into_js(move || {
+        let Some(file) = picked.files().and_then(|files| files.get(0)) else {
+            return;
+        };
+        let name = file.name();
+        wasm_bindgen_futures::spawn_local(async move {
+            let text = wasm_bindgen_futures::JsFuture::from(file.text()).await;
+            let bytes = text
+                .ok()
+                .and_then(|value| value.as_string())
+                .map(String::into_bytes)
+                .ok_or_else(|| "the browser could not read it".to_string());
+            inbox.push(name, bytes);
+            ctx.request_repaint();
+        });
+    });
+    input.set_onchange(Some(on_change.unchecked_ref()));
+    input.click();
+}
+
+/// The workspace's controls (left panel): loading, the ledger, the jobs, the lab.
+pub fn controls_ui(
+    ui: &mut egui::Ui,
+    state: &mut MeasureState,
+    mapping_text: &mut String,
+    inbox: &FileInbox,
+) {
+    let mut commands = Vec::new();
+    ui.heading("Measurement");
+    #[cfg(target_arch = "wasm32")]
+    if ui.button("Open a CSV file…").clicked() {
+        pick_file(inbox, ui.ctx());
+    }
+    let _ = inbox;
+    ui.label(if state.record.is_some() {
+        format!("loaded: {}", state.source)
+    } else {
+        "Drop a CSV file (t,vc,x,phi) on the window, or open a mystery cart.".into()
+    });
+    ui.horizontal_wrapped(|ui| {
+        for seed in MYSTERY_SEEDS {
+            if ui
+                .button(format!("mystery cart #{seed}"))
+                .on_hover_text("a simulated cart with a secret effect (or none)")
+                .clicked()
+            {
+                commands.push(MeasureCommand::LoadMystery {
+                    hidden: mystery_hidden(seed),
+                    seed,
+                });
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("columns");
+        ui.text_edit_singleline(mapping_text)
+            .on_hover_text("for other files: t=time:ms,vc=u,x=pos:mm,phi=angle:deg");
+    });
+    if let Some(message) = &state.message {
+        ui.colored_label(theme::WARNING, message);
+    }
+    let Some(record) = &state.record else {
+        apply_all(state, commands);
+        return;
+    };
+    ui.label(format!(
+        "{} samples, {:.1} s at {:.0} ms, stick {:.2} m",
+        record.len(),
+        record.duration_secs(),
+        record.sample_time_secs * 1e3,
+        record.stick_length_m
+    ));
+    let mut horizon = state.horizon_secs;
+    if ui
+        .add(egui::Slider::new(&mut horizon, 0.05..=2.0).text("horizon (s)"))
+        .changed()
+    {
+        commands.push(MeasureCommand::SetHorizon(horizon));
+    }
+    ui.separator();
+    ui.heading("Effect ledger");
+    let busy = state.is_busy();
+    for effect in CANDIDATES {
+        let mut enabled = state.model.effects.is_enabled(effect);
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(!busy, egui::Checkbox::new(&mut enabled, effect.id()))
+                .on_hover_text(effect.physics())
+                .changed()
+            {
+                commands.push(MeasureCommand::SetEffect(effect, enabled));
+            }
+            if let Some(strength) = effect_free(effect).ok().and_then(|f| f.into_iter().next()) {
+                if enabled {
+                    ui.weak(format!(
+                        "{:.3e} {}",
+                        strength.value(&state.model),
+                        strength.unit
+                    ));
+                }
+            }
+        });
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(!busy, egui::Button::new("Fit"))
+            .on_hover_text("fit K_c, J, f and the strengths of the ticked effects")
+            .clicked()
+        {
+            commands.push(MeasureCommand::Fit);
+        }
+        if ui
+            .add_enabled(!busy, egui::Button::new("Diagnose"))
+            .on_hover_text("fit each missing effect in turn and rank them")
+            .clicked()
+        {
+            commands.push(MeasureCommand::Diagnose);
+        }
+        if ui.add_enabled(busy, egui::Button::new("Stop")).clicked() {
+            commands.push(MeasureCommand::Cancel);
+        }
+        if ui
+            .add_enabled(!busy, egui::Button::new("White box"))
+            .clicked()
+        {
+            commands.push(MeasureCommand::ResetModel);
+        }
+    });
+    if let Some((words, history)) = state.progress() {
+        ui.label(words);
+        Plot::new("fit_progress")
+            .height(110.0)
+            .y_axis_label("mean fit (%)")
+            .show(ui, |plot| {
+                let points: Vec<[f64; 2]> = history
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| [i as f64, *f])
+                    .collect();
+                plot.line(Line::new("fit", points).color(theme::TRUE));
+            });
+    }
+    ui.label("History (mean fit after each step)");
+    let bars: Vec<Bar> = state
+        .ledger
+        .iter()
+        .enumerate()
+        .map(|(i, entry)| Bar::new(i as f64, entry.fits.mean()).name(&entry.label))
+        .collect();
+    Plot::new("ledger_waterfall")
+        .height(130.0)
+        .y_axis_label("fit (%)")
+        .show(ui, |plot| {
+            plot.bar_chart(BarChart::new("fit", bars).color(theme::CONTROL));
+        });
+    for entry in state.ledger.iter().rev().take(6) {
+        ui.weak(format!(
+            "{}: x {:.1} %, φ {:.1} %",
+            entry.label, entry.fits.fit_x, entry.fits.fit_phi
+        ));
+    }
+    if let Some(diagnosis) = &state.diagnosis {
+        ui.separator();
+        ui.heading("Diagnosis");
+        ui.label(&diagnosis.summary);
+        for candidate in diagnosis.candidates.iter().take(4) {
+            ui.collapsing(
+                format!("{}  (score {:.0})", candidate.effect, candidate.score),
+                |ui| {
+                    ui.label(&candidate.physics);
+                    ui.label(format!("In this record: {}", candidate.signature));
+                    ui.label(format!(
+                        "fit with it: x {:.1} %, φ {:.1} %",
+                        candidate.fits.fit_x, candidate.fits.fit_phi
+                    ));
+                },
+            );
+        }
+    }
+    if state.mystery.is_some() {
+        ui.separator();
+        ui.heading("Mystery-cart lab");
+        ui.label("Which effect does this cart have that the white box lacks?");
+        ui.horizontal_wrapped(|ui| {
+            if ui.button("answer: none").clicked() {
+                commands.push(MeasureCommand::Guess(None));
+            }
+            for effect in CANDIDATES {
+                if ui.button(format!("answer: {effect}")).clicked() {
+                    commands.push(MeasureCommand::Guess(Some(effect)));
+                }
+            }
+        });
+        if let Some(verdict) = &state.lab_verdict {
+            ui.strong(verdict);
+        }
+    }
+    apply_all(state, commands);
+}
+
+fn apply_all(state: &mut MeasureState, commands: Vec<MeasureCommand>) {
+    for command in commands {
+        state.apply(command);
+    }
+}
+
+/// The workspace's figures (central panel).
+pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
+    let (Some(record), Some(prediction)) = (&state.record, &state.prediction) else {
+        ui.centered_and_justified(|ui| {
+            ui.heading("Model vs measurement: drop a measured run here, or open a mystery cart.");
+        });
+        return;
+    };
+    if let Some(fits) = state.fits {
+        ui.heading(format!(
+            "fit {:.2} s ahead:  x {:.1} %   φ {:.1} %",
+            state.horizon_secs, fits.fit_x, fits.fit_phi
+        ));
+    }
+    let t = &record.time_secs;
+    let height = (ui.available_height() / 4.2).max(70.0);
+    let link = egui::Id::unique("measure_time_axis");
+    Plot::new("measure_x")
+        .height(height)
+        .legend(Legend::default())
+        .link_axis(link, [true, false])
+        .y_axis_label("x (m)")
+        .show(ui, |plot| {
+            plot.line(Line::new("x measured", thin(t, &record.position_m)).color(theme::MEASURED));
+            plot.line(Line::new("x model", thin(t, &prediction.position_m)).color(theme::TRUE));
+        });
+    Plot::new("measure_phi")
+        .height(height)
+        .legend(Legend::default())
+        .link_axis(link, [true, false])
+        .y_axis_label("φ (rad)")
+        .show(ui, |plot| {
+            plot.line(Line::new("φ measured", thin(t, &record.angle_rad)).color(theme::MEASURED));
+            plot.line(Line::new("φ model", thin(t, &prediction.angle_rad)).color(theme::TRUE));
+        });
+    let Some(analysis) = &state.analysis else {
+        return;
+    };
+    Plot::new("measure_residual")
+        .height(height)
+        .legend(Legend::default())
+        .link_axis(link, [true, false])
+        .x_axis_label("t (s)")
+        .y_axis_label("φ residual (rad)")
+        .show(ui, |plot| {
+            for segment in &analysis.phi.failing {
+                plot.span(
+                    Span::new(
+                        "outside the 99 % band",
+                        segment.start_secs..=segment.end_secs,
+                    )
+                    .fill(theme::WARNING.gamma_multiply(0.25)),
+                );
+            }
+            plot.line(
+                Line::new("φ residual", thin(t, &analysis.phi.residual)).color(theme::CONTROL),
+            );
+            plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
+            plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));
+        });
+    ui.columns(3, |columns| {
+        let small = (height * 0.9).max(70.0);
+        Plot::new("signature_vc")
+            .height(small)
+            .x_axis_label("V_c (V)")
+            .y_axis_label("x residual (m)")
+            .show(&mut columns[0], |plot| {
+                let points: Vec<[f64; 2]> = record
+                    .control_v
+                    .iter()
+                    .zip(&analysis.x.residual)
+                    .step_by(2)
+                    .map(|(u, e)| [*u, *e])
+                    .collect();
+                plot.points(
+                    Points::new("against V_c", points)
+                        .radius(1.5)
+                        .color(theme::CURRENT),
+                );
+            });
+        Plot::new("signature_autocorrelation")
+            .height(small)
+            .x_axis_label("lag (samples)")
+            .y_axis_label("ρ of x residual")
+            .show(&mut columns[1], |plot| {
+                let bars = analysis
+                    .x
+                    .autocorrelation
+                    .iter()
+                    .enumerate()
+                    .map(|(k, r)| Bar::new(k as f64, *r))
+                    .collect();
+                plot.bar_chart(BarChart::new("autocorrelation", bars).color(theme::BRANCH));
+                plot.hline(HLine::new("99 %", analysis.x.correlation_band).color(theme::WARNING));
+                plot.hline(HLine::new("99 %", -analysis.x.correlation_band).color(theme::WARNING));
+            });
+        Plot::new("signature_input")
+            .height(small)
+            .x_axis_label("lag (samples)")
+            .y_axis_label("x residual vs V_c")
+            .show(&mut columns[2], |plot| {
+                let lags = (analysis.x.input_correlation.len() / 2) as f64;
+                let bars = analysis
+                    .x
+                    .input_correlation
+                    .iter()
+                    .enumerate()
+                    .map(|(k, r)| Bar::new(k as f64 - lags, *r))
+                    .collect();
+                plot.bar_chart(BarChart::new("cross-correlation", bars).color(theme::BRANCH));
+                plot.hline(HLine::new("99 %", analysis.x.correlation_band).color(theme::WARNING));
+                plot.hline(HLine::new("99 %", -analysis.x.correlation_band).color(theme::WARNING));
+            });
+    });
+}

@@ -380,7 +380,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
             plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
             plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));
         });
-    ui.columns(3, |columns| {
+    ui.columns(4, |columns| {
         let small = (height * 0.9).max(70.0);
         Plot::new("signature_vc")
             .height(small)
@@ -400,11 +400,29 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
                         .color(theme::CURRENT),
                 );
             });
+        Plot::new("signature_velocity")
+            .height(small)
+            .x_axis_label("cart velocity (m/s)")
+            .y_axis_label("x residual (m)")
+            .show(&mut columns[1], |plot| {
+                let points: Vec<[f64; 2]> = analysis
+                    .cart_velocity_m_per_s
+                    .iter()
+                    .zip(&analysis.x.residual)
+                    .step_by(2)
+                    .map(|(v, e)| [*v, *e])
+                    .collect();
+                plot.points(
+                    Points::new("against velocity", points)
+                        .radius(1.5)
+                        .color(theme::TRUE),
+                );
+            });
         Plot::new("signature_autocorrelation")
             .height(small)
             .x_axis_label("lag (samples)")
             .y_axis_label("ρ of x residual")
-            .show(&mut columns[1], |plot| {
+            .show(&mut columns[2], |plot| {
                 let bars = analysis
                     .x
                     .autocorrelation
@@ -420,7 +438,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
             .height(small)
             .x_axis_label("lag (samples)")
             .y_axis_label("x residual vs V_c")
-            .show(&mut columns[2], |plot| {
+            .show(&mut columns[3], |plot| {
                 let lags = (analysis.x.input_correlation.len() / 2) as f64;
                 let bars = analysis
                     .x

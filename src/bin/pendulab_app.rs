@@ -102,9 +102,33 @@ mod web {
                 "preset": app.state.preset,
                 "playing": app.state.playing,
                 "message": app.state.message,
+                "workspace": format!("{:?}", app.workspace),
+                "measure_source": app.measure.source,
+                "measure_busy": app.measure.is_busy(),
+                "measure_fits": app.measure.fits,
+                "verdict": app.measure.diagnosis.as_ref().map(|d| d.verdict.map(|e| e.id())),
             })
             .to_string()
         })
+    }
+
+    /// Opens the measurement workspace on bundled mystery cart `seed` and starts a diagnosis,
+    /// for the browser test of the page's responsiveness while it runs.
+    #[wasm_bindgen]
+    pub fn pendulab_diagnose_mystery(seed: u32) {
+        RUNNER.with(|r| {
+            let runner = r.borrow();
+            if let Some(mut app) = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>()) {
+                let seed = u64::from(seed);
+                app.workspace = pendulab::app::Workspace::Measurement;
+                app.measure
+                    .apply(pendulab::app::MeasureCommand::LoadMystery {
+                        hidden: pendulab::app::measure_view::mystery_hidden(seed),
+                        seed,
+                    });
+                app.measure.apply(pendulab::app::MeasureCommand::Diagnose);
+            };
+        });
     }
 
     /// Whether the app has panicked (the page then shows the message instead of a dead canvas).

@@ -30,7 +30,7 @@ use super::{IdentifyError, CANDIDATES};
 /// Score over which a candidate is named: a BIC difference of 10.
 pub const VERDICT_SCORE: f64 = 10.0;
 /// Grid points over a strength parameter's bounds before the local search.
-const GRID_POINTS: usize = 10;
+const GRID_POINTS: usize = 6;
 
 /// A fitted candidate.
 #[derive(Clone, Debug, Serialize, Deserialize)]

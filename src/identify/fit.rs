@@ -22,7 +22,7 @@ use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
-use super::predict::{horizon_samples, predict, Fits};
+use super::predict::{horizon_samples, predict_reusing, Fits, Sensitivities};
 use super::residuals::correlation_time_samples;
 use super::IdentifyError;
 
@@ -311,14 +311,25 @@ impl Weighting {
         record: &Record,
         horizon: usize,
     ) -> Result<DVector<f64>, IdentifyError> {
-        let prediction = predict(params, record, horizon)?;
+        Ok(self.residuals_reusing(params, record, horizon, None)?.0)
+    }
+
+    /// The residuals and the numerical sensitivities they used (see [`predict_reusing`]).
+    pub(crate) fn residuals_reusing(
+        &self,
+        params: &Params,
+        record: &Record,
+        horizon: usize,
+        reuse: Option<&Sensitivities>,
+    ) -> Result<(DVector<f64>, Option<Sensitivities>), IdentifyError> {
+        let prediction = predict_reusing(params, record, horizon, reuse)?;
         let n = record.len();
         let mut r = DVector::zeros(2 * n);
         for k in 0..n {
             r[k] = (prediction.position_m[k] - record.position_m[k]) * self.weight_x;
             r[n + k] = (prediction.angle_rad[k] - record.angle_rad[k]) * self.weight_phi;
         }
-        Ok(r)
+        Ok((r, prediction.sensitivities))
     }
 }
 
@@ -351,6 +362,8 @@ pub struct FitSession {
     horizon: usize,
     u: DVector<f64>,
     r: DVector<f64>,
+    /// The numerical restart-state sensitivities at `u`, reused by the Jacobian's columns.
+    sensitivities: Option<Sensitivities>,
     damping: f64,
     iterations: usize,
     max_iterations: usize,
@@ -385,7 +398,8 @@ impl FitSession {
             free.iter().map(|f| f.search_of(f.value(params))),
         );
         let weighting = Weighting::new(record);
-        let r = weighting.residuals(&apply(params, free, &u), record, horizon)?;
+        let (r, sensitivities) =
+            weighting.residuals_reusing(&apply(params, free, &u), record, horizon, None)?;
         if !r.iter().all(|v| v.is_finite()) {
             return Err(IdentifyError::NotConverged(
                 "the starting model's prediction is not finite".into(),
@@ -405,6 +419,7 @@ impl FitSession {
             history: vec![fits_of(&r).mean()],
             u,
             r,
+            sensitivities,
             damping: 1e-3,
             iterations: 0,
             max_iterations: options.max_iterations.max(1),
@@ -413,15 +428,20 @@ impl FitSession {
         })
     }
 
-    fn residuals_at(&self, u: &DVector<f64>) -> Option<DVector<f64>> {
+    fn residuals_at(
+        &self,
+        u: &DVector<f64>,
+        reuse: Option<&Sensitivities>,
+    ) -> Option<(DVector<f64>, Option<Sensitivities>)> {
         self.weighting
-            .residuals(
+            .residuals_reusing(
                 &apply(&self.base, &self.free, u),
                 &self.record,
                 self.horizon,
+                reuse,
             )
             .ok()
-            .filter(|r| r.iter().all(|v| v.is_finite()))
+            .filter(|(r, _)| r.iter().all(|v| v.is_finite()))
     }
 
     fn jacobian_at(&self, u: &DVector<f64>, r0: &DVector<f64>) -> Option<DMatrix<f64>> {
@@ -429,7 +449,7 @@ impl FitSession {
         for j in 0..u.len() {
             let mut shifted = u.clone();
             shifted[j] += JACOBIAN_STEP_U;
-            let r = self.residuals_at(&shifted)?;
+            let (r, _) = self.residuals_at(&shifted, self.sensitivities.as_ref())?;
             jacobian.set_column(j, &((r - r0) / JACOBIAN_STEP_U));
         }
         Some(jacobian)
@@ -480,13 +500,14 @@ impl FitSession {
             let step = damped.cholesky().map(|c| c.solve(&(-&gradient)));
             if let Some(step) = step {
                 let trial_u = &self.u + &step;
-                if let Some(trial_r) = self.residuals_at(&trial_u) {
+                if let Some((trial_r, trial_sensitivities)) = self.residuals_at(&trial_u, None) {
                     let trial_cost = trial_r.norm_squared();
                     if trial_cost < cost {
                         let small_cost = cost - trial_cost <= self.tolerance * cost;
                         let small_step = step.norm() <= self.tolerance * (self.u.norm() + 1.0);
                         self.u = trial_u;
                         self.r = trial_r;
+                        self.sensitivities = trial_sensitivities;
                         self.damping = (self.damping / 3.0).max(1e-12);
                         self.iterations += 1;
                         self.history.push(fits_of(&self.r).mean());

@@ -45,6 +45,8 @@ pub struct Prediction {
     pub horizon_samples: usize,
     /// Segments whose prediction fell over or could not be integrated.
     pub failed_segments: usize,
+    /// The numerical sensitivities used, for models that need them (see [`predict_reusing`]).
+    pub sensitivities: Option<Sensitivities>,
 }
 
 /// Fit of a prediction, percent, per output.
@@ -121,12 +123,24 @@ fn angle_offset_rad(params: &Params, time_secs: f64) -> f64 {
     }
 }
 
-/// The plant state the data show at sample `k`.
-fn estimated_state(plant: &Plant, params: &Params, record: &Record, k: usize) -> PlantState {
+/// The plant state the data show at sample `k`, shifted by `delta` in (x, ẋ, φ, φ̇).
+fn estimated_state(
+    plant: &Plant,
+    params: &Params,
+    record: &Record,
+    k: usize,
+    delta: [f64; 4],
+) -> PlantState {
     let ts = record.sample_time_secs;
     let (x, x_dot) = local_value_and_slope(&record.position_m, k, POSITION_HALF_WINDOW, ts);
     let (phi, phi_dot) = local_value_and_slope(&record.angle_rad, k, ANGLE_HALF_WINDOW, ts);
     let phi = phi - angle_offset_rad(params, record.time_secs[k]);
+    let (x, x_dot, phi, phi_dot) = (
+        x + delta[0],
+        x_dot + delta[1],
+        phi + delta[2],
+        phi_dot + delta[3],
+    );
     let mut state = plant.initial_state(x, phi);
     state.cart_velocity_m_per_s = x_dot;
     state.wheel_velocity_m_per_s = x_dot;
@@ -159,6 +173,22 @@ pub fn predict(
     record: &Record,
     horizon_samples: usize,
 ) -> Result<Prediction, IdentifyError> {
+    predict_reusing(params, record, horizon_samples, None)
+}
+
+/// Sensitivity rows (∂x̂/∂state, ∂φ̂/∂state) of each sample of a prediction to its segment's
+/// restart state.
+pub type Sensitivities = Vec<(nalgebra::RowVector4<f64>, nalgebra::RowVector4<f64>)>;
+
+/// [`predict`], reusing the numerical sensitivities of an earlier prediction at nearby
+/// parameters (a fit's Jacobian: the differences in the parameters then cost one run each,
+/// and stay consistent with the base point's correction).
+pub fn predict_reusing(
+    params: &Params,
+    record: &Record,
+    horizon_samples: usize,
+    reuse: Option<&Sensitivities>,
+) -> Result<Prediction, IdentifyError> {
     let mut params = params.clone();
     params.interface.sample_time_secs = record.sample_time_secs;
     params.validate()?;
@@ -184,19 +214,99 @@ pub fn predict(
         sensitivity.push((power.row(0).into_owned(), power.row(2).into_owned()));
         power = discrete.a * power;
     }
-    let sent = |k: usize, age: usize| k.checked_sub(age).map_or(0.0, |i| record.control_v[i]);
-
+    // Effects that change which states move (the stick held by pivot stiction, the wheel
+    // slipping under the cart) make the linear sensitivities wrong: there they are taken by
+    // forward differences of the model itself, four more runs of each segment.
+    let numeric = params.effects.is_enabled(EffectId::PivotFriction)
+        || params.effects.is_enabled(EffectId::TireSlip);
+    let segment = Segment {
+        plant: &plant,
+        params: &params,
+        record,
+        split,
+        steps,
+    };
     let mut position_m = Vec::with_capacity(n);
     let mut angle_rad = Vec::with_capacity(n);
     let mut failed_segments = 0;
     let mut start = 0;
+    let mut all_sensitivities: Sensitivities = Vec::new();
+    let mut numeric_sensitivity: Sensitivities = Vec::with_capacity(horizon);
+    let (mut xs, mut phis) = (Vec::with_capacity(horizon), Vec::with_capacity(horizon));
     while start < n {
         let end = (start + horizon).min(n);
-        let mut state = estimated_state(&plant, &params, record, start);
+        if segment.run(start, end, [0.0; 4], &mut position_m, &mut angle_rad) {
+            failed_segments += 1;
+        }
+        let reused = reuse.filter(|r| r.len() == n).map(|r| &r[start..end]);
+        let rows: &[(nalgebra::RowVector4<f64>, nalgebra::RowVector4<f64>)] =
+            if let Some(rows) = reused.filter(|_| numeric) {
+                rows
+            } else if numeric {
+                numeric_sensitivity.clear();
+                numeric_sensitivity.resize(end - start, Default::default());
+                for (i, h) in SENSITIVITY_STEP.iter().enumerate() {
+                    let mut delta = [0.0; 4];
+                    delta[i] = *h;
+                    xs.clear();
+                    phis.clear();
+                    segment.run(start, end, delta, &mut xs, &mut phis);
+                    for (j, row) in numeric_sensitivity.iter_mut().enumerate() {
+                        row.0[i] = (xs[j] - position_m[start + j]) / h;
+                        row.1[i] = (phis[j] - angle_rad[start + j]) / h;
+                    }
+                }
+                &numeric_sensitivity
+            } else {
+                &sensitivity
+            };
+        correct_initial_state(record, start, rows, &mut position_m, &mut angle_rad);
+        if numeric {
+            all_sensitivities.extend_from_slice(rows);
+        }
+        start = end;
+    }
+    Ok(Prediction {
+        position_m,
+        angle_rad,
+        horizon_samples: horizon,
+        failed_segments,
+        sensitivities: numeric.then_some(all_sensitivities),
+    })
+}
+
+/// Steps of the numerical sensitivities in (x, ẋ, φ, φ̇), SI units: about the prior's spread,
+/// so that the differences see the contacts' switching as the correction will.
+const SENSITIVITY_STEP: [f64; 4] = [2e-3, 1e-2, 1e-3, 1e-2];
+
+/// One segment's open-loop run of the model from the data's state.
+struct Segment<'a> {
+    plant: &'a Plant,
+    params: &'a Params,
+    record: &'a Record,
+    split: DelaySplit,
+    steps: u32,
+}
+
+impl Segment<'_> {
+    /// Runs samples `start..end` from the estimated state shifted by `delta`, appending the
+    /// predicted outputs. Returns whether the prediction fell over or could not be integrated.
+    fn run(
+        &self,
+        start: usize,
+        end: usize,
+        delta: [f64; 4],
+        position_m: &mut Vec<f64>,
+        angle_rad: &mut Vec<f64>,
+    ) -> bool {
+        let (plant, params, record, split) = (self.plant, self.params, self.record, self.split);
+        let ts = record.sample_time_secs;
+        let sent = |k: usize, age: usize| k.checked_sub(age).map_or(0.0, |i| record.control_v[i]);
+        let mut state = estimated_state(plant, params, record, start, delta);
         let mut failed = false;
         for k in start..end {
             position_m.push(state.wheel_travel_m);
-            angle_rad.push(state.angle_rad + angle_offset_rad(&params, record.time_secs[k]));
+            angle_rad.push(state.angle_rad + angle_offset_rad(params, record.time_secs[k]));
             if failed || k + 1 == end {
                 continue;
             }
@@ -210,7 +320,7 @@ pub fn predict(
                 );
             }
             if result.is_ok() {
-                let late_steps = steps.saturating_sub(split.early_steps).max(1);
+                let late_steps = self.steps.saturating_sub(split.early_steps).max(1);
                 result = plant.advance(
                     &mut state,
                     sent(k, split.whole),
@@ -220,19 +330,11 @@ pub fn predict(
             }
             if result.is_err() || state.angle_rad.abs() > FALLEN_ANGLE_RAD {
                 failed = true;
-                failed_segments += 1;
                 state.angle_rad = state.angle_rad.clamp(-FALLEN_ANGLE_RAD, FALLEN_ANGLE_RAD);
             }
         }
-        correct_initial_state(record, start, &sensitivity, &mut position_m, &mut angle_rad);
-        start = end;
+        failed
     }
-    Ok(Prediction {
-        position_m,
-        angle_rad,
-        horizon_samples: horizon,
-        failed_segments,
-    })
 }
 
 /// Corrects the prediction of the segment from `start` to the end of the outputs by the

@@ -114,6 +114,9 @@ pub struct Signatures {
 /// Residuals, tests and signatures of a prediction.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ResidualAnalysis {
+    /// The cart velocity the data show (local quadratic fit of x, ±15 samples), m/s: the axis
+    /// against which friction and slip show.
+    pub cart_velocity_m_per_s: Vec<f64>,
     pub x: OutputResiduals,
     pub phi: OutputResiduals,
     pub signatures: Signatures,
@@ -263,5 +266,12 @@ pub fn analyse(record: &Record, prediction: &Prediction) -> ResidualAnalysis {
         },
         x_input_lag_samples: best_lag as i64 - 5,
     };
-    ResidualAnalysis { x, phi, signatures }
+    ResidualAnalysis {
+        cart_velocity_m_per_s: (0..n)
+            .map(|k| super::predict::local_value_and_slope(&record.position_m, k, 15, ts).1)
+            .collect(),
+        x,
+        phi,
+        signatures,
+    }
 }

@@ -87,6 +87,37 @@ try {
   const kick = nudged.angular_velocity_rad_per_s - paused.angular_velocity_rad_per_s;
   if (!(kick > 0.1)) fail(`the arrow key did not nudge the stick (change ${kick} rad/s)`);
 
+  // The measurement workspace diagnoses a mystery cart over frames: the frame intervals
+  // before and while it runs are reported (not asserted: software rendering sets the pace).
+  const intervals = (ms) => page.evaluate((ms) => new Promise((resolve) => {
+    const gaps = [];
+    let last = performance.now();
+    const start = last;
+    function tick(now) { gaps.push(now - last); last = now; if (now - start < ms) requestAnimationFrame(tick); else resolve(gaps); }
+    requestAnimationFrame(tick);
+  }), ms);
+  const summary = (gaps) => {
+    const sorted = [...gaps].sort((a, b) => a - b);
+    return { frames: gaps.length, median_ms: sorted[Math.floor(sorted.length / 2)], max_ms: sorted[sorted.length - 1] };
+  };
+  const idle = summary(await intervals(2000));
+  const diagnoseStarted = Date.now();
+  await page.evaluate(() => window.wasmBindings.pendulab_diagnose_mystery(12));
+  const during = [];
+  let diagnosed = await state();
+  while (Date.now() - diagnoseStarted < 180000) {
+    during.push(...await intervals(1000));
+    diagnosed = await state();
+    if (!diagnosed.measure_busy) break;
+  }
+  const diagnoseMs = Date.now() - diagnoseStarted;
+  if (diagnosed.measure_busy) fail('the diagnosis did not finish in 180 s');
+  if (diagnosed.workspace !== 'Measurement' || !diagnosed.measure_source.startsWith('mystery cart')) {
+    fail(`the workspace did not open the mystery cart: ${JSON.stringify(diagnosed)}`);
+  }
+  if (!diagnosed.measure_fits || !(diagnosed.measure_fits.fit_x > 50)) fail(`no fit shown: ${JSON.stringify(diagnosed)}`);
+  const diagnosing = summary(during);
+
   // A link with a preset opens that cart.
   await page.goto(`${base}?preset=brass-30cm`);
   await page.waitForFunction(() => window.wasmBindings && window.wasmBindings.pendulab_state
@@ -97,7 +128,10 @@ try {
   }
   if (await page.evaluate(() => window.wasmBindings.pendulab_has_panicked())) fail('the app panicked');
   if (errors.length > 0) fail(`console errors: ${errors.join(' | ')}`);
-  console.log(JSON.stringify({ first_frame_ms: firstFrameMs, fps, screenshot_bytes: shot.length, nudge_rad_per_s: kick }));
+  console.log(JSON.stringify({
+    first_frame_ms: firstFrameMs, fps, screenshot_bytes: shot.length, nudge_rad_per_s: kick,
+    diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, frames_idle: idle, frames_diagnosing: diagnosing,
+  }));
 } finally {
   await browser.close();
   server.kill();

@@ -249,3 +249,63 @@ fn a_bad_file_is_refused_and_the_loaded_run_stays() {
         .unwrap_or_default()
         .contains("permission"));
 }
+
+#[test]
+fn placing_a_pole_on_the_locus_sets_the_gain_that_puts_it_there() {
+    use pendulab::analysis::rlocus::LocusParam;
+    use pendulab::app::AppCommand;
+    let mut app = PendulabApp::with_params(Params::default());
+    app.state.apply(AppCommand::SetLocus {
+        param: LocusParam::Kp,
+        discrete: false,
+    });
+    let (point, value) = {
+        let locus = app.state.locus().as_ref().expect("a locus");
+        let k = locus.values.len() / 3;
+        let z = locus.branches[0][k];
+        (z, locus.values[k])
+    };
+    app.state.apply(AppCommand::PlacePole {
+        re: point.re,
+        im: point.im,
+    });
+    assert!(app.state.message.is_none(), "{:?}", app.state.message);
+    let kp = LocusParam::Kp.current(app.state.params());
+    assert!(
+        (kp - value).abs() < 1e-6 * value.max(1.0),
+        "{kp} for {value}"
+    );
+    // Far off the locus: refused, the gain stays.
+    app.state.apply(AppCommand::PlacePole { re: 3.0, im: 40.0 });
+    assert!(app.state.message.is_some());
+    assert_eq!(LocusParam::Kp.current(app.state.params()), kp);
+}
+
+#[test]
+fn the_response_panel_shows_the_closed_loop_step_and_impulse() {
+    use pendulab::analysis::response::Input;
+    let mut app = PendulabApp::with_params(Params::default());
+    let step = app.state.response().clone().expect("a step response");
+    assert_eq!(step.time_secs.len(), step.angle_rad.len());
+    // A positive voltage pushes the cart towards +x, and the stick first leans back (φ < 0,
+    // eq. 4.1 and 4.2: the cart's acceleration tilts the stick the other way).
+    let early = 5;
+    assert!(
+        step.position_m[early] > 0.0,
+        "{:?}",
+        &step.position_m[..early + 1]
+    );
+    assert!(
+        step.angle_rad[early] < 0.0,
+        "{:?}",
+        &step.angle_rad[..early + 1]
+    );
+    assert!(step
+        .angle_rad
+        .iter()
+        .chain(&step.position_m)
+        .all(|v| v.is_finite()));
+    app.state.response_input = Input::Impulse;
+    let impulse = app.state.response().clone().expect("an impulse response");
+    assert_ne!(impulse.angle_rad, step.angle_rad);
+}

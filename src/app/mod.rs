@@ -447,12 +447,19 @@ impl PendulabApp {
                 ui.colored_label(theme::WARNING, message.clone());
             }
             Ok(locus) => {
+                let mut dragged_to = None;
                 Plot::new("root_locus")
+                    .height((ui.available_height() * 0.55).max(160.0))
                     .data_aspect(1.0)
                     .legend(Legend::default())
                     .x_axis_label("Re")
                     .y_axis_label("Im")
+                    // Dragging moves a pole along the locus (scroll and pinch still zoom).
+                    .allow_drag(false)
                     .show(ui, |plot| {
+                        if plot.response().dragged() {
+                            dragged_to = plot.pointer_coordinate();
+                        }
                         // One legend entry for all branches: egui_plot groups items by name.
                         for branch in &locus.branches {
                             let points: Vec<[f64; 2]> =
@@ -481,6 +488,7 @@ impl PendulabApp {
                             );
                         }
                     });
+                ui.weak("drag along the locus to place a pole");
                 for crossing in &locus.crossings {
                     ui.label(format!(
                         "{} at {} = {:.3}",
@@ -493,6 +501,53 @@ impl PendulabApp {
                         crossing.value
                     ));
                 }
+                if let Some(point) = dragged_to {
+                    self.state.apply(AppCommand::PlacePole {
+                        re: point.x,
+                        im: point.y,
+                    });
+                }
+            }
+        }
+        self.response_ui(ui);
+    }
+
+    fn response_ui(&mut self, ui: &mut egui::Ui) {
+        use crate::analysis::response::Input;
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.strong("Closed-loop response to a 1 V");
+            ui.selectable_value(&mut self.state.response_input, Input::Step, "step");
+            ui.selectable_value(&mut self.state.response_input, Input::Impulse, "impulse");
+        });
+        match self.state.response() {
+            Err(message) => {
+                ui.colored_label(theme::WARNING, message.clone());
+            }
+            Ok(response) => {
+                let series = |y: &[f64]| -> PlotPoints<'static> {
+                    response
+                        .time_secs
+                        .iter()
+                        .zip(y)
+                        .map(|(t, y)| [*t, *y])
+                        .collect::<Vec<_>>()
+                        .into()
+                };
+                Plot::new("closed_loop_response")
+                    .height(160.0)
+                    .legend(Legend::default())
+                    .x_axis_label("t (s)")
+                    .show(ui, |plot| {
+                        plot.line(
+                            Line::new("angle (rad)", series(&response.angle_rad))
+                                .color(theme::TRUE),
+                        );
+                        plot.line(
+                            Line::new("position (m)", series(&response.position_m))
+                                .color(theme::CONTROL),
+                        );
+                    });
             }
         }
     }

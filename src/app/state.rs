@@ -4,6 +4,8 @@
 
 use std::collections::VecDeque;
 
+use crate::analysis::model::{LinearModel, ModelKind};
+use crate::analysis::response::{response, Input, Response};
 use crate::analysis::rlocus::{root_locus, LocusParam, LocusRequest, RootLocus};
 use crate::effects::EffectId;
 use crate::params::Params;
@@ -34,6 +36,12 @@ pub enum AppCommand {
     /// Apply new parameters live.
     SetParams(Box<Params>),
     SetEffect(EffectId, bool),
+    /// Put a closed-loop pole at (re, im) of the locus plane by setting the locus parameter
+    /// (a pole dragged along the locus). Refused off the locus or for the stick length.
+    PlacePole {
+        re: f64,
+        im: f64,
+    },
     /// Parameter and plane of the root-locus panel.
     SetLocus {
         param: LocusParam,
@@ -53,6 +61,9 @@ pub struct AppState {
     pub locus_param: LocusParam,
     pub locus_discrete: bool,
     locus: Option<(Params, LocusParam, bool, Result<RootLocus, String>)>,
+    /// Which response the response panel shows.
+    pub response_input: Input,
+    response: Option<(Params, bool, Input, Result<Response, String>)>,
     /// The last error from a command, for the status line.
     pub message: Option<String>,
 }
@@ -78,6 +89,8 @@ impl AppState {
             locus_param: LocusParam::Kp,
             locus_discrete: false,
             locus: None,
+            response_input: Input::Step,
+            response: None,
             message,
         }
     }
@@ -153,6 +166,7 @@ impl AppState {
                     .apply(Command::SetParams(Box::new(params)))
                     .map_err(|e| e.to_string())
             }
+            AppCommand::PlacePole { re, im } => self.place_pole(re, im),
             AppCommand::SetLocus { param, discrete } => {
                 self.locus_param = param;
                 self.locus_discrete = discrete;
@@ -160,6 +174,35 @@ impl AppState {
             }
         };
         self.message = result.err();
+    }
+
+    /// The locus parameter's value that puts a pole at `re + j im`, applied (see
+    /// [`RootLocus::value_for_pole`]). A point far from the locus (the value's imaginary part
+    /// over 5 % of it) or a negative value is refused.
+    fn place_pole(&mut self, re: f64, im: f64) -> Result<(), String> {
+        let param = self.locus_param;
+        let delay_samples = u32::from(self.locus_discrete);
+        let family = crate::analysis::rlocus::LocusFamily::new(
+            self.params(),
+            param,
+            self.locus_discrete,
+            delay_samples,
+        )
+        .map_err(|e| e.to_string())?;
+        let (value, off_locus) = family
+            .value_for_pole(crate::analysis::poly::C64::new(re, im))
+            .map_err(|e| e.to_string())?;
+        if off_locus > 0.05 || value < 0.0 {
+            return Err(format!(
+                "({re:.2}, {im:.2}) is not on the locus of {}",
+                param.name()
+            ));
+        }
+        let params = param.with_value(self.params(), value);
+        self.preset = None;
+        self.simulation
+            .apply(Command::SetParams(Box::new(params)))
+            .map_err(|e| e.to_string())
     }
 
     fn step_once(&mut self) {
@@ -207,6 +250,39 @@ impl AppState {
             None => unreachable_locus(),
         }
     }
+}
+
+impl AppState {
+    /// The closed loop's response to a unit step (or impulse) of the control voltage at the
+    /// plant input, over 5 s, continuous or sampled like the locus; cached.
+    pub fn response(&mut self) -> &Result<Response, String> {
+        let params = self.params().clone();
+        let (discrete, input) = (self.locus_discrete, self.response_input);
+        let stale = !matches!(&self.response, Some((p, d, i, _))
+            if *p == params && *d == discrete && *i == input);
+        if stale {
+            let result = LinearModel::new(ModelKind::Plant, &params)
+                .map(|model| {
+                    if discrete {
+                        model.sampled(params.interface.sample_time_secs, 1)
+                    } else {
+                        model
+                    }
+                })
+                .and_then(|model| response(&model, Some(&params.controller), input, 5.0, 0.01))
+                .map_err(|e| e.to_string());
+            self.response = Some((params, discrete, input, result));
+        }
+        match &self.response {
+            Some((_, _, _, result)) => result,
+            None => unreachable_response(),
+        }
+    }
+}
+
+fn unreachable_response() -> &'static Result<Response, String> {
+    static NONE: std::sync::OnceLock<Result<Response, String>> = std::sync::OnceLock::new();
+    NONE.get_or_init(|| Err("no response".into()))
 }
 
 fn unreachable_locus() -> &'static Result<RootLocus, String> {

@@ -309,3 +309,61 @@ fn the_response_panel_shows_the_closed_loop_step_and_impulse() {
     let impulse = app.state.response().clone().expect("an impulse response");
     assert_ne!(impulse.angle_rad, step.angle_rad);
 }
+
+#[test]
+fn a_saved_configuration_loads_back_and_a_bad_one_changes_nothing() {
+    let mut harness = harness();
+    let mut params = Params::default();
+    params.controller.pid.kp_v_per_rad = 23.5;
+    let json = serde_json::to_string_pretty(&params).expect("json");
+    harness
+        .state()
+        .inbox
+        .push("mine.json".into(), Ok(json.into_bytes()));
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().state.params().controller.pid.kp_v_per_rad,
+        23.5
+    );
+    harness.state().inbox.push(
+        "broken.json".into(),
+        Ok(b"{\"controller\": {\"pid\": 7}}".to_vec()),
+    );
+    harness.run_steps(2);
+    let message = harness.state().state.message.clone().unwrap_or_default();
+    assert!(message.contains("broken.json"), "{message}");
+    assert_eq!(
+        harness.state().state.params().controller.pid.kp_v_per_rad,
+        23.5
+    );
+}
+
+#[test]
+fn the_share_link_carries_the_whole_configuration() {
+    let mut params = Params::default();
+    params.stick.length_m = 0.6;
+    params.effects.backlash.enabled = true;
+    let query = pendulab::app::files::share_query(&params);
+    let encoded = query.strip_prefix("?params=").expect("the query");
+    assert!(!encoded.contains(['{', '"', ' ', '&', '#']), "{encoded}");
+    let json = percent_encoding::percent_decode_str(encoded)
+        .decode_utf8()
+        .expect("utf-8");
+    assert_eq!(Params::from_json(&json).expect("params"), params);
+}
+
+#[test]
+fn an_exported_trace_is_a_measurement_file() {
+    let mut app = PendulabApp::with_params(Params::default());
+    for _ in 0..30 {
+        app.state.advance(0.1); // frames are capped; 3 s in 0.1 s frames
+    }
+    let trace: Vec<_> = app.state.trace.iter().cloned().collect();
+    assert!(trace.len() > 250, "{}", trace.len());
+    let mut text = Vec::new();
+    pendulab::measurement::trace_csv(&mut text, app.state.params(), &trace).expect("csv");
+    let record = pendulab::measurement::Record::from_csv(&String::from_utf8(text).expect("utf-8"))
+        .expect("a measurement file");
+    assert_eq!(record.len(), trace.len());
+    assert_eq!(record.stick_length_m, 1.0);
+}

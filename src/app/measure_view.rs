@@ -11,7 +11,6 @@ use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, PlotPoints, Points, Sp
 use crate::effects::EffectId;
 use crate::identify::fit::effect_free;
 use crate::identify::CANDIDATES;
-use crate::measurement::ColumnMapping;
 
 use super::measure_state::{MeasureCommand, MeasureState};
 use super::theme;
@@ -76,21 +75,17 @@ impl FileInbox {
         self.0.borrow_mut().push((name, bytes));
     }
 
-    /// The files that arrived, as load commands; a file that could not be read or is not text
+    /// The files that arrived, as (name, text); a file that could not be read or is not text
     /// becomes a message.
-    pub fn take(&self, mapping: &ColumnMapping) -> Vec<Result<MeasureCommand, String>> {
+    pub fn take(&self) -> Vec<Result<(String, String), String>> {
         self.0
             .borrow_mut()
             .drain(..)
             .map(|(name, bytes)| {
                 let bytes = bytes.map_err(|e| format!("{name} could not be read: {e}"))?;
                 let text = String::from_utf8(bytes)
-                    .map_err(|_| format!("{name} is not a text (CSV) file"))?;
-                Ok(MeasureCommand::LoadCsv {
-                    name,
-                    text,
-                    mapping: mapping.clone(),
-                })
+                    .map_err(|_| format!("{name} is not a text (CSV or JSON) file"))?;
+                Ok((name, text))
             })
             .collect()
     }
@@ -110,7 +105,7 @@ pub fn pick_file(inbox: &FileInbox, ctx: &egui::Context) {
         return;
     };
     input.set_type("file");
-    input.set_accept(".csv,text/csv,text/plain");
+    input.set_accept(".csv,.json,text/csv,text/plain,application/json");
     let inbox = inbox.clone();
     let ctx = ctx.clone();
     let picked = input.clone();
@@ -144,7 +139,7 @@ pub fn controls_ui(
     let mut commands = Vec::new();
     ui.heading("Measurement");
     #[cfg(target_arch = "wasm32")]
-    if ui.button("Open a CSV file…").clicked() {
+    if ui.button("Open a file…").clicked() {
         pick_file(inbox, ui.ctx());
     }
     let _ = inbox;

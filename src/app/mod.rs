@@ -2,6 +2,7 @@
 //! [`AppCommand`]s; [`state::AppState`] applies them. The only module that imports egui.
 
 pub mod cart_view;
+pub mod files;
 pub mod measure_state;
 pub mod measure_view;
 pub mod state;
@@ -125,12 +126,30 @@ impl PendulabApp {
                 crate::measurement::ColumnMapping::default()
             }
         };
-        for arrived in self.inbox.take(&mapping) {
+        for arrived in self.inbox.take() {
             match arrived {
-                Ok(command) => self.measure.apply(command),
+                // A configuration (as "Save configuration" writes it) goes to the simulator.
+                Ok((name, text)) if name.to_ascii_lowercase().ends_with(".json") => {
+                    match Params::from_json(&text) {
+                        Ok(params) => {
+                            self.state.apply(AppCommand::SetParams(Box::new(params)));
+                            self.workspace = Workspace::Simulator;
+                        }
+                        Err(error) => {
+                            self.state.message = Some(format!("{name} not loaded: {error}"));
+                        }
+                    }
+                }
+                Ok((name, text)) => {
+                    self.measure.apply(MeasureCommand::LoadCsv {
+                        name,
+                        text,
+                        mapping: mapping.clone(),
+                    });
+                    self.workspace = Workspace::Measurement;
+                }
                 Err(message) => self.measure.message = Some(message),
             }
-            self.workspace = Workspace::Measurement;
         }
         self.measure.tick();
     }
@@ -246,6 +265,7 @@ impl PendulabApp {
                         }
                     }
                 });
+            self.files_ui(ui);
             ui.checkbox(&mut self.lecture_mode, "Lecture mode");
             if ui.button("?").clicked() {
                 self.show_help = !self.show_help;
@@ -258,6 +278,34 @@ impl PendulabApp {
                 ui.colored_label(theme::WARNING, message);
             }
         });
+    }
+
+    /// Keeping and sharing work: the configuration as JSON, a link, the trace as CSV.
+    fn files_ui(&mut self, ui: &mut egui::Ui) {
+        ui.menu_button("Save", |ui| {
+            if ui.button("Configuration (JSON)").clicked() {
+                let json = serde_json::to_string_pretty(self.state.params()).unwrap_or_default();
+                let result =
+                    files::save_file("pendulab-config.json", "application/json", json.as_bytes());
+                self.state.message = Some(result.unwrap_or_else(|e| e));
+            }
+            if ui.button("Trace (CSV)").clicked() {
+                let trace: Vec<_> = self.state.trace.iter().cloned().collect();
+                let mut text = Vec::new();
+                let result = crate::measurement::trace_csv(&mut text, self.state.params(), &trace)
+                    .map_err(|e| e.to_string())
+                    .and_then(|()| files::save_file("pendulab-trace.csv", "text/csv", &text));
+                self.state.message = Some(result.unwrap_or_else(|e| e));
+            }
+            if ui.button("Copy link to this configuration").clicked() {
+                let query = files::share_query(self.state.params());
+                let link = page_url().map_or(query.clone(), |base| format!("{base}{query}"));
+                ui.ctx().copy_text(link);
+                self.state.message = Some("link copied".into());
+            }
+        })
+        .response
+        .on_hover_text("drop a saved configuration (.json) on the window to load it");
     }
 
     fn tuning_ui(&mut self, ui: &mut egui::Ui) {
@@ -550,6 +598,23 @@ impl PendulabApp {
                     });
             }
         }
+    }
+}
+
+/// The page's address without its query, in the browser.
+fn page_url() -> Option<String> {
+    #[cfg(target_arch = "wasm32")]
+    {
+        let location = web_sys::window()?.location();
+        Some(format!(
+            "{}{}",
+            location.origin().ok()?,
+            location.pathname().ok()?
+        ))
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        None
     }
 }
 

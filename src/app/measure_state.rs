@@ -12,6 +12,9 @@ use crate::identify::{white_box_model, CANDIDATES};
 use crate::measurement::{ColumnMapping, Record};
 use crate::params::Params;
 
+/// Time a frame gives a running fit or diagnosis, s: with the drawing, frames stay near 30 ms.
+pub const FRAME_BUDGET_SECS: f64 = 0.015;
+
 /// What the user asks of the workspace.
 #[derive(Clone, Debug, PartialEq)]
 pub enum MeasureCommand {
@@ -237,24 +240,33 @@ impl MeasureState {
         }
     }
 
-    /// Advances the running job by one step (one fit iteration or one grid point): a few
-    /// predictions of the record, some milliseconds, so a frame stays short.
+    /// Advances the running job for at most [`FRAME_BUDGET_SECS`] of this frame, one
+    /// prediction of the record (a few milliseconds) at a time.
     pub fn tick(&mut self) {
+        let started = web_time::Instant::now();
+        while self.job.is_some() {
+            self.tick_once();
+            if started.elapsed().as_secs_f64() > FRAME_BUDGET_SECS {
+                break;
+            }
+        }
+        // The model's traces follow a running fit, once a frame.
+        if let (Some(Job::Fit(session)), Some(record)) = (&self.job, &self.record) {
+            let horizon = horizon_samples(record, self.horizon_secs);
+            if let Ok(prediction) = predict(&session.current_params(), record, horizon) {
+                self.fits = Some(prediction.fits(record));
+                self.prediction = Some(prediction);
+            }
+        }
+    }
+
+    fn tick_once(&mut self) {
         let Some(job) = self.job.take() else {
             return;
         };
         match job {
             Job::Fit(mut session) => {
                 if session.step() {
-                    // The model's traces follow the fit, iteration by iteration.
-                    if let Some(record) = &self.record {
-                        let horizon = horizon_samples(record, self.horizon_secs);
-                        if let Ok(prediction) = predict(&session.current_params(), record, horizon)
-                        {
-                            self.fits = Some(prediction.fits(record));
-                            self.prediction = Some(prediction);
-                        }
-                    }
                     self.job = Some(Job::Fit(session));
                     return;
                 }

@@ -38,6 +38,8 @@ pub struct PendulabApp {
     /// The column mapping typed for dropped files (empty: the native `t,vc,x,phi`).
     pub mapping_text: String,
     pub inbox: measure_view::FileInbox,
+    /// The egui context, for asking for a frame from outside one (the web hooks).
+    pub egui_ctx: Option<egui::Context>,
     pub lecture_mode: bool,
     pub show_help: bool,
     last_frame_secs: Option<f64>,
@@ -52,6 +54,7 @@ impl PendulabApp {
             measure: MeasureState::default(),
             mapping_text: String::new(),
             inbox: measure_view::FileInbox::default(),
+            egui_ctx: None,
             lecture_mode: false,
             show_help: false,
             last_frame_secs: None,
@@ -64,7 +67,9 @@ impl PendulabApp {
             .storage
             .and_then(|storage| eframe::get_value::<Params>(storage, STORAGE_KEY))
             .unwrap_or_default();
-        Self::with_params(params)
+        let mut app = Self::with_params(params);
+        app.egui_ctx = Some(cc.egui_ctx.clone());
+        app
     }
 
     /// One frame: advance the simulation by the frame's time, handle keys, draw everything.

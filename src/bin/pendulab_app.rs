@@ -127,6 +127,9 @@ mod web {
                         seed,
                     });
                 app.measure.apply(pendulab::app::MeasureCommand::Diagnose);
+                if let Some(ctx) = &app.egui_ctx {
+                    ctx.request_repaint();
+                }
             };
         });
     }

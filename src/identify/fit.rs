@@ -346,8 +346,9 @@ const JACOBIAN_STEP_U: f64 = 0.02;
 /// finite differences can see).
 const MAX_DAMPING: f64 = 1e8;
 
-/// A fit in progress, one Levenberg-Marquardt iteration per [`FitSession::step`], so that the
-/// app can draw the error falling between iterations while the page stays responsive.
+/// A fit in progress, one prediction of the record per [`FitSession::step`] (a Jacobian column
+/// or a trial step), so that the app can spread the fit over frames and draw the error falling
+/// while the page stays responsive.
 ///
 /// Each iteration: the Jacobian J by forward differences in u, then the damped Gauss-Newton
 /// step (JᵀJ + λ diag(JᵀJ)) δ = -Jᵀr (Marquardt 1963, with Moré's diagonal scaling); a step
@@ -370,6 +371,18 @@ pub struct FitSession {
     tolerance: f64,
     history: Vec<f64>,
     state: SessionState,
+    phase: Phase,
+}
+
+/// Where an iteration is: gathering the Jacobian's columns, or trying damped steps.
+enum Phase {
+    Jacobian {
+        columns: Vec<DVector<f64>>,
+    },
+    Trial {
+        jtj: DMatrix<f64>,
+        gradient: DVector<f64>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -425,6 +438,9 @@ impl FitSession {
             max_iterations: options.max_iterations.max(1),
             tolerance: options.tolerance,
             state,
+            phase: Phase::Jacobian {
+                columns: Vec::new(),
+            },
         })
     }
 
@@ -480,59 +496,102 @@ impl FitSession {
         &self.history
     }
 
-    /// One iteration. Returns whether the search still runs.
+    /// One piece of an iteration: one column of the Jacobian, or one trial step; each is one
+    /// prediction of the record. Returns whether the search still runs.
     pub fn step(&mut self) -> bool {
         if !self.is_running() {
             return false;
         }
-        let cost = self.r.norm_squared();
-        let Some(jacobian) = self.jacobian_at(&self.u, &self.r) else {
-            self.state = SessionState::Stopped("the model cannot predict near here".into());
-            return false;
-        };
-        let jtj = jacobian.transpose() * &jacobian;
-        let gradient = jacobian.transpose() * &self.r;
-        loop {
-            let mut damped = jtj.clone();
-            for i in 0..damped.nrows() {
-                damped[(i, i)] += self.damping * jtj[(i, i)].max(1e-12);
+        match std::mem::replace(
+            &mut self.phase,
+            Phase::Jacobian {
+                columns: Vec::new(),
+            },
+        ) {
+            Phase::Jacobian { mut columns } => {
+                let j = columns.len();
+                let mut shifted = self.u.clone();
+                shifted[j] += JACOBIAN_STEP_U;
+                let Some((r, _)) = self.residuals_at(&shifted, self.sensitivities.as_ref()) else {
+                    self.state = SessionState::Stopped("the model cannot predict near here".into());
+                    return false;
+                };
+                columns.push((r - &self.r) / JACOBIAN_STEP_U);
+                self.phase = if columns.len() == self.u.len() {
+                    let jacobian = DMatrix::from_columns(&columns);
+                    Phase::Trial {
+                        jtj: jacobian.transpose() * &jacobian,
+                        gradient: jacobian.transpose() * &self.r,
+                    }
+                } else {
+                    Phase::Jacobian { columns }
+                };
+                true
             }
-            let step = damped.cholesky().map(|c| c.solve(&(-&gradient)));
-            if let Some(step) = step {
-                let trial_u = &self.u + &step;
-                if let Some((trial_r, trial_sensitivities)) = self.residuals_at(&trial_u, None) {
-                    let trial_cost = trial_r.norm_squared();
-                    if trial_cost < cost {
-                        let small_cost = cost - trial_cost <= self.tolerance * cost;
-                        let small_step = step.norm() <= self.tolerance * (self.u.norm() + 1.0);
-                        self.u = trial_u;
-                        self.r = trial_r;
-                        self.sensitivities = trial_sensitivities;
-                        self.damping = (self.damping / 3.0).max(1e-12);
-                        self.iterations += 1;
-                        self.history.push(fits_of(&self.r).mean());
-                        if small_cost || small_step {
-                            self.state = SessionState::Converged("converged".into());
-                        } else if self.iterations >= self.max_iterations {
-                            self.state = SessionState::Stopped(format!(
-                                "stopped after {} iterations before convergence",
-                                self.iterations
-                            ));
+            Phase::Trial { jtj, gradient } => {
+                let cost = self.r.norm_squared();
+                loop {
+                    let mut damped = jtj.clone();
+                    for i in 0..damped.nrows() {
+                        damped[(i, i)] += self.damping * jtj[(i, i)].max(1e-12);
+                    }
+                    if let Some(step) = damped.cholesky().map(|c| c.solve(&(-&gradient))) {
+                        let trial_u = &self.u + &step;
+                        let trial = self.residuals_at(&trial_u, None);
+                        if let Some((trial_r, trial_sensitivities)) = trial {
+                            let trial_cost = trial_r.norm_squared();
+                            if trial_cost < cost {
+                                let small_cost = cost - trial_cost <= self.tolerance * cost;
+                                let small_step =
+                                    step.norm() <= self.tolerance * (self.u.norm() + 1.0);
+                                self.accept(trial_u, trial_r, trial_sensitivities);
+                                if small_cost || small_step {
+                                    self.state = SessionState::Converged("converged".into());
+                                } else if self.iterations >= self.max_iterations {
+                                    self.state = SessionState::Stopped(format!(
+                                        "stopped after {} iterations before convergence",
+                                        self.iterations
+                                    ));
+                                }
+                                return self.is_running();
+                            }
                         }
-                        return self.is_running();
+                        // A rejected step cost a prediction: the next one comes next time.
+                        self.damping *= 4.0;
+                        if self.give_up_if_stuck() {
+                            return false;
+                        }
+                        self.phase = Phase::Trial { jtj, gradient };
+                        return true;
+                    }
+                    self.damping *= 4.0;
+                    if self.give_up_if_stuck() {
+                        return false;
                     }
                 }
             }
-            self.damping *= 4.0;
-            if self.damping > MAX_DAMPING {
-                // No step lowers the cost: a (local) minimum at the resolution of the
-                // finite differences.
-                self.iterations += 1;
-                self.history.push(fits_of(&self.r).mean());
-                self.state = SessionState::Converged("converged (no lower cost nearby)".into());
-                return false;
-            }
         }
+    }
+
+    fn accept(&mut self, u: DVector<f64>, r: DVector<f64>, sensitivities: Option<Sensitivities>) {
+        self.u = u;
+        self.r = r;
+        self.sensitivities = sensitivities;
+        self.damping = (self.damping / 3.0).max(1e-12);
+        self.iterations += 1;
+        self.history.push(fits_of(&self.r).mean());
+    }
+
+    /// Ends the search when no damping finds a lower cost: a (local) minimum at the resolution
+    /// of the finite differences.
+    fn give_up_if_stuck(&mut self) -> bool {
+        if self.damping <= MAX_DAMPING {
+            return false;
+        }
+        self.iterations += 1;
+        self.history.push(fits_of(&self.r).mean());
+        self.state = SessionState::Converged("converged (no lower cost nearby)".into());
+        true
     }
 
     /// Runs to the end.

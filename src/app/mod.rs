@@ -3,6 +3,7 @@
 
 pub mod cart_view;
 pub mod files;
+pub mod labs;
 pub mod measure_state;
 pub mod measure_view;
 pub mod state;
@@ -38,6 +39,8 @@ pub struct PendulabApp {
     /// The column mapping typed for dropped files (empty: the native `t,vc,x,phi`).
     pub mapping_text: String,
     pub inbox: measure_view::FileInbox,
+    /// The lab exercise in progress.
+    pub lab: Option<labs::Lab>,
     /// The egui context, for asking for a frame from outside one (the web hooks).
     pub egui_ctx: Option<egui::Context>,
     pub lecture_mode: bool,
@@ -55,6 +58,7 @@ impl PendulabApp {
             mapping_text: String::new(),
             inbox: measure_view::FileInbox::default(),
             egui_ctx: None,
+            lab: None,
             lecture_mode: false,
             show_help: false,
             last_frame_secs: None,
@@ -313,7 +317,40 @@ impl PendulabApp {
         .on_hover_text("drop a saved configuration (.json) on the window to load it");
     }
 
+    fn labs_ui(&mut self, ui: &mut egui::Ui) {
+        egui::CollapsingHeader::new("Labs")
+            .default_open(self.lab.is_some())
+            .show(ui, |ui| {
+                for lab in labs::Lab::ALL {
+                    if ui
+                        .selectable_label(self.lab == Some(lab), lab.title())
+                        .clicked()
+                    {
+                        self.lab = Some(lab);
+                        self.state
+                            .apply(AppCommand::LoadParams(Box::new(lab.setup())));
+                    }
+                }
+                if let Some(lab) = self.lab {
+                    ui.label(lab.instructions());
+                    let progress = labs::check(lab, &self.state);
+                    if progress.done {
+                        ui.colored_label(
+                            theme::CONTROL,
+                            format!("✔ goal reached: {}", progress.status),
+                        );
+                    } else {
+                        ui.label(format!("goal: {}", progress.status));
+                    }
+                    if ui.button("Leave the lab").clicked() {
+                        self.lab = None;
+                    }
+                }
+            });
+    }
+
     fn tuning_ui(&mut self, ui: &mut egui::Ui) {
+        self.labs_ui(ui);
         let mut params = self.state.params().clone();
         let before = params.clone();
         ui.heading("Controller");

@@ -33,6 +33,8 @@ pub enum AppCommand {
     /// Kick the stick, rad/s.
     Nudge(f64),
     LoadPreset(String),
+    /// Start over from a configuration (a lab's set-up).
+    LoadParams(Box<Params>),
     /// Apply new parameters live.
     SetParams(Box<Params>),
     SetEffect(EffectId, bool),
@@ -151,6 +153,17 @@ impl AppState {
                     }
                     Err(e) => Err(e.to_string()),
                 },
+                Err(e) => Err(e.to_string()),
+            },
+            AppCommand::LoadParams(params) => match Simulation::new(*params, self.seed) {
+                Ok(sim) => {
+                    self.simulation = sim;
+                    self.trace.clear();
+                    self.accumulator_secs = 0.0;
+                    self.preset = None;
+                    self.playing = true;
+                    Ok(())
+                }
                 Err(e) => Err(e.to_string()),
             },
             AppCommand::SetParams(params) => {

@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use pendulab::effects::EffectId;
 use pendulab::identify::diagnose::diagnose;
-use pendulab::identify::fit::FitOptions;
+use pendulab::identify::fit::{fit, white_box_free, FitOptions};
 use pendulab::identify::generate::generate;
 use pendulab::identify::predict::predict;
 use pendulab::identify::white_box_model;
@@ -19,6 +19,17 @@ fn identify(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("compare_0.5s_horizon", |b| {
         b.iter(|| predict(&model, &record, 50).map(|p| p.fits(&record)))
+    });
+    // The white-box fit alone, on a cart with nothing hidden (the record `scripts/bench` gives
+    // scipy's least_squares): K_c, J and f.
+    let (_, plain) = match generate(None, 1, 20.0) {
+        Ok(run) => run,
+        Err(error) => panic!("the bench's record: {error}"),
+    };
+    let plain_model = white_box_model(&plain);
+    let free = white_box_free();
+    group.bench_function("fit_white_box", |b| {
+        b.iter(|| fit(&plain_model, &free, &plain, &FitOptions::default()).map(|r| r.cost))
     });
     group.bench_function("diagnose_all_candidates", |b| {
         b.iter(|| diagnose(&model, &record, &FitOptions::default()).map(|d| d.verdict))

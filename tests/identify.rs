@@ -113,15 +113,10 @@ fn fit_and_correlation_measures_behave() {
     assert!(fit_percent(&y, &mean).abs() < 1e-9);
     let rho = autocorrelation(&y, 10);
     assert!((rho[0] - 1.0).abs() < 1e-12 && rho[1] > 0.9);
-    // White noise from a fixed linear congruential sequence: correlation time about one sample.
-    let mut state: u64 = 12345;
-    let white: Vec<f64> = (0..5000)
-        .map(|_| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        })
+    // White noise: correlation time about one sample.
+    let white: Vec<f64> = uniform_sequence(12345, 5000)
+        .iter()
+        .map(|v| v - 0.5)
         .collect();
     assert!(correlation_time_samples(&white) < 1.2);
     assert!(correlation_time_samples(&y) > 5.0);
@@ -131,18 +126,9 @@ fn fit_and_correlation_measures_behave() {
 fn arx_recovers_a_known_difference_equation() {
     use pendulab::identify::arx::Arx;
     // y(t) = 1.5 y(t-1) - 0.7 y(t-2) + 0.4 u(t-1) + 0.2 u(t-2), u a fixed pseudo-random signal.
-    let mut state: u64 = 99;
-    let u: Vec<f64> = (0..800)
-        .map(|_| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            if state >> 63 == 1 {
-                1.0
-            } else {
-                -1.0
-            }
-        })
+    let u: Vec<f64> = uniform_sequence(99, 800)
+        .iter()
+        .map(|v| if *v >= 0.5 { 1.0 } else { -1.0 })
         .collect();
     let mut y = vec![0.0; u.len()];
     for t in 2..u.len() {
@@ -161,4 +147,17 @@ fn arx_recovers_a_known_difference_equation() {
     }
     let predicted = model.predict(&u, &y, 50);
     assert!(fit_percent(&y, &predicted) > 99.999);
+}
+
+/// A fixed pseudo-random sequence in [0, 1) (Knuth's MMIX linear congruential generator).
+fn uniform_sequence(seed: u64, n: usize) -> Vec<f64> {
+    let mut state = seed;
+    (0..n)
+        .map(|_| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        })
+        .collect()
 }

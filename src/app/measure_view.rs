@@ -377,74 +377,96 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
         });
     ui.columns(4, |columns| {
         let small = (height * 0.9).max(70.0);
-        Plot::new("signature_vc")
-            .height(small)
-            .x_axis_label("V_c (V)")
-            .y_axis_label("x residual (m)")
-            .show(&mut columns[0], |plot| {
-                let points: Vec<[f64; 2]> = record
-                    .control_v
-                    .iter()
-                    .zip(&analysis.x.residual)
-                    .step_by(2)
-                    .map(|(u, e)| [*u, *e])
-                    .collect();
-                plot.points(
-                    Points::new("against V_c", points)
-                        .radius(1.5)
-                        .color(theme::CURRENT),
-                );
-            });
-        Plot::new("signature_velocity")
-            .height(small)
-            .x_axis_label("cart velocity (m/s)")
-            .y_axis_label("x residual (m)")
-            .show(&mut columns[1], |plot| {
-                let points: Vec<[f64; 2]> = analysis
-                    .cart_velocity_m_per_s
-                    .iter()
-                    .zip(&analysis.x.residual)
-                    .step_by(2)
-                    .map(|(v, e)| [*v, *e])
-                    .collect();
-                plot.points(
-                    Points::new("against velocity", points)
-                        .radius(1.5)
-                        .color(theme::TRUE),
-                );
-            });
-        Plot::new("signature_autocorrelation")
-            .height(small)
-            .x_axis_label("lag (samples)")
-            .y_axis_label("ρ of x residual")
-            .show(&mut columns[2], |plot| {
-                let bars = analysis
-                    .x
-                    .autocorrelation
-                    .iter()
-                    .enumerate()
-                    .map(|(k, r)| Bar::new(k as f64, *r))
-                    .collect();
-                plot.bar_chart(BarChart::new("autocorrelation", bars).color(theme::BRANCH));
-                plot.hline(HLine::new("99 %", analysis.x.correlation_band).color(theme::WARNING));
-                plot.hline(HLine::new("99 %", -analysis.x.correlation_band).color(theme::WARNING));
-            });
-        Plot::new("signature_input")
-            .height(small)
-            .x_axis_label("lag (samples)")
-            .y_axis_label("x residual vs V_c")
-            .show(&mut columns[3], |plot| {
-                let lags = (analysis.x.input_correlation.len() / 2) as f64;
-                let bars = analysis
-                    .x
-                    .input_correlation
-                    .iter()
-                    .enumerate()
-                    .map(|(k, r)| Bar::new(k as f64 - lags, *r))
-                    .collect();
-                plot.bar_chart(BarChart::new("cross-correlation", bars).color(theme::BRANCH));
-                plot.hline(HLine::new("99 %", analysis.x.correlation_band).color(theme::WARNING));
-                plot.hline(HLine::new("99 %", -analysis.x.correlation_band).color(theme::WARNING));
-            });
+        let residual = &analysis.x.residual;
+        scatter_ui(
+            &mut columns[0],
+            "signature_vc",
+            "V_c (V)",
+            &record.control_v,
+            residual,
+            small,
+        );
+        scatter_ui(
+            &mut columns[1],
+            "signature_velocity",
+            "cart velocity (m/s)",
+            &analysis.cart_velocity_m_per_s,
+            residual,
+            small,
+        );
+        let band = analysis.x.correlation_band;
+        correlation_ui(
+            &mut columns[2],
+            "signature_autocorrelation",
+            "ρ of x residual",
+            &analysis.x.autocorrelation,
+            0.0,
+            band,
+            small,
+        );
+        let lags = (analysis.x.input_correlation.len() / 2) as f64;
+        correlation_ui(
+            &mut columns[3],
+            "signature_input",
+            "x residual vs V_c",
+            &analysis.x.input_correlation,
+            -lags,
+            band,
+            small,
+        );
     });
+}
+
+/// The x residual against a signal, every other sample.
+fn scatter_ui(
+    ui: &mut egui::Ui,
+    id: &str,
+    x_label: &str,
+    x: &[f64],
+    residual: &[f64],
+    height: f32,
+) {
+    Plot::new(id)
+        .height(height)
+        .x_axis_label(x_label)
+        .y_axis_label("x residual (m)")
+        .show(ui, |plot| {
+            let points: Vec<[f64; 2]> = x
+                .iter()
+                .zip(residual)
+                .step_by(2)
+                .map(|(u, e)| [*u, *e])
+                .collect();
+            plot.points(
+                Points::new(x_label, points)
+                    .radius(1.5)
+                    .color(theme::CURRENT),
+            );
+        });
+}
+
+/// Correlations as bars from lag `first_lag`, with the 99 % band of white noise.
+fn correlation_ui(
+    ui: &mut egui::Ui,
+    id: &str,
+    y_label: &str,
+    values: &[f64],
+    first_lag: f64,
+    band: f64,
+    height: f32,
+) {
+    Plot::new(id)
+        .height(height)
+        .x_axis_label("lag (samples)")
+        .y_axis_label(y_label)
+        .show(ui, |plot| {
+            let bars = values
+                .iter()
+                .enumerate()
+                .map(|(k, r)| Bar::new(first_lag + k as f64, *r))
+                .collect();
+            plot.bar_chart(BarChart::new(y_label, bars).color(theme::BRANCH));
+            plot.hline(HLine::new("99 %", band).color(theme::WARNING));
+            plot.hline(HLine::new("99 %", -band).color(theme::WARNING));
+        });
 }

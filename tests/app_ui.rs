@@ -431,3 +431,49 @@ fn a_lab_starts_from_its_button() {
     );
     assert!((harness.state().state.params().stick.length_m - 0.3).abs() < 1e-12);
 }
+
+#[test]
+fn dragging_the_cart_view_pushes_the_stick() {
+    let mut harness = harness();
+    harness.get_by_label("Pause").click();
+    harness.run_steps(2);
+    let still = harness
+        .state()
+        .state
+        .simulation
+        .state()
+        .angular_velocity_rad_per_s;
+    let start = egui::pos2(700.0, 200.0);
+    let press = |pos, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    harness
+        .input_mut()
+        .events
+        .push(egui::Event::PointerMoved(start));
+    harness.input_mut().events.push(press(start, true));
+    harness.run_steps(1);
+    for step in 1..=4 {
+        let pos = start + egui::vec2(8.0 * step as f32, 0.0);
+        harness
+            .input_mut()
+            .events
+            .push(egui::Event::PointerMoved(pos));
+        harness.run_steps(1);
+    }
+    harness
+        .input_mut()
+        .events
+        .push(press(start + egui::vec2(32.0, 0.0), false));
+    harness.run_steps(1);
+    let pushed = harness
+        .state()
+        .state
+        .simulation
+        .state()
+        .angular_velocity_rad_per_s;
+    assert!(pushed - still > 0.2, "{still} -> {pushed}");
+}

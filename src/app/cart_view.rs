@@ -5,12 +5,25 @@
 use egui::{Pos2, Sense, Stroke};
 use glam::DVec2;
 
-use super::state::AppState;
+use super::state::{AppCommand, AppState};
 use super::theme;
 
-/// Draws the cart in the space given.
-pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) {
-    let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::hover());
+/// Angular-velocity change per point of horizontal drag on the cart view, rad/s: a flick of
+/// about 10 points is the arrow key's 0.15 rad/s nudge.
+const DRAG_NUDGE_RAD_PER_S_PER_POINT: f64 = 0.015;
+/// The largest nudge one frame's drag gives, rad/s.
+const MAX_DRAG_NUDGE_RAD_PER_S: f64 = 0.6;
+
+/// Draws the cart in the space given. Dragging sideways pushes the stick: the command to send
+/// is returned.
+pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
+    let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::drag());
+    let command = response.dragged().then(|| {
+        let push = f64::from(response.drag_delta().x) * DRAG_NUDGE_RAD_PER_S_PER_POINT;
+        AppCommand::Nudge(push.clamp(-MAX_DRAG_NUDGE_RAD_PER_S, MAX_DRAG_NUDGE_RAD_PER_S))
+    });
+    let command = command.filter(|c| !matches!(c, AppCommand::Nudge(v) if *v == 0.0));
+    let response = response.on_hover_text("drag sideways to push the stick");
     let rect = response.rect;
     let params = state.params();
     let plant = state.simulation.state();
@@ -103,4 +116,5 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) {
         egui::FontId::proportional(14.0),
         ui.visuals().text_color(),
     );
+    command
 }

@@ -167,7 +167,9 @@ impl PendulabApp {
         egui::CentralPanel::default().show(ui, |ui| {
             let height = ui.available_height();
             ui.allocate_ui(egui::vec2(ui.available_width(), height * 0.45), |ui| {
-                cart_view::cart_ui(ui, &self.state);
+                if let Some(command) = cart_view::cart_ui(ui, &self.state) {
+                    self.state.apply(command);
+                }
             });
             self.traces_ui(ui);
         });

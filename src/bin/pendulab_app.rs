@@ -134,6 +134,43 @@ mod web {
         });
     }
 
+    /// Milliseconds per run of the closed-loop bench's workload (10 s of `all-effects`),
+    /// best of `repeats`, measured here in wasm for the ratio to native (BENCHMARKS.md).
+    #[wasm_bindgen]
+    pub fn pendulab_bench_closed_loop(repeats: u32) -> f64 {
+        let Ok(params) = pendulab::presets::find("all-effects") else {
+            return f64::NAN;
+        };
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats.max(1) {
+            let started = web_time::Instant::now();
+            if let Ok(mut simulation) = pendulab::sim::Simulation::new(params.clone(), 1) {
+                let _ = simulation.run(10.0);
+            }
+            best = best.min(started.elapsed().as_secs_f64() * 1e3);
+        }
+        best
+    }
+
+    /// Milliseconds for the diagnose bench's workload (a 20 s backlash cart, all candidates),
+    /// run at once (not spread over frames), for the ratio to native.
+    #[wasm_bindgen]
+    pub fn pendulab_bench_diagnose() -> f64 {
+        use pendulab::identify;
+        let Ok((_, record)) =
+            identify::generate::generate(Some(pendulab::effects::EffectId::Backlash), 1, 20.0)
+        else {
+            return f64::NAN;
+        };
+        let model = identify::white_box_model(&record);
+        let started = web_time::Instant::now();
+        let result = identify::diagnose::diagnose(&model, &record, &Default::default());
+        if result.is_err() {
+            return f64::NAN;
+        }
+        started.elapsed().as_secs_f64() * 1e3
+    }
+
     /// Whether the app has panicked (the page then shows the message instead of a dead canvas).
     #[wasm_bindgen]
     pub fn pendulab_has_panicked() -> bool {

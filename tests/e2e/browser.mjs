@@ -118,6 +118,11 @@ try {
   if (!diagnosed.measure_fits || !(diagnosed.measure_fits.fit_x > 50)) fail(`no fit shown: ${JSON.stringify(diagnosed)}`);
   const diagnosing = summary(during);
 
+  // The closed-loop and diagnose bench workloads in wasm, for the ratio to native.
+  const wasmClosedLoopMs = await page.evaluate(() => window.wasmBindings.pendulab_bench_closed_loop(5));
+  const wasmDiagnoseMs = await page.evaluate(() => window.wasmBindings.pendulab_bench_diagnose());
+  if (!(wasmClosedLoopMs > 0) || !(wasmDiagnoseMs > 0)) fail(`wasm benches failed: ${wasmClosedLoopMs}, ${wasmDiagnoseMs}`);
+
   // A link with a preset opens that cart.
   await page.goto(`${base}?preset=brass-30cm`);
   await page.waitForFunction(() => window.wasmBindings && window.wasmBindings.pendulab_state
@@ -130,6 +135,7 @@ try {
   if (errors.length > 0) fail(`console errors: ${errors.join(' | ')}`);
   console.log(JSON.stringify({
     first_frame_ms: firstFrameMs, fps, screenshot_bytes: shot.length, nudge_rad_per_s: kick,
+    wasm_closed_loop_10s_ms: wasmClosedLoopMs, wasm_diagnose_ms: wasmDiagnoseMs,
     diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, frames_idle: idle, frames_diagnosing: diagnosing,
   }));
 } finally {

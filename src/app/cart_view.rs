@@ -73,6 +73,43 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
         painter.line_segment([centre, tip], Stroke::new(2.0, colour));
     }
 
+    // The worm and gear on the driven (rear) axle, in an inset magnified so that the play of
+    // the backlash shows: the worm sits against one flank of the gear tooth, or floats in the
+    // gap (the play is drawn as a third of the tooth gap at full play); red when locked.
+    let gear_centre = to_screen(DVec2::new(x - 0.07, wheel_m));
+    let gear_radius = (0.6 * wheel_m as f32 * scale).max(6.0);
+    painter.circle_stroke(gear_centre, gear_radius, Stroke::new(2.0, theme::GRID));
+    let play_m = params.effects.backlash.play_m;
+    let offset = if params.effects.backlash.enabled && play_m > 0.0 {
+        (plant.mesh_gap_m / play_m).clamp(-0.5, 0.5) as f32
+    } else {
+        0.0
+    };
+    let tooth = gear_radius * 0.6;
+    let worm_centre = gear_centre + egui::vec2(offset * tooth, -gear_radius - 3.0);
+    let worm_colour = if plant.modes.worm.is_locked() {
+        theme::WARNING
+    } else if plant.modes.mesh == crate::plant::Mesh::Free {
+        theme::MEASURED
+    } else {
+        theme::WHEEL
+    };
+    painter.rect_filled(
+        egui::Rect::from_center_size(worm_centre, egui::vec2(tooth * 0.8, 5.0)),
+        1.0,
+        worm_colour,
+    );
+    if params.effects.backlash.enabled {
+        for side in [-1.0_f32, 1.0] {
+            let flank =
+                gear_centre + egui::vec2(side * 0.5 * tooth + side * 0.4 * tooth, -gear_radius);
+            painter.line_segment(
+                [flank, flank - egui::vec2(0.0, 7.0)],
+                Stroke::new(2.0, theme::GRID),
+            );
+        }
+    }
+
     // The stick from the pivot on top of the cart, and the ±20° limits.
     let pivot = DVec2::new(x, 2.0 * wheel_m + 0.04);
     let along = |angle: f64| DVec2::new(angle.sin(), angle.cos()) * stick_m;

@@ -581,7 +581,16 @@ impl PendulabApp {
                         }
                     });
                 ui.weak("drag along the locus to place a pole");
+                // A complex pair crosses at one value: say it once.
+                let mut said: Vec<f64> = Vec::new();
                 for crossing in &locus.crossings {
+                    if said
+                        .iter()
+                        .any(|v| (v - crossing.value).abs() <= 1e-9 * v.abs().max(1.0))
+                    {
+                        continue;
+                    }
+                    said.push(crossing.value);
                     ui.label(format!(
                         "{} at {} = {:.3}",
                         if crossing.destabilizing {

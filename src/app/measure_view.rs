@@ -188,6 +188,25 @@ pub fn controls_ui(
     {
         commands.push(MeasureCommand::SetHorizon(horizon));
     }
+    if !state.by_horizon.is_empty() {
+        Plot::new("fit_by_horizon")
+            .height(90.0)
+            .x_axis_label("horizon (s)")
+            .y_axis_label("fit (%)")
+            .legend(Legend::default())
+            .show(ui, |plot| {
+                // Below -50 % (a free-running unstable stick) the curve is cut off.
+                let line = |f: fn(&crate::identify::predict::Fits) -> f64| -> Vec<[f64; 2]> {
+                    state
+                        .by_horizon
+                        .iter()
+                        .map(|(h, fits)| [*h, f(fits).max(-50.0)])
+                        .collect()
+                };
+                plot.line(Line::new("x", line(|f| f.fit_x)).color(theme::TRUE));
+                plot.line(Line::new("φ", line(|f| f.fit_phi)).color(theme::MEASURED));
+            });
+    }
     ui.separator();
     ui.heading("Effect ledger");
     let busy = state.is_busy();

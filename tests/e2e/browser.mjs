@@ -131,6 +131,15 @@ try {
   if (linked.preset !== 'brass-30cm' || Math.abs(linked.stick_length_m - 0.3) > 1e-9) {
     fail(`the URL preset did not load: ${JSON.stringify(linked)}`);
   }
+  // Bad links: refused with a message, the app runs on (no panic).
+  for (const [query, words] of [['?params=%7B%22cart%22%3A', 'link refused'], ['?preset=thesis-2m', 'thesis-2m']]) {
+    await page.goto(`${base}${query}`);
+    await page.waitForFunction(() => window.wasmBindings && window.wasmBindings.pendulab_state
+      && window.wasmBindings.pendulab_state() !== 'null', null, { timeout: 60000 });
+    const refused = await state();
+    if (!refused.message || !refused.message.includes(words)) fail(`${query}: no message with "${words}": ${JSON.stringify(refused)}`);
+    if (await page.evaluate(() => window.wasmBindings.pendulab_has_panicked())) fail(`${query}: the app panicked`);
+  }
   if (await page.evaluate(() => window.wasmBindings.pendulab_has_panicked())) fail('the app panicked');
   if (errors.length > 0) fail(`console errors: ${errors.join(' | ')}`);
   console.log(JSON.stringify({

@@ -6,7 +6,9 @@ use crate::effects::EffectId;
 use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
 use crate::identify::fit::{effect_free, white_box_free, FitOptions, FitSession};
 use crate::identify::generate::{generate, MysteryCart};
-use crate::identify::predict::{fit_by_horizon, horizon_samples, predict, Fits, Prediction};
+use crate::identify::predict::{
+    fit_by_horizon, horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS,
+};
 use crate::identify::residuals::{analyse, ResidualAnalysis};
 use crate::identify::{white_box_model, CANDIDATES};
 use crate::measurement::{ColumnMapping, Record};
@@ -14,9 +16,6 @@ use crate::params::Params;
 
 /// Time a frame gives a running fit or diagnosis, s: with the drawing, frames stay near 30 ms.
 pub const FRAME_BUDGET_SECS: f64 = 0.015;
-
-/// Horizons of the fit-by-horizon curve, s.
-const HORIZONS_SECS: [f64; 6] = [0.05, 0.1, 0.2, 0.5, 1.0, 2.0];
 
 /// What the user asks of the workspace.
 #[derive(Clone, Debug, PartialEq)]
@@ -244,7 +243,8 @@ impl MeasureState {
             }
             Err(error) => self.message = Some(format!("the model cannot predict: {error}")),
         }
-        self.by_horizon = fit_by_horizon(&self.model, record, &HORIZONS_SECS).unwrap_or_default();
+        self.by_horizon =
+            fit_by_horizon(&self.model, record, &CURVE_HORIZONS_SECS).unwrap_or_default();
     }
 
     /// Advances the running job for at most [`FRAME_BUDGET_SECS`] of this frame, one

@@ -11,7 +11,7 @@ use crate::identify::arx::compare_arx;
 use crate::identify::diagnose::diagnose;
 use crate::identify::fit::{effect_free, fit, white_box_free, FitOptions};
 use crate::identify::generate::generate;
-use crate::identify::predict::{fit_by_horizon, horizon_samples, predict};
+use crate::identify::predict::{fit_by_horizon, horizon_samples, predict, CURVE_HORIZONS_SECS};
 use crate::identify::residuals::analyse;
 use crate::identify::white_box_model;
 use crate::measurement::{ColumnMapping, Record, MAX_FILE_BYTES};
@@ -121,7 +121,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let prediction = predict(&model, &record, horizon)?;
     let fits = prediction.fits(&record);
     let free_run = predict(&model, &record, record.len())?.fits(&record);
-    let by_horizon = fit_by_horizon(&model, &record, &[0.05, 0.1, 0.2, 0.5, 1.0, 2.0])?;
+    let by_horizon = fit_by_horizon(&model, &record, &CURVE_HORIZONS_SECS)?;
     let residuals = analyse(&record, &prediction);
     let arx = compare_arx(&record, (4, 4, 1), 2, options.horizon_secs).ok();
     if args.json {

@@ -250,12 +250,7 @@ impl DiagnoseSession {
             } => {
                 let strength = effect_free(effect)?;
                 let main = strength[0];
-                let fraction = (point as f64 + 0.5) / GRID_POINTS as f64;
-                let value = if main.log {
-                    (main.lo.ln() + (main.hi.ln() - main.lo.ln()) * fraction).exp()
-                } else {
-                    main.lo + (main.hi - main.lo) * fraction
-                };
+                let value = main.at_fraction((point as f64 + 0.5) / GRID_POINTS as f64);
                 let mut trial = (*start).clone();
                 main.set(&mut trial, value);
                 let horizon = horizon_samples(&self.record, self.options.horizon_secs);

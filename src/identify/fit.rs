@@ -66,7 +66,11 @@ impl FreeParam {
     }
 
     fn value_of(&self, u: f64) -> f64 {
-        let fraction = 1.0 / (1.0 + (-u).exp());
+        self.at_fraction(1.0 / (1.0 + (-u).exp()))
+    }
+
+    /// The value `fraction` (0 to 1) of the way from `lo` to `hi`, in log p or in p.
+    pub fn at_fraction(&self, fraction: f64) -> f64 {
         if self.log {
             (self.lo.ln() + (self.hi.ln() - self.lo.ln()) * fraction).exp()
         } else {

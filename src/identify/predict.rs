@@ -20,10 +20,10 @@ use super::IdentifyError;
 
 /// Half-width of the local fit for the position's value and slope, samples: ±0.15 s at 10 ms,
 /// long enough to average the 7.8 mm encoder steps, short against the position loop's seconds.
-const POSITION_HALF_WINDOW: usize = 15;
+pub(crate) const POSITION_HALF_WINDOW: usize = 15;
 /// Half-width for the angle: ±0.05 s, short against the unstable pole's 0.26 s time constant
 /// (3.9 rad/s, Table 4.1), long enough to average the 2.7 mrad ADC steps and the noise.
-const ANGLE_HALF_WINDOW: usize = 5;
+pub(crate) const ANGLE_HALF_WINDOW: usize = 5;
 /// Measurement noise assumed by the initial-state estimate: the encoder's 7.8 mm step as a
 /// uniform error (7.8 mm / √12), m; the ADC's 2.7 mrad step with the sensor's 1 mrad noise, rad.
 const POSITION_NOISE_M: f64 = 2.25e-3;
@@ -383,6 +383,10 @@ impl Prediction {
         }
     }
 }
+
+/// The horizons of a fit-by-horizon curve, s: from two samples to beyond where the free
+/// stick has left the data.
+pub const CURVE_HORIZONS_SECS: [f64; 6] = [0.05, 0.1, 0.2, 0.5, 1.0, 2.0];
 
 /// Samples in `horizon_secs` at the record's sample time (at least one).
 pub fn horizon_samples(record: &Record, horizon_secs: f64) -> usize {

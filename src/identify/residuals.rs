@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::measurement::Record;
 
-use super::predict::Prediction;
+use super::predict::{Prediction, ANGLE_HALF_WINDOW, POSITION_HALF_WINDOW};
 
 /// Two-sided 99 % point of the standard normal distribution.
 pub const Z_99: f64 = 2.576;
@@ -114,7 +114,7 @@ pub struct Signatures {
 /// Residuals, tests and signatures of a prediction.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ResidualAnalysis {
-    /// The cart velocity the data show (local quadratic fit of x, ±15 samples), m/s: the axis
+    /// The cart velocity the data show (the restart estimate's local fit of x), m/s: the axis
     /// against which friction and slip show.
     pub cart_velocity_m_per_s: Vec<f64>,
     pub x: OutputResiduals,
@@ -244,7 +244,9 @@ pub fn analyse(record: &Record, prediction: &Prediction) -> ResidualAnalysis {
     let top = sorted.get(n * 9 / 10).copied().unwrap_or(f64::INFINITY);
     let ts = record.sample_time_secs;
     let phi_dot: Vec<f64> = (0..n)
-        .map(|k| super::predict::local_value_and_slope(&record.angle_rad, k, 5, ts).1)
+        .map(|k| {
+            super::predict::local_value_and_slope(&record.angle_rad, k, ANGLE_HALF_WINDOW, ts).1
+        })
         .collect();
     let dvc: Vec<f64> = (0..n)
         .map(|k| if k == 0 { 0.0 } else { vc[k] - vc[k - 1] })
@@ -268,7 +270,15 @@ pub fn analyse(record: &Record, prediction: &Prediction) -> ResidualAnalysis {
     };
     ResidualAnalysis {
         cart_velocity_m_per_s: (0..n)
-            .map(|k| super::predict::local_value_and_slope(&record.position_m, k, 15, ts).1)
+            .map(|k| {
+                super::predict::local_value_and_slope(
+                    &record.position_m,
+                    k,
+                    POSITION_HALF_WINDOW,
+                    ts,
+                )
+                .1
+            })
             .collect(),
         x,
         phi,

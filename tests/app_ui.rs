@@ -1,5 +1,8 @@
 //! The app driven through its widgets with egui_kittest, by label, asserting on its state.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use pendulab::app::PendulabApp;

@@ -3,6 +3,9 @@
 //! error, nothing panics, and what was loaded before stays. Each case names the words its
 //! message must contain.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::process::Command;
 

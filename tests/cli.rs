@@ -1,5 +1,8 @@
 //! The `pendulab` binary as a user runs it.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use std::process::Command;
 
 fn pendulab(args: &[&str]) -> std::process::Output {

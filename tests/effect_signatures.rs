@@ -1,5 +1,8 @@
 //! Each effect shows the signature the thesis describes.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::control::ControllerMode;
 use pendulab::effects::{EffectId, Effects};
 use pendulab::excitation::ExcitationKind;

@@ -1,6 +1,9 @@
 //! Model versus measurement on mystery carts: diagnose names the hidden effect (and nothing
 //! when there is none), adding it raises the fit, and the fitted strength is recovered.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::effects::EffectId;
 use pendulab::identify::diagnose::diagnose;
 use pendulab::identify::fit::FitOptions;

@@ -1,5 +1,8 @@
 //! Linear analysis: transfer functions, root loci against an independent route, Table 4.1.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::analysis::loops;
 use pendulab::analysis::model::{LinearModel, ModelKind, ANGLE, POSITION};
 use pendulab::analysis::poly::C64;

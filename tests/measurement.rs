@@ -1,6 +1,9 @@
 //! The measurement file: native and mapped import, and every kind of malformed file refused
 //! with a clear message (and the line, where there is one).
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::measurement::{ColumnMapping, MeasurementError, Record, MAX_FILE_BYTES};
 
 fn good_lines(samples: usize) -> String {

@@ -1,6 +1,9 @@
 //! Physics as laws that must hold: energy, equilibrium, symmetry, agreement with the linear
 //! models of chapter 4, and the thesis's own numbers.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::control::ControllerMode;
 use pendulab::effects::{EffectId, Effects};
 use pendulab::linear::{self, StateSpace};

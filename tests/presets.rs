@@ -1,5 +1,8 @@
 //! Every preset reproduces the thesis result its documentation names.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::metrics::{self, Summary};
 use pendulab::presets;
 use pendulab::Simulation;

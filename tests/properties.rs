@@ -2,6 +2,9 @@
 //! and refuse what they cannot read; the physics keeps its symmetry and the monotone effect of
 //! its parameters over random configurations.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::effects::EffectId;
 use pendulab::measurement::Record;
 use pendulab::params::Params;

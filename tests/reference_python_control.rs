@@ -1,6 +1,9 @@
 //! The linear analysis against python-control 0.10.2: fixtures written by
 //! `tests/reference/make_fixtures.py` (see that file for how to regenerate them).
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use nalgebra::{Matrix4, Vector4};
 use pendulab::analysis::loops;
 use pendulab::analysis::model::{LinearModel, ModelKind, ANGLE, POSITION};

@@ -1,5 +1,8 @@
 //! Runs as a whole: determinism, save and restore, live changes, and runs that go wrong.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::effects::EffectId;
 use pendulab::metrics;
 use pendulab::params::Params;

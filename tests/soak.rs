@@ -2,6 +2,9 @@
 //! switches and effect toggles, with the traces bounded and no NaN anywhere; and determinism:
 //! the same seed gives the same run, and a copy taken mid-run continues exactly as the run.
 
+// Native only: under wasm32 the library is tested by `tests/wasm.rs`.
+#![cfg(not(target_arch = "wasm32"))]
+
 use pendulab::app::{AppCommand, AppState};
 use pendulab::effects::EffectId;
 use pendulab::params::Params;

@@ -6,6 +6,7 @@
 //! [`sim`] (the closed loop at T_s), [`linear`] (linear models), [`metrics`], [`presets`].
 
 pub mod analysis;
+#[cfg(feature = "app")]
 pub mod app;
 pub mod cli;
 pub mod control;

@@ -1,0 +1,45 @@
+//! The measurement-file parser on arbitrary bytes: it returns a record or an error, never
+//! panics, and a record it returns keeps the file format's promises (finite values within
+//! the sensor ranges, time increasing) and survives writing and reading back.
+//!
+//! An input whose first line starts with `map ` is a column and unit mapping
+//! (`map t=time:ms,x=pos:mm`) followed by the file, so the mapped import is fuzzed too.
+
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use pendulab::measurement::{
+    ColumnMapping, Record, ANGLE_RANGE_RAD, CONTROL_RANGE_V, POSITION_RANGE_M,
+};
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let parsed = match text.strip_prefix("map ") {
+        Some(rest) => {
+            let (mapping, file) = rest.split_once('\n').unwrap_or((rest, ""));
+            match ColumnMapping::parse(mapping) {
+                Ok(mapping) => Record::from_csv_mapped(file, &mapping),
+                Err(_) => return,
+            }
+        }
+        None => Record::from_csv(text),
+    };
+    let Ok(record) = parsed else {
+        return;
+    };
+    assert!(record.len() >= pendulab::measurement::MIN_SAMPLES);
+    assert!(record.time_secs.windows(2).all(|w| w[1] > w[0]));
+    assert!(record
+        .position_m
+        .iter()
+        .all(|x| x.abs() <= POSITION_RANGE_M));
+    assert!(record
+        .angle_rad
+        .iter()
+        .all(|phi| phi.abs() <= ANGLE_RANGE_RAD));
+    assert!(record.control_v.iter().all(|v| v.abs() <= CONTROL_RANGE_V));
+    let again = Record::from_csv(&record.to_csv()).expect("a parsed record reads back");
+    assert_eq!(again.len(), record.len());
+});

@@ -485,3 +485,70 @@ fn dragging_the_cart_view_pushes_the_stick() {
         .angular_velocity_rad_per_s;
     assert!(pushed - still > 0.2, "{still} -> {pushed}");
 }
+
+/// A scratch folder for files the app saves, emptied first.
+fn scratch_folder(name: &str) -> std::path::PathBuf {
+    let folder = std::env::temp_dir().join(format!("pendulab-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    std::fs::create_dir_all(&folder).expect("scratch folder");
+    folder
+}
+
+#[test]
+fn the_window_is_saved_as_png_when_its_screenshot_arrives() {
+    use pendulab::app::files::SaveTarget;
+    let folder = scratch_folder("png");
+    let mut harness = harness();
+    harness.state_mut().save_target = SaveTarget::Folder(folder.clone());
+    harness.get_by_label("File").click();
+    harness.run_steps(2);
+    harness.get_by_label("Save window (PNG)").click();
+    harness.run_steps(2);
+    // The test harness paints nothing, so the screenshot eframe would deliver is made here:
+    // the window's size at one pixel per point, a known colour.
+    let shots = harness.state().shots.clone();
+    assert_eq!(shots.pending(), 1, "the button asks for one screenshot");
+    let image = egui::ColorImage::new(
+        [1400, 900],
+        vec![egui::Color32::from_rgb(12, 34, 56); 1400 * 900],
+    );
+    shots.arrive(0, std::sync::Arc::new(image));
+    harness.run_steps(2);
+    let path = folder.join("pendulab-window.png");
+    let message = harness.state().state.message.clone().unwrap_or_default();
+    assert!(message.contains("pendulab-window.png"), "{message}");
+    let bytes = std::fs::read(&path).expect("the PNG was written");
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().expect("a PNG");
+    let mut pixels = vec![0; reader.output_buffer_size().expect("size")];
+    let info = reader.next_frame(&mut pixels).expect("a frame");
+    assert_eq!((info.width, info.height), (1400, 900));
+    assert_eq!(&pixels[..4], &[12, 34, 56, 255]);
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
+fn saving_the_configuration_writes_json_that_loads_back() {
+    use pendulab::app::files::SaveTarget;
+    let folder = scratch_folder("config");
+    let mut harness = harness();
+    harness.state_mut().save_target = SaveTarget::Folder(folder.clone());
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::SetParams(Box::new({
+            let mut params = Params::default();
+            params.stick.length_m = 0.45;
+            params
+        })));
+    harness.get_by_label("File").click();
+    harness.run_steps(2);
+    harness.get_by_label("Save configuration (JSON)").click();
+    harness.run_steps(2);
+    let text = std::fs::read_to_string(folder.join("pendulab-config.json")).expect("written");
+    assert_eq!(
+        Params::from_json(&text).expect("loads").stick.length_m,
+        0.45
+    );
+    let _ = std::fs::remove_dir_all(&folder);
+}

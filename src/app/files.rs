@@ -1,13 +1,30 @@
-//! Files out of the app: a download in the browser, a file in the working directory natively
-//! (the desktop app has no file dialog yet), and the shareable link of a configuration.
+//! Files in and out of the app: in the browser a download and the page's file picker,
+//! natively the system's file dialogs (rfd: the XDG desktop portal on Linux), or a fixed
+//! folder; and the shareable link of a configuration.
 
 use crate::params::Params;
 
+/// Where the desktop app puts the files it saves (the browser always offers a download).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum SaveTarget {
+    /// Ask with the system's save dialog.
+    #[default]
+    Dialog,
+    /// Write into this folder without asking (tests, scripted sessions).
+    Folder(std::path::PathBuf),
+}
+
 /// Offers `bytes` as a file called `name`. Returns what happened, in words, for the status
 /// line.
-pub fn save_file(name: &str, mime: &str, bytes: &[u8]) -> Result<String, String> {
+pub fn save_file(
+    target: &SaveTarget,
+    name: &str,
+    mime: &str,
+    bytes: &[u8],
+) -> Result<String, String> {
     #[cfg(target_arch = "wasm32")]
     {
+        let _ = target;
         use wasm_bindgen::JsCast as _;
         let fail = |what: &str| format!("{name} could not be offered: {what}");
         let document = web_sys::window()
@@ -33,13 +50,48 @@ pub fn save_file(name: &str, mime: &str, bytes: &[u8]) -> Result<String, String>
     }
     #[cfg(not(target_arch = "wasm32"))]
     {
-        let _ = mime;
-        let path = std::env::current_dir()
-            .map_err(|e| e.to_string())?
-            .join(name);
+        let path = match target {
+            SaveTarget::Folder(folder) => folder.join(name),
+            SaveTarget::Dialog => {
+                let extension = name.rsplit_once('.').map_or("", |(_, e)| e);
+                let chosen = rfd::FileDialog::new()
+                    .set_file_name(name)
+                    .add_filter(mime, &[extension])
+                    .save_file();
+                match chosen {
+                    Some(path) => path,
+                    None => return Ok(format!("{name} not saved (no file chosen)")),
+                }
+            }
+        };
         std::fs::write(&path, bytes).map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(format!("wrote {}", path.display()))
     }
+}
+
+/// Natively: asks for a measurement file or a configuration with the system's open dialog and
+/// reads it. `None` when no file was chosen; a file over the measurement size limit is refused
+/// before it is read.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn open_file_dialog() -> Option<(String, Result<Vec<u8>, String>)> {
+    let path = rfd::FileDialog::new()
+        .add_filter("measurement or configuration", &["csv", "txt", "json"])
+        .add_filter("any file", &["*"])
+        .pick_file()?;
+    let name = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let limit = crate::measurement::MAX_FILE_BYTES;
+    let bytes = match std::fs::metadata(&path) {
+        Ok(meta) if meta.len() > limit as u64 => Err(format!(
+            "the file is {} bytes, over the limit of {limit} bytes",
+            meta.len()
+        )),
+        Ok(_) => std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display())),
+        Err(e) => Err(format!("{}: {e}", path.display())),
+    };
+    Some((name, bytes))
 }
 
 /// The query that opens the app with `params`: `?params=` and the URL-encoded JSON (the

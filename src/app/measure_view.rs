@@ -13,6 +13,7 @@ use crate::identify::fit::effect_free;
 use crate::identify::CANDIDATES;
 
 use super::measure_state::{MeasureCommand, MeasureState};
+use super::snapshot::{self, Shots};
 use super::theme;
 
 /// Mystery carts bundled with the app: (label, seed). The hidden effect follows from the seed.
@@ -91,6 +92,15 @@ impl FileInbox {
     }
 }
 
+/// Opens the system's file dialog; the chosen file arrives in `inbox`. (It blocks the frame
+/// while the dialog is open, as a modal dialog does.)
+#[cfg(not(target_arch = "wasm32"))]
+pub fn pick_file(inbox: &FileInbox, _ctx: &egui::Context) {
+    if let Some((name, bytes)) = super::files::open_file_dialog() {
+        inbox.push(name, bytes);
+    }
+}
+
 /// Opens the browser's file picker; the chosen file arrives in `inbox`.
 #[cfg(target_arch = "wasm32")]
 pub fn pick_file(inbox: &FileInbox, ctx: &egui::Context) {
@@ -135,14 +145,13 @@ pub fn controls_ui(
     state: &mut MeasureState,
     mapping_text: &mut String,
     inbox: &FileInbox,
+    shots: &Shots,
 ) {
     let mut commands = Vec::new();
     ui.heading("Measurement");
-    #[cfg(target_arch = "wasm32")]
     if ui.button("Open a file…").clicked() {
         pick_file(inbox, ui.ctx());
     }
-    let _ = inbox;
     ui.label(if state.record.is_some() {
         format!("loaded: {}", state.source)
     } else {
@@ -189,7 +198,7 @@ pub fn controls_ui(
         commands.push(MeasureCommand::SetHorizon(horizon));
     }
     if !state.by_horizon.is_empty() {
-        Plot::new("fit_by_horizon")
+        let figure = Plot::new("fit_by_horizon")
             .height(90.0)
             .x_axis_label("horizon (s)")
             .y_axis_label("fit (%)")
@@ -206,6 +215,7 @@ pub fn controls_ui(
                 plot.line(Line::new("x", line(|f| f.fit_x)).color(theme::TRUE));
                 plot.line(Line::new("φ", line(|f| f.fit_phi)).color(theme::MEASURED));
             });
+        snapshot::offer_png(&figure.response, shots, "pendulab-fit-by-horizon.png");
     }
     ui.separator();
     ui.heading("Effect ledger");
@@ -258,7 +268,7 @@ pub fn controls_ui(
     });
     if let Some((words, history)) = state.progress() {
         ui.label(words);
-        Plot::new("fit_progress")
+        let figure = Plot::new("fit_progress")
             .height(110.0)
             .y_axis_label("mean fit (%)")
             .show(ui, |plot| {
@@ -269,6 +279,7 @@ pub fn controls_ui(
                     .collect();
                 plot.line(Line::new("fit", points).color(theme::TRUE));
             });
+        snapshot::offer_png(&figure.response, shots, "pendulab-fit-progress.png");
     }
     ui.label("History (mean fit after each step)");
     let bars: Vec<Bar> = state
@@ -277,12 +288,13 @@ pub fn controls_ui(
         .enumerate()
         .map(|(i, entry)| Bar::new(i as f64, entry.fits.mean()).name(&entry.label))
         .collect();
-    Plot::new("ledger_waterfall")
+    let figure = Plot::new("ledger_waterfall")
         .height(130.0)
         .y_axis_label("fit (%)")
         .show(ui, |plot| {
             plot.bar_chart(BarChart::new("fit", bars).color(theme::CONTROL));
         });
+    snapshot::offer_png(&figure.response, shots, "pendulab-ledger-waterfall.png");
     for entry in state.ledger.iter().rev().take(6) {
         ui.weak(format!(
             "{}: x {:.1} %, φ {:.1} %",
@@ -335,7 +347,7 @@ fn apply_all(state: &mut MeasureState, commands: Vec<MeasureCommand>) {
 }
 
 /// The workspace's figures (central panel).
-pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
+pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let (Some(record), Some(prediction)) = (&state.record, &state.prediction) else {
         ui.centered_and_justified(|ui| {
             ui.heading("Model vs measurement: drop a measured run here, or open a mystery cart.");
@@ -351,7 +363,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
     let t = &record.time_secs;
     let height = (ui.available_height() / 4.2).max(70.0);
     let link = egui::Id::unique("measure_time_axis");
-    Plot::new("measure_x")
+    let figure = Plot::new("measure_x")
         .height(height)
         .legend(Legend::default())
         .link_axis(link, [true, false])
@@ -360,7 +372,8 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
             plot.line(Line::new("x measured", thin(t, &record.position_m)).color(theme::MEASURED));
             plot.line(Line::new("x model", thin(t, &prediction.position_m)).color(theme::TRUE));
         });
-    Plot::new("measure_phi")
+    snapshot::offer_png(&figure.response, shots, "pendulab-measure-x.png");
+    let figure = Plot::new("measure_phi")
         .height(height)
         .legend(Legend::default())
         .link_axis(link, [true, false])
@@ -369,10 +382,11 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
             plot.line(Line::new("φ measured", thin(t, &record.angle_rad)).color(theme::MEASURED));
             plot.line(Line::new("φ model", thin(t, &prediction.angle_rad)).color(theme::TRUE));
         });
+    snapshot::offer_png(&figure.response, shots, "pendulab-measure-phi.png");
     let Some(analysis) = &state.analysis else {
         return;
     };
-    Plot::new("measure_residual")
+    let figure = Plot::new("measure_residual")
         .height(height)
         .legend(Legend::default())
         .link_axis(link, [true, false])
@@ -394,6 +408,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
             plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
             plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));
         });
+    snapshot::offer_png(&figure.response, shots, "pendulab-measure-residual.png");
     ui.columns(4, |columns| {
         let small = (height * 0.9).max(70.0);
         let residual = &analysis.x.residual;
@@ -404,6 +419,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
             &record.control_v,
             residual,
             small,
+            shots,
         );
         scatter_ui(
             &mut columns[1],
@@ -412,26 +428,33 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState) {
             &analysis.cart_velocity_m_per_s,
             residual,
             small,
+            shots,
         );
         let band = analysis.x.correlation_band;
         correlation_ui(
             &mut columns[2],
             "signature_autocorrelation",
             "ρ of x residual",
-            &analysis.x.autocorrelation,
-            0.0,
-            band,
+            Correlogram {
+                values: &analysis.x.autocorrelation,
+                first_lag: 0.0,
+                band,
+            },
             small,
+            shots,
         );
         let lags = (analysis.x.input_correlation.len() / 2) as f64;
         correlation_ui(
             &mut columns[3],
             "signature_input",
             "x residual vs V_c",
-            &analysis.x.input_correlation,
-            -lags,
-            band,
+            Correlogram {
+                values: &analysis.x.input_correlation,
+                first_lag: -lags,
+                band,
+            },
             small,
+            shots,
         );
     });
 }
@@ -444,8 +467,9 @@ fn scatter_ui(
     x: &[f64],
     residual: &[f64],
     height: f32,
+    shots: &Shots,
 ) {
-    Plot::new(id)
+    let figure = Plot::new(id)
         .height(height)
         .x_axis_label(x_label)
         .y_axis_label("x residual (m)")
@@ -462,19 +486,32 @@ fn scatter_ui(
                     .color(theme::CURRENT),
             );
         });
+    snapshot::offer_png(&figure.response, shots, &format!("pendulab-{id}.png"));
 }
 
-/// Correlations as bars from lag `first_lag`, with the 99 % band of white noise.
+/// A correlation sequence to draw: `values[k]` at lag `first_lag + k`, and the 99 % band of
+/// white noise.
+struct Correlogram<'a> {
+    values: &'a [f64],
+    first_lag: f64,
+    band: f64,
+}
+
+/// Correlations as bars, with the band.
 fn correlation_ui(
     ui: &mut egui::Ui,
     id: &str,
     y_label: &str,
-    values: &[f64],
-    first_lag: f64,
-    band: f64,
+    correlogram: Correlogram<'_>,
     height: f32,
+    shots: &Shots,
 ) {
-    Plot::new(id)
+    let Correlogram {
+        values,
+        first_lag,
+        band,
+    } = correlogram;
+    let figure = Plot::new(id)
         .height(height)
         .x_axis_label("lag (samples)")
         .y_axis_label(y_label)
@@ -488,4 +525,5 @@ fn correlation_ui(
             plot.hline(HLine::new("99 %", band).color(theme::WARNING));
             plot.hline(HLine::new("99 %", -band).color(theme::WARNING));
         });
+    snapshot::offer_png(&figure.response, shots, &format!("pendulab-{id}.png"));
 }

@@ -6,6 +6,7 @@ pub mod files;
 pub mod labs;
 pub mod measure_state;
 pub mod measure_view;
+pub mod snapshot;
 pub mod state;
 pub mod theme;
 
@@ -39,6 +40,13 @@ pub struct PendulabApp {
     /// The column mapping typed for dropped files (empty: the native `t,vc,x,phi`).
     pub mapping_text: String,
     pub inbox: measure_view::FileInbox,
+    /// Figures waiting for their screenshot, to be saved as PNG.
+    pub shots: snapshot::Shots,
+    /// Where the desktop app saves files (the browser downloads them).
+    pub save_target: files::SaveTarget,
+    /// The CPU time of the previous frame's update (eframe's measure), s: what the app itself
+    /// costs per frame, apart from the painting.
+    pub last_update_secs: Option<f32>,
     /// The lab exercise in progress.
     pub lab: Option<labs::Lab>,
     /// The egui context, for asking for a frame from outside one (the web hooks).
@@ -57,6 +65,9 @@ impl PendulabApp {
             measure: MeasureState::default(),
             mapping_text: String::new(),
             inbox: measure_view::FileInbox::default(),
+            shots: snapshot::Shots::default(),
+            save_target: files::SaveTarget::default(),
+            last_update_secs: None,
             egui_ctx: None,
             lab: None,
             lecture_mode: false,
@@ -99,11 +110,13 @@ impl PendulabApp {
                             &mut self.measure,
                             &mut self.mapping_text,
                             &self.inbox,
+                            &self.shots,
                         );
                     });
                 });
-            egui::CentralPanel::default()
-                .show(ui, |ui| measure_view::figures_ui(ui, &self.measure));
+            egui::CentralPanel::default().show(ui, |ui| {
+                measure_view::figures_ui(ui, &self.measure, &self.shots)
+            });
         } else if !self.lecture_mode {
             egui::Panel::left("tuning")
                 .resizable(true)
@@ -161,6 +174,12 @@ impl PendulabApp {
             }
         }
         self.measure.tick();
+        for file in self.shots.take_files() {
+            let result = file.and_then(|(name, bytes)| {
+                files::save_file(&self.save_target, &name, "image/png", &bytes)
+            });
+            self.state.message = Some(result.unwrap_or_else(|e| e));
+        }
     }
 
     fn simulator_central(&mut self, ui: &mut egui::Ui) {
@@ -293,20 +312,40 @@ impl PendulabApp {
 
     /// Keeping and sharing work: the configuration as JSON, a link, the trace as CSV.
     fn files_ui(&mut self, ui: &mut egui::Ui) {
-        ui.menu_button("Save", |ui| {
-            if ui.button("Configuration (JSON)").clicked() {
+        ui.menu_button("File", |ui| {
+            if ui.button("Open…").clicked() {
+                measure_view::pick_file(&self.inbox, ui.ctx());
+            }
+            ui.separator();
+            if ui.button("Save configuration (JSON)").clicked() {
                 let json = serde_json::to_string_pretty(self.state.params()).unwrap_or_default();
-                let result =
-                    files::save_file("pendulab-config.json", "application/json", json.as_bytes());
+                let result = files::save_file(
+                    &self.save_target,
+                    "pendulab-config.json",
+                    "application/json",
+                    json.as_bytes(),
+                );
                 self.state.message = Some(result.unwrap_or_else(|e| e));
             }
-            if ui.button("Trace (CSV)").clicked() {
+            if ui.button("Save trace (CSV)").clicked() {
                 let trace: Vec<_> = self.state.trace.iter().cloned().collect();
                 let mut text = Vec::new();
                 let result = crate::measurement::trace_csv(&mut text, self.state.params(), &trace)
                     .map_err(|e| e.to_string())
-                    .and_then(|()| files::save_file("pendulab-trace.csv", "text/csv", &text));
+                    .and_then(|()| {
+                        files::save_file(&self.save_target, "pendulab-trace.csv", "text/csv", &text)
+                    });
                 self.state.message = Some(result.unwrap_or_else(|e| e));
+            }
+            if ui
+                .button("Save window (PNG)")
+                .on_hover_text("right-click a plot to save only that plot")
+                .clicked()
+            {
+                let ctx = ui.ctx().clone();
+                ui.close();
+                self.shots
+                    .request(&ctx, "pendulab-window.png", ctx.content_rect());
             }
             if ui.button("Copy link to this configuration").clicked() {
                 let query = files::share_query(self.state.params());
@@ -316,7 +355,9 @@ impl PendulabApp {
             }
         })
         .response
-        .on_hover_text("drop a saved configuration (.json) on the window to load it");
+        .on_hover_text(
+            "drop a measurement (.csv) or a saved configuration (.json) on the window to load it",
+        );
     }
 
     fn labs_ui(&mut self, ui: &mut egui::Ui) {
@@ -480,7 +521,7 @@ impl PendulabApp {
             points.into()
         };
         let height = (ui.available_height() / 3.0).max(60.0);
-        Plot::new("angle_trace")
+        let figure = Plot::new("angle_trace")
             .height(height)
             .legend(Legend::default())
             .y_axis_label("angle (rad)")
@@ -491,7 +532,8 @@ impl PendulabApp {
                         .color(theme::MEASURED),
                 );
             });
-        Plot::new("position_trace")
+        snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
+        let figure = Plot::new("position_trace")
             .height(height)
             .legend(Legend::default())
             .y_axis_label("position (m)")
@@ -502,7 +544,8 @@ impl PendulabApp {
                         .color(theme::MEASURED),
                 );
             });
-        Plot::new("drive_trace")
+        snapshot::offer_png(&figure.response, &self.shots, "pendulab-position-trace.png");
+        let figure = Plot::new("drive_trace")
             .height(height)
             .legend(Legend::default())
             .x_axis_label("t (s)")
@@ -515,6 +558,7 @@ impl PendulabApp {
                         .color(theme::CURRENT),
                 );
             });
+        snapshot::offer_png(&figure.response, &self.shots, "pendulab-drive-trace.png");
     }
 
     fn locus_ui(&mut self, ui: &mut egui::Ui) {
@@ -540,7 +584,7 @@ impl PendulabApp {
             }
             Ok(locus) => {
                 let mut dragged_to = None;
-                Plot::new("root_locus")
+                let figure = Plot::new("root_locus")
                     .height((ui.available_height() * 0.55).max(160.0))
                     .data_aspect(1.0)
                     .legend(Legend::default())
@@ -580,6 +624,7 @@ impl PendulabApp {
                             );
                         }
                     });
+                snapshot::offer_png(&figure.response, &self.shots, "pendulab-root-locus.png");
                 ui.weak("drag along the locus to place a pole");
                 // A complex pair crosses at one value: say it once.
                 let mut said: Vec<f64> = Vec::new();
@@ -635,7 +680,7 @@ impl PendulabApp {
                         .collect::<Vec<_>>()
                         .into()
                 };
-                Plot::new("closed_loop_response")
+                let figure = Plot::new("closed_loop_response")
                     .height(160.0)
                     .legend(Legend::default())
                     .x_axis_label("t (s)")
@@ -649,6 +694,11 @@ impl PendulabApp {
                                 .color(theme::CONTROL),
                         );
                     });
+                snapshot::offer_png(
+                    &figure.response,
+                    &self.shots,
+                    "pendulab-closed-loop-response.png",
+                );
             }
         }
     }
@@ -672,7 +722,8 @@ fn page_url() -> Option<String> {
 }
 
 impl eframe::App for PendulabApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.last_update_secs = frame.info().cpu_usage;
         self.show(ui);
     }
 

@@ -106,6 +106,7 @@ mod web {
                 "measure_source": app.measure.source,
                 "measure_busy": app.measure.is_busy(),
                 "measure_fits": app.measure.fits,
+                "update_ms": app.last_update_secs.map(|s| f64::from(s) * 1e3),
                 "verdict": app.measure.diagnosis.as_ref().map(|d| d.verdict.map(|e| e.id())),
             })
             .to_string()
@@ -169,6 +170,21 @@ mod web {
             return f64::NAN;
         }
         started.elapsed().as_secs_f64() * 1e3
+    }
+
+    /// Saves the window as PNG, as File → Save window (PNG) does: the browser test checks the
+    /// download that follows.
+    #[wasm_bindgen]
+    pub fn pendulab_save_window_png() {
+        RUNNER.with(|r| {
+            let runner = r.borrow();
+            if let Some(app) = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>()) {
+                if let Some(ctx) = &app.egui_ctx {
+                    app.shots
+                        .request(ctx, "pendulab-window.png", ctx.content_rect());
+                }
+            };
+        });
     }
 
     /// Whether the app has panicked (the page then shows the message instead of a dead canvas).

@@ -1,9 +1,13 @@
 // End-to-end test of the web build in headless Chromium (playwright-core, Debian's chromium).
 // Run by scripts/test after `trunk build`: node tests/e2e/browser.mjs dist
 // Checks that the app renders (not a blank canvas), that a key press nudges the stick, that
-// a URL with a preset loads it, and that the console shows no errors; prints timings.
+// a URL with a preset loads it, that the window saves as a PNG download, and that the console
+// shows no errors; prints timings and the wasm's sizes.
 import { spawn } from 'node:child_process';
 import http from 'node:http';
+import { readFileSync, readdirSync } from 'node:fs';
+import { join } from 'node:path';
+import { brotliCompressSync, constants as zlibConstants, gzipSync } from 'node:zlib';
 
 const dist = process.argv[2] || 'dist';
 // playwright-core lives in .tools (installed by scripts/test); PLAYWRIGHT_CORE points at it.
@@ -11,6 +15,9 @@ const { chromium } = await import(process.env.PLAYWRIGHT_CORE || 'playwright-cor
 const port = 18000 + Math.floor(Math.random() * 1000);
 const server = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dist], { stdio: 'ignore' });
 const base = `http://127.0.0.1:${port}/`;
+// The web build's wasm, for its raw, gzip -9 and brotli (quality 11) sizes.
+const wasmFile = readdirSync(dist).find((f) => f.endsWith('.wasm'));
+const wasmBytes = readFileSync(join(dist, wasmFile));
 
 function fail(message) {
   console.error(`FAIL: ${message}`);
@@ -63,6 +70,32 @@ try {
   // uniform canvas (about 5 KB at this size).
   const shot = await page.screenshot();
   if (shot.length < 30000) fail(`the canvas looks blank (${shot.length} bytes of PNG)`);
+
+  // The app's own CPU time per frame (eframe's measure of the update, without the painting):
+  // sampled over 3 s while it runs, to tell the app's cost from software rendering's.
+  const updateMs = [];
+  for (let k = 0; k < 15; k++) {
+    const u = (await state()).update_ms;
+    if (typeof u === 'number') updateMs.push(u);
+    await page.waitForTimeout(200);
+  }
+  updateMs.sort((a, b) => a - b);
+  const updateMedianMs = updateMs.length ? updateMs[Math.floor(updateMs.length / 2)] : null;
+
+  // File → Save window (PNG): eframe's screenshot of the canvas arrives as a download, a PNG
+  // of the canvas's size that is not blank.
+  const [download] = await Promise.all([
+    page.waitForEvent('download', { timeout: 30000 }),
+    page.evaluate(() => window.wasmBindings.pendulab_save_window_png()),
+  ]);
+  const png = readFileSync(await download.path());
+  const signature = png.subarray(0, 8).toString('hex');
+  if (signature !== '89504e470d0a1a0a') fail(`the saved window is not a PNG (${signature})`);
+  const pngWidth = png.readUInt32BE(16);
+  const pngHeight = png.readUInt32BE(20);
+  if (pngWidth !== 1280 || pngHeight !== 800) fail(`the saved window is ${pngWidth} x ${pngHeight}, not 1280 x 800`);
+  if (png.length < 30000) fail(`the saved window looks blank (${png.length} bytes)`);
+  if (download.suggestedFilename() !== 'pendulab-window.png') fail(`saved as ${download.suggestedFilename()}`);
 
   // Keyboard: Space pauses, the right arrow nudges the stick by +0.15 rad/s. The canvas takes
   // the focus directly (a click could land on a widget and press it); each check polls the
@@ -143,7 +176,10 @@ try {
   if (await page.evaluate(() => window.wasmBindings.pendulab_has_panicked())) fail('the app panicked');
   if (errors.length > 0) fail(`console errors: ${errors.join(' | ')}`);
   console.log(JSON.stringify({
-    first_frame_ms: firstFrameMs, fps, screenshot_bytes: shot.length, nudge_rad_per_s: kick,
+    first_frame_ms: firstFrameMs, fps, update_median_ms: updateMedianMs, saved_png_bytes: png.length,
+    wasm_bytes: wasmBytes.length, wasm_gzip_bytes: gzipSync(wasmBytes, { level: 9 }).length,
+    wasm_brotli_bytes: brotliCompressSync(wasmBytes, { params: { [zlibConstants.BROTLI_PARAM_QUALITY]: 11 } }).length,
+    screenshot_bytes: shot.length, nudge_rad_per_s: kick,
     wasm_closed_loop_10s_ms: wasmClosedLoopMs, wasm_diagnose_ms: wasmDiagnoseMs,
     diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, frames_idle: idle, frames_diagnosing: diagnosing,
   }));

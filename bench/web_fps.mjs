@@ -1,0 +1,39 @@
+// Frames per second of a built web app in headless Chromium with SwiftShader, the same way
+// tests/e2e/browser.mjs measures Pendulab: requestAnimationFrame callbacks over 3 s, after the
+// page has run for 3 s. For the baseline app beside Pendulab (scripts/web-size).
+// Usage: PLAYWRIGHT_CORE=... node bench/web_fps.mjs DIST_DIR
+import { spawn } from 'node:child_process';
+import http from 'node:http';
+
+const dist = process.argv[2];
+const { chromium } = await import(process.env.PLAYWRIGHT_CORE || 'playwright-core');
+const port = 19000 + Math.floor(Math.random() * 1000);
+const server = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dist], { stdio: 'ignore' });
+const base = `http://127.0.0.1:${port}/`;
+for (let i = 0; i < 100; i++) {
+  const ok = await new Promise((resolve) => {
+    http.get(base, (res) => { res.resume(); resolve(res.statusCode === 200); }).on('error', () => resolve(false));
+  });
+  if (ok) break;
+  await new Promise((r) => setTimeout(r, 100));
+}
+const browser = await chromium.launch({
+  executablePath: '/usr/bin/chromium',
+  args: ['--no-sandbox', '--no-first-run', '--disable-background-networking', '--disable-component-update',
+    '--disable-sync', '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+});
+try {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  await page.goto(base);
+  await page.waitForTimeout(3000);
+  const fps = await page.evaluate(() => new Promise((resolve) => {
+    let frames = 0;
+    const start = performance.now();
+    function tick() { frames++; if (performance.now() - start < 3000) requestAnimationFrame(tick); else resolve(frames / ((performance.now() - start) / 1000)); }
+    requestAnimationFrame(tick);
+  }));
+  console.log(JSON.stringify({ dist, fps }));
+} finally {
+  await browser.close();
+  server.kill();
+}

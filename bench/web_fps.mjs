@@ -4,6 +4,7 @@
 // Usage: PLAYWRIGHT_CORE=... node bench/web_fps.mjs DIST_DIR
 import { spawn } from 'node:child_process';
 import http from 'node:http';
+import { framesPerSecond, launch } from '../tests/e2e/chromium.mjs';
 
 const dist = process.argv[2];
 const { chromium } = await import(process.env.PLAYWRIGHT_CORE || 'playwright-core');
@@ -17,21 +18,12 @@ for (let i = 0; i < 100; i++) {
   if (ok) break;
   await new Promise((r) => setTimeout(r, 100));
 }
-const browser = await chromium.launch({
-  executablePath: '/usr/bin/chromium',
-  args: ['--no-sandbox', '--no-first-run', '--disable-background-networking', '--disable-component-update',
-    '--disable-sync', '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-});
+const browser = await launch(chromium);
 try {
   const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
   await page.goto(base);
   await page.waitForTimeout(3000);
-  const fps = await page.evaluate(() => new Promise((resolve) => {
-    let frames = 0;
-    const start = performance.now();
-    function tick() { frames++; if (performance.now() - start < 3000) requestAnimationFrame(tick); else resolve(frames / ((performance.now() - start) / 1000)); }
-    requestAnimationFrame(tick);
-  }));
+  const fps = await framesPerSecond(page);
   console.log(JSON.stringify({ dist, fps }));
 } finally {
   await browser.close();

@@ -7,6 +7,7 @@ import { spawn } from 'node:child_process';
 import http from 'node:http';
 import { readFileSync, readdirSync } from 'node:fs';
 import { join } from 'node:path';
+import { framesPerSecond, launch } from './chromium.mjs';
 import { brotliCompressSync, constants as zlibConstants, gzipSync } from 'node:zlib';
 
 const dist = process.argv[2] || 'dist';
@@ -37,11 +38,7 @@ async function waitForServer() {
 
 const browser = await (async () => {
   await waitForServer();
-  return chromium.launch({
-    executablePath: '/usr/bin/chromium',
-    args: ['--no-sandbox', '--no-first-run', '--disable-background-networking', '--disable-component-update',
-      '--disable-sync', '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-  });
+  return launch(chromium);
 })();
 
 try {
@@ -59,12 +56,7 @@ try {
 
   // Frames per second with the simulation running, traces filling and the locus live.
   await page.waitForTimeout(1000);
-  const fps = await page.evaluate(() => new Promise((resolve) => {
-    let frames = 0;
-    const start = performance.now();
-    function tick() { frames++; if (performance.now() - start < 3000) requestAnimationFrame(tick); else resolve(frames / ((performance.now() - start) / 1000)); }
-    requestAnimationFrame(tick);
-  }));
+  const fps = await framesPerSecond(page);
 
   // Rendered, not blank: a page of text, plots and the cart compresses far worse than a
   // uniform canvas (about 5 KB at this size).

@@ -310,6 +310,13 @@ impl PendulabApp {
         });
     }
 
+    /// Asks for a screenshot of the whole window, saved as `pendulab-window.png` when it
+    /// arrives (File → Save window, and the browser test's hook).
+    pub fn save_window_png(&self, ctx: &egui::Context) {
+        self.shots
+            .request(ctx, "pendulab-window.png", ctx.content_rect());
+    }
+
     /// Keeping and sharing work: the configuration as JSON, a link, the trace as CSV.
     fn files_ui(&mut self, ui: &mut egui::Ui) {
         ui.menu_button("File", |ui| {
@@ -342,10 +349,8 @@ impl PendulabApp {
                 .on_hover_text("right-click a plot to save only that plot")
                 .clicked()
             {
-                let ctx = ui.ctx().clone();
                 ui.close();
-                self.shots
-                    .request(&ctx, "pendulab-window.png", ctx.content_rect());
+                self.save_window_png(ui.ctx());
             }
             if ui.button("Copy link to this configuration").clicked() {
                 let query = files::share_query(self.state.params());

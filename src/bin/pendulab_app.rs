@@ -180,8 +180,7 @@ mod web {
             let runner = r.borrow();
             if let Some(app) = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>()) {
                 if let Some(ctx) = &app.egui_ctx {
-                    app.shots
-                        .request(ctx, "pendulab-window.png", ctx.content_rect());
+                    app.save_window_png(ctx);
                 }
             };
         });

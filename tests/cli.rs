@@ -368,6 +368,13 @@ fn generate_then_compare_fit_and_diagnose_speak_json() {
             "{key}: {compare}"
         );
     }
+    // The black boxes beside the white box: output error, fitted for the horizon's criterion
+    // from the ARX start, predicts there at least as well as ARX.
+    for output in ["fit_x", "fit_phi"] {
+        let arx = compare["arx"][output].as_f64().expect("ARX fit");
+        let oe = compare["oe"][output].as_f64().expect("OE fit");
+        assert!(oe >= arx - 1e-9, "{output}: OE {oe} against ARX {arx}");
+    }
     let fit = stdout_json(&["fit", path, "--effects", "dead_zone", "--json"]);
     let threshold = fit["params"]
         .as_array()

@@ -152,6 +152,113 @@ fn arx_recovers_a_known_difference_equation() {
     assert!(fit_percent(&y, &predicted) > 99.999);
 }
 
+/// A second-order system with white noise at its output: ARX's equation error is then coloured
+/// and its estimate biased; the output-error estimate is not (Ljung, section 8.3, and
+/// Söderström and Stoica, *System Identification*, section 7.4).
+#[test]
+fn output_error_removes_the_bias_of_arx_under_output_noise() {
+    use pendulab::identify::arx::Arx;
+    use pendulab::identify::oe::Oe;
+    let (f, b) = ([-1.5, 0.7], [1.0, 0.5]);
+    let u: Vec<f64> = uniform_sequence(7, 2000)
+        .iter()
+        .map(|v| if *v >= 0.5 { 1.0 } else { -1.0 })
+        .collect();
+    let noise: Vec<f64> = uniform_sequence(8, 2000)
+        .iter()
+        .map(|v| 2.0 * (v - 0.5) * 3f64.sqrt())
+        .collect();
+    let mut clean = vec![0.0; u.len()];
+    for t in 2..u.len() {
+        clean[t] = -f[0] * clean[t - 1] - f[1] * clean[t - 2] + b[0] * u[t - 1] + b[1] * u[t - 2];
+    }
+    // Unit-variance noise against a signal of about 2.6 RMS.
+    let y: Vec<f64> = clean.iter().zip(&noise).map(|(c, e)| c + e).collect();
+    let error = |got: &[f64], want: &[f64]| {
+        got.iter()
+            .zip(want)
+            .map(|(g, w)| (g - w).abs())
+            .fold(0.0, f64::max)
+    };
+    let arx = Arx::fit(&u, &y, 2, 2, 1, 1).expect("ARX");
+    let oe = Oe::fit(&u, &y, (2, 2, 1), 1, y.len()).expect("OE");
+    assert!(oe.converged);
+    let (arx_f, oe_f) = (error(&arx.a, &f), error(&oe.f, &f));
+    let (arx_b, oe_b) = (error(&arx.b, &b), error(&oe.b, &b));
+    // Measured: ARX is off by 0.48 in f and 0.43 in b, OE by 0.004 and 0.04.
+    assert!(oe_f < 0.02 && oe_b < 0.08, "OE f {:?} b {:?}", oe.f, oe.b);
+    assert!(
+        arx_f > 10.0 * oe_f && arx_b > 5.0 * oe_b,
+        "ARX {arx:?} against OE {oe:?}"
+    );
+    let simulated = oe.predict(&u, &y, y.len());
+    assert!(fit_percent(&clean, &simulated) > fit_percent(&clean, &arx.predict(&u, &y, y.len())));
+}
+
+/// An unstable system, as the stick is from V_c (a pole at 1.04 per sample), balanced in
+/// closed loop and measured with small noise (0.06 % of full scale): its simulation over the
+/// whole record grows as 1.04^3000, the output-error criterion restarted every 25 samples
+/// does not, and recovers the system.
+#[test]
+fn output_error_over_restarts_identifies_an_unstable_system() {
+    use pendulab::identify::oe::Oe;
+    // F = (1 - 1.04 q⁻¹)(1 - 0.6 q⁻¹).
+    let (f, b) = ([-1.64, 0.624], [0.02, 0.01]);
+    let u: Vec<f64> = uniform_sequence(11, 3000)
+        .iter()
+        .map(|v| if *v >= 0.5 { 1.0 } else { -1.0 })
+        .collect();
+    // Balanced as the stick is, by feedback u = r - 10 y (closed-loop poles at 0.85) of the
+    // noise-free output, so that the input does not depend on the measurement noise.
+    let reference = u;
+    let mut u = vec![0.0; reference.len()];
+    let mut clean = vec![0.0; reference.len()];
+    for t in 0..reference.len() {
+        if t >= 2 {
+            clean[t] =
+                -f[0] * clean[t - 1] - f[1] * clean[t - 2] + b[0] * u[t - 1] + b[1] * u[t - 2];
+        }
+        u[t] = reference[t] - 10.0 * clean[t];
+    }
+    let noise = uniform_sequence(12, 3000);
+    let y: Vec<f64> = clean
+        .iter()
+        .zip(&noise)
+        .map(|(c, e)| c + 0.002 * (e - 0.5))
+        .collect();
+    let model = Oe::fit(&u, &y, (2, 2, 1), 1, 25).expect("OE");
+    let error = model
+        .f
+        .iter()
+        .zip(f)
+        .chain(model.b.iter().zip(b))
+        .map(|(g, w)| (g - w).abs())
+        .fold(0.0, f64::max);
+    // Measured: 1.2e-3. (At ten times this noise the restarts from the noisy measured past
+    // bias the estimate: the unstable pole came out at 1.00; see `identify::oe`.)
+    assert!(error < 5e-3, "f {:?} b {:?}", model.f, model.b);
+    let roots = {
+        let (p, q) = (model.f[0], model.f[1]);
+        let d = (p * p / 4.0 - q).sqrt();
+        [-p / 2.0 + d, -p / 2.0 - d]
+    };
+    assert!(roots[0] > 1.0, "the unstable pole {roots:?}");
+}
+
+/// On a mystery cart the output-error models, started from ARX and fitted for the horizon's
+/// criterion, predict at that horizon at least as well as ARX.
+#[test]
+fn output_error_predicts_the_cart_at_least_as_well_as_arx() {
+    use pendulab::identify::oe::compare_oe;
+    let (_, record) = generate(None, 3, 20.0).expect("a balanced run");
+    let oe = compare_oe(&record, (4, 4, 1), 2, 0.5).expect("OE");
+    assert!(oe.fit_x >= oe.arx_fit_x - 1e-9, "{oe:?}");
+    assert!(oe.fit_phi >= oe.arx_fit_phi - 1e-9, "{oe:?}");
+    // Measured on this record: x 89.0 -> 95.9 %, φ -66.6 -> 28.5 % (ARX's one-step criterion
+    // leaves its angle model poor half a second ahead).
+    assert!(oe.fit_phi > oe.arx_fit_phi + 20.0, "{oe:?}");
+}
+
 /// A fixed pseudo-random sequence in [0, 1) (Knuth's MMIX linear congruential generator).
 fn uniform_sequence(seed: u64, n: usize) -> Vec<f64> {
     let mut state = seed;

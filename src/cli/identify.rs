@@ -11,6 +11,7 @@ use crate::identify::arx::compare_arx;
 use crate::identify::diagnose::diagnose;
 use crate::identify::fit::{effect_free, fit, white_box_free, FitOptions};
 use crate::identify::generate::generate;
+use crate::identify::oe::compare_oe;
 use crate::identify::predict::{fit_by_horizon, horizon_samples, predict, CURVE_HORIZONS_SECS};
 use crate::identify::residuals::analyse;
 use crate::identify::white_box_model;
@@ -124,6 +125,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let by_horizon = fit_by_horizon(&model, &record, &CURVE_HORIZONS_SECS)?;
     let residuals = analyse(&record, &prediction);
     let arx = compare_arx(&record, (4, 4, 1), 2, options.horizon_secs).ok();
+    let oe = compare_oe(&record, (4, 4, 1), 2, options.horizon_secs).ok();
     if args.json {
         return json_line(
             out,
@@ -138,6 +140,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 "failing_segments": {"x": residuals.x.failing.len(), "phi": residuals.phi.failing.len()},
                 "signatures": residuals.signatures,
                 "arx": arx.map(|a| json!({"orders": [4, 4, 1], "decimation": 2, "fit_x": a.fit_x, "fit_phi": a.fit_phi})),
+                "oe": oe.as_ref().map(|o| json!({"orders": [4, 4, 1], "decimation": 2, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": o.position.converged && o.angle.converged})),
             }),
         );
     }
@@ -169,6 +172,13 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
             out,
             "black box ARX(4,4,1) at 20 ms: x {:.1} %, phi {:.1} %",
             a.fit_x, a.fit_phi
+        )?;
+    }
+    if let Some(o) = oe {
+        writeln!(
+            out,
+            "black box OE(4,4,1) at 20 ms, fitted {:.2} s ahead: x {:.1} %, phi {:.1} %",
+            options.horizon_secs, o.fit_x, o.fit_phi
         )?;
     }
     Ok(())

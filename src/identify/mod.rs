@@ -1,12 +1,13 @@
 //! Model versus measurement (chapters 5 and 6): compare the model with a measured run, see
-//! where it fails, fit its physical parameters (gray box), fit black-box ARX models for
-//! comparison, and diagnose which physical effect the model lacks.
+//! where it fails, fit its physical parameters (gray box), fit black-box ARX and output-error
+//! models for comparison, and diagnose which physical effect the model lacks.
 //!
 //! - [`predict`]: states estimated from the data, k-step-ahead prediction, free run, fit;
 //! - [`residuals`]: residuals, whiteness and independence tests, failing segments, signatures;
 //! - [`fit`]: the gray-box fit (Levenberg-Marquardt) of chosen physical parameters;
 //! - [`diagnose`]: the baseline and one candidate per missing effect, ranked by BIC;
 //! - [`arx`]: black-box ARX models of chapter 5 by least squares, with resampling;
+//! - [`oe`]: black-box output-error models of chapter 5, by Levenberg-Marquardt from the ARX;
 //! - [`generate`]: mystery carts, measurement files with a hidden effect.
 //!
 //! No egui here: the app's workspace drives these and draws their results.
@@ -15,6 +16,7 @@ pub mod arx;
 pub mod diagnose;
 pub mod fit;
 pub mod generate;
+pub mod oe;
 pub mod predict;
 pub mod residuals;
 

@@ -134,7 +134,7 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     let mut harness = harness();
     harness.get_by_label("Model vs measurement").click();
     harness.run_steps(2);
-    harness.get_by_label("mystery cart #12").click();
+    harness.get_by_label("#12").click();
     harness.run_steps(2);
     let app = harness.state();
     assert!(app.measure.record.is_some(), "{:?}", app.measure.message);
@@ -181,6 +181,33 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
         .clone()
         .expect("a verdict");
     assert!(verdict.starts_with("Right"), "{verdict}");
+}
+
+/// Every bundled mystery cart is one whose secret the diagnosis names from its record, so the
+/// lab never marks the right method wrong.
+#[test]
+fn every_bundled_mystery_cart_is_solved_by_the_diagnosis() {
+    use pendulab::app::measure_state::MYSTERY_SECONDS;
+    use pendulab::app::measure_view::{mystery_hidden, MYSTERY_SEEDS};
+    use pendulab::identify::{diagnose::diagnose, fit::FitOptions, generate::generate};
+    let mut secrets = std::collections::BTreeSet::new();
+    for seed in MYSTERY_SEEDS {
+        let hidden = mystery_hidden(seed);
+        let (_, record) = generate(hidden, seed, MYSTERY_SECONDS).expect("a balanced run");
+        let model = pendulab::identify::white_box_model(&record);
+        let diagnosis = diagnose(&model, &record, &FitOptions::default()).expect("diagnosis");
+        assert_eq!(
+            diagnosis.verdict, hidden,
+            "cart #{seed}: {}",
+            diagnosis.summary
+        );
+        secrets.insert(hidden.map_or("none", |e| e.id()));
+    }
+    assert_eq!(
+        secrets.len(),
+        MYSTERY_SEEDS.len(),
+        "one cart per secret: {secrets:?}"
+    );
 }
 
 #[test]

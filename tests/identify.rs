@@ -20,8 +20,8 @@ use pendulab::identify::white_box_model;
 /// worm's back-drive efficiency is not identifiable: once the worm locks, how strongly it
 /// would resist does not show in the data, so only the verdict is checked. Pivot
 /// friction is named but its torque comes out at 30 to 40 % of the truth (the stick's stiction
-/// and the fitted motor parameters trade), so its strength is not checked either. Tire slip at
-/// the generator's strengths is not named (see the notes).
+/// and the fitted motor parameters trade), so its strength is not checked either. Tire slip
+/// needs longer records: see [`tire_slip_is_named_on_a_minute_of_data`].
 const IDENTIFIED: [(EffectId, f64); 8] = [
     (EffectId::DeadZone, 0.10),
     (EffectId::Backlash, 0.15),
@@ -85,15 +85,62 @@ fn diagnose_names_the_hidden_effect_and_recovers_its_strength() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// Tire slip at the strengths that keep a cart balanced (μ_p 0.6 to 0.8, slicks on wood,
+/// section 3.5) lasts a few samples after a step of V_c and shows only in the angle, a few ADC
+/// codes deep; the generator also has to turn the excitation down to 0.2 to 0.4 of its
+/// amplitude before such a cart stays balanced. In 20 s the diagnosis does not name it: even the
+/// true parameters score only about 4 over the baseline (seed 1), under the verdict's 10. A
+/// minute of data triples the evidence. Measured on 60 s records: seeds 1 and 2 named (scores
+/// 32 and 43, μ_p within 4 %), seed 3, whose excitation was turned down furthest, not named
+/// (best candidate tire slip, score -1): too weak is "nothing", never another effect.
+#[test]
+fn tire_slip_is_named_on_a_minute_of_data() {
+    let mut named = 0;
+    for seed in [1, 2, 3] {
+        let (cart, record) = generate(Some(EffectId::TireSlip), seed, 60.0).expect("a run");
+        let diagnosis = diagnose(&white_box_model(&record), &record, &FitOptions::default())
+            .expect("diagnosis");
+        assert!(
+            matches!(diagnosis.verdict, None | Some(EffectId::TireSlip)),
+            "seed {seed}: {}",
+            diagnosis.summary
+        );
+        assert_eq!(
+            diagnosis.candidates[0].effect,
+            EffectId::TireSlip,
+            "seed {seed}"
+        );
+        if diagnosis.verdict.is_some() {
+            named += 1;
+            let (path, truth) = cart.strength.clone().expect("a strength");
+            let fitted = diagnosis.candidates[0]
+                .params
+                .iter()
+                .find(|p| p.path == path)
+                .expect("μ_p");
+            assert!(
+                (fitted.value - truth).abs() < 0.1 * truth,
+                "seed {seed}: μ_p {} for {truth}",
+                fitted.value
+            );
+        }
+    }
+    assert!(
+        named >= 2,
+        "tire slip named on {named} of 3 minute-long records"
+    );
+}
+
 #[test]
 fn diagnose_names_nothing_when_nothing_is_hidden() {
-    for seed in [1, 2, 3] {
-        let (_, record) = generate(None, seed, 20.0).expect("a balanced run");
+    // The minute-long record too: more data must not make noise look like an effect.
+    for (seed, seconds) in [(1, 20.0), (2, 20.0), (3, 20.0), (1, 60.0)] {
+        let (_, record) = generate(None, seed, seconds).expect("a balanced run");
         let diagnosis = diagnose(&white_box_model(&record), &record, &FitOptions::default())
             .expect("diagnosis");
         assert_eq!(
             diagnosis.verdict, None,
-            "seed {seed}: {}",
+            "seed {seed}, {seconds} s: {}",
             diagnosis.summary
         );
     }

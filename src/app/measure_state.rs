@@ -14,6 +14,10 @@ use crate::identify::{white_box_model, CANDIDATES};
 use crate::measurement::{ColumnMapping, Record};
 use crate::params::Params;
 
+/// Length of a bundled mystery cart's record, s: the 20 s at 100 Hz the diagnosis is
+/// benchmarked on.
+pub const MYSTERY_SECONDS: f64 = 20.0;
+
 /// Time a frame gives a running fit or diagnosis, s: with the drawing, frames stay near 30 ms.
 pub const FRAME_BUDGET_SECS: f64 = 0.015;
 
@@ -126,13 +130,15 @@ impl MeasureState {
                 }
                 Err(error) => self.message = Some(format!("{name} not loaded: {error}")),
             },
-            MeasureCommand::LoadMystery { hidden, seed } => match generate(hidden, seed, 20.0) {
-                Ok((cart, record)) => {
-                    self.load(record, format!("mystery cart #{seed}"));
-                    self.mystery = Some(cart);
+            MeasureCommand::LoadMystery { hidden, seed } => {
+                match generate(hidden, seed, MYSTERY_SECONDS) {
+                    Ok((cart, record)) => {
+                        self.load(record, format!("mystery cart #{seed}"));
+                        self.mystery = Some(cart);
+                    }
+                    Err(error) => self.message = Some(format!("mystery cart not made: {error}")),
                 }
-                Err(error) => self.message = Some(format!("mystery cart not made: {error}")),
-            },
+            }
             MeasureCommand::SetEffect(effect, enabled) => {
                 if !CANDIDATES.contains(&effect) {
                     self.message = Some(format!("{effect} is part of every model"));

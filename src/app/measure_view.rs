@@ -16,8 +16,12 @@ use super::measure_state::{MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
 use super::theme;
 
-/// Mystery carts bundled with the app: (label, seed). The hidden effect follows from the seed.
-const MYSTERY_SEEDS: [u64; 6] = [11, 12, 13, 14, 15, 16];
+/// Seeds of the mystery carts bundled with the app; the hidden effect follows from the seed
+/// ([`mystery_hidden`]). They are seeds whose secret the diagnosis names in the lab's 20 s
+/// record (`tests/app_ui.rs` checks each): tire slip needs a minute of data and pivot
+/// friction is missed on some seeds, so a lab cart with either would mark a right method
+/// wrong. Longer carts come from `pendulab generate --seconds 60`.
+pub const MYSTERY_SEEDS: [u64; 7] = [12, 13, 15, 17, 18, 20, 22];
 
 /// The hidden effect of bundled mystery cart `seed`: one of the candidates or none.
 pub fn mystery_hidden(seed: u64) -> Option<EffectId> {
@@ -158,9 +162,10 @@ pub fn controls_ui(
         "Drop a CSV file (t,vc,x,phi) on the window, or open a mystery cart.".into()
     });
     ui.horizontal_wrapped(|ui| {
+        ui.label("mystery carts:");
         for seed in MYSTERY_SEEDS {
             if ui
-                .button(format!("mystery cart #{seed}"))
+                .button(format!("#{seed}"))
                 .on_hover_text("a simulated cart with a secret effect (or none)")
                 .clicked()
             {

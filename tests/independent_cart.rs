@@ -1,0 +1,71 @@
+//! The diagnosis on measurement files from a cart this project's code did not simulate:
+//! `tests/independent/cart.py`, a textbook cart-pole with a lumped drive, its own interface,
+//! controller, parameters and effect models (see its docstring), wrote
+//! `tests/independent/data`. The diagnosis must rest on the physics and the signatures, not on
+//! knowing pendulab's generator.
+//!
+//! Measured on these files: every effect named, except 0.4 N of dry friction (marked weak:
+//! "nothing significant", score below 0); strengths recovered within 12 % (the dead zone 8 % and
+//! 2 %, the zero error 1 % and 11 %, the delay 8 % and 4 %, 1 N of friction 12 %), although
+//! each effect's model differs from pendulab's (the dead zone passes the excess, the friction is
+//! a smooth tanh without stiction).
+
+#![cfg(not(target_arch = "wasm32"))]
+
+use pendulab::effects::EffectId;
+use pendulab::identify::diagnose::diagnose;
+use pendulab::identify::fit::FitOptions;
+use pendulab::identify::white_box_model;
+use pendulab::measurement::Record;
+
+const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/independent/data");
+/// Relative error within which a named effect's strength must come out.
+const STRENGTH_TOLERANCE: f64 = 0.15;
+
+#[test]
+fn diagnose_names_the_effects_of_an_independent_cart() {
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(format!("{DATA}/manifest.json")).expect("the manifest"),
+    )
+    .expect("JSON");
+    let cases = manifest.as_array().expect("a list of cases");
+    assert!(cases.len() >= 10);
+    let mut failures = Vec::new();
+    for case in cases {
+        let file = case["file"].as_str().expect("file");
+        let hidden = case["hidden"]
+            .as_str()
+            .map(|id| EffectId::from_id(id).expect("an effect id"));
+        let weak = case["weak"].as_bool().expect("weak");
+        let text = std::fs::read_to_string(format!("{DATA}/{file}")).expect("the file");
+        let record = Record::from_csv(&text).expect("a valid measurement file");
+        let diagnosis = diagnose(&white_box_model(&record), &record, &FitOptions::default())
+            .expect("a diagnosis");
+        let acceptable = diagnosis.verdict == hidden || (weak && diagnosis.verdict.is_none());
+        if !acceptable {
+            failures.push(format!("{file}: {}", diagnosis.summary));
+            continue;
+        }
+        let (Some(effect), Some(_)) = (hidden, diagnosis.verdict) else {
+            continue;
+        };
+        let truth = case["strength"].as_f64().expect("strength");
+        let path = match effect {
+            EffectId::DeadZone => "effects.dead_zone.threshold_v",
+            EffectId::AngleOffset => "effects.angle_offset.offset_rad",
+            EffectId::CoulombFriction => "effects.coulomb_friction.sliding_force_n",
+            EffectId::InputDelay => "effects.input_delay.delay_secs",
+            other => panic!("no strength path for {other} in this test"),
+        };
+        let fitted = diagnosis.candidates[0]
+            .params
+            .iter()
+            .find(|p| p.path == path)
+            .expect("the fitted strength")
+            .value;
+        if (fitted - truth).abs() > STRENGTH_TOLERANCE * truth.abs() {
+            failures.push(format!("{file}: {path} fitted {fitted} for {truth}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

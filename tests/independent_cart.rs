@@ -69,3 +69,28 @@ fn diagnose_names_the_effects_of_an_independent_cart() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The files are what the script writes: running it again gives the same bytes.
+#[test]
+fn the_independent_files_are_the_scripts_output() {
+    let out = std::env::temp_dir().join(format!("pendulab-independent-{}", std::process::id()));
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/independent/cart.py");
+    let status = std::process::Command::new("python3")
+        .arg("-B")
+        .arg(script)
+        .arg(&out)
+        .status()
+        .expect("python3 runs (the machine's CPython)");
+    assert!(status.success());
+    for entry in std::fs::read_dir(DATA).expect("the data") {
+        let path = entry.expect("an entry").path();
+        let name = path.file_name().expect("a name");
+        let committed = std::fs::read(&path).expect("committed file");
+        let written = std::fs::read(out.join(name)).expect("regenerated file");
+        assert!(
+            committed == written,
+            "{name:?} differs from the script's output"
+        );
+    }
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -86,49 +86,40 @@ fn diagnose_names_the_hidden_effect_and_recovers_its_strength() {
 }
 
 /// Tire slip at the strengths that keep a cart balanced (μ_p 0.6 to 0.8, slicks on wood,
-/// section 3.5) lasts a few samples after a step of V_c and shows only in the angle, a few ADC
-/// codes deep; the generator also has to turn the excitation down to 0.2 to 0.4 of its
-/// amplitude before such a cart stays balanced. In 20 s the diagnosis does not name it: even the
-/// true parameters score only about 4 over the baseline (seed 1), under the verdict's 10. A
-/// minute of data triples the evidence. Measured on 60 s records: seeds 1 and 2 named (scores
-/// 32 and 43, μ_p within 4 %), seed 3, whose excitation was turned down furthest, not named
-/// (best candidate tire slip, score -1): too weak is "nothing", never another effect.
+/// section 3.5) lasts a few samples after a step of V_c and shows mostly in the angle, a few
+/// ADC codes deep, and the generator has to turn such a cart's excitation down before it stays
+/// balanced. In 20 s records the diagnosis names it on 5 of seeds 1 to 6 (seed 1 scores 5,
+/// under the verdict's 10); a minute of data names it on all six. Checked here on a minute,
+/// seeds 1 to 3, with μ_p within 10 % (measured: within 4 %, scores 22 to 421).
 #[test]
 fn tire_slip_is_named_on_a_minute_of_data() {
-    let mut named = 0;
     for seed in [1, 2, 3] {
         let (cart, record) = generate(Some(EffectId::TireSlip), seed, 60.0).expect("a run");
         let diagnosis = diagnose(&white_box_model(&record), &record, &FitOptions::default())
             .expect("diagnosis");
-        assert!(
-            matches!(diagnosis.verdict, None | Some(EffectId::TireSlip)),
+        assert_eq!(
+            diagnosis.verdict,
+            Some(EffectId::TireSlip),
             "seed {seed}: {}",
             diagnosis.summary
         );
-        assert_eq!(
-            diagnosis.candidates[0].effect,
-            EffectId::TireSlip,
+        let best = &diagnosis.candidates[0];
+        assert!(
+            best.fits.mean() > diagnosis.baseline.mean() + 0.05,
             "seed {seed}"
         );
-        if diagnosis.verdict.is_some() {
-            named += 1;
-            let (path, truth) = cart.strength.clone().expect("a strength");
-            let fitted = diagnosis.candidates[0]
-                .params
-                .iter()
-                .find(|p| p.path == path)
-                .expect("μ_p");
-            assert!(
-                (fitted.value - truth).abs() < 0.1 * truth,
-                "seed {seed}: μ_p {} for {truth}",
-                fitted.value
-            );
-        }
+        let (path, truth) = cart.strength.clone().expect("a strength");
+        let fitted = best.params.iter().find(|p| p.path == path).expect("μ_p");
+        println!(
+            "tire_slip seed {seed}: μ_p {truth:.3} -> {:.3}, score {:.0}",
+            fitted.value, diagnosis.candidates[0].score
+        );
+        assert!(
+            (fitted.value - truth).abs() < 0.1 * truth,
+            "seed {seed}: μ_p {} for {truth}",
+            fitted.value
+        );
     }
-    assert!(
-        named >= 2,
-        "tire slip named on {named} of 3 minute-long records"
-    );
 }
 
 #[test]

@@ -169,7 +169,7 @@ pub fn record_run(
 }
 
 /// A mystery cart and its record of `duration_secs`. As an experimenter would, it turns the
-/// excitation down (to 0.6 of the amplitude, up to four times) while the cart does not stay
+/// excitation down (by a fifth, up to eight times, so that it stays as strong as the cart allows) while the cart does not stay
 /// balanced: a cart whose tires slip falls under the full excitation.
 pub fn generate(
     hidden: Option<EffectId>,
@@ -181,10 +181,10 @@ pub fn generate(
     loop {
         match record_run(&cart, seed, duration_secs) {
             Ok(record) => return Ok((cart, record)),
-            Err(error) if attempt >= 4 => return Err(error),
+            Err(error) if attempt >= 8 => return Err(error),
             Err(_) => {
                 attempt += 1;
-                cart.params.excitation.amplitude_v *= 0.6;
+                cart.params.excitation.amplitude_v *= 0.8;
             }
         }
     }

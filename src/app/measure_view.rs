@@ -6,12 +6,15 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, PlotPoints, Points, Span};
+use egui_plot::{
+    Bar, BarChart, HLine, Legend, Line, Plot, PlotPoints, PlotTransform, Points, Span,
+};
 
 use crate::effects::EffectId;
 use crate::identify::fit::effect_free;
 use crate::identify::CANDIDATES;
 
+use super::lines;
 use super::measure_state::{MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
 use super::theme;
@@ -30,15 +33,10 @@ pub fn mystery_hidden(seed: u64) -> Option<EffectId> {
     CANDIDATES.get(pick as usize).copied()
 }
 
-/// Points of at most about 1500 a line.
-fn thin(t: &[f64], y: &[f64]) -> PlotPoints<'static> {
-    let stride = t.len().div_ceil(1500).max(1);
-    t.iter()
-        .zip(y)
-        .step_by(stride)
-        .map(|(t, y)| [*t, *y])
-        .collect::<Vec<_>>()
-        .into()
+/// A line of `y` against `t` with the samples that show at the plot's scale.
+fn thin(transform: &PlotTransform, t: &[f64], y: &[f64]) -> PlotPoints<'static> {
+    let points: Vec<[f64; 2]> = t.iter().zip(y).map(|(t, y)| [*t, *y]).collect();
+    lines::simplify(&points, transform, lines::TOLERANCE_PX).into()
 }
 
 /// Files that arrived (dropped on the window, or picked in the browser), read or failed.
@@ -374,8 +372,13 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         .link_axis(link, [true, false])
         .y_axis_label("x (m)")
         .show(ui, |plot| {
-            plot.line(Line::new("x measured", thin(t, &record.position_m)).color(theme::MEASURED));
-            plot.line(Line::new("x model", thin(t, &prediction.position_m)).color(theme::TRUE));
+            let at = *plot.transform();
+            plot.line(
+                Line::new("x measured", thin(&at, t, &record.position_m)).color(theme::MEASURED),
+            );
+            plot.line(
+                Line::new("x model", thin(&at, t, &prediction.position_m)).color(theme::TRUE),
+            );
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-x.png");
     let figure = Plot::new("measure_phi")
@@ -384,8 +387,11 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         .link_axis(link, [true, false])
         .y_axis_label("φ (rad)")
         .show(ui, |plot| {
-            plot.line(Line::new("φ measured", thin(t, &record.angle_rad)).color(theme::MEASURED));
-            plot.line(Line::new("φ model", thin(t, &prediction.angle_rad)).color(theme::TRUE));
+            let at = *plot.transform();
+            plot.line(
+                Line::new("φ measured", thin(&at, t, &record.angle_rad)).color(theme::MEASURED),
+            );
+            plot.line(Line::new("φ model", thin(&at, t, &prediction.angle_rad)).color(theme::TRUE));
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-phi.png");
     let Some(analysis) = &state.analysis else {
@@ -398,6 +404,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         .x_axis_label("t (s)")
         .y_axis_label("φ residual (rad)")
         .show(ui, |plot| {
+            let at = *plot.transform();
             for segment in &analysis.phi.failing {
                 plot.span(
                     Span::new(
@@ -408,7 +415,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
                 );
             }
             plot.line(
-                Line::new("φ residual", thin(t, &analysis.phi.residual)).color(theme::CONTROL),
+                Line::new("φ residual", thin(&at, t, &analysis.phi.residual)).color(theme::CONTROL),
             );
             plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
             plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));

@@ -4,13 +4,14 @@
 pub mod cart_view;
 pub mod files;
 pub mod labs;
+pub mod lines;
 pub mod measure_state;
 pub mod measure_view;
 pub mod snapshot;
 pub mod state;
 pub mod theme;
 
-use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
+use egui_plot::{Legend, Line, Plot, PlotPoints, PlotTransform, Points};
 
 use crate::analysis::rlocus::LocusParam;
 use crate::control::ControllerMode;
@@ -509,31 +510,24 @@ impl PendulabApp {
 
     fn traces_ui(&mut self, ui: &mut egui::Ui) {
         let trace = &self.state.trace;
-        // At most about 1500 points a line: a full 60 s trace has 6000 samples, more than the
-        // plot has pixels. Every `stride`-th sample is kept, and the newest always.
-        let stride = trace.len().div_ceil(1500).max(1);
-        let series = |f: fn(&crate::sim::Sample) -> f64| -> PlotPoints<'static> {
-            let mut points: Vec<[f64; 2]> = trace
-                .iter()
-                .step_by(stride)
-                .map(|s| [s.time_secs, f(s)])
-                .collect();
-            if let Some(last) = trace.back() {
-                if stride > 1 {
-                    points.push([last.time_secs, f(last)]);
-                }
-            }
-            points.into()
-        };
+        // Each line with the samples that show at the plot's scale (`lines::simplify`).
+        let series =
+            |transform: &PlotTransform, f: fn(&crate::sim::Sample) -> f64| -> PlotPoints<'static> {
+                let points: Vec<[f64; 2]> = trace.iter().map(|s| [s.time_secs, f(s)]).collect();
+                lines::simplify(&points, transform, lines::TOLERANCE_PX).into()
+            };
         let height = (ui.available_height() / 3.0).max(60.0);
         let figure = Plot::new("angle_trace")
             .height(height)
             .legend(Legend::default())
             .y_axis_label("angle (rad)")
             .show(ui, |plot| {
-                plot.line(Line::new("angle, true", series(|s| s.angle_rad)).color(theme::TRUE));
+                let at = *plot.transform();
                 plot.line(
-                    Line::new("angle, measured", series(|s| s.measured_angle_rad))
+                    Line::new("angle, true", series(&at, |s| s.angle_rad)).color(theme::TRUE),
+                );
+                plot.line(
+                    Line::new("angle, measured", series(&at, |s| s.measured_angle_rad))
                         .color(theme::MEASURED),
                 );
             });
@@ -543,9 +537,12 @@ impl PendulabApp {
             .legend(Legend::default())
             .y_axis_label("position (m)")
             .show(ui, |plot| {
-                plot.line(Line::new("position, true", series(|s| s.position_m)).color(theme::TRUE));
+                let at = *plot.transform();
                 plot.line(
-                    Line::new("position, encoder", series(|s| s.measured_position_m))
+                    Line::new("position, true", series(&at, |s| s.position_m)).color(theme::TRUE),
+                );
+                plot.line(
+                    Line::new("position, encoder", series(&at, |s| s.measured_position_m))
                         .color(theme::MEASURED),
                 );
             });
@@ -555,11 +552,13 @@ impl PendulabApp {
             .legend(Legend::default())
             .x_axis_label("t (s)")
             .show(ui, |plot| {
+                let at = *plot.transform();
                 plot.line(
-                    Line::new("control voltage (V)", series(|s| s.control_v)).color(theme::CONTROL),
+                    Line::new("control voltage (V)", series(&at, |s| s.control_v))
+                        .color(theme::CONTROL),
                 );
                 plot.line(
-                    Line::new("motor current (A)", series(|s| s.motor_current_a))
+                    Line::new("motor current (A)", series(&at, |s| s.motor_current_a))
                         .color(theme::CURRENT),
                 );
             });
@@ -602,9 +601,11 @@ impl PendulabApp {
                             dragged_to = plot.pointer_coordinate();
                         }
                         // One legend entry for all branches: egui_plot groups items by name.
+                        let at = *plot.transform();
                         for branch in &locus.branches {
                             let points: Vec<[f64; 2]> =
                                 branch.iter().map(|z| [z.re, z.im]).collect();
+                            let points = lines::simplify(&points, &at, lines::TOLERANCE_PX);
                             plot.line(
                                 Line::new("locus", PlotPoints::from(points)).color(theme::BRANCH),
                             );
@@ -623,6 +624,7 @@ impl PendulabApp {
                                     [a.cos(), a.sin()]
                                 })
                                 .collect();
+                            let circle = lines::simplify(&circle, &at, lines::TOLERANCE_PX);
                             plot.line(
                                 Line::new("unit circle", PlotPoints::from(circle))
                                     .color(theme::GRID),
@@ -676,26 +678,27 @@ impl PendulabApp {
                 ui.colored_label(theme::WARNING, message.clone());
             }
             Ok(response) => {
-                let series = |y: &[f64]| -> PlotPoints<'static> {
-                    response
+                let series = |transform: &PlotTransform, y: &[f64]| -> PlotPoints<'static> {
+                    let points: Vec<[f64; 2]> = response
                         .time_secs
                         .iter()
                         .zip(y)
                         .map(|(t, y)| [*t, *y])
-                        .collect::<Vec<_>>()
-                        .into()
+                        .collect();
+                    lines::simplify(&points, transform, lines::TOLERANCE_PX).into()
                 };
                 let figure = Plot::new("closed_loop_response")
                     .height(160.0)
                     .legend(Legend::default())
                     .x_axis_label("t (s)")
                     .show(ui, |plot| {
+                        let at = *plot.transform();
                         plot.line(
-                            Line::new("angle (rad)", series(&response.angle_rad))
+                            Line::new("angle (rad)", series(&at, &response.angle_rad))
                                 .color(theme::TRUE),
                         );
                         plot.line(
-                            Line::new("position (m)", series(&response.position_m))
+                            Line::new("position (m)", series(&at, &response.position_m))
                                 .color(theme::CONTROL),
                         );
                     });

@@ -246,6 +246,19 @@ impl AppState {
         }
     }
 
+    /// Runs the simulation on for `secs` of simulated time at once, whether playing or not (for
+    /// benches and tests that need full traces); stops where the run ends.
+    pub fn run_for(&mut self, secs: f64) {
+        let ts = self.params().interface.sample_time_secs;
+        let steps = (secs.max(0.0) / ts).round() as usize;
+        for _ in 0..steps {
+            if !self.simulation.status().is_running() {
+                break;
+            }
+            self.step_once();
+        }
+    }
+
     /// The root locus for the current parameters, recomputed only when they change.
     pub fn locus(&mut self) -> &Result<RootLocus, String> {
         let params = self.params().clone();

@@ -113,6 +113,18 @@ mod web {
         })
     }
 
+    /// Runs the simulation on by `secs` of simulated time at once, for the frame-rate
+    /// measurement with full traces (60 s) in the browser test and the web bench.
+    #[wasm_bindgen]
+    pub fn pendulab_run_secs(secs: f64) {
+        RUNNER.with(|r| {
+            let runner = r.borrow();
+            if let Some(mut app) = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>()) {
+                app.state.run_for(secs);
+            };
+        });
+    }
+
     /// Opens the measurement workspace on bundled mystery cart `seed` and starts a diagnosis,
     /// for the browser test of the page's responsiveness while it runs.
     #[wasm_bindgen]

@@ -74,6 +74,13 @@ try {
   updateMs.sort((a, b) => a - b);
   const updateMedianMs = updateMs.length ? updateMs[Math.floor(updateMs.length / 2)] : null;
 
+  // The same with the traces full (60 s of simulation run at once), as the goal states it.
+  await page.evaluate(() => window.wasmBindings.pendulab_run_secs(60));
+  await page.waitForTimeout(500);
+  const fpsFullTraces = await framesPerSecond(page);
+  const full = await state();
+  if (!(full.time_secs > 60)) fail(`the run did not reach 60 s: ${JSON.stringify(full)}`);
+
   // File → Save window (PNG): eframe's screenshot of the canvas arrives as a download, a PNG
   // of the canvas's size that is not blank.
   const [download] = await Promise.all([
@@ -168,7 +175,7 @@ try {
   if (await page.evaluate(() => window.wasmBindings.pendulab_has_panicked())) fail('the app panicked');
   if (errors.length > 0) fail(`console errors: ${errors.join(' | ')}`);
   console.log(JSON.stringify({
-    first_frame_ms: firstFrameMs, fps, update_median_ms: updateMedianMs, saved_png_bytes: png.length,
+    first_frame_ms: firstFrameMs, fps, fps_full_traces: fpsFullTraces, update_median_ms: updateMedianMs, saved_png_bytes: png.length,
     wasm_bytes: wasmBytes.length, wasm_gzip_bytes: gzipSync(wasmBytes, { level: 9 }).length,
     wasm_brotli_bytes: brotliCompressSync(wasmBytes, { params: { [zlibConstants.BROTLI_PARAM_QUALITY]: 11 } }).length,
     screenshot_bytes: shot.length, nudge_rad_per_s: kick,

@@ -1,0 +1,211 @@
+//! Plot lines with only the points that show at the plot's scale.
+//!
+//! A 60 s trace has 6000 samples and its plot about 550 pixels; egui tessellates every segment
+//! (a feathered line is several triangles), and in a software renderer such as headless
+//! Chromium's SwiftShader the frame time grows with the triangles. [`simplify`] keeps the
+//! points the Ramer-Douglas-Peucker algorithm (Ramer 1972; Douglas and Peucker 1973) needs for
+//! the drawn line to stay within a tolerance of the full one, measured in screen pixels
+//! through the plot's transform of the previous frame (`egui_plot::PlotUi::transform`; on the
+//! first frame, before the plot knows its bounds, lines are drawn in full). A time series (x
+//! never decreasing) is first reduced to the first, lowest, highest and last sample of each
+//! pixel column, which draw the same pixels (M4: Jugel et al., "M4: a visualization-oriented
+//! time series data aggregation", VLDB 2014), so the search is bounded by the plot's width.
+
+use egui_plot::{PlotPoint, PlotTransform};
+
+/// Largest distance, in points (logical pixels), of a dropped sample from the drawn line: a
+/// quarter of a 1-point line's width, under what the eye can see.
+pub const TOLERANCE_PX: f32 = 0.25;
+
+/// The points of `points` that draw the same line, within `tolerance_px`, at `transform`.
+/// Returns every point when the transform is not yet usable or a point is not finite.
+pub fn simplify(
+    points: &[[f64; 2]],
+    transform: &PlotTransform,
+    tolerance_px: f32,
+) -> Vec<[f64; 2]> {
+    let [dx, dy] = transform.dpos_dvalue();
+    let usable = dx.is_finite() && dy.is_finite() && dx != 0.0 && dy != 0.0;
+    if points.len() < 3 || !usable || points.iter().flatten().any(|v| !v.is_finite()) {
+        return points.to_vec();
+    }
+    let all: Vec<egui::Pos2> = points
+        .iter()
+        .map(|p| transform.position_from_point(&PlotPoint::new(p[0], p[1])))
+        .collect();
+    let chosen = if points.windows(2).all(|w| w[0][0] <= w[1][0]) {
+        column_extremes(&all)
+    } else {
+        (0..points.len()).collect()
+    };
+    let points: Vec<[f64; 2]> = chosen.iter().map(|&k| points[k]).collect();
+    let screen: Vec<egui::Pos2> = chosen.iter().map(|&k| all[k]).collect();
+    let mut keep = vec![false; points.len()];
+    keep[0] = true;
+    keep[points.len() - 1] = true;
+    // Each range (first, last) has both ends kept; split at its farthest point while that
+    // point is farther than the tolerance from the chord.
+    let mut ranges = vec![(0, points.len() - 1)];
+    while let Some((first, last)) = ranges.pop() {
+        if last <= first + 1 {
+            continue;
+        }
+        let (a, b) = (screen[first], screen[last]);
+        let (mut farthest, mut distance) = (first, 0.0);
+        for (k, p) in screen.iter().enumerate().take(last).skip(first + 1) {
+            let d = distance_to_segment(*p, a, b);
+            if d > distance {
+                (farthest, distance) = (k, d);
+            }
+        }
+        if distance > tolerance_px {
+            keep[farthest] = true;
+            ranges.push((first, farthest));
+            ranges.push((farthest, last));
+        }
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter_map(|(p, kept)| kept.then_some(*p))
+        .collect()
+}
+
+/// Indices of the first, lowest, highest and last point of each pixel column of `screen`
+/// (x not decreasing), in order, each once.
+fn column_extremes(screen: &[egui::Pos2]) -> Vec<usize> {
+    let mut chosen = Vec::new();
+    let mut start = 0;
+    while start < screen.len() {
+        let column = screen[start].x.floor();
+        let mut end = start;
+        let (mut low, mut high) = (start, start);
+        while end + 1 < screen.len() && screen[end + 1].x.floor() == column {
+            end += 1;
+            if screen[end].y < screen[low].y {
+                low = end;
+            }
+            if screen[end].y > screen[high].y {
+                high = end;
+            }
+        }
+        let mut four = [start, low, high, end];
+        four.sort_unstable();
+        for k in four {
+            if chosen.last() != Some(&k) {
+                chosen.push(k);
+            }
+        }
+        start = end + 1;
+    }
+    chosen
+}
+
+/// Distance of `p` from the segment `a`-`b`, screen points.
+fn distance_to_segment(p: egui::Pos2, a: egui::Pos2, b: egui::Pos2) -> f32 {
+    let ab = b - a;
+    let length_sq = ab.length_sq();
+    if length_sq == 0.0 {
+        return (p - a).length();
+    }
+    let t = ((p - a).dot(ab) / length_sq).clamp(0.0, 1.0);
+    (p - (a + t * ab)).length()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use egui_plot::PlotBounds;
+
+    fn transform() -> PlotTransform {
+        // 0..60 s across 600 points, -1..1 across 200 points.
+        let frame = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(600.0, 200.0));
+        PlotTransform::new(
+            frame,
+            PlotBounds::from_min_max([0.0, -1.0], [60.0, 1.0]),
+            egui::Vec2b::FALSE,
+        )
+    }
+
+    #[test]
+    fn a_smooth_trace_keeps_few_points_and_stays_within_the_tolerance() {
+        let full: Vec<[f64; 2]> = (0..6000)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                [t, (t * 0.7).sin() * 0.8]
+            })
+            .collect();
+        let transform = transform();
+        let kept = simplify(&full, &transform, TOLERANCE_PX);
+        assert!(kept.len() < 300, "{} points kept", kept.len());
+        assert_eq!(kept.first(), full.first());
+        assert_eq!(kept.last(), full.last());
+        // Every dropped sample is within a pixel of the drawn line (M4 keeps a column's pixels,
+        // not its exact geometry; measured here: 0.255 px at most).
+        let screen = |p: &[f64; 2]| transform.position_from_point(&PlotPoint::new(p[0], p[1]));
+        let mut segment = 0;
+        for p in &full {
+            while kept[segment + 1][0] < p[0] {
+                segment += 1;
+            }
+            let d = distance_to_segment(
+                screen(p),
+                screen(&kept[segment]),
+                screen(&kept[segment + 1]),
+            );
+            assert!(d <= 1.0, "{d} px off at t = {}", p[0]);
+        }
+    }
+
+    #[test]
+    fn a_quantized_trace_keeps_its_steps() {
+        // A staircase: 8-bit steps of 2/256 held for 50 samples each.
+        let full: Vec<[f64; 2]> = (0..6000)
+            .map(|k| [k as f64 * 0.01, ((k / 50) % 7) as f64 * 2.0 / 256.0])
+            .collect();
+        let kept = simplify(&full, &transform(), TOLERANCE_PX);
+        // Two points per step edge at most, and every level still drawn.
+        assert!(kept.len() <= 2 * 120 + 2, "{}", kept.len());
+        for level in 0..7 {
+            let y = level as f64 * 2.0 / 256.0;
+            assert!(kept.iter().any(|p| p[1] == y), "level {level}");
+        }
+    }
+
+    #[test]
+    fn a_noisy_dense_trace_keeps_at_most_four_points_a_pixel_column() {
+        // 6000 samples toggling between two levels 10 points apart, over 600 columns.
+        let full: Vec<[f64; 2]> = (0..6000)
+            .map(|k| [k as f64 * 0.01, if (k * 7919) % 3 == 0 { 0.1 } else { 0.0 }])
+            .collect();
+        let kept = simplify(&full, &transform(), TOLERANCE_PX);
+        assert!(kept.len() <= 4 * 601, "{}", kept.len());
+        // Both levels still drawn in every column.
+        for column in 0..600 {
+            let t = column as f64 * 0.1;
+            let here: Vec<f64> = kept
+                .iter()
+                .filter(|p| p[0] >= t && p[0] < t + 0.1)
+                .map(|p| p[1])
+                .collect();
+            assert!(
+                here.contains(&0.1) && here.contains(&0.0),
+                "column {column}: {here:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn without_a_usable_transform_or_with_gaps_nothing_is_dropped() {
+        let degenerate = PlotTransform::new(
+            egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(0.0, 0.0)),
+            PlotBounds::from_min_max([0.0, 0.0], [0.0, 0.0]),
+            egui::Vec2b::FALSE,
+        );
+        let line: Vec<[f64; 2]> = (0..100).map(|k| [k as f64, 0.0]).collect();
+        assert_eq!(simplify(&line, &degenerate, TOLERANCE_PX).len(), 100);
+        let mut gap = line.clone();
+        gap[50][1] = f64::NAN;
+        assert_eq!(simplify(&gap, &transform(), TOLERANCE_PX).len(), 100);
+    }
+}

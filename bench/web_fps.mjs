@@ -1,12 +1,14 @@
 // Frames per second of a built web app in headless Chromium with SwiftShader, the same way
 // tests/e2e/browser.mjs measures Pendulab: requestAnimationFrame callbacks over 3 s, after the
 // page has run for 3 s. For the baseline app beside Pendulab (scripts/web-size).
-// Usage: PLAYWRIGHT_CORE=... node bench/web_fps.mjs DIST_DIR
+// Usage: PLAYWRIGHT_CORE=... node bench/web_fps.mjs DIST_DIR [WIDTHxHEIGHT, default 1280x800]
+// For Pendulab, the traces are first filled (60 s of simulation run at once).
 import { spawn } from 'node:child_process';
 import http from 'node:http';
 import { framesPerSecond, launch } from '../tests/e2e/chromium.mjs';
 
 const dist = process.argv[2];
+const [width, height] = (process.argv[3] || '1280x800').split('x').map(Number);
 const { chromium } = await import(process.env.PLAYWRIGHT_CORE || 'playwright-core');
 const port = 19000 + Math.floor(Math.random() * 1000);
 const server = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dist], { stdio: 'ignore' });
@@ -20,11 +22,14 @@ for (let i = 0; i < 100; i++) {
 }
 const browser = await launch(chromium);
 try {
-  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const page = await browser.newPage({ viewport: { width, height } });
   await page.goto(base);
   await page.waitForTimeout(3000);
+  await page.evaluate(() => window.wasmBindings && window.wasmBindings.pendulab_run_secs
+    && window.wasmBindings.pendulab_run_secs(60));
+  await page.waitForTimeout(500);
   const fps = await framesPerSecond(page);
-  console.log(JSON.stringify({ dist, fps }));
+  console.log(JSON.stringify({ dist, width, height, fps }));
 } finally {
   await browser.close();
   server.kill();

@@ -50,6 +50,21 @@ mod web {
         }
     }
 
+    /// Creates the canvas's WebGL context before eframe asks for it, with the browser's
+    /// multisampling off: a canvas has one context, and the attributes of the first request
+    /// stay. egui antialiases its shapes itself (feathered edges), so the default 4x MSAA
+    /// framebuffer only costs its resolve at every frame; in headless Chromium's software
+    /// renderer that took half of the frame time (BENCHMARKS.md, "The web build").
+    fn claim_context_without_msaa(canvas: &web_sys::HtmlCanvasElement) {
+        let attributes = web_sys::WebGlContextAttributes::new();
+        attributes.set_antialias(false);
+        let webgl2 = canvas.get_context_with_context_options("webgl2", &attributes);
+        if !matches!(webgl2, Ok(Some(_))) {
+            // No WebGL2: eframe falls back to WebGL1 on the same canvas.
+            let _ = canvas.get_context_with_context_options("webgl", &attributes);
+        }
+    }
+
     pub fn start() {
         wasm_bindgen_futures::spawn_local(async {
             let Some(document) = web_sys::window().and_then(|w| w.document()) else {
@@ -61,6 +76,7 @@ mod web {
             else {
                 return;
             };
+            claim_context_without_msaa(&canvas);
             let runner = eframe::WebRunner::new();
             let result = runner
                 .start(

@@ -579,3 +579,45 @@ fn saving_the_configuration_writes_json_that_loads_back() {
     );
     let _ = std::fs::remove_dir_all(&folder);
 }
+
+/// eframe's storage, in memory.
+#[derive(Default)]
+struct MemoryStorage(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_string(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+#[test]
+fn the_configuration_is_kept_across_reloads_and_old_or_broken_saves_are_handled() {
+    use pendulab::app::{save_params, saved_params};
+    let mut storage = MemoryStorage::default();
+    assert_eq!(saved_params(&storage), None);
+    let mut params = Params::default();
+    params.stick.length_m = 0.5;
+    params.controller.pid.kp_v_per_rad = 31.0;
+    save_params(&mut storage, &params);
+    assert_eq!(saved_params(&storage), Some(params));
+    // An older save without the fields added since: they take their defaults.
+    storage.0.insert(
+        "pendulab-params".into(),
+        r#"{"stick": {"length_m": 0.7}}"#.into(),
+    );
+    let old = saved_params(&storage).expect("an old save loads");
+    assert_eq!(old.stick.length_m, 0.7);
+    assert_eq!(old.motor, Params::default().motor);
+    // A broken or impossible save is ignored (the app starts from the defaults), never a panic.
+    for broken in ["{\"stick\": ", "not json", r#"{"stick": {"length_m": -1}}"#] {
+        storage.0.insert("pendulab-params".into(), broken.into());
+        assert_eq!(saved_params(&storage), None, "{broken}");
+    }
+}

@@ -33,6 +33,22 @@ pub enum Workspace {
 /// Storage key of the saved configuration.
 const STORAGE_KEY: &str = "pendulab-params";
 
+/// The configuration eframe's storage keeps (local storage in the browser, a file natively),
+/// as the same JSON a configuration file holds: fields missing from an older save take their
+/// defaults, and a save that no longer parses or validates is ignored. JSON rather than
+/// `eframe::get_value`'s RON, so that the web build does not carry a second serializer for
+/// the parameters (about 180 KB of wasm; BENCHMARKS.md, "The web build").
+pub fn saved_params(storage: &dyn eframe::Storage) -> Option<Params> {
+    Params::from_json(&storage.get_string(STORAGE_KEY)?).ok()
+}
+
+/// Keeps `params` in eframe's storage (see [`saved_params`]).
+pub fn save_params(storage: &mut dyn eframe::Storage, params: &Params) {
+    if let Ok(json) = serde_json::to_string(params) {
+        storage.set_string(STORAGE_KEY, json);
+    }
+}
+
 /// The app: its model and the few settings that are only about the view.
 pub struct PendulabApp {
     pub state: AppState,
@@ -79,10 +95,7 @@ impl PendulabApp {
 
     /// The app as eframe creates it, restoring the saved configuration when there is one.
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
-        let params = cc
-            .storage
-            .and_then(|storage| eframe::get_value::<Params>(storage, STORAGE_KEY))
-            .unwrap_or_default();
+        let params = cc.storage.and_then(saved_params).unwrap_or_default();
         let mut app = Self::with_params(params);
         app.egui_ctx = Some(cc.egui_ctx.clone());
         app
@@ -736,7 +749,7 @@ impl eframe::App for PendulabApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, STORAGE_KEY, self.state.params());
+        save_params(storage, self.state.params());
     }
 
     /// Lets the web hooks of `pendulab-app` read the app (`WebRunner::app_mut`).

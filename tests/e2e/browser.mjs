@@ -136,11 +136,13 @@ try {
   const diagnoseStarted = Date.now();
   await page.evaluate(() => window.wasmBindings.pendulab_diagnose_mystery(12));
   const during = [];
+  const updateDiagnosingMs = [];
   let diagnosed = await state();
   while (Date.now() - diagnoseStarted < 180000) {
     during.push(...await intervals(1000));
     diagnosed = await state();
     if (!diagnosed.measure_busy) break;
+    if (typeof diagnosed.update_ms === 'number') updateDiagnosingMs.push(diagnosed.update_ms);
   }
   const diagnoseMs = Date.now() - diagnoseStarted;
   if (diagnosed.measure_busy) fail('the diagnosis did not finish in 180 s');
@@ -149,6 +151,9 @@ try {
   }
   if (!diagnosed.measure_fits || !(diagnosed.measure_fits.fit_x > 50)) fail(`no fit shown: ${JSON.stringify(diagnosed)}`);
   const diagnosing = summary(during);
+  // The app's own CPU per frame while it diagnoses (its share of the frame interval; the
+  // rest is the software renderer): the work a frame takes is bounded by its 15 ms budget.
+  const diagnosingUpdate = updateDiagnosingMs.length ? summary(updateDiagnosingMs) : null;
 
   // The closed-loop and diagnose bench workloads in wasm, for the ratio to native.
   const wasmClosedLoopMs = await page.evaluate(() => window.wasmBindings.pendulab_bench_closed_loop(5));
@@ -181,6 +186,7 @@ try {
     screenshot_bytes: shot.length, nudge_rad_per_s: kick,
     wasm_closed_loop_10s_ms: wasmClosedLoopMs, wasm_diagnose_ms: wasmDiagnoseMs,
     diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, frames_idle: idle, frames_diagnosing: diagnosing,
+    update_ms_diagnosing: diagnosingUpdate,
   }));
 } finally {
   await browser.close();

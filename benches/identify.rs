@@ -6,6 +6,7 @@ use pendulab::effects::EffectId;
 use pendulab::identify::diagnose::diagnose;
 use pendulab::identify::fit::{fit, white_box_free, FitOptions};
 use pendulab::identify::generate::generate;
+use pendulab::identify::oe::compare_oe;
 use pendulab::identify::predict::predict;
 use pendulab::identify::white_box_model;
 
@@ -30,6 +31,11 @@ fn identify(c: &mut Criterion) {
     let free = white_box_free();
     group.bench_function("fit_white_box", |b| {
         b.iter(|| fit(&plain_model, &free, &plain, &FitOptions::default()).map(|r| r.cost))
+    });
+    // The black boxes of chapter 5 on the same record: ARX(4,4,1) and OE(4,4,1) at 20 ms,
+    // both outputs, fitted for the 0.5 s horizon (the CLI's `compare`).
+    group.bench_function("arx_and_oe_4_4_1", |b| {
+        b.iter(|| compare_oe(&record, (4, 4, 1), 2, 0.5).map(|c| c.fit_phi))
     });
     group.bench_function("diagnose_all_candidates", |b| {
         b.iter(|| diagnose(&model, &record, &FitOptions::default()).map(|d| d.verdict))

@@ -14,14 +14,14 @@ use pendulab::identify::white_box_model;
 
 /// Effects the diagnosis names on 20 s mystery carts, and the relative error within which it
 /// recovers their strength (as measured on these seeds: dead zone within 6 %, the delay within
-/// 8 %, backlash within 9 %, the zero error within 10 %, Coulomb friction within 23 %). The
-/// battery's internal resistance comes out at 40 to 70 % of the truth: it shows only where the
-/// driver nears its supply and trades with the fitted driver gain, so it is not checked. The
-/// worm's back-drive efficiency is not identifiable: once the worm locks, how strongly it
-/// would resist does not show in the data, so only the verdict is checked. Pivot
-/// friction is named but its torque comes out at 30 to 40 % of the truth (the stick's stiction
-/// and the fitted motor parameters trade), so its strength is not checked either. Tire slip
-/// needs longer records: see [`tire_slip_is_named_on_a_minute_of_data`].
+/// 8 %, backlash within 9 %, the zero error within 10 %, Coulomb friction within 23 %). Two
+/// strengths come out biased low, and their tolerance says how far: the battery's internal
+/// resistance at 39 to 67 % of the truth (it shows only where the driver nears its supply and
+/// trades with the fitted driver gain), pivot friction's torque at 30 to 40 % (the stick's
+/// stiction and the fitted motor parameters trade). The worm's back-drive efficiency is not
+/// identifiable: once the worm locks, how strongly it would resist does not show in the data,
+/// so only the verdict is checked. Tire slip needs longer records: see
+/// [`tire_slip_is_named_on_a_minute_of_data`].
 const IDENTIFIED: [(EffectId, f64); 8] = [
     (EffectId::DeadZone, 0.10),
     (EffectId::Backlash, 0.15),
@@ -29,8 +29,8 @@ const IDENTIFIED: [(EffectId, f64); 8] = [
     (EffectId::CoulombFriction, 0.40),
     (EffectId::AngleOffset, 0.15),
     (EffectId::InputDelay, 0.20),
-    (EffectId::BatterySag, f64::INFINITY),
-    (EffectId::PivotFriction, f64::INFINITY),
+    (EffectId::BatterySag, 0.70),
+    (EffectId::PivotFriction, 0.75),
 ];
 
 #[test]

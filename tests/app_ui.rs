@@ -621,3 +621,31 @@ fn the_configuration_is_kept_across_reloads_and_old_or_broken_saves_are_handled(
         assert_eq!(saved_params(&storage), None, "{broken}");
     }
 }
+
+#[test]
+fn the_workspace_compares_with_the_black_boxes() {
+    // A tall window: the section is the last of the side panel.
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(1400.0, 1600.0))
+        .build_ui_state(
+            |ui, app: &mut PendulabApp| app.show(ui),
+            PendulabApp::with_params(Params::default()),
+        );
+    harness.run_steps(3);
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("#13").click();
+    harness.run_steps(2);
+    harness.get_by_label("Black boxes (chapter 5)").click();
+    harness.run_steps(3);
+    harness
+        .get_by_label("Fit ARX and OE (4, 4, 1) at 20 ms")
+        .click();
+    harness.run_steps(2);
+    let app = harness.state();
+    let black = app.measure.black_box.as_ref().expect("black boxes fitted");
+    // Output error is fitted for the horizon's criterion from the ARX start: never worse there.
+    assert!(black.fit_x >= black.arx_fit_x - 1e-9, "{black:?}");
+    assert!(black.fit_phi >= black.arx_fit_phi - 1e-9, "{black:?}");
+    assert_eq!(black.horizon_secs, app.measure.horizon_secs);
+}

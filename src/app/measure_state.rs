@@ -6,6 +6,7 @@ use crate::effects::EffectId;
 use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
 use crate::identify::fit::{effect_free, white_box_free, FitOptions, FitSession};
 use crate::identify::generate::{generate, MysteryCart};
+use crate::identify::oe::{compare_oe, OeComparison};
 use crate::identify::predict::{
     fit_by_horizon, horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS,
 };
@@ -46,7 +47,14 @@ pub enum MeasureCommand {
     ResetModel,
     /// The student's answer to the mystery-cart lab.
     Guess(Option<EffectId>),
+    /// Fit the black-box ARX and output-error models of chapter 5 for comparison.
+    FitBlackBox,
 }
+
+/// Orders (n_a or n_f, n_b, n_k) and resampling of the workspace's black boxes: fourth order
+/// at 20 ms, as the CLI's `compare` (two poles each for the cart and the stick, Table 4.1).
+pub const BLACK_BOX_ORDERS: (usize, usize, usize) = (4, 4, 1);
+pub const BLACK_BOX_DECIMATION: usize = 2;
 
 /// One line of the ledger's history: what was done and the fits after it.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,6 +86,8 @@ pub struct MeasureState {
     /// The loaded mystery cart's secret, for the lab's check.
     pub mystery: Option<MysteryCart>,
     pub lab_verdict: Option<String>,
+    /// The black-box comparison of the loaded record, once asked for, at its horizon.
+    pub black_box: Option<OeComparison>,
     pub message: Option<String>,
 }
 
@@ -97,6 +107,7 @@ impl Default for MeasureState {
             diagnosis: None,
             mystery: None,
             lab_verdict: None,
+            black_box: None,
             message: None,
         }
     }
@@ -178,6 +189,20 @@ impl MeasureState {
                     self.push_ledger("white box (chapter 4)".into());
                 }
             }
+            MeasureCommand::FitBlackBox => match &self.record {
+                Some(record) => {
+                    match compare_oe(
+                        record,
+                        BLACK_BOX_ORDERS,
+                        BLACK_BOX_DECIMATION,
+                        self.horizon_secs,
+                    ) {
+                        Ok(comparison) => self.black_box = Some(comparison),
+                        Err(error) => self.message = Some(format!("black boxes: {error}")),
+                    }
+                }
+                None => self.message = Some("load a measurement first".into()),
+            },
             MeasureCommand::Guess(guess) => {
                 self.lab_verdict = self.mystery.as_ref().map(|cart| {
                     let name = |e: Option<EffectId>| {
@@ -200,6 +225,7 @@ impl MeasureState {
         self.job = None;
         self.diagnosis = None;
         self.lab_verdict = None;
+        self.black_box = None;
         self.ledger.clear();
         self.message = None;
         self.refresh();

@@ -340,6 +340,28 @@ pub fn controls_ui(
             ui.strong(verdict);
         }
     }
+    ui.separator();
+    ui.collapsing("Black boxes (chapter 5)", |ui| {
+        ui.label(
+            "Models of V_c to x and φ with no physics: ARX by least squares, output error \
+             fitted for the horizon. They predict, but say nothing of which effect is missing.",
+        );
+        if ui.button("Fit ARX and OE (4, 4, 1) at 20 ms").clicked() {
+            commands.push(MeasureCommand::FitBlackBox);
+        }
+        if let Some(black) = &state.black_box {
+            ui.label(format!(
+                "{:.2} s ahead: ARX x {:.1} %, φ {:.1} %; OE x {:.1} %, φ {:.1} %",
+                black.horizon_secs, black.arx_fit_x, black.arx_fit_phi, black.fit_x, black.fit_phi
+            ));
+            if let Some(fits) = state.fits {
+                ui.weak(format!(
+                    "the physical model here: x {:.1} %, φ {:.1} %",
+                    fits.fit_x, fits.fit_phi
+                ));
+            }
+        }
+    });
     apply_all(state, commands);
 }
 

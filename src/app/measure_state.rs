@@ -284,8 +284,12 @@ impl MeasureState {
     pub fn tick(&mut self) {
         let started = web_time::Instant::now();
         while self.job.is_some() {
+            let step_started = web_time::Instant::now();
             self.tick_once();
-            if started.elapsed().as_secs_f64() > FRAME_BUDGET_SECS {
+            // Another step only when one more like the last still fits in the budget: a frame
+            // keeps to it unless its first step alone is longer.
+            let step = step_started.elapsed().as_secs_f64();
+            if started.elapsed().as_secs_f64() + step > FRAME_BUDGET_SECS {
                 break;
             }
         }

@@ -9,12 +9,14 @@ use pendulab::app::PendulabApp;
 use pendulab::params::Params;
 
 fn harness() -> Harness<'static, PendulabApp> {
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
-        .build_ui_state(
-            |ui, app: &mut PendulabApp| app.show(ui),
-            PendulabApp::with_params(Params::default()),
-        );
+    harness_of_size(egui::vec2(1400.0, 900.0))
+}
+
+fn harness_of_size(size: egui::Vec2) -> Harness<'static, PendulabApp> {
+    let mut harness = Harness::builder().with_size(size).build_ui_state(
+        |ui, app: &mut PendulabApp| app.show(ui),
+        PendulabApp::with_params(Params::default()),
+    );
     harness.run_steps(3);
     harness
 }
@@ -625,13 +627,7 @@ fn the_configuration_is_kept_across_reloads_and_old_or_broken_saves_are_handled(
 #[test]
 fn the_workspace_compares_with_the_black_boxes() {
     // A tall window: the section is the last of the side panel.
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1400.0, 1600.0))
-        .build_ui_state(
-            |ui, app: &mut PendulabApp| app.show(ui),
-            PendulabApp::with_params(Params::default()),
-        );
-    harness.run_steps(3);
+    let mut harness = harness_of_size(egui::vec2(1400.0, 1600.0));
     harness.get_by_label("Model vs measurement").click();
     harness.run_steps(2);
     harness.get_by_label("#13").click();

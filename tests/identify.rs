@@ -167,10 +167,7 @@ fn fit_and_correlation_measures_behave() {
 fn arx_recovers_a_known_difference_equation() {
     use pendulab::identify::arx::Arx;
     // y(t) = 1.5 y(t-1) - 0.7 y(t-2) + 0.4 u(t-1) + 0.2 u(t-2), u a fixed pseudo-random signal.
-    let u: Vec<f64> = uniform_sequence(99, 800)
-        .iter()
-        .map(|v| if *v >= 0.5 { 1.0 } else { -1.0 })
-        .collect();
+    let u: Vec<f64> = binary_sequence(99, 800);
     let mut y = vec![0.0; u.len()];
     for t in 2..u.len() {
         y[t] = 1.5 * y[t - 1] - 0.7 * y[t - 2] + 0.4 * u[t - 1] + 0.2 * u[t - 2];
@@ -198,10 +195,7 @@ fn output_error_removes_the_bias_of_arx_under_output_noise() {
     use pendulab::identify::arx::Arx;
     use pendulab::identify::oe::Oe;
     let (f, b) = ([-1.5, 0.7], [1.0, 0.5]);
-    let u: Vec<f64> = uniform_sequence(7, 2000)
-        .iter()
-        .map(|v| if *v >= 0.5 { 1.0 } else { -1.0 })
-        .collect();
+    let u: Vec<f64> = binary_sequence(7, 2000);
     let noise: Vec<f64> = uniform_sequence(8, 2000)
         .iter()
         .map(|v| 2.0 * (v - 0.5) * 3f64.sqrt())
@@ -242,10 +236,7 @@ fn output_error_over_restarts_identifies_an_unstable_system() {
     use pendulab::identify::oe::Oe;
     // F = (1 - 1.04 q⁻¹)(1 - 0.6 q⁻¹).
     let (f, b) = ([-1.64, 0.624], [0.02, 0.01]);
-    let u: Vec<f64> = uniform_sequence(11, 3000)
-        .iter()
-        .map(|v| if *v >= 0.5 { 1.0 } else { -1.0 })
-        .collect();
+    let u: Vec<f64> = binary_sequence(11, 3000);
     // Balanced as the stick is, by feedback u = r - 10 y (closed-loop poles at 0.85) of the
     // noise-free output, so that the input does not depend on the measurement noise.
     let reference = u;
@@ -295,6 +286,14 @@ fn output_error_predicts_the_cart_at_least_as_well_as_arx() {
     // Measured on this record: x 89.0 -> 95.9 %, φ -66.6 -> 28.5 % (ARX's one-step criterion
     // leaves its angle model poor half a second ahead).
     assert!(oe.fit_phi > oe.arx_fit_phi + 20.0, "{oe:?}");
+}
+
+/// A fixed pseudo-random binary sequence of ±1.
+fn binary_sequence(seed: u64, n: usize) -> Vec<f64> {
+    uniform_sequence(seed, n)
+        .iter()
+        .map(|v| if *v >= 0.5 { 1.0 } else { -1.0 })
+        .collect()
 }
 
 /// A fixed pseudo-random sequence in [0, 1) (Knuth's MMIX linear congruential generator).

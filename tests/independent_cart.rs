@@ -14,7 +14,7 @@
 
 use pendulab::effects::EffectId;
 use pendulab::identify::diagnose::diagnose;
-use pendulab::identify::fit::FitOptions;
+use pendulab::identify::fit::{effect_free, FitOptions};
 use pendulab::identify::white_box_model;
 use pendulab::measurement::Record;
 
@@ -50,13 +50,8 @@ fn diagnose_names_the_effects_of_an_independent_cart() {
             continue;
         };
         let truth = case["strength"].as_f64().expect("strength");
-        let path = match effect {
-            EffectId::DeadZone => "effects.dead_zone.threshold_v",
-            EffectId::AngleOffset => "effects.angle_offset.offset_rad",
-            EffectId::CoulombFriction => "effects.coulomb_friction.sliding_force_n",
-            EffectId::InputDelay => "effects.input_delay.delay_secs",
-            other => panic!("no strength path for {other} in this test"),
-        };
+        let strength = effect_free(effect).expect("a candidate effect");
+        let path = strength[0].path;
         let fitted = diagnosis.candidates[0]
             .params
             .iter()

@@ -195,6 +195,18 @@ impl Oe {
     ) -> Result<Self, IdentifyError> {
         let (nf, nb, nk) = orders;
         let start = Arx::fit(u, y, nf, nb, nk, decimation)?;
+        Self::fit_from(&start, u, y, horizon)
+    }
+
+    /// Fits the output-error model of `start`'s orders, delay and resampling, starting from
+    /// the ARX model `start` (F = A) fitted to the same `u` and `y`.
+    pub fn fit_from(
+        start: &Arx,
+        u: &[f64],
+        y: &[f64],
+        horizon: usize,
+    ) -> Result<Self, IdentifyError> {
+        let (nf, nb, nk, decimation) = (start.a.len(), start.b.len(), start.nk, start.decimation);
         let theta = DVector::from_iterator(nf + nb, start.a.iter().chain(&start.b).copied());
         let mut problem = OeProblem {
             u,
@@ -267,10 +279,10 @@ pub fn compare_oe(
     let phi = decimate(&record.angle_rad, decimation);
     let ts = record.sample_time_secs * decimation.max(1) as f64;
     let horizon = ((horizon_secs / ts).round() as usize).max(1);
-    let position = Oe::fit(&u, &x, orders, decimation, horizon)?;
-    let angle = Oe::fit(&u, &phi, orders, decimation, horizon)?;
     let arx_x = Arx::fit(&u, &x, nf, nb, nk, decimation)?;
     let arx_phi = Arx::fit(&u, &phi, nf, nb, nk, decimation)?;
+    let position = Oe::fit_from(&arx_x, &u, &x, horizon)?;
+    let angle = Oe::fit_from(&arx_phi, &u, &phi, horizon)?;
     Ok(OeComparison {
         fit_x: fit_percent(&x, &position.predict(&u, &x, horizon)),
         fit_phi: fit_percent(&phi, &angle.predict(&u, &phi, horizon)),

@@ -5,10 +5,12 @@
 #![cfg(not(target_arch = "wasm32"))]
 
 use pendulab::effects::EffectId;
-use pendulab::identify::diagnose::diagnose;
+use pendulab::identify::diagnose::{diagnose, DiagnoseSession};
 use pendulab::identify::fit::FitOptions;
 use pendulab::identify::generate::generate;
-use pendulab::identify::predict::{fit_percent, predict};
+use pendulab::identify::predict::{
+    fit_percent, horizon_samples, predict, predict_reusing, PredictionRun,
+};
 use pendulab::identify::residuals::{autocorrelation, correlation_time_samples};
 use pendulab::identify::white_box_model;
 
@@ -286,6 +288,77 @@ fn output_error_predicts_the_cart_at_least_as_well_as_arx() {
     // Measured on this record: x 89.0 -> 95.9 %, φ -66.6 -> 28.5 % (ARX's one-step criterion
     // leaves its angle model poor half a second ahead).
     assert!(oe.fit_phi > oe.arx_fit_phi + 20.0, "{oe:?}");
+}
+
+/// A prediction spread over many calls (as the app spreads a fit over frames) is the same
+/// prediction, to the bit, as one made at once: with linear restart sensitivities, with
+/// numerical ones (tire slip), and reusing them.
+#[test]
+fn a_prediction_spread_over_calls_is_the_prediction_made_at_once() {
+    let (_, record) = generate(Some(EffectId::TireSlip), 4, 5.0).expect("a balanced run");
+    let white = white_box_model(&record);
+    let mut slipping = white.clone();
+    slipping.effects.set_enabled(EffectId::TireSlip, true);
+    let horizon = 50;
+    let at_once = predict(&slipping, &record, horizon).expect("prediction");
+    let sensitivities = at_once
+        .sensitivities
+        .clone()
+        .expect("numerical sensitivities");
+    for (model, reuse) in [
+        (&white, None),
+        (&slipping, None),
+        (&slipping, Some(&sensitivities)),
+    ] {
+        let whole = predict_reusing(model, &record, horizon, reuse).expect("prediction");
+        for budget in [1, 137, record.len()] {
+            let mut run = PredictionRun::new(model, &record, horizon).expect("set up");
+            let mut calls = 1;
+            while !run.advance(&record, reuse, budget) {
+                calls += 1;
+            }
+            let segments = record.len().div_ceil(horizon);
+            assert!(
+                budget > 1 || calls == segments,
+                "one segment per call at the least budget"
+            );
+            assert_eq!(
+                run.finish(),
+                whole,
+                "budget {budget}, reuse {}",
+                reuse.is_some()
+            );
+        }
+    }
+}
+
+/// The diagnosis's steps are small pieces of work, so that the app's frames stay short: no
+/// step integrates more than a plain prediction of the record and one more segment (the
+/// prediction with numerical restart sensitivities, five runs of each segment, is spread over
+/// steps; before, such a step did up to ten predictions' work).
+#[test]
+fn no_diagnosis_step_does_more_than_a_prediction_of_work() {
+    let (_, record) = generate(Some(EffectId::TireSlip), 12, 20.0).expect("a balanced run");
+    let options = FitOptions::default();
+    let horizon = horizon_samples(&record, options.horizon_secs);
+    let limit = record.len() + 5 * horizon;
+    let mut session =
+        DiagnoseSession::new(&white_box_model(&record), &record, &options).expect("session");
+    let (mut steps, mut largest, mut before) = (0, 0, session.sample_runs());
+    while session.step().expect("a step") {
+        let work = session.sample_runs() - before;
+        largest = largest.max(work);
+        before = session.sample_runs();
+        steps += 1;
+    }
+    println!("{steps} steps, the largest {largest} sample-runs (limit {limit})");
+    assert!(largest <= limit, "a step did {largest} sample-runs");
+    // All the work counted: at least a prediction per step on average.
+    assert!(session.sample_runs() >= steps * record.len() / 2);
+    assert_eq!(
+        session.diagnosis().and_then(|d| d.verdict),
+        Some(EffectId::TireSlip)
+    );
 }
 
 /// A fixed pseudo-random binary sequence of ±1.

@@ -293,12 +293,13 @@ impl MeasureState {
                 break;
             }
         }
-        // The model's traces follow a running fit, once a frame.
+        // The model's traces follow a running fit: its prediction at the current parameters.
         if let (Some(Job::Fit(session)), Some(record)) = (&self.job, &self.record) {
-            let horizon = horizon_samples(record, self.horizon_secs);
-            if let Ok(prediction) = predict(&session.current_params(), record, horizon) {
-                self.fits = Some(prediction.fits(record));
-                self.prediction = Some(prediction);
+            if let Some(prediction) = session.prediction() {
+                if self.prediction.as_ref() != Some(prediction) {
+                    self.fits = Some(prediction.fits(record));
+                    self.prediction = Some(prediction.clone());
+                }
             }
         }
     }

@@ -23,7 +23,7 @@ use crate::params::Params;
 use super::fit::{
     effect_free, white_box_free, FitOptions, FitResult, FitSession, FittedParam, Weighting,
 };
-use super::predict::{horizon_samples, predict, Fits};
+use super::predict::{horizon_samples, Fits, PredictionRun};
 use super::residuals::{analyse, Signatures};
 use super::{IdentifyError, CANDIDATES};
 
@@ -133,6 +133,8 @@ pub struct DiagnoseSession {
     pending: Vec<EffectId>,
     candidates: Vec<Candidate>,
     diagnosis: Option<Diagnosis>,
+    /// Work of the finished fits and grid points, sample-runs (see [`DiagnoseSession::sample_runs`]).
+    sample_runs: usize,
 }
 
 struct Baseline {
@@ -144,10 +146,13 @@ struct Baseline {
 
 enum Stage {
     Baseline(Box<FitSession>),
+    /// Trying strengths of `effect` on a grid: `point` of [`GRID_POINTS`], its prediction
+    /// `run` under way, the `best` (cost, strength) so far.
     Grid {
         effect: EffectId,
         start: Box<Params>,
         point: usize,
+        run: Option<Box<PredictionRun>>,
         best: (f64, f64),
     },
     Fitting {
@@ -177,22 +182,35 @@ impl DiagnoseSession {
                 .collect(),
             candidates: Vec::new(),
             diagnosis: None,
+            sample_runs: 0,
         })
     }
 
     /// What runs now, in words, and the mean fit of the model being fitted.
     pub fn progress(&self) -> (String, Option<f64>) {
         match &self.stage {
-            Stage::Baseline(session) => {
-                ("fitting the baseline".into(), Some(session.fits().mean()))
-            }
+            Stage::Baseline(session) => (
+                "fitting the baseline".into(),
+                session.fits().map(|f| f.mean()),
+            ),
             Stage::Grid { effect, .. } => (format!("trying strengths of {effect}"), None),
             Stage::Fitting { effect, session } => (
                 format!("fitting with {effect}"),
-                Some(session.fits().mean()),
+                session.fits().map(|f| f.mean()),
             ),
             Stage::Done => ("done".into(), None),
         }
+    }
+
+    /// Work done so far, sample-runs: samples integrated by the predictions, each run of the
+    /// numerical sensitivities counted (one plain prediction of the record is its length).
+    pub fn sample_runs(&self) -> usize {
+        self.sample_runs
+            + match &self.stage {
+                Stage::Baseline(session) | Stage::Fitting { session, .. } => session.sample_runs(),
+                Stage::Grid { run, .. } => run.as_ref().map_or(0, |r| r.sample_runs()),
+                Stage::Done => 0,
+            }
     }
 
     /// Candidates fitted so far, in the order they were fitted.
@@ -218,6 +236,7 @@ impl DiagnoseSession {
                 if session.step() {
                     Stage::Baseline(session)
                 } else {
+                    self.sample_runs += session.sample_runs();
                     let result = session.result()?;
                     let n_eff =
                         (self.record.len() as f64 / result.correlation_time_samples).max(2.0);
@@ -227,12 +246,12 @@ impl DiagnoseSession {
                         n_eff,
                         white_box_free().len(),
                     );
-                    let prediction = predict(
-                        &result.params,
-                        &self.record,
-                        horizon_samples(&self.record, self.options.horizon_secs),
-                    )?;
-                    let signatures = analyse(&self.record, &prediction).signatures;
+                    // The session's own prediction at the fitted parameters, same horizon.
+                    let prediction = match session.prediction() {
+                        Some(prediction) => prediction,
+                        None => return Err(IdentifyError::NotConverged(result.termination)),
+                    };
+                    let signatures = analyse(&self.record, prediction).signatures;
                     self.baseline = Some(Baseline {
                         result,
                         bic,
@@ -246,15 +265,39 @@ impl DiagnoseSession {
                 effect,
                 mut start,
                 point,
+                run,
                 mut best,
             } => {
                 let strength = effect_free(effect)?;
                 let main = strength[0];
                 let value = main.at_fraction((point as f64 + 0.5) / GRID_POINTS as f64);
-                let mut trial = (*start).clone();
-                main.set(&mut trial, value);
-                let horizon = horizon_samples(&self.record, self.options.horizon_secs);
-                if let Ok(r) = self.weighting.residuals(&trial, &self.record, horizon) {
+                let run = match run {
+                    Some(run) => Some(run),
+                    None => {
+                        let mut trial = (*start).clone();
+                        main.set(&mut trial, value);
+                        let horizon = horizon_samples(&self.record, self.options.horizon_secs);
+                        PredictionRun::new(&trial, &self.record, horizon)
+                            .ok()
+                            .map(Box::new)
+                    }
+                };
+                // A point the model cannot predict is passed over; one under way goes on at
+                // the next step (a strength whose restarts need numerical sensitivities is
+                // about five predictions' work).
+                if let Some(mut run) = run {
+                    if !run.advance(&self.record, None, self.record.len()) {
+                        self.stage = Stage::Grid {
+                            effect,
+                            start,
+                            point,
+                            run: Some(run),
+                            best,
+                        };
+                        return Ok(true);
+                    }
+                    self.sample_runs += run.sample_runs();
+                    let r = self.weighting.residuals_of(&run.finish(), &self.record);
                     let cost = r.norm_squared();
                     if cost.is_finite() && cost < best.0 {
                         best = (cost, value);
@@ -265,6 +308,7 @@ impl DiagnoseSession {
                         effect,
                         start,
                         point: point + 1,
+                        run: None,
                         best,
                     }
                 } else {
@@ -285,6 +329,7 @@ impl DiagnoseSession {
                 if session.step() {
                     Stage::Fitting { effect, session }
                 } else {
+                    self.sample_runs += session.sample_runs();
                     self.add_candidate(effect, &session.result()?)?;
                     self.next_candidate()?
                 }
@@ -308,6 +353,7 @@ impl DiagnoseSession {
                     effect,
                     start: Box::new(start),
                     point: 0,
+                    run: None,
                     best: (f64::INFINITY, value),
                 })
             }

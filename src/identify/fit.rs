@@ -22,7 +22,7 @@ use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
-use super::predict::{horizon_samples, predict_reusing, Fits, Sensitivities};
+use super::predict::{horizon_samples, Fits, Prediction, PredictionRun};
 use super::residuals::correlation_time_samples;
 use super::IdentifyError;
 
@@ -309,31 +309,15 @@ impl Weighting {
         }
     }
 
-    pub(crate) fn residuals(
-        &self,
-        params: &Params,
-        record: &Record,
-        horizon: usize,
-    ) -> Result<DVector<f64>, IdentifyError> {
-        Ok(self.residuals_reusing(params, record, horizon, None)?.0)
-    }
-
-    /// The residuals and the numerical sensitivities they used (see [`predict_reusing`]).
-    pub(crate) fn residuals_reusing(
-        &self,
-        params: &Params,
-        record: &Record,
-        horizon: usize,
-        reuse: Option<&Sensitivities>,
-    ) -> Result<(DVector<f64>, Option<Sensitivities>), IdentifyError> {
-        let prediction = predict_reusing(params, record, horizon, reuse)?;
+    /// The residuals of `prediction`, a prediction of `record`.
+    pub(crate) fn residuals_of(&self, prediction: &Prediction, record: &Record) -> DVector<f64> {
         let n = record.len();
         let mut r = DVector::zeros(2 * n);
         for k in 0..n {
             r[k] = (prediction.position_m[k] - record.position_m[k]) * self.weight_x;
             r[n + k] = (prediction.angle_rad[k] - record.angle_rad[k]) * self.weight_phi;
         }
-        Ok((r, prediction.sensitivities))
+        r
     }
 }
 
@@ -350,15 +334,17 @@ const JACOBIAN_STEP_U: f64 = 0.02;
 /// finite differences can see).
 const MAX_DAMPING: f64 = 1e8;
 
-/// A fit in progress, one prediction of the record per [`FitSession::step`] (a Jacobian column
-/// or a trial step), so that the app can spread the fit over frames and draw the error falling
-/// while the page stays responsive.
+/// A fit in progress, about one plain prediction of the record's worth of work per
+/// [`FitSession::step`], so that the app can spread the fit over frames and draw the error
+/// falling while the page stays responsive. A prediction whose restart sensitivities are taken
+/// numerically (about five predictions' work, see [`PredictionRun`]) spans several steps.
 ///
 /// Each iteration: the Jacobian J by forward differences in u, then the damped Gauss-Newton
 /// step (JᵀJ + λ diag(JᵀJ)) δ = -Jᵀr (Marquardt 1963, with Moré's diagonal scaling); a step
 /// that lowers the cost is taken and λ divided by 3, one that does not multiplies λ by 4 and
 /// is tried again within the same iteration. Converged when an iteration lowers the cost by
 /// less than `tolerance` relative, or moves u by less than `tolerance` (relative to |u| + 1).
+/// After the search, the Jacobian at the optimum for the standard deviations, a column a step.
 pub struct FitSession {
     base: Params,
     free: Vec<FreeParam>,
@@ -366,9 +352,14 @@ pub struct FitSession {
     weighting: Weighting,
     horizon: usize,
     u: DVector<f64>,
-    r: DVector<f64>,
-    /// The numerical restart-state sensitivities at `u`, reused by the Jacobian's columns.
-    sensitivities: Option<Sensitivities>,
+    /// The prediction at `u` and its residuals, once the first prediction is done.
+    current: Option<Evaluated>,
+    /// The prediction under way, of the point the phase is at.
+    in_flight: Option<PredictionRun>,
+    /// Standard deviations in u, once the search has ended (NaN where undetermined).
+    std_u: Option<Vec<f64>>,
+    /// Work of the predictions finished so far, sample-runs (see [`PredictionRun::sample_runs`]).
+    sample_runs: usize,
     damping: f64,
     iterations: usize,
     max_iterations: usize,
@@ -378,15 +369,38 @@ pub struct FitSession {
     phase: Phase,
 }
 
-/// Where an iteration is: gathering the Jacobian's columns, or trying damped steps.
+/// A prediction at a point of the search and its weighted residuals.
+struct Evaluated {
+    r: DVector<f64>,
+    prediction: Prediction,
+}
+
+/// How far a step took the prediction of a point.
+enum Evaluation {
+    Running,
+    Done(Evaluated),
+    /// The model cannot predict there (it cannot be set up, or its prediction is not finite).
+    Failed,
+}
+
+/// Where the session is: the starting prediction, gathering the Jacobian's columns, trying
+/// damped steps (`trial`: the point under way), or the Jacobian at the optimum of the
+/// parameters `inside` their bounds.
 enum Phase {
+    Start,
     Jacobian {
         columns: Vec<DVector<f64>>,
     },
     Trial {
         jtj: DMatrix<f64>,
         gradient: DVector<f64>,
+        trial: Option<DVector<f64>>,
     },
+    Covariance {
+        inside: Vec<usize>,
+        columns: Vec<DVector<f64>>,
+    },
+    Done,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -397,7 +411,9 @@ enum SessionState {
 }
 
 impl FitSession {
-    /// Starts fitting `free` of `params` to `record` from the values in `params`.
+    /// Starts fitting `free` of `params` to `record` from the values in `params`. Nothing is
+    /// predicted yet: impossible parameters and a horizon too long are errors here, a starting
+    /// model that cannot predict ends the search at the first steps.
     pub fn new(
         params: &Params,
         free: &[FreeParam],
@@ -414,75 +430,77 @@ impl FitSession {
             free.len(),
             free.iter().map(|f| f.search_of(f.value(params))),
         );
-        let weighting = Weighting::new(record);
-        let (r, sensitivities) =
-            weighting.residuals_reusing(&apply(params, free, &u), record, horizon, None)?;
-        if !r.iter().all(|v| v.is_finite()) {
-            return Err(IdentifyError::NotConverged(
-                "the starting model's prediction is not finite".into(),
-            ));
-        }
-        let state = if free.is_empty() {
-            SessionState::Converged("nothing to fit".into())
-        } else {
-            SessionState::Running
-        };
+        let start = PredictionRun::new(&apply(params, free, &u), record, horizon)?;
         Ok(Self {
             base: params.clone(),
             free: free.to_vec(),
             record: record.clone(),
-            weighting,
+            weighting: Weighting::new(record),
             horizon,
-            history: vec![fits_of(&r).mean()],
             u,
-            r,
-            sensitivities,
+            current: None,
+            in_flight: Some(start),
+            std_u: None,
+            sample_runs: 0,
             damping: 1e-3,
             iterations: 0,
             max_iterations: options.max_iterations.max(1),
             tolerance: options.tolerance,
-            state,
-            phase: Phase::Jacobian {
-                columns: Vec::new(),
-            },
+            history: Vec::new(),
+            state: SessionState::Running,
+            phase: Phase::Start,
         })
     }
 
-    fn residuals_at(
-        &self,
-        u: &DVector<f64>,
-        reuse: Option<&Sensitivities>,
-    ) -> Option<(DVector<f64>, Option<Sensitivities>)> {
-        self.weighting
-            .residuals_reusing(
-                &apply(&self.base, &self.free, u),
-                &self.record,
-                self.horizon,
-                reuse,
-            )
-            .ok()
-            .filter(|(r, _)| r.iter().all(|v| v.is_finite()))
-    }
-
-    fn jacobian_at(&self, u: &DVector<f64>, r0: &DVector<f64>) -> Option<DMatrix<f64>> {
-        let mut jacobian = DMatrix::zeros(r0.len(), u.len());
-        for j in 0..u.len() {
-            let mut shifted = u.clone();
-            shifted[j] += JACOBIAN_STEP_U;
-            let (r, _) = self.residuals_at(&shifted, self.sensitivities.as_ref())?;
-            jacobian.set_column(j, &((r - r0) / JACOBIAN_STEP_U));
+    /// Advances the prediction at `u` (the one in flight, or a new one) by one plain
+    /// prediction's worth of work, reusing the current point's numerical sensitivities if
+    /// `reuse` (the Jacobian's columns, see [`predict_reusing`](super::predict::predict_reusing)).
+    fn evaluate(&mut self, u: &DVector<f64>, reuse: bool) -> Evaluation {
+        let mut run = match self.in_flight.take() {
+            Some(run) => run,
+            None => {
+                match PredictionRun::new(
+                    &apply(&self.base, &self.free, u),
+                    &self.record,
+                    self.horizon,
+                ) {
+                    Ok(run) => run,
+                    Err(_) => return Evaluation::Failed,
+                }
+            }
+        };
+        let reused = self
+            .current
+            .as_ref()
+            .and_then(|c| c.prediction.sensitivities.as_ref())
+            .filter(|_| reuse);
+        if !run.advance(&self.record, reused, self.record.len()) {
+            self.in_flight = Some(run);
+            return Evaluation::Running;
         }
-        Some(jacobian)
+        self.sample_runs += run.sample_runs();
+        let prediction = run.finish();
+        let r = self.weighting.residuals_of(&prediction, &self.record);
+        if r.iter().all(|v| v.is_finite()) {
+            Evaluation::Done(Evaluated { r, prediction })
+        } else {
+            Evaluation::Failed
+        }
     }
 
-    /// Whether the search still runs.
+    /// Whether the search still runs (the standard deviations may still be computed after).
     pub fn is_running(&self) -> bool {
         self.state == SessionState::Running
     }
 
-    /// The fits at the current parameters.
-    pub fn fits(&self) -> Fits {
-        fits_of(&self.r)
+    /// The fits at the current parameters, once the first prediction is done.
+    pub fn fits(&self) -> Option<Fits> {
+        self.current.as_ref().map(|c| fits_of(&c.r))
+    }
+
+    /// The prediction at the current parameters, once the first is done.
+    pub fn prediction(&self) -> Option<&Prediction> {
+        self.current.as_ref().map(|c| &c.prediction)
     }
 
     /// The model at the current parameters.
@@ -490,100 +508,225 @@ impl FitSession {
         apply(&self.base, &self.free, &self.u)
     }
 
+    /// Work done so far, sample-runs: samples integrated by the predictions, each run of the
+    /// numerical sensitivities counted (one plain prediction of the record is its length).
+    pub fn sample_runs(&self) -> usize {
+        self.sample_runs
+            + self
+                .in_flight
+                .as_ref()
+                .map_or(0, PredictionRun::sample_runs)
+    }
+
     /// Iterations done.
     pub fn iterations(&self) -> usize {
         self.iterations
     }
 
-    /// Best mean fit after each iteration, percent.
+    /// Mean fit at the start and after each iteration, percent.
     pub fn history(&self) -> &[f64] {
         &self.history
     }
 
-    /// One piece of an iteration: one column of the Jacobian, or one trial step; each is one
-    /// prediction of the record. Returns whether the search still runs.
+    /// One piece of work, about one plain prediction of the record. Returns whether more
+    /// remains (the search, or the standard deviations after it).
     pub fn step(&mut self) -> bool {
-        if !self.is_running() {
-            return false;
-        }
-        match std::mem::replace(
-            &mut self.phase,
-            Phase::Jacobian {
-                columns: Vec::new(),
-            },
-        ) {
-            Phase::Jacobian { mut columns } => {
-                let j = columns.len();
-                let mut shifted = self.u.clone();
-                shifted[j] += JACOBIAN_STEP_U;
-                let Some((r, _)) = self.residuals_at(&shifted, self.sensitivities.as_ref()) else {
-                    self.state = SessionState::Stopped("the model cannot predict near here".into());
-                    return false;
-                };
-                columns.push((r - &self.r) / JACOBIAN_STEP_U);
-                self.phase = if columns.len() == self.u.len() {
-                    let jacobian = DMatrix::from_columns(&columns);
-                    Phase::Trial {
-                        jtj: jacobian.transpose() * &jacobian,
-                        gradient: jacobian.transpose() * &self.r,
-                    }
-                } else {
-                    Phase::Jacobian { columns }
-                };
-                true
+        let phase = std::mem::replace(&mut self.phase, Phase::Done);
+        self.phase = match phase {
+            Phase::Start => self.step_start(),
+            Phase::Jacobian { columns } => self.step_jacobian(columns),
+            Phase::Trial {
+                jtj,
+                gradient,
+                trial,
+            } => self.step_trial(jtj, gradient, trial),
+            Phase::Covariance { inside, columns } => self.step_covariance(inside, columns),
+            Phase::Done => Phase::Done,
+        };
+        !matches!(self.phase, Phase::Done)
+    }
+
+    fn step_start(&mut self) -> Phase {
+        match self.evaluate(&self.u.clone(), false) {
+            Evaluation::Running => Phase::Start,
+            Evaluation::Failed => {
+                self.state =
+                    SessionState::Stopped("the starting model's prediction is not finite".into());
+                Phase::Done
             }
-            Phase::Trial { jtj, gradient } => {
-                let cost = self.r.norm_squared();
-                loop {
-                    let mut damped = jtj.clone();
-                    for i in 0..damped.nrows() {
-                        damped[(i, i)] += self.damping * jtj[(i, i)].max(1e-12);
-                    }
-                    if let Some(step) = damped.cholesky().map(|c| c.solve(&(-&gradient))) {
-                        let trial_u = &self.u + &step;
-                        let trial = self.residuals_at(&trial_u, None);
-                        if let Some((trial_r, trial_sensitivities)) = trial {
-                            let trial_cost = trial_r.norm_squared();
-                            if trial_cost < cost {
-                                let small_cost = cost - trial_cost <= self.tolerance * cost;
-                                let small_step =
-                                    step.norm() <= self.tolerance * (self.u.norm() + 1.0);
-                                self.accept(trial_u, trial_r, trial_sensitivities);
-                                if small_cost || small_step {
-                                    self.state = SessionState::Converged("converged".into());
-                                } else if self.iterations >= self.max_iterations {
-                                    self.state = SessionState::Stopped(format!(
-                                        "stopped after {} iterations before convergence",
-                                        self.iterations
-                                    ));
-                                }
-                                return self.is_running();
-                            }
-                        }
-                        // A rejected step cost a prediction: the next one comes next time.
-                        self.damping *= 4.0;
-                        if self.give_up_if_stuck() {
-                            return false;
-                        }
-                        self.phase = Phase::Trial { jtj, gradient };
-                        return true;
-                    }
-                    self.damping *= 4.0;
-                    if self.give_up_if_stuck() {
-                        return false;
+            Evaluation::Done(start) => {
+                self.history.push(fits_of(&start.r).mean());
+                self.current = Some(start);
+                if self.free.is_empty() {
+                    self.state = SessionState::Converged("nothing to fit".into());
+                    Phase::Done
+                } else {
+                    Phase::Jacobian {
+                        columns: Vec::new(),
                     }
                 }
             }
         }
     }
 
-    fn accept(&mut self, u: DVector<f64>, r: DVector<f64>, sensitivities: Option<Sensitivities>) {
+    fn step_jacobian(&mut self, mut columns: Vec<DVector<f64>>) -> Phase {
+        let mut shifted = self.u.clone();
+        shifted[columns.len()] += JACOBIAN_STEP_U;
+        let evaluation = self.evaluate(&shifted, true);
+        let Some(current) = &self.current else {
+            return Phase::Done;
+        };
+        match evaluation {
+            Evaluation::Running => Phase::Jacobian { columns },
+            Evaluation::Failed => {
+                self.state = SessionState::Stopped("the model cannot predict near here".into());
+                self.after_search()
+            }
+            Evaluation::Done(column) => {
+                columns.push((column.r - &current.r) / JACOBIAN_STEP_U);
+                if columns.len() < self.u.len() {
+                    return Phase::Jacobian { columns };
+                }
+                let jacobian = DMatrix::from_columns(&columns);
+                Phase::Trial {
+                    gradient: jacobian.transpose() * &current.r,
+                    jtj: jacobian.transpose() * jacobian,
+                    trial: None,
+                }
+            }
+        }
+    }
+
+    fn step_trial(
+        &mut self,
+        jtj: DMatrix<f64>,
+        gradient: DVector<f64>,
+        trial: Option<DVector<f64>>,
+    ) -> Phase {
+        let Some(cost) = self.current.as_ref().map(|c| c.r.norm_squared()) else {
+            return Phase::Done;
+        };
+        let trial_u = match trial {
+            Some(u) => u,
+            None => loop {
+                let mut damped = jtj.clone();
+                for i in 0..damped.nrows() {
+                    damped[(i, i)] += self.damping * jtj[(i, i)].max(1e-12);
+                }
+                if let Some(step) = damped.cholesky().map(|c| c.solve(&(-&gradient))) {
+                    break &self.u + step;
+                }
+                self.damping *= 4.0;
+                if self.give_up_if_stuck() {
+                    return self.after_search();
+                }
+            },
+        };
+        match self.evaluate(&trial_u, false) {
+            Evaluation::Running => Phase::Trial {
+                jtj,
+                gradient,
+                trial: Some(trial_u),
+            },
+            Evaluation::Done(trial) if trial.r.norm_squared() < cost => {
+                let small_cost = cost - trial.r.norm_squared() <= self.tolerance * cost;
+                let small_step =
+                    (&trial_u - &self.u).norm() <= self.tolerance * (self.u.norm() + 1.0);
+                self.accept(trial_u, trial);
+                if small_cost || small_step {
+                    self.state = SessionState::Converged("converged".into());
+                } else if self.iterations >= self.max_iterations {
+                    self.state = SessionState::Stopped(format!(
+                        "stopped after {} iterations before convergence",
+                        self.iterations
+                    ));
+                }
+                if self.is_running() {
+                    Phase::Jacobian {
+                        columns: Vec::new(),
+                    }
+                } else {
+                    self.after_search()
+                }
+            }
+            // A step that does not lower the cost (or cannot be predicted) is tried again,
+            // shorter, next time.
+            Evaluation::Done(_) | Evaluation::Failed => {
+                self.damping *= 4.0;
+                if self.give_up_if_stuck() {
+                    return self.after_search();
+                }
+                Phase::Trial {
+                    jtj,
+                    gradient,
+                    trial: None,
+                }
+            }
+        }
+    }
+
+    /// The phase after the search: the Jacobian at the optimum over the parameters inside their
+    /// bounds (one at a bound has a flat logistic and no meaningful spread).
+    fn after_search(&mut self) -> Phase {
+        self.std_u = Some(vec![f64::NAN; self.free.len()]);
+        let inside: Vec<usize> = (0..self.free.len())
+            .filter(|&i| !near_bound(&self.free[i], self.free[i].value_of(self.u[i])))
+            .collect();
+        if self.current.is_none() || inside.is_empty() {
+            Phase::Done
+        } else {
+            Phase::Covariance {
+                inside,
+                columns: Vec::new(),
+            }
+        }
+    }
+
+    fn step_covariance(&mut self, inside: Vec<usize>, mut columns: Vec<DVector<f64>>) -> Phase {
+        let mut shifted = self.u.clone();
+        shifted[inside[columns.len()]] += JACOBIAN_STEP_U;
+        let evaluation = self.evaluate(&shifted, true);
+        let Some(current) = &self.current else {
+            return Phase::Done;
+        };
+        let r0 = &current.r;
+        match evaluation {
+            Evaluation::Running => Phase::Covariance { inside, columns },
+            Evaluation::Failed => Phase::Done,
+            Evaluation::Done(column) => {
+                columns.push((column.r - r0) / JACOBIAN_STEP_U);
+                if columns.len() < inside.len() {
+                    return Phase::Covariance { inside, columns };
+                }
+                let jacobian = DMatrix::from_columns(&columns);
+                if let Some(inverse) = (jacobian.transpose() * &jacobian).try_inverse() {
+                    let n = self.record.len();
+                    let tau = self.correlation_time_samples(r0, n);
+                    let dof = (r0.len().saturating_sub(self.free.len())).max(1) as f64;
+                    let variance = r0.norm_squared() / dof * tau;
+                    let mut std_u = vec![f64::NAN; self.free.len()];
+                    for (row, &i) in inside.iter().enumerate() {
+                        std_u[i] = (inverse[(row, row)] * variance).sqrt();
+                    }
+                    self.std_u = Some(std_u);
+                }
+                Phase::Done
+            }
+        }
+    }
+
+    /// The residuals' correlation time, samples: the mean of the two outputs'.
+    fn correlation_time_samples(&self, r: &DVector<f64>, n: usize) -> f64 {
+        0.5 * (correlation_time_samples(&r.as_slice()[..n])
+            + correlation_time_samples(&r.as_slice()[n..]))
+    }
+
+    fn accept(&mut self, u: DVector<f64>, evaluated: Evaluated) {
         self.u = u;
-        self.r = r;
-        self.sensitivities = sensitivities;
         self.damping = (self.damping / 3.0).max(1e-12);
         self.iterations += 1;
-        self.history.push(fits_of(&self.r).mean());
+        self.history.push(fits_of(&evaluated.r).mean());
+        self.current = Some(evaluated);
     }
 
     /// Ends the search when no damping finds a lower cost: a (local) minimum at the resolution
@@ -593,7 +736,9 @@ impl FitSession {
             return false;
         }
         self.iterations += 1;
-        self.history.push(fits_of(&self.r).mean());
+        if let Some(fits) = self.fits() {
+            self.history.push(fits.mean());
+        }
         self.state = SessionState::Converged("converged (no lower cost nearby)".into());
         true
     }
@@ -604,33 +749,21 @@ impl FitSession {
         self.result()
     }
 
-    /// The outcome at the current parameters, with the standard deviations.
+    /// The outcome at the current parameters; the standard deviations once
+    /// [`FitSession::step`] has reported that no work remains.
     pub fn result(&self) -> Result<FitResult, IdentifyError> {
+        let Some(current) = &self.current else {
+            let words = match &self.state {
+                SessionState::Stopped(words) => words.clone(),
+                _ => "the first prediction is not done".into(),
+            };
+            return Err(IdentifyError::NotConverged(words));
+        };
         let free = &self.free;
-        let r = &self.r;
-        let n = self.record.len();
-        let tau = 0.5
-            * (correlation_time_samples(&r.as_slice()[..n])
-                + correlation_time_samples(&r.as_slice()[n..]));
-        let cost = r.norm_squared();
-        // Covariance over the parameters inside their bounds (one at a bound has a flat
-        // logistic and no meaningful spread).
-        let inside: Vec<usize> = (0..free.len())
-            .filter(|&i| !near_bound(&free[i], free[i].value_of(self.u[i])))
-            .collect();
-        let mut std_u = vec![f64::NAN; free.len()];
-        if !inside.is_empty() {
-            if let Some(jacobian) = self.jacobian_at(&self.u, r) {
-                let columns = jacobian.select_columns(inside.iter());
-                if let Some(inverse) = (columns.transpose() * &columns).try_inverse() {
-                    let dof = (r.len().saturating_sub(free.len())).max(1) as f64;
-                    let variance = cost / dof * tau;
-                    for (row, &i) in inside.iter().enumerate() {
-                        std_u[i] = (inverse[(row, row)] * variance).sqrt();
-                    }
-                }
-            }
-        }
+        let r = &current.r;
+        let tau = self.correlation_time_samples(r, self.record.len());
+        let no_spread = vec![f64::NAN; free.len()];
+        let std_u = self.std_u.as_ref().unwrap_or(&no_spread);
         let fitted = free
             .iter()
             .zip(self.u.iter())
@@ -658,7 +791,7 @@ impl FitSession {
             params: apply(&self.base, free, &self.u),
             fitted,
             fits: fits_of(r),
-            cost,
+            cost: r.norm_squared(),
             residual_count: r.len(),
             correlation_time_samples: tau,
             history: self.history.clone(),

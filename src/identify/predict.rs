@@ -189,90 +189,194 @@ pub fn predict_reusing(
     horizon_samples: usize,
     reuse: Option<&Sensitivities>,
 ) -> Result<Prediction, IdentifyError> {
-    let mut params = params.clone();
-    params.interface.sample_time_secs = record.sample_time_secs;
-    params.validate()?;
-    let plant = Plant::new(&params);
-    let ts = record.sample_time_secs;
-    let n = record.len();
-    let horizon = horizon_samples.clamp(1, n.max(1));
-    let steps = params.integration.steps_per_sample;
-    let delay_secs = if params.effects.is_enabled(EffectId::InputDelay) {
-        params.effects.input_delay.delay_secs
-    } else {
-        0.0
-    };
-    let split = DelaySplit::new(delay_secs, ts, steps);
-    // Sensitivities of the outputs (x, φ) j samples after a restart to the restart state:
-    // C A_d^j of the linearized model (eq. 4.15 with the motor, [`crate::linear`]).
-    let discrete = crate::linear::linearize(&params)
-        .map_err(|e| IdentifyError::Simulation(e.to_string()))?
-        .discretize(ts);
-    let mut sensitivity = Vec::with_capacity(horizon);
-    let mut power = nalgebra::Matrix4::<f64>::identity();
-    for _ in 0..horizon {
-        sensitivity.push((power.row(0).into_owned(), power.row(2).into_owned()));
-        power = discrete.a * power;
-    }
-    // Effects that change which states move (the stick held by pivot stiction, the wheel
-    // slipping under the cart) make the linear sensitivities wrong: there they are taken by
-    // forward differences of the model itself, four more runs of each segment.
-    let numeric = params.effects.is_enabled(EffectId::PivotFriction)
-        || params.effects.is_enabled(EffectId::TireSlip);
-    let segment = Segment {
-        plant: &plant,
-        params: &params,
-        record,
-        split,
-        steps,
-    };
-    let mut position_m = Vec::with_capacity(n);
-    let mut angle_rad = Vec::with_capacity(n);
-    let mut failed_segments = 0;
-    let mut start = 0;
-    let mut all_sensitivities: Sensitivities = Vec::new();
-    let mut numeric_sensitivity: Sensitivities = Vec::with_capacity(horizon);
-    let (mut xs, mut phis) = (Vec::with_capacity(horizon), Vec::with_capacity(horizon));
-    while start < n {
-        let end = (start + horizon).min(n);
-        if segment.run(start, end, [0.0; 4], &mut position_m, &mut angle_rad) {
-            failed_segments += 1;
+    let mut run = PredictionRun::new(params, record, horizon_samples)?;
+    run.advance(record, reuse, usize::MAX);
+    Ok(run.finish())
+}
+
+/// A prediction computed a few segments at a time, so that a caller with a frame budget (the
+/// app's workspace) can spread one over several calls: [`predict_reusing`] is
+/// [`PredictionRun::new`], [`PredictionRun::advance`] until it reports done, and
+/// [`PredictionRun::finish`]. Every call must pass the record it was made for.
+pub struct PredictionRun {
+    params: Params,
+    plant: Plant,
+    split: DelaySplit,
+    steps: u32,
+    horizon: usize,
+    /// Whether the restart-state sensitivities are taken numerically (see `numeric` below).
+    numeric: bool,
+    /// Linear sensitivities C A_d^j, j = 0 .. horizon, for the other models.
+    linear: Sensitivities,
+    /// The next segment's first sample.
+    start: usize,
+    position_m: Vec<f64>,
+    angle_rad: Vec<f64>,
+    failed_segments: usize,
+    all_sensitivities: Sensitivities,
+    /// Work done so far, sample-runs (see [`PredictionRun::sample_runs`]).
+    sample_runs: usize,
+}
+
+impl PredictionRun {
+    /// Sets up the prediction of `record` by `params` (with the record's sample time),
+    /// `horizon_samples` ahead; nothing is integrated yet.
+    pub fn new(
+        params: &Params,
+        record: &Record,
+        horizon_samples: usize,
+    ) -> Result<Self, IdentifyError> {
+        let mut params = params.clone();
+        params.interface.sample_time_secs = record.sample_time_secs;
+        params.validate()?;
+        let plant = Plant::new(&params);
+        let ts = record.sample_time_secs;
+        let n = record.len();
+        let horizon = horizon_samples.clamp(1, n.max(1));
+        let steps = params.integration.steps_per_sample;
+        let delay_secs = if params.effects.is_enabled(EffectId::InputDelay) {
+            params.effects.input_delay.delay_secs
+        } else {
+            0.0
+        };
+        let split = DelaySplit::new(delay_secs, ts, steps);
+        // Effects that change which states move (the stick held by pivot stiction, the wheel
+        // slipping under the cart) make the linear sensitivities wrong: there they are taken by
+        // forward differences of the model itself, four more runs of each segment.
+        let numeric = params.effects.is_enabled(EffectId::PivotFriction)
+            || params.effects.is_enabled(EffectId::TireSlip);
+        // Sensitivities of the outputs (x, φ) j samples after a restart to the restart state:
+        // C A_d^j of the linearized model (eq. 4.15 with the motor, [`crate::linear`]).
+        let mut linear = Vec::new();
+        if !numeric {
+            let discrete = crate::linear::linearize(&params)
+                .map_err(|e| IdentifyError::Simulation(e.to_string()))?
+                .discretize(ts);
+            linear.reserve(horizon);
+            let mut power = nalgebra::Matrix4::<f64>::identity();
+            for _ in 0..horizon {
+                linear.push((power.row(0).into_owned(), power.row(2).into_owned()));
+                power = discrete.a * power;
+            }
         }
-        let reused = reuse.filter(|r| r.len() == n).map(|r| &r[start..end]);
-        let rows: &[(nalgebra::RowVector4<f64>, nalgebra::RowVector4<f64>)] =
-            if let Some(rows) = reused.filter(|_| numeric) {
-                rows
-            } else if numeric {
-                numeric_sensitivity.clear();
-                numeric_sensitivity.resize(end - start, Default::default());
-                for (i, h) in SENSITIVITY_STEP.iter().enumerate() {
-                    let mut delta = [0.0; 4];
-                    delta[i] = *h;
-                    xs.clear();
-                    phis.clear();
-                    segment.run(start, end, delta, &mut xs, &mut phis);
-                    for (j, row) in numeric_sensitivity.iter_mut().enumerate() {
-                        row.0[i] = (xs[j] - position_m[start + j]) / h;
-                        row.1[i] = (phis[j] - angle_rad[start + j]) / h;
+        Ok(Self {
+            params,
+            plant,
+            split,
+            steps,
+            horizon,
+            numeric,
+            linear,
+            start: 0,
+            position_m: Vec::with_capacity(n),
+            angle_rad: Vec::with_capacity(n),
+            failed_segments: 0,
+            all_sensitivities: Vec::new(),
+            sample_runs: 0,
+        })
+    }
+
+    /// Whether every segment is predicted.
+    pub fn is_done(&self, record: &Record) -> bool {
+        self.start >= record.len()
+    }
+
+    /// Predicts whole segments while less than `budget_sample_runs` of work (samples
+    /// integrated, counting each run of the numerical sensitivities) is done; at least one
+    /// segment. `reuse` as in [`predict_reusing`], the same at every call. Returns whether the
+    /// prediction is done.
+    pub fn advance(
+        &mut self,
+        record: &Record,
+        reuse: Option<&Sensitivities>,
+        budget_sample_runs: usize,
+    ) -> bool {
+        let n = record.len();
+        let reuse = reuse.filter(|r| self.numeric && r.len() == n);
+        let Self {
+            params,
+            plant,
+            split,
+            steps,
+            horizon,
+            numeric,
+            linear,
+            start,
+            position_m,
+            angle_rad,
+            failed_segments,
+            all_sensitivities,
+            sample_runs,
+        } = self;
+        let segment = Segment {
+            plant,
+            params,
+            record,
+            split: *split,
+            steps: *steps,
+        };
+        let mut numeric_sensitivity: Sensitivities = Vec::new();
+        let (mut xs, mut phis) = (Vec::new(), Vec::new());
+        let spent_before = *sample_runs;
+        while *start < n && *sample_runs - spent_before < budget_sample_runs {
+            let end = (*start + *horizon).min(n);
+            if segment.run(*start, end, [0.0; 4], position_m, angle_rad) {
+                *failed_segments += 1;
+            }
+            let rows: &[(nalgebra::RowVector4<f64>, nalgebra::RowVector4<f64>)] =
+                if let Some(rows) = reuse.map(|r| &r[*start..end]) {
+                    rows
+                } else if *numeric {
+                    numeric_sensitivity.clear();
+                    numeric_sensitivity.resize(end - *start, Default::default());
+                    for (i, h) in SENSITIVITY_STEP.iter().enumerate() {
+                        let mut delta = [0.0; 4];
+                        delta[i] = *h;
+                        xs.clear();
+                        phis.clear();
+                        segment.run(*start, end, delta, &mut xs, &mut phis);
+                        for (j, row) in numeric_sensitivity.iter_mut().enumerate() {
+                            row.0[i] = (xs[j] - position_m[*start + j]) / h;
+                            row.1[i] = (phis[j] - angle_rad[*start + j]) / h;
+                        }
                     }
-                }
-                &numeric_sensitivity
+                    &numeric_sensitivity
+                } else {
+                    linear
+                };
+            correct_initial_state(record, *start, rows, position_m, angle_rad);
+            if *numeric {
+                all_sensitivities.extend_from_slice(rows);
+            }
+            // The work of the segment: its samples, five times over when its sensitivities
+            // were just taken numerically.
+            *sample_runs += if *numeric && reuse.is_none() {
+                5 * (end - *start)
             } else {
-                &sensitivity
+                end - *start
             };
-        correct_initial_state(record, start, rows, &mut position_m, &mut angle_rad);
-        if numeric {
-            all_sensitivities.extend_from_slice(rows);
+            *start = end;
         }
-        start = end;
+        *start >= n
     }
-    Ok(Prediction {
-        position_m,
-        angle_rad,
-        horizon_samples: horizon,
-        failed_segments,
-        sensitivities: numeric.then_some(all_sensitivities),
-    })
+
+    /// Work done so far: samples integrated, each run of the numerical sensitivities counted
+    /// (a plain prediction of the record is its length). A measure of the work that does not
+    /// depend on the machine.
+    pub fn sample_runs(&self) -> usize {
+        self.sample_runs
+    }
+
+    /// The prediction (complete once [`PredictionRun::advance`] has reported done).
+    pub fn finish(self) -> Prediction {
+        Prediction {
+            position_m: self.position_m,
+            angle_rad: self.angle_rad,
+            horizon_samples: self.horizon,
+            failed_segments: self.failed_segments,
+            sensitivities: self.numeric.then_some(self.all_sensitivities),
+        }
+    }
 }
 
 /// Steps of the numerical sensitivities in (x, ẋ, φ, φ̇), SI units: about the prior's spread,

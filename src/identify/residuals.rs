@@ -14,9 +14,10 @@ pub const Z_99: f64 = 2.576;
 
 /// Normalized autocorrelation ρ_k of `e` for lags 0..=max_lag (ρ_0 = 1).
 pub fn autocorrelation(e: &[f64], max_lag: usize) -> Vec<f64> {
-    cross_correlation(e, e, max_lag)
-        .into_iter()
-        .skip(max_lag)
+    let e = mean_free(e, e.len());
+    let e0 = energy(&e);
+    (0..=max_lag)
+        .map(|k| lagged_product(&e, &e, k as isize, e0))
         .collect()
 }
 
@@ -24,36 +25,58 @@ pub fn autocorrelation(e: &[f64], max_lag: usize) -> Vec<f64> {
 /// for k = -max_lag..=max_lag (index k + max_lag). Positive k: `b` leads `a`.
 pub fn cross_correlation(a: &[f64], b: &[f64], max_lag: usize) -> Vec<f64> {
     let n = a.len().min(b.len());
-    let mean = |y: &[f64]| y[..n].iter().sum::<f64>() / n.max(1) as f64;
-    let (ma, mb) = (mean(a), mean(b));
-    let a: Vec<f64> = a[..n].iter().map(|v| v - ma).collect();
-    let b: Vec<f64> = b[..n].iter().map(|v| v - mb).collect();
-    let norm = (a.iter().map(|v| v * v).sum::<f64>() * b.iter().map(|v| v * v).sum::<f64>()).sqrt();
+    let (a, b) = (mean_free(a, n), mean_free(b, n));
+    let norm = (energy(&a) * energy(&b)).sqrt();
     let lag = max_lag as isize;
     (-lag..=lag)
-        .map(|k| {
-            if norm == 0.0 {
-                return 0.0;
-            }
-            let mut sum = 0.0;
-            for t in 0..n as isize {
-                let s = t - k;
-                if s >= 0 && (s as usize) < n {
-                    sum += a[t as usize] * b[s as usize];
-                }
-            }
-            sum / norm
-        })
+        .map(|k| lagged_product(&a, &b, k, norm))
         .collect()
+}
+
+/// The first `n` samples of `y` less their mean.
+fn mean_free(y: &[f64], n: usize) -> Vec<f64> {
+    let mean = y[..n].iter().sum::<f64>() / n.max(1) as f64;
+    y[..n].iter().map(|v| v - mean).collect()
+}
+
+fn energy(y: &[f64]) -> f64 {
+    y.iter().map(|v| v * v).sum()
+}
+
+/// Σ_t a_t b_{t-k} / `norm` over the t where both exist (0 for a zero `norm`).
+fn lagged_product(a: &[f64], b: &[f64], k: isize, norm: f64) -> f64 {
+    if norm == 0.0 {
+        return 0.0;
+    }
+    let n = a.len().min(b.len());
+    let shift = k.unsigned_abs().min(n);
+    let sum: f64 = if k >= 0 {
+        a[shift..n]
+            .iter()
+            .zip(&b[..n - shift])
+            .map(|(x, y)| x * y)
+            .sum()
+    } else {
+        a[..n - shift]
+            .iter()
+            .zip(&b[shift..n])
+            .map(|(x, y)| x * y)
+            .sum()
+    };
+    sum / norm
 }
 
 /// The residuals' correlation time, samples: 1 + 2 Σ ρ_k over the lags up to the first
 /// non-positive ρ_k (Bartlett's formula for the variance of a mean; n / τ is the effective
-/// number of independent samples). 1 for white residuals.
+/// number of independent samples), at most 200 lags. 1 for white residuals.
 pub fn correlation_time_samples(e: &[f64]) -> f64 {
-    let rho = autocorrelation(e, 200.min(e.len().saturating_sub(1)));
+    let max_lag = 200.min(e.len().saturating_sub(1));
+    let e = mean_free(e, e.len());
+    let e0 = energy(&e);
     let mut tau = 1.0;
-    for &r in rho.iter().skip(1) {
+    // The lags one at a time: the sum usually stops within a few.
+    for k in 1..=max_lag {
+        let r = lagged_product(&e, &e, k as isize, e0);
         if r <= 0.0 {
             break;
         }

@@ -120,10 +120,11 @@ fn the_simulation_runs_while_playing_and_keeps_a_bounded_trace() {
     );
 }
 
-/// Frames until the workspace's fit or diagnosis has finished (at most `limit`).
+/// Frames until the workspace's fit or diagnosis and its fit-by-horizon curve have finished
+/// (at most `limit`).
 fn run_until_idle(harness: &mut Harness<'static, PendulabApp>, limit: usize) {
     for _ in 0..limit {
-        if !harness.state().measure.is_busy() {
+        if !harness.state().measure.has_pending_work() {
             return;
         }
         harness.step();
@@ -138,6 +139,7 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     harness.run_steps(2);
     harness.get_by_label("#12").click();
     harness.run_steps(2);
+    run_until_idle(&mut harness, 20);
     let app = harness.state();
     assert!(app.measure.record.is_some(), "{:?}", app.measure.message);
     assert_eq!(app.measure.ledger.len(), 1);

@@ -7,9 +7,7 @@ use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
 use crate::identify::fit::{effect_free, white_box_free, FitOptions, FitSession};
 use crate::identify::generate::{generate, MysteryCart};
 use crate::identify::oe::{compare_oe, OeComparison};
-use crate::identify::predict::{
-    fit_by_horizon, horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS,
-};
+use crate::identify::predict::{horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS};
 use crate::identify::residuals::{analyse, ResidualAnalysis};
 use crate::identify::{white_box_model, CANDIDATES};
 use crate::measurement::{ColumnMapping, Record};
@@ -19,8 +17,12 @@ use crate::params::Params;
 /// benchmarked on.
 pub const MYSTERY_SECONDS: f64 = 20.0;
 
-/// Time a frame gives a running fit or diagnosis, s: with the drawing, frames stay near 30 ms.
-pub const FRAME_BUDGET_SECS: f64 = 0.015;
+/// Time a frame gives a running fit or diagnosis, s. With the drawing (about 7 ms in the
+/// browser) a frame's update stays near 15 ms: in headless Chromium at 640 x 400, where the
+/// renderer itself keeps 60 fps, the diagnosis then runs at a median frame interval of 16.7 ms
+/// with the longest update 21 to 28 ms (at 15 ms: 33 ms and 37 ms), and the diagnosis is no
+/// slower, 14 s against 15.6 s, since the frames come faster. BENCHMARKS.md, "In the browser".
+pub const FRAME_BUDGET_SECS: f64 = 0.008;
 
 /// What the user asks of the workspace.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,8 +80,11 @@ pub struct MeasureState {
     pub prediction: Option<Prediction>,
     pub analysis: Option<ResidualAnalysis>,
     pub fits: Option<Fits>,
-    /// The fits at horizons of 0.05 to 2 s: how fast the model leaves the data.
+    /// The fits at horizons of 0.05 to 2 s: how fast the model leaves the data. Filled a
+    /// horizon at a time by [`MeasureState::tick`] after each change of the model.
     pub by_horizon: Vec<(f64, Fits)>,
+    /// Horizons of `by_horizon` still to predict, s, the next last.
+    curve_pending: Vec<f64>,
     pub ledger: Vec<LedgerEntry>,
     pub job: Option<Job>,
     pub diagnosis: Option<Diagnosis>,
@@ -102,6 +107,7 @@ impl Default for MeasureState {
             analysis: None,
             fits: None,
             by_horizon: Vec::new(),
+            curve_pending: Vec::new(),
             ledger: Vec::new(),
             job: None,
             diagnosis: None,
@@ -124,6 +130,11 @@ impl MeasureState {
     /// Whether a fit or diagnosis is running.
     pub fn is_busy(&self) -> bool {
         self.job.is_some()
+    }
+
+    /// Whether work is left for the next frames: a running job, or the fit-by-horizon curve.
+    pub fn has_pending_work(&self) -> bool {
+        self.is_busy() || !self.curve_pending.is_empty()
     }
 
     /// Applies a command. A bad file or an impossible request leaves everything as it was and
@@ -275,17 +286,39 @@ impl MeasureState {
             }
             Err(error) => self.message = Some(format!("the model cannot predict: {error}")),
         }
-        self.by_horizon =
-            fit_by_horizon(&self.model, record, &CURVE_HORIZONS_SECS).unwrap_or_default();
+        // The curve is six more predictions: they follow in the next frames.
+        self.by_horizon.clear();
+        self.curve_pending = CURVE_HORIZONS_SECS.iter().rev().copied().collect();
     }
 
-    /// Advances the running job for at most [`FRAME_BUDGET_SECS`] of this frame, one
-    /// prediction of the record (a few milliseconds) at a time.
+    /// Predicts the next horizon of the fit-by-horizon curve.
+    fn extend_curve(&mut self) {
+        let (Some(record), Some(horizon_secs)) = (&self.record, self.curve_pending.pop()) else {
+            return;
+        };
+        let horizon = horizon_samples(record, horizon_secs);
+        match predict(&self.model, record, horizon) {
+            Ok(prediction) => self
+                .by_horizon
+                .push((horizon_secs, prediction.fits(record))),
+            Err(_) => self.curve_pending.clear(),
+        }
+    }
+
+    /// Advances the fit-by-horizon curve, then the running job, for at most
+    /// [`FRAME_BUDGET_SECS`] of this frame, about one prediction of the record (a few
+    /// milliseconds) at a time.
     pub fn tick(&mut self) {
         let started = web_time::Instant::now();
-        while self.job.is_some() {
+        while self.has_pending_work() {
             let step_started = web_time::Instant::now();
-            self.tick_once();
+            // The curve first: it is a frame's work, and the model's figures are incomplete
+            // without it.
+            if self.curve_pending.is_empty() {
+                self.tick_once();
+            } else {
+                self.extend_curve();
+            }
             // Another step only when one more like the last still fits in the budget: a frame
             // keeps to it unless its first step alone is longer.
             let step = step_started.elapsed().as_secs_f64();

@@ -64,6 +64,11 @@ pub struct PendulabApp {
     /// The CPU time of the previous frame's update (eframe's measure), s: what the app itself
     /// costs per frame, apart from the painting.
     pub last_update_secs: Option<f32>,
+    /// The longest such time of a frame that advanced the workspace's pending work (a fit, a
+    /// diagnosis, the fit-by-horizon curve), s: what the frame budget holds to.
+    pub longest_working_update_secs: f32,
+    /// Whether the previous frame advanced pending work.
+    previous_frame_worked: bool,
     /// The lab exercise in progress.
     pub lab: Option<labs::Lab>,
     /// The egui context, for asking for a frame from outside one (the web hooks).
@@ -85,6 +90,8 @@ impl PendulabApp {
             shots: snapshot::Shots::default(),
             save_target: files::SaveTarget::default(),
             last_update_secs: None,
+            longest_working_update_secs: 0.0,
+            previous_frame_worked: false,
             egui_ctx: None,
             lab: None,
             lecture_mode: false,
@@ -147,7 +154,7 @@ impl PendulabApp {
             self.simulator_central(ui);
         }
         self.help_window(ui);
-        if self.state.playing || self.measure.is_busy() {
+        if self.state.playing || self.measure.has_pending_work() {
             ui.ctx().request_repaint();
         }
     }
@@ -745,6 +752,10 @@ fn page_url() -> Option<String> {
 impl eframe::App for PendulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.last_update_secs = frame.info().cpu_usage;
+        if let (true, Some(secs)) = (self.previous_frame_worked, self.last_update_secs) {
+            self.longest_working_update_secs = self.longest_working_update_secs.max(secs);
+        }
+        self.previous_frame_worked = self.measure.has_pending_work();
         self.show(ui);
     }
 

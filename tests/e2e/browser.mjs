@@ -154,6 +154,8 @@ try {
   // The app's own CPU per frame while it diagnoses (its share of the frame interval; the
   // rest is the software renderer): the work a frame takes is bounded by its 15 ms budget.
   const diagnosingUpdate = updateDiagnosingMs.length ? summary(updateDiagnosingMs) : null;
+  // And the longest of them over every frame of the diagnosis (the app keeps it).
+  const longestDiagnosingUpdateMs = diagnosed.longest_working_update_ms;
 
   // The closed-loop and diagnose bench workloads in wasm, for the ratio to native.
   const wasmClosedLoopMs = await page.evaluate(() => window.wasmBindings.pendulab_bench_closed_loop(5));
@@ -186,7 +188,7 @@ try {
     screenshot_bytes: shot.length, nudge_rad_per_s: kick,
     wasm_closed_loop_10s_ms: wasmClosedLoopMs, wasm_diagnose_ms: wasmDiagnoseMs,
     diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, frames_idle: idle, frames_diagnosing: diagnosing,
-    update_ms_diagnosing: diagnosingUpdate,
+    update_ms_diagnosing: diagnosingUpdate, longest_update_ms_diagnosing: longestDiagnosingUpdateMs,
   }));
 } finally {
   await browser.close();

@@ -6,7 +6,7 @@
 
 use pendulab::effects::EffectId;
 use pendulab::identify::diagnose::{diagnose, DiagnoseSession};
-use pendulab::identify::fit::FitOptions;
+use pendulab::identify::fit::{FitOptions, STEP_SAMPLE_RUNS};
 use pendulab::identify::generate::generate;
 use pendulab::identify::predict::{
     fit_percent, horizon_samples, predict, predict_reusing, PredictionRun,
@@ -333,15 +333,15 @@ fn a_prediction_spread_over_calls_is_the_prediction_made_at_once() {
 }
 
 /// The diagnosis's steps are small pieces of work, so that the app's frames stay short: no
-/// step integrates more than a plain prediction of the record and one more segment (the
-/// prediction with numerical restart sensitivities, five runs of each segment, is spread over
-/// steps; before, such a step did up to ten predictions' work).
+/// step integrates more than [`STEP_SAMPLE_RUNS`] and the rest of its last segment (before,
+/// the step that ended a candidate's strength grid and started its fit did up to ten
+/// predictions of the record).
 #[test]
-fn no_diagnosis_step_does_more_than_a_prediction_of_work() {
+fn no_diagnosis_step_does_more_than_its_share_of_work() {
     let (_, record) = generate(Some(EffectId::TireSlip), 12, 20.0).expect("a balanced run");
     let options = FitOptions::default();
     let horizon = horizon_samples(&record, options.horizon_secs);
-    let limit = record.len() + 5 * horizon;
+    let limit = STEP_SAMPLE_RUNS + 5 * horizon;
     let mut session =
         DiagnoseSession::new(&white_box_model(&record), &record, &options).expect("session");
     let (mut steps, mut largest, mut before) = (0, 0, session.sample_runs());
@@ -353,8 +353,8 @@ fn no_diagnosis_step_does_more_than_a_prediction_of_work() {
     }
     println!("{steps} steps, the largest {largest} sample-runs (limit {limit})");
     assert!(largest <= limit, "a step did {largest} sample-runs");
-    // All the work counted: at least a prediction per step on average.
-    assert!(session.sample_runs() >= steps * record.len() / 2);
+    // All the work counted: on average, steps are most of their share.
+    assert!(session.sample_runs() >= steps * STEP_SAMPLE_RUNS / 2);
     assert_eq!(
         session.diagnosis().and_then(|d| d.verdict),
         Some(EffectId::TireSlip)

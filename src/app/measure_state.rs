@@ -17,11 +17,12 @@ use crate::params::Params;
 /// benchmarked on.
 pub const MYSTERY_SECONDS: f64 = 20.0;
 
-/// Time a frame gives a running fit or diagnosis, s. With the drawing (about 7 ms in the
-/// browser) a frame's update stays near 15 ms: in headless Chromium at 640 x 400, where the
-/// renderer itself keeps 60 fps, the diagnosis then runs at a median frame interval of 16.7 ms
-/// with the longest update 21 to 28 ms (at 15 ms: 33 ms and 37 ms), and the diagnosis is no
-/// slower, 14 s against 15.6 s, since the frames come faster. BENCHMARKS.md, "In the browser".
+/// Time a frame gives a running fit or diagnosis, s, in steps of a fixed amount of work
+/// (`STEP_SAMPLE_RUNS`). With the drawing (about 7 ms in the browser) a frame's update stays
+/// near 15 ms: in headless Chromium at 640 x 400, where the renderer itself keeps 60 fps, a
+/// diagnosis runs at a median frame interval of 16.7 ms with the longest update 22 to 26 ms
+/// (at 15 ms: 33 ms and 37 ms), and it is no slower, 13 to 14 s against 15.6 s, since the
+/// frames come faster. BENCHMARKS.md, "In the browser while it diagnoses".
 pub const FRAME_BUDGET_SECS: f64 = 0.008;
 
 /// What the user asks of the workspace.

@@ -22,6 +22,7 @@ use crate::params::Params;
 
 use super::fit::{
     effect_free, white_box_free, FitOptions, FitResult, FitSession, FittedParam, Weighting,
+    STEP_SAMPLE_RUNS,
 };
 use super::predict::{horizon_samples, Fits, PredictionRun};
 use super::residuals::{analyse, Signatures};
@@ -122,8 +123,8 @@ pub fn diagnose(
         .ok_or_else(|| IdentifyError::NotConverged("the diagnosis did not finish".into()))
 }
 
-/// A diagnosis in progress, a small piece of work per [`DiagnoseSession::step`]: one grid
-/// point of a candidate's strength or one Levenberg-Marquardt iteration.
+/// A diagnosis in progress, a small piece of work per [`DiagnoseSession::step`]:
+/// [`STEP_SAMPLE_RUNS`] of a grid point's prediction or of a fit's.
 pub struct DiagnoseSession {
     record: Record,
     options: FitOptions,
@@ -283,10 +284,9 @@ impl DiagnoseSession {
                     }
                 };
                 // A point the model cannot predict is passed over; one under way goes on at
-                // the next step (a strength whose restarts need numerical sensitivities is
-                // about five predictions' work).
+                // the next step.
                 if let Some(mut run) = run {
-                    if !run.advance(&self.record, None, self.record.len()) {
+                    if !run.advance(&self.record, None, STEP_SAMPLE_RUNS) {
                         self.stage = Stage::Grid {
                             effect,
                             start,

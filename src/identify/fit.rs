@@ -329,15 +329,20 @@ fn fits_of(r: &DVector<f64>) -> Fits {
     }
 }
 
+/// Work of one [`FitSession::step`] (and of a diagnosis's), sample-runs (see
+/// [`PredictionRun::sample_runs`]): a quarter of a plain 20 s prediction at 100 Hz, about
+/// 0.5 ms natively and 1 to 3 ms in the browser, so that a frame's budget can be kept to a few
+/// milliseconds whatever the model (a step finishes its last segment, up to 5 x horizon more).
+pub const STEP_SAMPLE_RUNS: usize = 500;
+
 const JACOBIAN_STEP_U: f64 = 0.02;
 /// Largest damping before a step counts as impossible (the cost has no descent direction the
 /// finite differences can see).
 const MAX_DAMPING: f64 = 1e8;
 
-/// A fit in progress, about one plain prediction of the record's worth of work per
-/// [`FitSession::step`], so that the app can spread the fit over frames and draw the error
-/// falling while the page stays responsive. A prediction whose restart sensitivities are taken
-/// numerically (about five predictions' work, see [`PredictionRun`]) spans several steps.
+/// A fit in progress, [`STEP_SAMPLE_RUNS`] of work per [`FitSession::step`] (each prediction
+/// of the record spans several steps), so that the app can spread the fit over frames and draw
+/// the error falling while the page stays responsive.
 ///
 /// Each iteration: the Jacobian J by forward differences in u, then the damped Gauss-Newton
 /// step (JᵀJ + λ diag(JᵀJ)) δ = -Jᵀr (Marquardt 1963, with Moré's diagonal scaling); a step
@@ -452,8 +457,8 @@ impl FitSession {
         })
     }
 
-    /// Advances the prediction at `u` (the one in flight, or a new one) by one plain
-    /// prediction's worth of work, reusing the current point's numerical sensitivities if
+    /// Advances the prediction at `u` (the one in flight, or a new one) by
+    /// [`STEP_SAMPLE_RUNS`] of work, reusing the current point's numerical sensitivities if
     /// `reuse` (the Jacobian's columns, see [`predict_reusing`](super::predict::predict_reusing)).
     fn evaluate(&mut self, u: &DVector<f64>, reuse: bool) -> Evaluation {
         let mut run = match self.in_flight.take() {
@@ -474,7 +479,7 @@ impl FitSession {
             .as_ref()
             .and_then(|c| c.prediction.sensitivities.as_ref())
             .filter(|_| reuse);
-        if !run.advance(&self.record, reused, self.record.len()) {
+        if !run.advance(&self.record, reused, STEP_SAMPLE_RUNS) {
             self.in_flight = Some(run);
             return Evaluation::Running;
         }
@@ -528,8 +533,8 @@ impl FitSession {
         &self.history
     }
 
-    /// One piece of work, about one plain prediction of the record. Returns whether more
-    /// remains (the search, or the standard deviations after it).
+    /// One piece of work, [`STEP_SAMPLE_RUNS`] of predicting. Returns whether more remains (the
+    /// search, or the standard deviations after it).
     pub fn step(&mut self) -> bool {
         let phase = std::mem::replace(&mut self.phase, Phase::Done);
         self.phase = match phase {

@@ -50,6 +50,8 @@ try {
       dist, width, height, diagnose_ms: Date.now() - started, verdict: done.verdict, frames: gaps.length,
       interval_median_ms: at(0.5), interval_p99_ms: at(0.99), interval_max_ms: sorted[sorted.length - 1],
       intervals_over_50_ms: gaps.filter((g) => g > 50).length,
+      // Where they fall: frame numbers from the start of the diagnosis.
+      frames_over_50_ms: gaps.flatMap((g, i) => (g > 50 ? [i] : [])),
       longest_update_ms: done.longest_working_update_ms,
     }));
   } else {

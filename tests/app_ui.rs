@@ -12,11 +12,17 @@ fn harness() -> Harness<'static, PendulabApp> {
     harness_of_size(egui::vec2(1400.0, 900.0))
 }
 
+/// The app in a test harness. A character that none of the app's fonts has is an error in
+/// every UI test (the app itself draws a box for it): the fonts are cut down to the scripts
+/// the app writes in (`theme::fonts`), and this checks every text the tests show.
 fn harness_of_size(size: egui::Vec2) -> Harness<'static, PendulabApp> {
     let mut harness = Harness::builder().with_size(size).build_ui_state(
         |ui, app: &mut PendulabApp| app.show(ui),
         PendulabApp::with_params(Params::default()),
     );
+    harness
+        .ctx
+        .set_missing_glyph_policy(egui::MissingGlyphPolicy::Panic);
     harness.run_steps(3);
     harness
 }
@@ -646,4 +652,47 @@ fn the_workspace_compares_with_the_black_boxes() {
     assert!(black.fit_x >= black.arx_fit_x - 1e-9, "{black:?}");
     assert!(black.fit_phi >= black.arx_fit_phi - 1e-9, "{black:?}");
     assert_eq!(black.horizon_secs, app.measure.horizon_secs);
+}
+
+/// Every character of the string literals in `src` (the labels, the diagnosis's words, the
+/// error messages) has a glyph in both of the app's font families: text the other tests do not
+/// show is checked here.
+#[test]
+fn the_fonts_have_every_character_the_app_writes() {
+    let mut harness = harness();
+    harness.run_steps(1);
+    let mut literals = String::new();
+    let mut pending = vec![std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("src")];
+    while let Some(path) = pending.pop() {
+        if path.is_dir() {
+            pending.extend(
+                std::fs::read_dir(&path)
+                    .expect("src")
+                    .map(|e| e.expect("entry").path()),
+            );
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            let text = std::fs::read_to_string(&path).expect("source");
+            for line in text.lines().filter(|l| !l.trim_start().starts_with("//")) {
+                // The text between quotes (escapes and all; only their characters matter).
+                for (i, part) in line.split('"').enumerate() {
+                    if i % 2 == 1 {
+                        literals.push_str(part);
+                    }
+                }
+            }
+        }
+    }
+    let mut missing = std::collections::BTreeSet::new();
+    harness.ctx.fonts_mut(|fonts| {
+        for family in [egui::FontFamily::Proportional, egui::FontFamily::Monospace] {
+            let font = egui::FontId::new(14.0, family);
+            for c in literals.chars().filter(|c| !c.is_control()) {
+                if !fonts.has_glyph(&font, c) {
+                    missing.insert(c);
+                }
+            }
+        }
+    });
+    assert!(literals.contains('φ'), "the scan found the literals");
+    assert!(missing.is_empty(), "no glyph for {missing:?}");
 }

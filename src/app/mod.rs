@@ -76,6 +76,8 @@ pub struct PendulabApp {
     pub lecture_mode: bool,
     pub show_help: bool,
     last_frame_secs: Option<f64>,
+    /// Whether the app's fonts ([`theme::fonts`]) are in the context.
+    fonts_installed: bool,
 }
 
 impl PendulabApp {
@@ -97,6 +99,7 @@ impl PendulabApp {
             lecture_mode: false,
             show_help: false,
             last_frame_secs: None,
+            fonts_installed: false,
         }
     }
 
@@ -110,6 +113,11 @@ impl PendulabApp {
 
     /// One frame: advance the simulation by the frame's time, handle keys, draw everything.
     pub fn show(&mut self, ui: &mut egui::Ui) {
+        if !self.fonts_installed {
+            // Before any text of the first frame, so that they apply at once.
+            ui.ctx().set_fonts(theme::fonts());
+            self.fonts_installed = true;
+        }
         let now = ui.input(|i| i.time);
         if let Some(last) = self.last_frame_secs {
             self.state.advance(now - last);
@@ -406,7 +414,7 @@ impl PendulabApp {
                     if progress.done {
                         ui.colored_label(
                             theme::CONTROL,
-                            format!("✔ goal reached: {}", progress.status),
+                            format!("Goal reached: {}", progress.status),
                         );
                     } else {
                         ui.label(format!("goal: {}", progress.status));

@@ -1,4 +1,4 @@
-//! Colours and sizes in one place (design tokens), and lecture mode's large type.
+//! Colours and sizes in one place (design tokens), lecture mode's large type, and the fonts.
 
 use egui::Color32;
 
@@ -22,4 +22,50 @@ pub fn apply(ctx: &egui::Context, lecture_mode: bool) {
     if (ctx.zoom_factor() - zoom).abs() > 1e-3 {
         ctx.set_zoom_factor(zoom);
     }
+}
+
+/// egui's default fonts (Ubuntu Light, Hack, egui's icons) cut down to the scripts the app
+/// writes in (`scripts/subset-fonts`): 167 KB instead of the 675 KB of eframe's
+/// `default_fonts`, most of the web build's difference to a bare eframe app. Text outside
+/// them (a file name in another script) shows as boxes.
+pub fn fonts() -> egui::FontDefinitions {
+    use egui::{FontData, FontFamily, FontTweak};
+    use std::sync::Arc;
+    let mut fonts = egui::FontDefinitions::empty();
+    let data = [
+        (
+            "Ubuntu-Light",
+            include_bytes!("../../assets/fonts/Ubuntu-Light.ttf").as_slice(),
+            1.0,
+        ),
+        (
+            "Hack",
+            include_bytes!("../../assets/fonts/Hack-Regular.ttf").as_slice(),
+            1.0,
+        ),
+        // As egui scales its icons.
+        (
+            "egui-icons",
+            include_bytes!("../../assets/fonts/egui-icons.ttf").as_slice(),
+            0.9,
+        ),
+    ];
+    for (name, bytes, scale) in data {
+        let font = FontData::from_static(bytes).tweak(FontTweak {
+            scale,
+            ..Default::default()
+        });
+        fonts.font_data.insert(name.into(), Arc::new(font));
+    }
+    // Each family falls back on the other (Hack has the arrows Ubuntu Light lacks).
+    let family = |names: [&str; 3]| names.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+    fonts.families.insert(
+        FontFamily::Proportional,
+        family(["Ubuntu-Light", "Hack", "egui-icons"]),
+    );
+    fonts.families.insert(
+        FontFamily::Monospace,
+        family(["Hack", "Ubuntu-Light", "egui-icons"]),
+    );
+    fonts
 }

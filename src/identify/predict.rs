@@ -276,11 +276,6 @@ impl PredictionRun {
         })
     }
 
-    /// Whether every segment is predicted.
-    pub fn is_done(&self, record: &Record) -> bool {
-        self.start >= record.len()
-    }
-
     /// Predicts whole segments while less than `budget_sample_runs` of work (samples
     /// integrated, counting each run of the numerical sensitivities) is done; at least one
     /// segment. `reuse` as in [`predict_reusing`], the same at every call. Returns whether the
@@ -293,71 +288,68 @@ impl PredictionRun {
     ) -> bool {
         let n = record.len();
         let reuse = reuse.filter(|r| self.numeric && r.len() == n);
-        let Self {
-            params,
-            plant,
-            split,
-            steps,
-            horizon,
-            numeric,
-            linear,
-            start,
-            position_m,
-            angle_rad,
-            failed_segments,
-            all_sensitivities,
-            sample_runs,
-        } = self;
         let segment = Segment {
-            plant,
-            params,
+            plant: &self.plant,
+            params: &self.params,
             record,
-            split: *split,
-            steps: *steps,
+            split: self.split,
+            steps: self.steps,
         };
         let mut numeric_sensitivity: Sensitivities = Vec::new();
         let (mut xs, mut phis) = (Vec::new(), Vec::new());
-        let spent_before = *sample_runs;
-        while *start < n && *sample_runs - spent_before < budget_sample_runs {
-            let end = (*start + *horizon).min(n);
-            if segment.run(*start, end, [0.0; 4], position_m, angle_rad) {
-                *failed_segments += 1;
+        let spent_before = self.sample_runs;
+        while self.start < n && self.sample_runs - spent_before < budget_sample_runs {
+            let (start, end) = (self.start, (self.start + self.horizon).min(n));
+            if segment.run(
+                start,
+                end,
+                [0.0; 4],
+                &mut self.position_m,
+                &mut self.angle_rad,
+            ) {
+                self.failed_segments += 1;
             }
             let rows: &[(nalgebra::RowVector4<f64>, nalgebra::RowVector4<f64>)] =
-                if let Some(rows) = reuse.map(|r| &r[*start..end]) {
+                if let Some(rows) = reuse.map(|r| &r[start..end]) {
                     rows
-                } else if *numeric {
+                } else if self.numeric {
                     numeric_sensitivity.clear();
-                    numeric_sensitivity.resize(end - *start, Default::default());
+                    numeric_sensitivity.resize(end - start, Default::default());
                     for (i, h) in SENSITIVITY_STEP.iter().enumerate() {
                         let mut delta = [0.0; 4];
                         delta[i] = *h;
                         xs.clear();
                         phis.clear();
-                        segment.run(*start, end, delta, &mut xs, &mut phis);
+                        segment.run(start, end, delta, &mut xs, &mut phis);
                         for (j, row) in numeric_sensitivity.iter_mut().enumerate() {
-                            row.0[i] = (xs[j] - position_m[*start + j]) / h;
-                            row.1[i] = (phis[j] - angle_rad[*start + j]) / h;
+                            row.0[i] = (xs[j] - self.position_m[start + j]) / h;
+                            row.1[i] = (phis[j] - self.angle_rad[start + j]) / h;
                         }
                     }
                     &numeric_sensitivity
                 } else {
-                    linear
+                    &self.linear
                 };
-            correct_initial_state(record, *start, rows, position_m, angle_rad);
-            if *numeric {
-                all_sensitivities.extend_from_slice(rows);
+            correct_initial_state(
+                record,
+                start,
+                rows,
+                &mut self.position_m,
+                &mut self.angle_rad,
+            );
+            if self.numeric {
+                self.all_sensitivities.extend_from_slice(rows);
             }
             // The work of the segment: its samples, five times over when its sensitivities
             // were just taken numerically.
-            *sample_runs += if *numeric && reuse.is_none() {
-                5 * (end - *start)
+            self.sample_runs += if self.numeric && reuse.is_none() {
+                5 * (end - start)
             } else {
-                end - *start
+                end - start
             };
-            *start = end;
+            self.start = end;
         }
-        *start >= n
+        self.start >= n
     }
 
     /// Work done so far: samples integrated, each run of the numerical sensitivities counted

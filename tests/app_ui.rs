@@ -281,6 +281,29 @@ fn a_bad_file_is_refused_and_the_loaded_run_stays() {
         assert_eq!(app.measure.source, "good.csv");
         assert_eq!(app.measure.record.as_ref().map(|r| r.len()), samples);
     }
+    // A column mapping that does not parse refuses the file (and says so only then).
+    harness.state_mut().mapping_text = "phi".into();
+    harness.run_steps(2);
+    assert!(!harness
+        .state()
+        .measure
+        .message
+        .clone()
+        .unwrap_or_default()
+        .contains("columns"));
+    let good_again = harness.state().measure.record.as_ref().map(|r| r.to_csv());
+    harness.state().inbox.push(
+        "mapped.csv".into(),
+        Ok(good_again.unwrap_or_default().into_bytes()),
+    );
+    harness.run_steps(2);
+    let message = harness.state().measure.message.clone().unwrap_or_default();
+    assert!(
+        message.contains("mapped.csv") && message.contains("columns"),
+        "{message}"
+    );
+    assert_eq!(harness.state().measure.source, "good.csv");
+    harness.state_mut().mapping_text.clear();
     harness
         .state()
         .inbox

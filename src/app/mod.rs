@@ -170,13 +170,6 @@ impl PendulabApp {
     /// Files that arrived, and one step of a running fit or diagnosis, each frame.
     fn measurement_frame(&mut self, ui: &egui::Ui) {
         self.inbox.receive_dropped(ui);
-        let mapping = match crate::measurement::ColumnMapping::parse(&self.mapping_text) {
-            Ok(mapping) => mapping,
-            Err(error) => {
-                self.measure.message = Some(format!("columns: {error}"));
-                crate::measurement::ColumnMapping::default()
-            }
-        };
         for arrived in self.inbox.take() {
             match arrived {
                 // A configuration (as "Save configuration" writes it) goes to the simulator.
@@ -191,12 +184,21 @@ impl PendulabApp {
                         }
                     }
                 }
+                // A measurement, read with the column mapping typed (parsed only when a file
+                // arrives); a mapping that does not parse refuses the file and keeps the
+                // record that was loaded.
                 Ok((name, text)) => {
-                    self.measure.apply(MeasureCommand::LoadCsv {
-                        name,
-                        text,
-                        mapping: mapping.clone(),
-                    });
+                    match crate::measurement::ColumnMapping::parse(&self.mapping_text) {
+                        Ok(mapping) => self.measure.apply(MeasureCommand::LoadCsv {
+                            name,
+                            text,
+                            mapping,
+                        }),
+                        Err(error) => {
+                            self.measure.message =
+                                Some(format!("{name} not loaded: columns: {error}"));
+                        }
+                    }
                     self.workspace = Workspace::Measurement;
                 }
                 Err(message) => self.measure.message = Some(message),

@@ -62,10 +62,10 @@ pub struct AppState {
     accumulator_secs: f64,
     pub locus_param: LocusParam,
     pub locus_discrete: bool,
-    locus: Option<(Params, LocusParam, bool, Result<RootLocus, String>)>,
+    locus: Memo<(Params, LocusParam, bool), Result<RootLocus, String>>,
     /// Which response the response panel shows.
     pub response_input: Input,
-    response: Option<(Params, bool, Input, Result<Response, String>)>,
+    response: Memo<(Params, bool, Input), Result<Response, String>>,
     /// The last error from a command, for the status line.
     pub message: Option<String>,
 }
@@ -90,9 +90,9 @@ impl AppState {
             accumulator_secs: 0.0,
             locus_param: LocusParam::Kp,
             locus_discrete: false,
-            locus: None,
+            locus: Memo::default(),
             response_input: Input::Step,
-            response: None,
+            response: Memo::default(),
             message,
         }
     }
@@ -261,57 +261,77 @@ impl AppState {
 
     /// The root locus for the current parameters, recomputed only when they change.
     pub fn locus(&mut self) -> &Result<RootLocus, String> {
-        let params = self.params().clone();
-        let stale = !matches!(&self.locus, Some((p, q, d, _))
-            if *p == params && *q == self.locus_param && *d == self.locus_discrete);
-        if stale {
-            let mut request =
-                LocusRequest::default_for(self.locus_param, &params, self.locus_discrete);
+        let key = (self.params().clone(), self.locus_param, self.locus_discrete);
+        self.locus.get(key, |(params, param, discrete)| {
+            let mut request = LocusRequest::default_for(*param, params, *discrete);
             request.steps = 400;
-            let result = root_locus(&params, &request).map_err(|e| e.to_string());
-            self.locus = Some((params, self.locus_param, self.locus_discrete, result));
-        }
-        match &self.locus {
-            Some((_, _, _, result)) => result,
-            None => unreachable_locus(),
-        }
+            root_locus(params, &request).map_err(|e| e.to_string())
+        })
     }
-}
 
-impl AppState {
     /// The closed loop's response to a unit step (or impulse) of the control voltage at the
     /// plant input, over 5 s, continuous or sampled like the locus; cached.
     pub fn response(&mut self) -> &Result<Response, String> {
-        let params = self.params().clone();
-        let (discrete, input) = (self.locus_discrete, self.response_input);
-        let stale = !matches!(&self.response, Some((p, d, i, _))
-            if *p == params && *d == discrete && *i == input);
-        if stale {
-            let result = LinearModel::new(ModelKind::Plant, &params)
+        let key = (
+            self.params().clone(),
+            self.locus_discrete,
+            self.response_input,
+        );
+        self.response.get(key, |(params, discrete, input)| {
+            LinearModel::new(ModelKind::Plant, params)
                 .map(|model| {
-                    if discrete {
+                    if *discrete {
                         model.sampled(params.interface.sample_time_secs, 1)
                     } else {
                         model
                     }
                 })
-                .and_then(|model| response(&model, Some(&params.controller), input, 5.0, 0.01))
-                .map_err(|e| e.to_string());
-            self.response = Some((params, discrete, input, result));
-        }
-        match &self.response {
-            Some((_, _, _, result)) => result,
-            None => unreachable_response(),
-        }
+                .and_then(|model| response(&model, Some(&params.controller), *input, 5.0, 0.01))
+                .map_err(|e| e.to_string())
+        })
     }
 }
 
-fn unreachable_response() -> &'static Result<Response, String> {
-    static NONE: std::sync::OnceLock<Result<Response, String>> = std::sync::OnceLock::new();
-    NONE.get_or_init(|| Err("no response".into()))
+/// A value computed from a key, kept until it is asked for with another key.
+struct Memo<K, V> {
+    entry: Option<(K, V)>,
 }
 
-fn unreachable_locus() -> &'static Result<RootLocus, String> {
-    static NONE: std::sync::OnceLock<Result<RootLocus, String>> = std::sync::OnceLock::new();
-    NONE.get_or_init(|| Err("no locus".into()))
+impl<K, V> Default for Memo<K, V> {
+    fn default() -> Self {
+        Self { entry: None }
+    }
+}
+
+impl<K: PartialEq, V> Memo<K, V> {
+    /// The value for `key`: the kept one if its key is equal, else `compute(&key)`, kept.
+    fn get(&mut self, key: K, compute: impl FnOnce(&K) -> V) -> &V {
+        let entry = match self.entry.take() {
+            Some((kept, value)) if kept == key => (kept, value),
+            _ => {
+                let value = compute(&key);
+                (key, value)
+            }
+        };
+        &self.entry.insert(entry).1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Memo;
+
+    #[test]
+    fn a_memo_computes_again_only_for_another_key() {
+        let mut memo = Memo::default();
+        let mut computed = 0;
+        for key in [1, 1, 2, 2, 1] {
+            let value = *memo.get(key, |k| {
+                computed += 1;
+                k * 10
+            });
+            assert_eq!(value, key * 10);
+        }
+        assert_eq!(computed, 3);
+    }
 }

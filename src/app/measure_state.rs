@@ -1,13 +1,16 @@
 //! The model-versus-measurement workspace's model (no egui): the loaded record, the model as
 //! it grows effect by effect, the comparison, the residual analysis, the effect ledger with its
-//! history, the running fit or diagnosis (stepped once a frame), and the mystery-cart lab.
+//! history, the running fit or diagnosis (stepped within a frame budget), and the mystery-cart
+//! lab.
 
 use crate::effects::EffectId;
 use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
 use crate::identify::fit::{effect_free, white_box_free, FitOptions, FitSession};
 use crate::identify::generate::{generate, MysteryCart};
 use crate::identify::oe::{compare_oe, OeComparison};
-use crate::identify::predict::{horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS};
+use crate::identify::predict::{
+    fit_by_horizon, horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS,
+};
 use crate::identify::residuals::{analyse, ResidualAnalysis};
 use crate::identify::{white_box_model, CANDIDATES};
 use crate::measurement::{ColumnMapping, Record};
@@ -297,18 +300,15 @@ impl MeasureState {
         let (Some(record), Some(horizon_secs)) = (&self.record, self.curve_pending.pop()) else {
             return;
         };
-        let horizon = horizon_samples(record, horizon_secs);
-        match predict(&self.model, record, horizon) {
-            Ok(prediction) => self
-                .by_horizon
-                .push((horizon_secs, prediction.fits(record))),
+        match fit_by_horizon(&self.model, record, &[horizon_secs]) {
+            Ok(point) => self.by_horizon.extend(point),
             Err(_) => self.curve_pending.clear(),
         }
     }
 
     /// Advances the fit-by-horizon curve, then the running job, for at most
-    /// [`FRAME_BUDGET_SECS`] of this frame, about one prediction of the record (a few
-    /// milliseconds) at a time.
+    /// [`FRAME_BUDGET_SECS`] of this frame: a horizon of the curve or a step of the job (a
+    /// millisecond or a few) at a time.
     pub fn tick(&mut self) {
         let started = web_time::Instant::now();
         while self.has_pending_work() {

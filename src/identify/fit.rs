@@ -793,7 +793,7 @@ impl FitSession {
             SessionState::Stopped(words) => (words.clone(), false),
         };
         Ok(FitResult {
-            params: apply(&self.base, free, &self.u),
+            params: self.current_params(),
             fitted,
             fits: fits_of(r),
             cost: r.norm_squared(),

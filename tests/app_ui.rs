@@ -126,6 +126,49 @@ fn the_simulation_runs_while_playing_and_keeps_a_bounded_trace() {
     );
 }
 
+/// Every drawn shape, nested ones included.
+fn all_shapes(shapes: &[egui::epaint::ClippedShape]) -> Vec<&egui::Shape> {
+    let mut out = Vec::new();
+    let mut stack: Vec<&egui::Shape> = shapes.iter().map(|clipped| &clipped.shape).collect();
+    while let Some(shape) = stack.pop() {
+        match shape {
+            egui::Shape::Vec(inner) => stack.extend(inner),
+            shape => out.push(shape),
+        }
+    }
+    out
+}
+
+#[test]
+fn the_quantized_traces_are_drawn_as_lines_not_filled_bands() {
+    // The encoder's steps are 7.8 mm, so with the cart within a centimetre the measured
+    // position is a staircase of a few levels. egui_plot's default would draw its simplified
+    // points as a band filled from step to step (`app::lines::line`).
+    let mut harness = harness();
+    harness.state_mut().state.run_for(10.0);
+    harness.run_steps(3);
+    let trace = &harness.state().state.trace;
+    let levels: std::collections::BTreeSet<i64> = trace
+        .iter()
+        .map(|s| (s.measured_position_m * 1e6).round() as i64)
+        .collect();
+    assert!(
+        (2..10).contains(&levels.len()),
+        "a staircase of a few levels: {levels:?}"
+    );
+    let shapes = all_shapes(&harness.output().shapes);
+    let lines = shapes
+        .iter()
+        .filter(|shape| matches!(shape, egui::Shape::Path(_) | egui::Shape::LineSegment { .. }))
+        .count();
+    let bands = shapes
+        .iter()
+        .filter(|shape| matches!(shape, egui::Shape::Band(_)))
+        .count();
+    assert!(lines > 10, "{lines} lines drawn");
+    assert_eq!(bands, 0, "{bands} filled bands among {} shapes", shapes.len());
+}
+
 /// Frames until the workspace's fit or diagnosis and its fit-by-horizon curve have finished
 /// (at most `limit`).
 fn run_until_idle(harness: &mut Harness<'static, PendulabApp>, limit: usize) {

@@ -11,11 +11,24 @@
 //! pixel column, which draw the same pixels (M4: Jugel et al., "M4: a visualization-oriented
 //! time series data aggregation", VLDB 2014), so the search is bounded by the plot's width.
 
-use egui_plot::{PlotPoint, PlotTransform};
+use egui_plot::{Line, PlotPoint, PlotPoints, PlotTransform};
 
 /// Largest distance, in points (logical pixels), of a dropped sample from the drawn line: a
 /// quarter of a 1-point line's width, under what the eye can see.
 pub const TOLERANCE_PX: f32 = 0.25;
+
+/// A plot line named `name` through the points of `points` that show at `transform`
+/// ([`simplify`]), drawn as a polyline.
+///
+/// egui_plot 0.38 by default merges the points of a line that lie within one pixel column into
+/// a filled band from their lowest to their highest and joins neighbouring bands with straight
+/// edges (`Line::allow_band`). That suits a dense line, but once `simplify` has dropped the flat
+/// runs of a quantized signal it fills the space between one step and the next: an encoder
+/// trace became a wide filled parallelogram. The points kept here already draw the line.
+pub fn line(name: &str, points: &[[f64; 2]], transform: &PlotTransform) -> Line<'static> {
+    let kept = simplify(points, transform, TOLERANCE_PX);
+    Line::new(name, PlotPoints::from(kept)).allow_band(false)
+}
 
 /// The points of `points` that draw the same line, within `tolerance_px`, at `transform`.
 /// Returns every point when the transform is not yet usable or a point is not finite.

@@ -6,9 +6,7 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use egui_plot::{
-    Bar, BarChart, HLine, Legend, Line, Plot, PlotPoints, PlotTransform, Points, Span,
-};
+use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, PlotTransform, Points, Span};
 
 use crate::effects::EffectId;
 use crate::identify::fit::effect_free;
@@ -34,9 +32,9 @@ pub fn mystery_hidden(seed: u64) -> Option<EffectId> {
 }
 
 /// A line of `y` against `t` with the samples that show at the plot's scale.
-fn thin(transform: &PlotTransform, t: &[f64], y: &[f64]) -> PlotPoints<'static> {
+fn thin(name: &str, transform: &PlotTransform, t: &[f64], y: &[f64]) -> Line<'static> {
     let points: Vec<[f64; 2]> = t.iter().zip(y).map(|(t, y)| [*t, *y]).collect();
-    lines::simplify(&points, transform, lines::TOLERANCE_PX).into()
+    lines::line(name, &points, transform)
 }
 
 /// Files that arrived (dropped on the window, or picked in the browser), read or failed.
@@ -395,12 +393,8 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         .y_axis_label("x (m)")
         .show(ui, |plot| {
             let at = *plot.transform();
-            plot.line(
-                Line::new("x measured", thin(&at, t, &record.position_m)).color(theme::MEASURED),
-            );
-            plot.line(
-                Line::new("x model", thin(&at, t, &prediction.position_m)).color(theme::TRUE),
-            );
+            plot.line(thin("x measured", &at, t, &record.position_m).color(theme::MEASURED));
+            plot.line(thin("x model", &at, t, &prediction.position_m).color(theme::TRUE));
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-x.png");
     let figure = Plot::new("measure_phi")
@@ -410,10 +404,8 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         .y_axis_label("φ (rad)")
         .show(ui, |plot| {
             let at = *plot.transform();
-            plot.line(
-                Line::new("φ measured", thin(&at, t, &record.angle_rad)).color(theme::MEASURED),
-            );
-            plot.line(Line::new("φ model", thin(&at, t, &prediction.angle_rad)).color(theme::TRUE));
+            plot.line(thin("φ measured", &at, t, &record.angle_rad).color(theme::MEASURED));
+            plot.line(thin("φ model", &at, t, &prediction.angle_rad).color(theme::TRUE));
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-phi.png");
     let Some(analysis) = &state.analysis else {
@@ -436,9 +428,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
                     .fill(theme::WARNING.gamma_multiply(0.25)),
                 );
             }
-            plot.line(
-                Line::new("φ residual", thin(&at, t, &analysis.phi.residual)).color(theme::CONTROL),
-            );
+            plot.line(thin("φ residual", &at, t, &analysis.phi.residual).color(theme::CONTROL));
             plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
             plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));
         });

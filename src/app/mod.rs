@@ -541,11 +541,13 @@ impl PendulabApp {
     fn traces_ui(&mut self, ui: &mut egui::Ui) {
         let trace = &self.state.trace;
         // Each line with the samples that show at the plot's scale (`lines::simplify`).
-        let series =
-            |transform: &PlotTransform, f: fn(&crate::sim::Sample) -> f64| -> PlotPoints<'static> {
-                let points: Vec<[f64; 2]> = trace.iter().map(|s| [s.time_secs, f(s)]).collect();
-                lines::simplify(&points, transform, lines::TOLERANCE_PX).into()
-            };
+        let series = |name: &str,
+                      transform: &PlotTransform,
+                      f: fn(&crate::sim::Sample) -> f64|
+         -> Line<'static> {
+            let points: Vec<[f64; 2]> = trace.iter().map(|s| [s.time_secs, f(s)]).collect();
+            lines::line(name, &points, transform)
+        };
         let height = (ui.available_height() / 3.0).max(60.0);
         let figure = Plot::new("angle_trace")
             .height(height)
@@ -553,12 +555,9 @@ impl PendulabApp {
             .y_axis_label("angle (rad)")
             .show(ui, |plot| {
                 let at = *plot.transform();
+                plot.line(series("angle, true", &at, |s| s.angle_rad).color(theme::TRUE));
                 plot.line(
-                    Line::new("angle, true", series(&at, |s| s.angle_rad)).color(theme::TRUE),
-                );
-                plot.line(
-                    Line::new("angle, measured", series(&at, |s| s.measured_angle_rad))
-                        .color(theme::MEASURED),
+                    series("angle, measured", &at, |s| s.measured_angle_rad).color(theme::MEASURED),
                 );
             });
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
@@ -568,11 +567,9 @@ impl PendulabApp {
             .y_axis_label("position (m)")
             .show(ui, |plot| {
                 let at = *plot.transform();
+                plot.line(series("position, true", &at, |s| s.position_m).color(theme::TRUE));
                 plot.line(
-                    Line::new("position, true", series(&at, |s| s.position_m)).color(theme::TRUE),
-                );
-                plot.line(
-                    Line::new("position, encoder", series(&at, |s| s.measured_position_m))
+                    series("position, encoder", &at, |s| s.measured_position_m)
                         .color(theme::MEASURED),
                 );
             });
@@ -584,12 +581,10 @@ impl PendulabApp {
             .show(ui, |plot| {
                 let at = *plot.transform();
                 plot.line(
-                    Line::new("control voltage (V)", series(&at, |s| s.control_v))
-                        .color(theme::CONTROL),
+                    series("control voltage (V)", &at, |s| s.control_v).color(theme::CONTROL),
                 );
                 plot.line(
-                    Line::new("motor current (A)", series(&at, |s| s.motor_current_a))
-                        .color(theme::CURRENT),
+                    series("motor current (A)", &at, |s| s.motor_current_a).color(theme::CURRENT),
                 );
             });
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-drive-trace.png");
@@ -635,10 +630,7 @@ impl PendulabApp {
                         for branch in &locus.branches {
                             let points: Vec<[f64; 2]> =
                                 branch.iter().map(|z| [z.re, z.im]).collect();
-                            let points = lines::simplify(&points, &at, lines::TOLERANCE_PX);
-                            plot.line(
-                                Line::new("locus", PlotPoints::from(points)).color(theme::BRANCH),
-                            );
+                            plot.line(lines::line("locus", &points, &at).color(theme::BRANCH));
                         }
                         let current: Vec<[f64; 2]> =
                             locus.current_poles.iter().map(|z| [z.re, z.im]).collect();
@@ -654,11 +646,7 @@ impl PendulabApp {
                                     [a.cos(), a.sin()]
                                 })
                                 .collect();
-                            let circle = lines::simplify(&circle, &at, lines::TOLERANCE_PX);
-                            plot.line(
-                                Line::new("unit circle", PlotPoints::from(circle))
-                                    .color(theme::GRID),
-                            );
+                            plot.line(lines::line("unit circle", &circle, &at).color(theme::GRID));
                         }
                     });
                 snapshot::offer_png(&figure.response, &self.shots, "pendulab-root-locus.png");
@@ -708,14 +696,14 @@ impl PendulabApp {
                 ui.colored_label(theme::WARNING, message.clone());
             }
             Ok(response) => {
-                let series = |transform: &PlotTransform, y: &[f64]| -> PlotPoints<'static> {
+                let series = |name: &str, transform: &PlotTransform, y: &[f64]| -> Line<'static> {
                     let points: Vec<[f64; 2]> = response
                         .time_secs
                         .iter()
                         .zip(y)
                         .map(|(t, y)| [*t, *y])
                         .collect();
-                    lines::simplify(&points, transform, lines::TOLERANCE_PX).into()
+                    lines::line(name, &points, transform)
                 };
                 let figure = Plot::new("closed_loop_response")
                     .height(160.0)
@@ -724,12 +712,10 @@ impl PendulabApp {
                     .show(ui, |plot| {
                         let at = *plot.transform();
                         plot.line(
-                            Line::new("angle (rad)", series(&at, &response.angle_rad))
-                                .color(theme::TRUE),
+                            series("angle (rad)", &at, &response.angle_rad).color(theme::TRUE),
                         );
                         plot.line(
-                            Line::new("position (m)", series(&at, &response.position_m))
-                                .color(theme::CONTROL),
+                            series("position (m)", &at, &response.position_m).color(theme::CONTROL),
                         );
                     });
                 snapshot::offer_png(

@@ -126,6 +126,34 @@ fn the_simulation_runs_while_playing_and_keeps_a_bounded_trace() {
     );
 }
 
+#[test]
+fn lecture_mode_is_large_black_on_white_with_few_controls_and_shortcuts_on_question_mark() {
+    let mut harness = harness();
+    assert!(harness.query_by_label("Effects").is_some(), "the tuning panel");
+    harness.key_press(egui::Key::L);
+    harness.run_steps(3);
+    assert!(harness.state().lecture_mode);
+    assert!(harness.ctx.zoom_factor() > 1.5, "{}", harness.ctx.zoom_factor());
+    let visuals = harness.ctx.global_style().visuals.clone();
+    assert!(!visuals.dark_mode);
+    assert_eq!(visuals.text_color(), egui::Color32::BLACK);
+    assert_eq!(visuals.panel_fill, egui::Color32::WHITE);
+    assert!(harness.query_by_label("Effects").is_none(), "tuning hidden");
+    assert!(harness.query_by_label("Root locus").is_none(), "analysis hidden");
+    assert!(harness.query_by_label("Nudge").is_some(), "the run bar stays");
+
+    harness.event(egui::Event::Text("?".into()));
+    harness.run_steps(2);
+    assert!(harness.query_by_label("Keyboard shortcuts").is_some());
+
+    harness.key_press(egui::Key::L);
+    harness.run_steps(3);
+    assert!(!harness.state().lecture_mode);
+    assert!((harness.ctx.zoom_factor() - 1.0).abs() < 1e-6);
+    assert_ne!(harness.ctx.global_style().visuals.panel_fill, egui::Color32::WHITE);
+    assert!(harness.query_by_label("Effects").is_some());
+}
+
 /// Every drawn shape, nested ones included.
 fn all_shapes(shapes: &[egui::epaint::ClippedShape]) -> Vec<&egui::Shape> {
     let mut out = Vec::new();
@@ -159,14 +187,24 @@ fn the_quantized_traces_are_drawn_as_lines_not_filled_bands() {
     let shapes = all_shapes(&harness.output().shapes);
     let lines = shapes
         .iter()
-        .filter(|shape| matches!(shape, egui::Shape::Path(_) | egui::Shape::LineSegment { .. }))
+        .filter(|shape| {
+            matches!(
+                shape,
+                egui::Shape::Path(_) | egui::Shape::LineSegment { .. }
+            )
+        })
         .count();
     let bands = shapes
         .iter()
         .filter(|shape| matches!(shape, egui::Shape::Band(_)))
         .count();
     assert!(lines > 10, "{lines} lines drawn");
-    assert_eq!(bands, 0, "{bands} filled bands among {} shapes", shapes.len());
+    assert_eq!(
+        bands,
+        0,
+        "{bands} filled bands among {} shapes",
+        shapes.len()
+    );
 }
 
 /// Frames until the workspace's fit or diagnosis and its fit-by-horizon curve have finished

@@ -540,13 +540,14 @@ impl PendulabApp {
 
     fn traces_ui(&mut self, ui: &mut egui::Ui) {
         let trace = &self.state.trace;
+        let width = theme::line_width(self.lecture_mode);
         // Each line with the samples that show at the plot's scale (`lines::simplify`).
         let series = |name: &str,
                       transform: &PlotTransform,
                       f: fn(&crate::sim::Sample) -> f64|
          -> Line<'static> {
             let points: Vec<[f64; 2]> = trace.iter().map(|s| [s.time_secs, f(s)]).collect();
-            lines::line(name, &points, transform)
+            lines::line(name, &points, transform).width(width)
         };
         let height = (ui.available_height() / 3.0).max(60.0);
         let figure = Plot::new("angle_trace")

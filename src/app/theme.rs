@@ -16,12 +16,60 @@ pub const WHEEL: Color32 = Color32::from_gray(40);
 pub const SLIP: Color32 = Color32::from_rgb(240, 60, 40);
 pub const TRACK: Color32 = Color32::from_gray(110);
 
-/// Larger text and stronger contrast in lecture mode.
+/// Lecture mode for a projector: 1.6 times the type, black on white whatever the system's
+/// theme, and plot lines twice as thick ([`line_width`]). Leaving it restores egui's zoom, its
+/// light visuals and the system's theme.
 pub fn apply(ctx: &egui::Context, lecture_mode: bool) {
     let zoom = if lecture_mode { 1.6 } else { 1.0 };
     if (ctx.zoom_factor() - zoom).abs() > 1e-3 {
         ctx.set_zoom_factor(zoom);
     }
+    let (preference, visuals) = if lecture_mode {
+        (egui::ThemePreference::Light, high_contrast())
+    } else {
+        (egui::ThemePreference::System, egui::Visuals::light())
+    };
+    if ctx.options(|o| o.theme_preference) != preference {
+        ctx.set_theme(preference);
+    }
+    if ctx.style_of(egui::Theme::Light).visuals != visuals {
+        ctx.set_visuals_of(egui::Theme::Light, visuals);
+    }
+}
+
+/// The width of a plot line, points: egui_plot's 1.5, doubled in lecture mode.
+pub fn line_width(lecture_mode: bool) -> f32 {
+    if lecture_mode {
+        3.0
+    } else {
+        1.5
+    }
+}
+
+/// egui's light visuals with black text and strokes on white panels, and darker widget
+/// frames: the grey-on-grey of the defaults washes out on a projector.
+pub fn high_contrast() -> egui::Visuals {
+    let mut visuals = egui::Visuals::light();
+    visuals.override_text_color = Some(Color32::BLACK);
+    visuals.panel_fill = Color32::WHITE;
+    visuals.window_fill = Color32::WHITE;
+    visuals.extreme_bg_color = Color32::WHITE;
+    visuals.faint_bg_color = Color32::from_gray(230);
+    let widgets = &mut visuals.widgets;
+    for state in [
+        &mut widgets.noninteractive,
+        &mut widgets.inactive,
+        &mut widgets.hovered,
+        &mut widgets.active,
+        &mut widgets.open,
+    ] {
+        state.fg_stroke = egui::Stroke::new(state.fg_stroke.width.max(1.5), Color32::BLACK);
+        state.bg_stroke = egui::Stroke::new(state.bg_stroke.width.max(1.0), Color32::from_gray(60));
+    }
+    widgets.noninteractive.bg_stroke.color = Color32::from_gray(90);
+    widgets.inactive.weak_bg_fill = Color32::from_gray(215);
+    widgets.inactive.bg_fill = Color32::from_gray(200);
+    visuals
 }
 
 /// egui's default fonts (Ubuntu Light, Hack, egui's icons) cut down to the scripts the app

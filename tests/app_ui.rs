@@ -129,18 +129,31 @@ fn the_simulation_runs_while_playing_and_keeps_a_bounded_trace() {
 #[test]
 fn lecture_mode_is_large_black_on_white_with_few_controls_and_shortcuts_on_question_mark() {
     let mut harness = harness();
-    assert!(harness.query_by_label("Effects").is_some(), "the tuning panel");
+    assert!(
+        harness.query_by_label("Effects").is_some(),
+        "the tuning panel"
+    );
     harness.key_press(egui::Key::L);
     harness.run_steps(3);
     assert!(harness.state().lecture_mode);
-    assert!(harness.ctx.zoom_factor() > 1.5, "{}", harness.ctx.zoom_factor());
+    assert!(
+        harness.ctx.zoom_factor() > 1.5,
+        "{}",
+        harness.ctx.zoom_factor()
+    );
     let visuals = harness.ctx.global_style().visuals.clone();
     assert!(!visuals.dark_mode);
     assert_eq!(visuals.text_color(), egui::Color32::BLACK);
     assert_eq!(visuals.panel_fill, egui::Color32::WHITE);
     assert!(harness.query_by_label("Effects").is_none(), "tuning hidden");
-    assert!(harness.query_by_label("Root locus").is_none(), "analysis hidden");
-    assert!(harness.query_by_label("Nudge").is_some(), "the run bar stays");
+    assert!(
+        harness.query_by_label("Root locus").is_none(),
+        "analysis hidden"
+    );
+    assert!(
+        harness.query_by_label("Nudge").is_some(),
+        "the run bar stays"
+    );
 
     harness.event(egui::Event::Text("?".into()));
     harness.run_steps(2);
@@ -150,7 +163,10 @@ fn lecture_mode_is_large_black_on_white_with_few_controls_and_shortcuts_on_quest
     harness.run_steps(3);
     assert!(!harness.state().lecture_mode);
     assert!((harness.ctx.zoom_factor() - 1.0).abs() < 1e-6);
-    assert_ne!(harness.ctx.global_style().visuals.panel_fill, egui::Color32::WHITE);
+    assert_ne!(
+        harness.ctx.global_style().visuals.panel_fill,
+        egui::Color32::WHITE
+    );
     assert!(harness.query_by_label("Effects").is_some());
 }
 

@@ -618,7 +618,7 @@ impl PendulabApp {
                     .height((ui.available_height() * 0.55).max(160.0))
                     .data_aspect(1.0)
                     .legend(Legend::default())
-                    .x_axis_label("Re")
+                    .custom_x_axes(theme::narrow_x_axis("Re"))
                     .y_axis_label("Im")
                     // Dragging moves a pole along the locus (scroll and pinch still zoom).
                     .allow_drag(false)
@@ -709,7 +709,7 @@ impl PendulabApp {
                 let figure = Plot::new("closed_loop_response")
                     .height(160.0)
                     .legend(Legend::default())
-                    .x_axis_label("t (s)")
+                    .custom_x_axes(theme::narrow_x_axis("t (s)"))
                     .show(ui, |plot| {
                         let at = *plot.transform();
                         plot.line(

@@ -72,6 +72,16 @@ pub fn high_contrast() -> egui::Visuals {
     visuals
 }
 
+/// The x axis of a narrow plot, labelled `label`. egui_plot labels x ticks only where they are
+/// 60 points or more apart, which on the root locus (about 300 points wide, ticks every 10 1/s)
+/// left a single "0"; 30 points still fit a number of three or four characters, and a label
+/// that does not fit is skipped.
+pub fn narrow_x_axis(label: &str) -> Vec<egui_plot::AxisHints<'static>> {
+    vec![egui_plot::AxisHints::new_x()
+        .label(label)
+        .label_spacing(30.0..=45.0)]
+}
+
 /// egui's default fonts (Ubuntu Light, Hack, egui's icons) cut down to the scripts the app
 /// writes in (`scripts/subset-fonts`): 167 KB instead of the 675 KB of eframe's
 /// `default_fonts`, most of the web build's difference to a bare eframe app. Text outside

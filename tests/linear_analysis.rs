@@ -157,6 +157,45 @@ fn the_current_poles_of_the_default_loop_are_stable_and_on_the_locus() {
 }
 
 #[test]
+fn the_kp_locus_crosses_the_boundary_once_each_way_in_the_z_plane_and_once_in_the_s_plane() {
+    // The marginal pole at s = 0 (z = 1) is every member's root. Found by root finding among
+    // the roots crowding near z = 1, it wandered across the unit circle and counted as 58 of
+    // the 62 crossings found, between kp = 2 and 43; it is divided out and put back exactly.
+    let params = Params::default();
+    let crossings = |discrete| {
+        let mut request = LocusRequest::default_for(LocusParam::Kp, &params, discrete);
+        request.steps = 400;
+        rlocus::root_locus(&params, &request)
+            .expect("computes")
+            .crossings
+    };
+    let continuous = crossings(false);
+    let sampled = crossings(true);
+    // A complex pair becomes stable as kp grows past about 5.5 V/rad.
+    assert_eq!(continuous.len(), 2, "{continuous:?}");
+    assert!(continuous.iter().all(|c| !c.destabilizing));
+    let stabilizing_s = continuous[0].value;
+    // Sampled at 10 ms with a sample of delay: the same pair, within a few percent (these
+    // poles are slow against 100 Hz), and a second pair that the delay makes unstable at a
+    // high gain, which the continuous model cannot show.
+    assert_eq!(sampled.len(), 4, "{sampled:?}");
+    let (up, down): (Vec<_>, Vec<_>) = sampled.iter().partition(|c| c.destabilizing);
+    assert_eq!((up.len(), down.len()), (2, 2), "{sampled:?}");
+    for c in &down {
+        assert!(
+            (c.value / stabilizing_s - 1.0).abs() < 0.05,
+            "{} against {stabilizing_s}",
+            c.value
+        );
+    }
+    assert!(up.iter().all(|c| c.value > 3.0 * stabilizing_s), "{up:?}");
+    for c in &sampled {
+        let radius = (c.point[0].powi(2) + c.point[1].powi(2)).sqrt();
+        assert!((radius - 1.0).abs() < 1e-3, "on the unit circle: {c:?}");
+    }
+}
+
+#[test]
 fn placing_a_pole_gives_back_the_gain_that_put_it_there() {
     let params = Params::default();
     let family = rlocus::LocusFamily::new(&params, LocusParam::Kp, false, 0).expect("family");

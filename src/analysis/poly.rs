@@ -59,6 +59,35 @@ impl Poly {
         self
     }
 
+    /// The quotient of `self` by (s - `root`), the remainder dropped: exact when `root` is a
+    /// root. Synthetic division runs from the end where it is stable (Wilkinson, "Rounding
+    /// Errors in Algebraic Processes", 1963, ch. 2): from the highest power for a root smaller
+    /// than 1 in magnitude, from the constant term otherwise (z = 1 among the z-plane's roots,
+    /// which lie inside the unit circle).
+    pub fn deflate(&self, root: f64) -> Poly {
+        let c = &self.coefficients;
+        let n = c.len();
+        if n < 2 {
+            return Poly::constant(0.0);
+        }
+        let mut quotient = vec![0.0; n - 1];
+        if root.abs() < 1.0 {
+            let mut acc = 0.0;
+            for (q, &ck) in quotient.iter_mut().zip(&c[..n - 1]) {
+                acc = acc * root + ck;
+                *q = acc;
+            }
+        } else {
+            // (s - r) q(s) = p(s) term by term from s^0 up: -r q0 = p0, q(i-1) - r qi = pi.
+            let mut acc = 0.0;
+            for (q, &ck) in quotient.iter_mut().rev().zip(c.iter().rev()) {
+                acc = (acc - ck) / root;
+                *q = acc;
+            }
+        }
+        Poly::new(quotient)
+    }
+
     pub fn leading(&self) -> f64 {
         self.coefficients.first().copied().unwrap_or(0.0)
     }
@@ -296,6 +325,32 @@ impl Poly {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn deflating_by_a_root_leaves_the_other_factor() {
+        // (s - 0.5)(s - 1)(s + 3), deflated by each root from either end.
+        let factors = [0.5, 1.0, -3.0];
+        let p = factors
+            .iter()
+            .fold(Poly::constant(1.0), |p, r| p.mul(&Poly::linear(1.0, -r)));
+        for (k, &root) in factors.iter().enumerate() {
+            let expected = factors
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != k)
+                .fold(Poly::constant(1.0), |p, (_, r)| {
+                    p.mul(&Poly::linear(1.0, -r))
+                });
+            let quotient = p.deflate(root);
+            assert_eq!(quotient.degree(), 2);
+            for (q, e) in quotient.coefficients.iter().zip(&expected.coefficients) {
+                assert!(
+                    (q - e).abs() < 1e-12,
+                    "{root}: {quotient:?} against {expected:?}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn roots_of_a_known_polynomial() {

@@ -260,6 +260,44 @@ impl LocusFamily {
         }
     }
 
+    /// The roots that every member of the family has at the stability boundary's real point
+    /// (s = 0, or z = 1 in the z-plane), checked at the ends and the middle of `values`.
+    ///
+    /// PID + position control leaves one there: the integral of the angle and the position
+    /// feedback together let the cart settle anywhere, a marginal pole whatever the gains.
+    /// Root finding places a root among others close by (the z-plane's roots crowd near 1 at
+    /// a 10 ms sample time) only to about 1e-6, so it would wander across the boundary and
+    /// count as dozens of stability crossings; it is divided out before the roots are found
+    /// and put back exactly.
+    fn fixed_boundary_roots(&self, values: &[f64]) -> Result<FixedRoots, AnalysisError> {
+        let point = if self.discrete { 1.0 } else { 0.0 };
+        let picks = [0, values.len() / 2, values.len().saturating_sub(1)];
+        let mut members = Vec::with_capacity(picks.len());
+        for k in picks {
+            if let Some(&value) = values.get(k) {
+                members.push(self.characteristic(value)?);
+            }
+        }
+        let mut count = 0;
+        // A root to rounding: the value is at the level of Horner's rounding error (about
+        // n eps times the sum of |coefficients|, Higham, "Accuracy and Stability of Numerical
+        // Algorithms", 2002, section 5.1) and the Newton step to the nearest root is tiny.
+        // A cluster of roots near the point (the angle-zero shifting loop has no fixed root
+        // but four roots within 0.02 of z = 1) makes the value small too, 3e-12 of the sum,
+        // but leaves a Newton step of 1e-3; the default loop's fixed root gives at most 1e-15
+        // and 6e-7.
+        let is_root = |p: &Poly| {
+            let scale: f64 = p.coefficients.iter().map(|c| c.abs()).sum();
+            let (value, slope) = p.eval_with_derivative(C64::new(point, 0.0));
+            p.degree() > 0 && value.norm() <= 1e-13 * scale && value.norm() <= 1e-5 * slope.norm()
+        };
+        while !members.is_empty() && members.iter().all(is_root) {
+            members = members.iter().map(|p| p.deflate(point)).collect();
+            count += 1;
+        }
+        Ok(FixedRoots { point, count })
+    }
+
     /// The parameter value that puts a closed-loop pole at `target` (the app drags a pole
     /// along the locus): k = -a(s)/b(s). Returns the value and how far from real it was
     /// (|Im k| / |k|; near 0 when the target is on the locus).
@@ -278,6 +316,25 @@ impl LocusFamily {
             return Err(AnalysisError::NotFinite);
         }
         Ok((k.re, k.im.abs() / k.norm().max(f64::MIN_POSITIVE)))
+    }
+}
+
+/// Roots every member of a locus family has at one real point (`LocusFamily::fixed_boundary_roots`).
+struct FixedRoots {
+    point: f64,
+    count: usize,
+}
+
+impl FixedRoots {
+    /// The polynomial without these roots.
+    fn divided_out_of(&self, poly: Poly) -> Poly {
+        (0..self.count).fold(poly, |p, _| p.deflate(self.point))
+    }
+
+    /// `roots` with these roots appended, exact, last.
+    fn put_back(&self, mut roots: Vec<C64>) -> Vec<C64> {
+        roots.extend(std::iter::repeat_n(C64::new(self.point, 0.0), self.count));
+        roots
     }
 }
 
@@ -303,25 +360,32 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
     let values: Vec<f64> = (0..request.steps)
         .map(|k| request.from + (request.to - request.from) * k as f64 / (request.steps - 1) as f64)
         .collect();
+    let fixed = family.fixed_boundary_roots(&values)?;
     let mut columns: Vec<Vec<C64>> = Vec::with_capacity(values.len());
     for &value in &values {
-        let poly = family.characteristic(value)?;
-        let roots = match columns.last() {
+        let poly = fixed.divided_out_of(family.characteristic(value)?);
+        let roots = match columns.last().map(|c| &c[..c.len() - fixed.count]) {
             Some(previous) if previous.len() == poly.degree() => {
                 // Predictor: continue each branch along its last step, then correct.
-                let guess: Vec<C64> = match columns.len().checked_sub(2).map(|i| &columns[i]) {
+                let moving = |c: &Vec<C64>| c.len() - fixed.count;
+                let guess: Vec<C64> = match columns
+                    .len()
+                    .checked_sub(2)
+                    .map(|i| &columns[i][..moving(&columns[i])])
+                {
                     Some(before) if before.len() == previous.len() => previous
                         .iter()
                         .zip(before)
                         .map(|(p, b)| p * 2.0 - b)
                         .collect(),
-                    _ => previous.clone(),
+                    _ => previous.to_vec(),
                 };
                 let roots = poly.roots_from(Some(&guess));
                 match_to(previous, roots)
             }
             _ => poly.roots(),
         };
+        let roots = fixed.put_back(roots);
         if roots.iter().any(|r| !r.re.is_finite() || !r.im.is_finite()) {
             return Err(AnalysisError::NotFinite);
         }
@@ -344,9 +408,9 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
             z.re
         }
     };
-    // A pole that stays on the boundary (the marginal pole of PID + position, a fixed root
-    // of every member of the family) only jitters by rounding: points within this band count
-    // as neither side, and crossings are taken between the last points clearly on each side.
+    // A pole that touches the boundary without crossing it jitters by rounding: points
+    // within this band count as neither side, and crossings are taken between the last
+    // points clearly on each side. (The family's fixed boundary roots are exact already.)
     let band = |z: C64| 1e-7 * (1.0 + z.norm());
     let mut crossings = Vec::new();
     for (b, branch) in branches.iter().enumerate() {
@@ -374,7 +438,11 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
     }
 
     let current_value = param.current(params);
-    let current_poles = family.characteristic(current_value)?.roots();
+    let current_poles = fixed.put_back(
+        fixed
+            .divided_out_of(family.characteristic(current_value)?)
+            .roots(),
+    );
     let (open_loop_poles, open_loop_zeros, asymptotes, breakaway) = match &family.affine {
         Some((a, b)) => {
             let poles = a.roots();

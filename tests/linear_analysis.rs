@@ -196,6 +196,53 @@ fn the_kp_locus_crosses_the_boundary_once_each_way_in_the_z_plane_and_once_in_th
 }
 
 #[test]
+fn no_locus_reports_crossings_that_are_only_rounding() {
+    // A pole closer to the boundary than root finding can place it (a fixed double root at
+    // z = 1 when k_x = 0, a slow root beside the fixed one for a small loop gain) jittered
+    // across it: 122 crossings for the angle-only preset's kp, 39 for the gain, 34 for k_x,
+    // all in the z-plane. Real crossings here are one or two, each of a pair or a real pole.
+    for preset in [
+        "thesis-1m",
+        "thesis-1m-angle-only",
+        "zero-adjust",
+        "all-effects",
+    ] {
+        let params = pendulab::presets::find(preset).expect("preset");
+        for param in [
+            LocusParam::Gain,
+            LocusParam::Kp,
+            LocusParam::Ki,
+            LocusParam::Kd,
+            LocusParam::Kx,
+            LocusParam::StickLength,
+        ] {
+            for discrete in [false, true] {
+                let mut request = LocusRequest::default_for(param, &params, discrete);
+                request.steps = 400;
+                let Ok(locus) = rlocus::root_locus(&params, &request) else {
+                    continue;
+                };
+                let what = format!("{preset} {param:?} z {discrete}");
+                assert!(locus.crossings.len() <= 4, "{what}: {:?}", locus.crossings);
+                for c in &locus.crossings {
+                    let twins = locus
+                        .crossings
+                        .iter()
+                        .filter(|d| (d.value - c.value).abs() < 1e-3 * (1.0 + c.value.abs()))
+                        .count();
+                    let real = c.point[1].abs() < 1e-6;
+                    assert!(
+                        twins == if real { 1 } else { 2 },
+                        "{what}: a crossing without its conjugate, or a repeat: {:?}",
+                        locus.crossings
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn placing_a_pole_gives_back_the_gain_that_put_it_there() {
     let params = Params::default();
     let family = rlocus::LocusFamily::new(&params, LocusParam::Kp, false, 0).expect("family");

@@ -88,6 +88,27 @@ impl Poly {
         Poly::new(quotient)
     }
 
+    /// A bound on how far the true root is from `root`, a computed root: Horner's rounding
+    /// error of the value, 2 n eps times the sum of |c_i| |root|^i (Higham, "Accuracy and
+    /// Stability of Numerical Algorithms", 2002, section 5.1), over |p'(root)|, plus the
+    /// Newton step |p/p'|. First order, so for a simple root; near a multiple root or among
+    /// close ones |p'| is small and the bound large, as the root's accuracy is.
+    pub fn root_error_bound(&self, root: C64) -> f64 {
+        let (value, slope) = self.eval_with_derivative(root);
+        let radius = root.norm();
+        let size = self
+            .coefficients
+            .iter()
+            .fold(0.0, |acc, c| acc * radius + c.abs());
+        let rounding = 2.0 * self.coefficients.len() as f64 * f64::EPSILON * size;
+        let bound = (rounding + value.norm()) / slope.norm();
+        if bound.is_nan() {
+            f64::INFINITY
+        } else {
+            bound
+        }
+    }
+
     pub fn leading(&self) -> f64 {
         self.coefficients.first().copied().unwrap_or(0.0)
     }

@@ -279,17 +279,15 @@ impl LocusFamily {
             }
         }
         let mut count = 0;
-        // A root to rounding: the value is at the level of Horner's rounding error (about
-        // n eps times the sum of |coefficients|, Higham, "Accuracy and Stability of Numerical
-        // Algorithms", 2002, section 5.1) and the Newton step to the nearest root is tiny.
-        // A cluster of roots near the point (the angle-zero shifting loop has no fixed root
-        // but four roots within 0.02 of z = 1) makes the value small too, 3e-12 of the sum,
-        // but leaves a Newton step of 1e-3; the default loop's fixed root gives at most 1e-15
-        // and 6e-7.
+        // A root to rounding: the value is at the level of Horner's rounding error, about
+        // n eps times the sum of |coefficients| (Higham, "Accuracy and Stability of Numerical
+        // Algorithms", 2002, section 5.1), here 1e-13 of it. Measured: the default loop's
+        // fixed root gives at most 2e-15, the second of the double root with k_x = 0 at most
+        // 5e-15; a cluster of roots near the point without one there (the angle-zero shifting
+        // loop has four within 0.02 of z = 1) 3e-12, and the root after a double one 4e-6.
         let is_root = |p: &Poly| {
             let scale: f64 = p.coefficients.iter().map(|c| c.abs()).sum();
-            let (value, slope) = p.eval_with_derivative(C64::new(point, 0.0));
-            p.degree() > 0 && value.norm() <= 1e-13 * scale && value.norm() <= 1e-5 * slope.norm()
+            p.degree() > 0 && p.eval_real(point).abs() <= 1e-13 * scale
         };
         while !members.is_empty() && members.iter().all(is_root) {
             members = members.iter().map(|p| p.deflate(point)).collect();
@@ -362,6 +360,9 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
         .collect();
     let fixed = family.fixed_boundary_roots(&values)?;
     let mut columns: Vec<Vec<C64>> = Vec::with_capacity(values.len());
+    // How far each root may be from where it was found (`Poly::root_error_bound`); the fixed
+    // roots are exact.
+    let mut column_errors: Vec<Vec<f64>> = Vec::with_capacity(values.len());
     for &value in &values {
         let poly = fixed.divided_out_of(family.characteristic(value)?);
         let roots = match columns.last().map(|c| &c[..c.len() - fixed.count]) {
@@ -385,6 +386,9 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
             }
             _ => poly.roots(),
         };
+        let mut errors: Vec<f64> = roots.iter().map(|r| poly.root_error_bound(*r)).collect();
+        errors.resize(roots.len() + fixed.count, 0.0);
+        column_errors.push(errors);
         let roots = fixed.put_back(roots);
         if roots.iter().any(|r| !r.re.is_finite() || !r.im.is_finite()) {
             return Err(AnalysisError::NotFinite);
@@ -400,6 +404,9 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
     let branches: Vec<Vec<C64>> = (0..count)
         .map(|b| columns.iter().map(|c| c[b]).collect())
         .collect();
+    let branch_errors: Vec<Vec<f64>> = (0..count)
+        .map(|b| column_errors.iter().map(|c| c[b]).collect())
+        .collect();
 
     let boundary = |z: C64| {
         if request.discrete {
@@ -408,16 +415,16 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
             z.re
         }
     };
-    // A pole that touches the boundary without crossing it jitters by rounding: points
-    // within this band count as neither side, and crossings are taken between the last
-    // points clearly on each side. (The family's fixed boundary roots are exact already.)
-    let band = |z: C64| 1e-7 * (1.0 + z.norm());
+    // A pole that touches the boundary, or lies closer to it than rounding lets root finding
+    // place it (a root among others close by, as near z = 1), jitters across it: points
+    // within their error bound, or 1e-7, of the boundary count as neither side, and
+    // crossings are taken between the last points clearly on each side.
     let mut crossings = Vec::new();
     for (b, branch) in branches.iter().enumerate() {
         let mut last_clear: Option<usize> = None;
         for k in 0..branch.len() {
             let m1 = boundary(branch[k]);
-            if m1.abs() <= band(branch[k]) {
+            if m1.abs() <= (1e-7 * (1.0 + branch[k].norm())).max(branch_errors[b][k]) {
                 continue;
             }
             if let Some(j) = last_clear {

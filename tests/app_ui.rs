@@ -92,6 +92,43 @@ fn toggling_an_effect_changes_the_running_model() {
 }
 
 #[test]
+fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
+    let mut harness = harness();
+    // A slider and its value field both carry the slider's text.
+    let shown = |harness: &Harness<'static, PendulabApp>, label: &str| {
+        harness.query_all_by_label(label).next().is_some()
+    };
+    assert!(shown(&harness, "kp (V/rad)") && shown(&harness, "kx (V/m)"));
+    harness.get_by_label("mode").click();
+    harness.run_steps(2);
+    // The open list's entry (the label alone would also find the combo box).
+    harness
+        .get_all_by_label("LQR")
+        .last()
+        .expect("the entry")
+        .click();
+    harness.run_steps(3);
+    assert_eq!(
+        harness.state().state.params().controller.mode,
+        pendulab::control::ControllerMode::Lqr
+    );
+    assert!(!shown(&harness, "kp (V/rad)"), "PID gains do nothing under LQR");
+    assert!(shown(&harness, "angle weight (1/rad²)"));
+    assert!(harness.query_by_label_contains("K = [").is_some(), "the LQR gain");
+
+    harness.get_by_label("mode").click();
+    harness.run_steps(2);
+    harness
+        .get_all_by_label("angle-zero shifting")
+        .last()
+        .expect("the entry")
+        .click();
+    harness.run_steps(3);
+    assert!(shown(&harness, "kp (V/rad)") && shown(&harness, "zero shift (rad/m)"));
+    assert!(!shown(&harness, "kx (V/m)"), "the position gain is not used here");
+}
+
+#[test]
 fn a_preset_loads_from_the_menu() {
     let mut harness = harness();
     harness.get_by_label("preset").click();

@@ -434,7 +434,7 @@ impl PendulabApp {
         let before = params.clone();
         ui.heading("Controller");
         egui::ComboBox::from_label("mode")
-            .selected_text(format!("{:?}", params.controller.mode))
+            .selected_text(mode_label(params.controller.mode))
             .show_ui(ui, |ui| {
                 for mode in [
                     ControllerMode::Pid,
@@ -443,15 +443,94 @@ impl PendulabApp {
                     ControllerMode::Lqr,
                     ControllerMode::Off,
                 ] {
-                    ui.selectable_value(&mut params.controller.mode, mode, format!("{mode:?}"));
+                    ui.selectable_value(&mut params.controller.mode, mode, mode_label(mode));
                 }
             });
         let c = &mut params.controller;
-        ui.add(egui::Slider::new(&mut c.pid.kp_v_per_rad, 0.0..=80.0).text("kp (V/rad)"));
-        ui.add(egui::Slider::new(&mut c.pid.ki_v_per_rad_secs, 0.0..=20.0).text("ki (V/(rad s))"));
-        ui.add(egui::Slider::new(&mut c.pid.kd_v_secs_per_rad, 0.0..=8.0).text("kd (V s/rad)"));
-        ui.add(egui::Slider::new(&mut c.position.kx_v_per_m, 0.0..=6.0).text("kx (V/m)"));
-        ui.add(egui::Slider::new(&mut c.position.kxd_v_secs_per_m, 0.0..=6.0).text("kxd (V s/m)"));
+        // Only the gains the chosen law uses (control::Controller::output).
+        if matches!(
+            c.mode,
+            ControllerMode::Pid | ControllerMode::PidPosition | ControllerMode::ZeroShift
+        ) {
+            ui.add(egui::Slider::new(&mut c.pid.kp_v_per_rad, 0.0..=80.0).text("kp (V/rad)"));
+            ui.add(
+                egui::Slider::new(&mut c.pid.ki_v_per_rad_secs, 0.0..=20.0).text("ki (V/(rad s))"),
+            );
+            ui.add(egui::Slider::new(&mut c.pid.kd_v_secs_per_rad, 0.0..=8.0).text("kd (V s/rad)"));
+        }
+        match c.mode {
+            ControllerMode::PidPosition => {
+                ui.add(egui::Slider::new(&mut c.position.kx_v_per_m, 0.0..=6.0).text("kx (V/m)"));
+                ui.add(
+                    egui::Slider::new(&mut c.position.kxd_v_secs_per_m, 0.0..=6.0)
+                        .text("kxd (V s/m)"),
+                );
+            }
+            ControllerMode::ZeroShift => {
+                let z = &mut c.zero_shift;
+                ui.add(
+                    egui::Slider::new(&mut z.gain_rad_per_m, 0.0..=0.3).text("zero shift (rad/m)"),
+                );
+                ui.add(
+                    egui::Slider::new(&mut z.velocity_gain_rad_secs_per_m, 0.0..=0.3)
+                        .text("zero shift by velocity (rad s/m)"),
+                );
+                ui.add(
+                    egui::Slider::new(&mut z.max_shift_rad, 0.0..=0.2).text("largest shift (rad)"),
+                );
+            }
+            ControllerMode::Lqr => {
+                // The cost weights span decades: logarithmic sliders.
+                let l = &mut c.lqr;
+                for (weight, range, text) in [
+                    (
+                        &mut l.position_weight_per_m2,
+                        0.1..=1000.0,
+                        "position weight (1/m²)",
+                    ),
+                    (
+                        &mut l.velocity_weight,
+                        0.0..=100.0,
+                        "velocity weight (s²/m²)",
+                    ),
+                    (
+                        &mut l.angle_weight_per_rad2,
+                        1.0..=10_000.0,
+                        "angle weight (1/rad²)",
+                    ),
+                    (
+                        &mut l.angular_velocity_weight,
+                        0.0..=100.0,
+                        "angular velocity weight (s²/rad²)",
+                    ),
+                    (
+                        &mut l.voltage_weight_per_v2,
+                        0.01..=100.0,
+                        "voltage weight (1/V²)",
+                    ),
+                ] {
+                    ui.add(
+                        egui::Slider::new(weight, range)
+                            .logarithmic(true)
+                            .text(text),
+                    );
+                }
+                ui.add(
+                    egui::Slider::new(&mut l.velocity_filter_secs, 0.0..=0.2)
+                        .text("velocity filter (s)"),
+                );
+                if let Some(k) = self.state.simulation.controller().lqr_gain() {
+                    ui.label(format!(
+                        "K = [{:.2} V/m, {:.2} V s/m, {:.1} V/rad, {:.2} V s/rad]",
+                        k[0], k[1], k[2], k[3]
+                    ));
+                }
+            }
+            ControllerMode::Off => {
+                ui.weak("no control: the voltage is the excitation alone");
+            }
+            ControllerMode::Pid => {}
+        }
         ui.checkbox(
             &mut c.dead_zone_compensation.enabled,
             "dead-zone compensation",
@@ -726,6 +805,17 @@ impl PendulabApp {
                 );
             }
         }
+    }
+}
+
+/// A controller mode as the tuning panel names it.
+fn mode_label(mode: ControllerMode) -> &'static str {
+    match mode {
+        ControllerMode::Pid => "PID on the angle",
+        ControllerMode::PidPosition => "PID + position",
+        ControllerMode::ZeroShift => "angle-zero shifting",
+        ControllerMode::Lqr => "LQR",
+        ControllerMode::Off => "off",
     }
 }
 

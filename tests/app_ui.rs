@@ -112,9 +112,15 @@ fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
         harness.state().state.params().controller.mode,
         pendulab::control::ControllerMode::Lqr
     );
-    assert!(!shown(&harness, "kp (V/rad)"), "PID gains do nothing under LQR");
+    assert!(
+        !shown(&harness, "kp (V/rad)"),
+        "PID gains do nothing under LQR"
+    );
     assert!(shown(&harness, "angle weight (1/rad²)"));
-    assert!(harness.query_by_label_contains("K = [").is_some(), "the LQR gain");
+    assert!(
+        harness.query_by_label_contains("K = [").is_some(),
+        "the LQR gain"
+    );
 
     harness.get_by_label("mode").click();
     harness.run_steps(2);
@@ -125,7 +131,10 @@ fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
         .click();
     harness.run_steps(3);
     assert!(shown(&harness, "kp (V/rad)") && shown(&harness, "zero shift (rad/m)"));
-    assert!(!shown(&harness, "kx (V/m)"), "the position gain is not used here");
+    assert!(
+        !shown(&harness, "kx (V/m)"),
+        "the position gain is not used here"
+    );
 }
 
 #[test]

@@ -28,7 +28,7 @@ pub enum AnalysisError {
     #[error("the number of steps must be between 2 and 100000, got {0}")]
     BadSteps(usize),
     #[error(
-        "a root locus needs a PID controller mode (pid, pid_position or zero_shift), not `{0:?}`"
+        "the linear analysis (root locus, closed-loop responses) covers the PID modes (pid, pid_position, zero_shift), not `{0:?}`"
     )]
     NeedsPid(ControllerMode),
     #[error("the continuous closed loop needs derivative and velocity filters with positive time constants")]

@@ -118,7 +118,7 @@ fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
     );
     assert!(shown(&harness, "angle weight (1/rad²)"));
     assert!(
-        harness.query_by_label_contains("K = [").is_some(),
+        harness.query_by_label_contains("gain K of u").is_some(),
         "the LQR gain"
     );
 

@@ -489,19 +489,9 @@ impl PendulabApp {
                         "position weight (1/m²)",
                     ),
                     (
-                        &mut l.velocity_weight,
-                        0.0..=100.0,
-                        "velocity weight (s²/m²)",
-                    ),
-                    (
                         &mut l.angle_weight_per_rad2,
                         1.0..=10_000.0,
                         "angle weight (1/rad²)",
-                    ),
-                    (
-                        &mut l.angular_velocity_weight,
-                        0.0..=100.0,
-                        "angular velocity weight (s²/rad²)",
                     ),
                     (
                         &mut l.voltage_weight_per_v2,
@@ -509,19 +499,25 @@ impl PendulabApp {
                         "voltage weight (1/V²)",
                     ),
                 ] {
-                    ui.add(
-                        egui::Slider::new(weight, range)
-                            .logarithmic(true)
-                            .text(text),
-                    );
+                    let slider = egui::Slider::new(weight, range).logarithmic(true);
+                    ui.add(slider.max_decimals(2).text(text));
                 }
+                // Zero by default, so linear.
+                ui.add(
+                    egui::Slider::new(&mut l.velocity_weight, 0.0..=50.0)
+                        .text("velocity weight (s²/m²)"),
+                );
+                ui.add(
+                    egui::Slider::new(&mut l.angular_velocity_weight, 0.0..=50.0)
+                        .text("angular velocity weight (s²/rad²)"),
+                );
                 ui.add(
                     egui::Slider::new(&mut l.velocity_filter_secs, 0.0..=0.2)
                         .text("velocity filter (s)"),
                 );
                 if let Some(k) = self.state.simulation.controller().lqr_gain() {
                     ui.label(format!(
-                        "K = [{:.2} V/m, {:.2} V s/m, {:.1} V/rad, {:.2} V s/rad]",
+                        "gain K of u = -K (x, v, φ, ω):\n{:.2} V/m, {:.2} V s/m, {:.1} V/rad, {:.2} V s/rad",
                         k[0], k[1], k[2], k[3]
                     ));
                 }
@@ -731,16 +727,17 @@ impl PendulabApp {
                     });
                 snapshot::offer_png(&figure.response, &self.shots, "pendulab-root-locus.png");
                 ui.weak("drag along the locus to place a pole");
-                // A complex pair crosses at one value: say it once.
-                let mut said: Vec<f64> = Vec::new();
+                // A complex pair crosses at one value: say it once. The two poles' crossing
+                // values are interpolated separately and differ in the sixth digit or so.
+                let mut said: Vec<(f64, bool)> = Vec::new();
                 for crossing in &locus.crossings {
-                    if said
-                        .iter()
-                        .any(|v| (v - crossing.value).abs() <= 1e-9 * v.abs().max(1.0))
-                    {
+                    if said.iter().any(|(v, destabilizing)| {
+                        *destabilizing == crossing.destabilizing
+                            && (v - crossing.value).abs() <= 1e-4 * v.abs().max(1.0)
+                    }) {
                         continue;
                     }
-                    said.push(crossing.value);
+                    said.push((crossing.value, crossing.destabilizing));
                     ui.label(format!(
                         "{} at {} = {:.3}",
                         if crossing.destabilizing {

@@ -121,6 +121,10 @@ fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
         harness.query_by_label_contains("gain K of u").is_some(),
         "the LQR gain"
     );
+    // The analysis panel shows the design's poles instead of a locus in a PID gain.
+    assert!(harness.query_by_label("LQR design poles").is_some());
+    assert!(harness.query_by_label("Root locus").is_none());
+    assert!(harness.state_mut().state.lqr_locus().is_ok());
 
     harness.get_by_label("mode").click();
     harness.run_steps(2);

@@ -243,6 +243,54 @@ fn no_locus_reports_crossings_that_are_only_rounding() {
 }
 
 #[test]
+fn the_lqr_design_poles_are_those_of_the_running_gain_and_go_where_the_theory_says() {
+    let params = pendulab::presets::find("lqr").expect("preset");
+    let locus = pendulab::analysis::lqr_locus::lqr_locus(&params, 30).expect("computes");
+    let model = pendulab::linear::linearize(&params)
+        .expect("linearizes")
+        .discretize(params.interface.sample_time_secs);
+    // At the configured weight: the eigenvalues of A - B K with the simulated controller's K.
+    let simulation = pendulab::sim::Simulation::new(params.clone(), 1).expect("simulation");
+    let k = simulation.controller().lqr_gain().expect("an LQR gain");
+    let gain = nalgebra::RowVector4::new(k[0], k[1], k[2], k[3]);
+    let closed = model.a - model.b * gain;
+    let eigen: Vec<C64> = closed.complex_eigenvalues().iter().copied().collect();
+    for pole in &locus.current_poles {
+        assert!(
+            eigen.iter().any(|e| (e - pole).norm() < 1e-9),
+            "{pole} not among {eigen:?}"
+        );
+    }
+    // LQR stabilizes at every weight.
+    for branch in &locus.branches {
+        assert!(branch.iter().all(|z| z.norm() < 1.0), "{branch:?}");
+    }
+    // Expensive control keeps the stable open-loop poles and mirrors the unstable one into
+    // the circle (z -> 1/z); the marginal pole of the position stays near 1.
+    let open: Vec<C64> = model.a.complex_eigenvalues().iter().copied().collect();
+    let limit: Vec<C64> = open
+        .iter()
+        .map(|z| if z.norm() > 1.0 { 1.0 / z } else { *z })
+        .collect();
+    for branch in &locus.branches {
+        let end = branch.last().expect("points");
+        assert!(
+            limit.iter().any(|z| (z - end).norm() < 0.02),
+            "{end} is not near the expensive-control limit {limit:?}"
+        );
+    }
+    // Cheap control is faster: the slowest pole is farther inside the circle.
+    let slowest = |k: usize| {
+        locus
+            .branches
+            .iter()
+            .map(|b| b[k].norm())
+            .fold(0.0, f64::max)
+    };
+    assert!(slowest(0) < slowest(locus.voltage_weights_per_v2.len() - 1));
+}
+
+#[test]
 fn placing_a_pole_gives_back_the_gain_that_put_it_there() {
     let params = Params::default();
     let family = rlocus::LocusFamily::new(&params, LocusParam::Kp, false, 0).expect("family");

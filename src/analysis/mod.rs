@@ -4,6 +4,7 @@
 
 pub mod freq;
 pub mod loops;
+pub mod lqr_locus;
 pub mod model;
 pub mod poly;
 pub mod response;
@@ -45,4 +46,6 @@ pub enum AnalysisError {
     DegreeChanges(f64),
     #[error("the model is not finite (impossible parameters for a linearization)")]
     NotFinite,
+    #[error("the LQR design failed: {0}")]
+    Lqr(String),
 }

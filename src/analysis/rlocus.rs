@@ -518,7 +518,7 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
 
 /// Reorders `roots` so that each follows the nearest of `previous` (greedy, nearest pairs
 /// first), so that branches do not jump between values.
-fn match_to(previous: &[C64], roots: Vec<C64>) -> Vec<C64> {
+pub(crate) fn match_to(previous: &[C64], roots: Vec<C64>) -> Vec<C64> {
     let n = previous.len();
     let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(n * n);
     for (i, p) in previous.iter().enumerate() {

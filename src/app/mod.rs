@@ -667,6 +667,11 @@ impl PendulabApp {
     }
 
     fn locus_ui(&mut self, ui: &mut egui::Ui) {
+        if self.state.params().controller.mode == ControllerMode::Lqr {
+            self.lqr_locus_ui(ui);
+            self.response_ui(ui);
+            return;
+        }
         ui.heading("Root locus");
         let mut param = self.state.locus_param;
         let mut discrete = self.state.locus_discrete;
@@ -758,6 +763,55 @@ impl PendulabApp {
             }
         }
         self.response_ui(ui);
+    }
+
+    /// Under LQR there is no gain to sweep: the design's poles as its voltage weight varies.
+    fn lqr_locus_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("LQR design poles");
+        ui.weak("z-plane, as the voltage weight goes from 1/1000 to 100 times its value");
+        match self.state.lqr_locus() {
+            Err(message) => {
+                ui.colored_label(theme::WARNING, message.clone());
+            }
+            Ok(locus) => {
+                let figure = Plot::new("lqr_locus")
+                    .height((ui.available_height() * 0.55).max(160.0))
+                    .data_aspect(1.0)
+                    .legend(Legend::default())
+                    .custom_x_axes(theme::narrow_x_axis("Re"))
+                    .y_axis_label("Im")
+                    .show(ui, |plot| {
+                        let at = *plot.transform();
+                        for branch in &locus.branches {
+                            let points: Vec<[f64; 2]> =
+                                branch.iter().map(|z| [z.re, z.im]).collect();
+                            plot.line(
+                                lines::line("as the weight varies", &points, &at)
+                                    .color(theme::BRANCH),
+                            );
+                        }
+                        let current: Vec<[f64; 2]> =
+                            locus.current_poles.iter().map(|z| [z.re, z.im]).collect();
+                        plot.points(
+                            Points::new("design poles", PlotPoints::from(current))
+                                .radius(5.0)
+                                .color(theme::POLE),
+                        );
+                        let circle: Vec<[f64; 2]> = (0..=200)
+                            .map(|k| {
+                                let a = std::f64::consts::TAU * k as f64 / 200.0;
+                                [a.cos(), a.sin()]
+                            })
+                            .collect();
+                        plot.line(lines::line("unit circle", &circle, &at).color(theme::GRID));
+                    });
+                snapshot::offer_png(&figure.response, &self.shots, "pendulab-lqr-poles.png");
+                ui.weak(
+                    "full state feedback on the rigid model: the running loop also has \
+                     velocity estimates and quantization",
+                );
+            }
+        }
     }
 
     fn response_ui(&mut self, ui: &mut egui::Ui) {

@@ -4,6 +4,7 @@
 
 use std::collections::VecDeque;
 
+use crate::analysis::lqr_locus::{lqr_locus, LqrLocus};
 use crate::analysis::model::{LinearModel, ModelKind};
 use crate::analysis::response::{response, Input, Response};
 use crate::analysis::rlocus::{root_locus, LocusParam, LocusRequest, RootLocus};
@@ -63,6 +64,7 @@ pub struct AppState {
     pub locus_param: LocusParam,
     pub locus_discrete: bool,
     locus: Memo<(Params, LocusParam, bool), Result<RootLocus, String>>,
+    lqr_locus: Memo<Params, Result<LqrLocus, String>>,
     /// Which response the response panel shows.
     pub response_input: Input,
     response: Memo<(Params, bool, Input), Result<Response, String>>,
@@ -91,6 +93,7 @@ impl AppState {
             locus_param: LocusParam::Kp,
             locus_discrete: false,
             locus: Memo::default(),
+            lqr_locus: Memo::default(),
             response_input: Input::Step,
             response: Memo::default(),
             message,
@@ -266,6 +269,14 @@ impl AppState {
             let mut request = LocusRequest::default_for(*param, params, *discrete);
             request.steps = 400;
             root_locus(params, &request).map_err(|e| e.to_string())
+        })
+    }
+
+    /// Where the LQR design puts the poles over a range of voltage weights; cached.
+    pub fn lqr_locus(&mut self) -> &Result<LqrLocus, String> {
+        let key = self.params().clone();
+        self.lqr_locus.get(key, |params| {
+            lqr_locus(params, 30).map_err(|e| e.to_string())
         })
     }
 

@@ -57,6 +57,18 @@ pub fn discrete_lqr_gain(
     model: &StateSpace,
     weights: &LqrParams,
 ) -> Result<RowVector4<f64>, LqrError> {
+    discrete_lqr_solution(model, weights, None).map(|(gain, _)| gain)
+}
+
+/// The gain K and the Riccati solution P, iterated from `start` (a previous solution, for
+/// weights close to these) or from Q. The iteration converges from any positive
+/// semi-definite start for a stabilizable and detectable model; a close start saves most of
+/// its steps, which near expensive control (slow closed-loop poles) number thousands.
+pub fn discrete_lqr_solution(
+    model: &StateSpace,
+    weights: &LqrParams,
+    start: Option<&Matrix4<f64>>,
+) -> Result<(RowVector4<f64>, Matrix4<f64>), LqrError> {
     let q = Matrix4::from_diagonal(&nalgebra::Vector4::new(
         weights.position_weight_per_m2,
         weights.velocity_weight,
@@ -66,7 +78,7 @@ pub fn discrete_lqr_gain(
     let r = weights.voltage_weight_per_v2;
     let a = model.a;
     let b = model.b;
-    let mut p = q;
+    let mut p = start.copied().unwrap_or(q);
     for _ in 0..100_000 {
         let btpb = (b.transpose() * p * b)[(0, 0)];
         let gain = (b.transpose() * p * a) / (r + btpb);
@@ -79,7 +91,7 @@ pub fn discrete_lqr_gain(
         p = next;
         if change <= 1e-11 * scale {
             let btpb = (b.transpose() * p * b)[(0, 0)];
-            return Ok((b.transpose() * p * a) / (r + btpb));
+            return Ok(((b.transpose() * p * a) / (r + btpb), p));
         }
     }
     Err(LqrError::NoConvergence)

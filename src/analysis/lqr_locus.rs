@@ -1,0 +1,75 @@
+//! Where the discrete LQR design puts the closed-loop poles as its voltage weight varies: the
+//! LQR counterpart of the root locus (the "symmetric root locus", Franklin, Powell and
+//! Workman, "Digital Control of Dynamic Systems", 3rd ed., section 9.3.4).
+//!
+//! The poles are the eigenvalues of A - B K for the zero-order-hold model of the rigid plant at
+//! T_s ([`crate::linear`], every effect off) and the gain K of [`discrete_lqr_gain`] at each
+//! voltage weight R, the state weights as configured. Full state feedback: the simulated
+//! controller's filtered-difference velocity estimates, the quantization and any output delay
+//! are left out, so these are the design's poles, not the running loop's. Expensive control
+//! (large R) leaves the stable open-loop poles where they are and mirrors the unstable one into
+//! the unit circle (z to 1/z); cheap control (small R) pulls the poles towards the origin.
+
+use super::poly::C64;
+use super::rlocus::match_to;
+use super::AnalysisError;
+use crate::control::lqr::discrete_lqr_solution;
+use crate::params::Params;
+
+/// The LQR design's closed-loop poles over a range of voltage weights.
+#[derive(Clone, Debug)]
+pub struct LqrLocus {
+    /// Voltage weights R, 1/V², from a thousandth to a hundred times the configured one,
+    /// evenly spaced in log R.
+    pub voltage_weights_per_v2: Vec<f64>,
+    /// `branches[b][k]`: pole b (z-plane) at `voltage_weights_per_v2[k]`.
+    pub branches: Vec<Vec<C64>>,
+    /// The poles at the configured weight.
+    pub current_poles: Vec<C64>,
+}
+
+/// The LQR design's poles at `steps` voltage weights (at least 2).
+pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisError> {
+    if !(2..=10_000).contains(&steps) {
+        return Err(AnalysisError::BadSteps(steps));
+    }
+    params.validate()?;
+    let model = crate::linear::linearize(params)?.discretize(params.interface.sample_time_secs);
+    let weights = params.controller.lqr.clone();
+    // Each weight's Riccati iteration starts from its neighbour's solution.
+    let mut riccati = None;
+    let mut poles_at = |voltage_weight_per_v2: f64| -> Result<Vec<C64>, AnalysisError> {
+        let mut w = weights.clone();
+        w.voltage_weight_per_v2 = voltage_weight_per_v2;
+        let (gain, p) = discrete_lqr_solution(&model, &w, riccati.as_ref())
+            .map_err(|e| AnalysisError::Lqr(e.to_string()))?;
+        riccati = Some(p);
+        let closed = model.a - model.b * gain;
+        let poles: Vec<C64> = closed.complex_eigenvalues().iter().copied().collect();
+        if poles.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
+            return Err(AnalysisError::NotFinite);
+        }
+        Ok(poles)
+    };
+    let current = weights.voltage_weight_per_v2;
+    let voltage_weights_per_v2: Vec<f64> = (0..steps)
+        .map(|k| current * 10f64.powf(-3.0 + 5.0 * k as f64 / (steps - 1) as f64))
+        .collect();
+    let mut columns: Vec<Vec<C64>> = Vec::with_capacity(steps);
+    for &r in &voltage_weights_per_v2 {
+        let poles = poles_at(r)?;
+        let poles = match columns.last() {
+            Some(previous) => match_to(previous, poles),
+            None => poles,
+        };
+        columns.push(poles);
+    }
+    let branches = (0..4)
+        .map(|b| columns.iter().map(|c| c[b]).collect())
+        .collect();
+    Ok(LqrLocus {
+        voltage_weights_per_v2,
+        branches,
+        current_poles: poles_at(current)?,
+    })
+}

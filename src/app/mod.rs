@@ -713,21 +713,9 @@ impl PendulabApp {
                                 branch.iter().map(|z| [z.re, z.im]).collect();
                             plot.line(lines::line("locus", &points, &at).color(theme::BRANCH));
                         }
-                        let current: Vec<[f64; 2]> =
-                            locus.current_poles.iter().map(|z| [z.re, z.im]).collect();
-                        plot.points(
-                            Points::new("closed-loop poles", PlotPoints::from(current))
-                                .radius(5.0)
-                                .color(theme::POLE),
-                        );
+                        plot.points(pole_marks("closed-loop poles", &locus.current_poles));
                         if locus.plane_is_z {
-                            let circle: Vec<[f64; 2]> = (0..=200)
-                                .map(|k| {
-                                    let a = std::f64::consts::TAU * k as f64 / 200.0;
-                                    [a.cos(), a.sin()]
-                                })
-                                .collect();
-                            plot.line(lines::line("unit circle", &circle, &at).color(theme::GRID));
+                            plot.line(unit_circle(&at));
                         }
                     });
                 snapshot::offer_png(&figure.response, &self.shots, "pendulab-root-locus.png");
@@ -790,20 +778,8 @@ impl PendulabApp {
                                     .color(theme::BRANCH),
                             );
                         }
-                        let current: Vec<[f64; 2]> =
-                            locus.current_poles.iter().map(|z| [z.re, z.im]).collect();
-                        plot.points(
-                            Points::new("design poles", PlotPoints::from(current))
-                                .radius(5.0)
-                                .color(theme::POLE),
-                        );
-                        let circle: Vec<[f64; 2]> = (0..=200)
-                            .map(|k| {
-                                let a = std::f64::consts::TAU * k as f64 / 200.0;
-                                [a.cos(), a.sin()]
-                            })
-                            .collect();
-                        plot.line(lines::line("unit circle", &circle, &at).color(theme::GRID));
+                        plot.points(pole_marks("design poles", &locus.current_poles));
+                        plot.line(unit_circle(&at));
                     });
                 snapshot::offer_png(&figure.response, &self.shots, "pendulab-lqr-poles.png");
                 ui.weak(
@@ -857,6 +833,25 @@ impl PendulabApp {
             }
         }
     }
+}
+
+/// The unit circle of a z-plane plot.
+fn unit_circle(at: &PlotTransform) -> Line<'static> {
+    let circle: Vec<[f64; 2]> = (0..=200)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 200.0;
+            [a.cos(), a.sin()]
+        })
+        .collect();
+    lines::line("unit circle", &circle, at).color(theme::GRID)
+}
+
+/// Closed-loop poles marked on a locus plot.
+fn pole_marks(name: &str, poles: &[crate::analysis::poly::C64]) -> Points<'static> {
+    let points: Vec<[f64; 2]> = poles.iter().map(|z| [z.re, z.im]).collect();
+    Points::new(name, PlotPoints::from(points))
+        .radius(5.0)
+        .color(theme::POLE)
 }
 
 /// A controller mode as the tuning panel names it.

@@ -365,15 +365,16 @@ pub fn root_locus(params: &Params, request: &LocusRequest) -> Result<RootLocus, 
     let mut column_errors: Vec<Vec<f64>> = Vec::with_capacity(values.len());
     for &value in &values {
         let poly = fixed.divided_out_of(family.characteristic(value)?);
-        let roots = match columns.last().map(|c| &c[..c.len() - fixed.count]) {
+        // The roots that move: a column without the fixed ones, which come last.
+        let moving = |c: &[C64]| c.len() - fixed.count;
+        let before = columns
+            .len()
+            .checked_sub(2)
+            .map(|i| &columns[i][..moving(&columns[i])]);
+        let roots = match columns.last().map(|c| &c[..moving(c)]) {
             Some(previous) if previous.len() == poly.degree() => {
                 // Predictor: continue each branch along its last step, then correct.
-                let moving = |c: &Vec<C64>| c.len() - fixed.count;
-                let guess: Vec<C64> = match columns
-                    .len()
-                    .checked_sub(2)
-                    .map(|i| &columns[i][..moving(&columns[i])])
-                {
+                let guess: Vec<C64> = match before {
                     Some(before) if before.len() == previous.len() => previous
                         .iter()
                         .zip(before)

@@ -125,6 +125,10 @@ fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
     assert!(harness.query_by_label("LQR design poles").is_some());
     assert!(harness.query_by_label("Root locus").is_none());
     assert!(harness.state_mut().state.lqr_locus().is_ok());
+    assert!(
+        harness.state_mut().state.response().is_ok(),
+        "the closed-loop response, sampled"
+    );
 
     harness.get_by_label("mode").click();
     harness.run_steps(2);

@@ -279,6 +279,14 @@ fn the_lqr_design_poles_are_those_of_the_running_gain_and_go_where_the_theory_sa
             "{end} is not near the expensive-control limit {limit:?}"
         );
     }
+    // The running loop (velocities by filtered differences) has four more poles, and the
+    // preset balances: all inside the circle.
+    assert_eq!(locus.running_poles.len(), 8);
+    assert!(
+        locus.running_poles.iter().all(|z| z.norm() < 1.0),
+        "{:?}",
+        locus.running_poles
+    );
     // Cheap control is faster: the slowest pole is farther inside the circle.
     let slowest = |k: usize| {
         locus
@@ -288,6 +296,69 @@ fn the_lqr_design_poles_are_those_of_the_running_gain_and_go_where_the_theory_sa
             .fold(0.0, f64::max)
     };
     assert!(slowest(0) < slowest(locus.voltage_weights_per_v2.len() - 1));
+}
+
+#[test]
+fn the_lqr_closed_loop_matrix_follows_the_simulated_loop() {
+    // The `lqr` preset with every effect off (no quantization, noise or friction), no
+    // excitation and no dead-zone compensation (a relay the linear loop leaves out): after a small kick the simulated nonlinear loop and the linear closed-loop
+    // matrix (filtered differences included) must tell the same story.
+    let mut params = pendulab::presets::find("lqr").expect("preset");
+    params.effects = pendulab::effects::Effects::none();
+    params.excitation.kind = pendulab::excitation::ExcitationKind::None;
+    params.controller.dead_zone_compensation.enabled = false;
+    let ts = params.interface.sample_time_secs;
+    let model = LinearModel::new(ModelKind::Plant, &params)
+        .expect("linearizes")
+        .sampled(ts, 0);
+    let m = loops::closed_loop_matrix(&model, &params.controller).expect("closed loop");
+    let mut sim = pendulab::sim::Simulation::new(params.clone(), 1).expect("simulation");
+    let kick_rad_per_s = 0.05;
+    sim.apply(pendulab::sim::Command::Nudge {
+        angular_velocity_rad_per_s: kick_rad_per_s,
+    })
+    .expect("nudge");
+    // From the simulation's start (tilted 0.01 rad) and kick; the filters start from the
+    // first measurement: previous values equal to it, rates zero.
+    let start = sim.state().clone();
+    let mut s = nalgebra::DVector::<f64>::zeros(m.nrows());
+    s[POSITION] = start.cart_position_m;
+    s[1] = start.cart_velocity_m_per_s;
+    s[ANGLE] = start.angle_rad;
+    s[3] = start.angular_velocity_rad_per_s;
+    s[5] = start.angle_rad;
+    s[7] = start.cart_position_m;
+    let (mut worst_angle, mut largest_angle) = (0.0_f64, 0.0_f64);
+    let (mut worst_position, mut largest_position) = (0.0_f64, 0.0_f64);
+    for _ in 0..300 {
+        let state = sim.state();
+        worst_angle = worst_angle.max((state.angle_rad - s[ANGLE]).abs());
+        largest_angle = largest_angle.max(state.angle_rad.abs());
+        worst_position = worst_position.max((state.cart_position_m - s[POSITION]).abs());
+        largest_position = largest_position.max(state.cart_position_m.abs());
+        sim.step().expect("runs");
+        s = &m * &s;
+    }
+    assert!(
+        largest_angle > 1e-3 && largest_position > 1e-4,
+        "the kick shows"
+    );
+    // Within 0.1 % of the motion (measured: 0.008 % for the angle): the simulation keeps the
+    // motor's inductance and the nonlinear geometry that the linearization leaves out.
+    assert!(
+        worst_angle < 1e-3 * largest_angle,
+        "angle off by {worst_angle:e} of {largest_angle:e}"
+    );
+    assert!(
+        worst_position < 1e-3 * largest_position,
+        "position off by {worst_position:e} of {largest_position:e}"
+    );
+    // Under LQR the closed loop exists only sampled.
+    let continuous = LinearModel::new(ModelKind::Plant, &params).expect("linearizes");
+    assert_eq!(
+        loops::closed_loop_matrix(&continuous, &params.controller).err(),
+        Some(AnalysisError::LqrIsDiscrete)
+    );
 }
 
 #[test]

@@ -221,6 +221,7 @@ pub fn closed_loop_matrix(
             controller.zero_shift.gain_rad_per_m,
             controller.zero_shift.velocity_gain_rad_secs_per_m,
         ),
+        ControllerMode::Lqr => return lqr_closed_loop_matrix(model, controller),
         mode => return Err(AnalysisError::NeedsPid(mode)),
     };
     let a = &model.state_space.a;
@@ -329,6 +330,70 @@ pub fn closed_loop_matrix(
             Ok(m)
         }
     }
+}
+
+/// The closed loop of the sampled plant with the LQR controller as [`crate::control`] runs it:
+/// u_k = -K (x_k, v_k, φ_k, ω_k), K from [`crate::control::lqr`] for this sampled model, with
+/// the velocities v_k and ω_k the low-pass filtered differences of the position and angle
+/// (v_k = (1 - α) v_{k-1} + α (x_k - x_{k-1})/T_s, α = T_s/(τ + T_s)). LQR is designed and run
+/// in discrete time, so a continuous model is refused. States: plant (4), ω_{k-1}, φ_{k-1},
+/// v_{k-1}, x_{k-1}, then the `delay` stored inputs. Leaves out, as for PID, the quantization,
+/// the dead-zone compensation and the angle's zero adjustment.
+fn lqr_closed_loop_matrix(
+    model: &LinearModel,
+    controller: &ControllerParams,
+) -> Result<DMatrix<f64>, AnalysisError> {
+    let ts = model
+        .sample_time_secs()
+        .ok_or(AnalysisError::LqrIsDiscrete)?;
+    let k = crate::control::lqr::discrete_lqr_gain(&model.state_space, &controller.lqr)
+        .map_err(|e| AnalysisError::Lqr(e.to_string()))?;
+    let a = &model.state_space.a;
+    let b = &model.state_space.b;
+    let delay = model.delay_samples as usize;
+    let n = 8 + delay;
+    let alpha = ts / (controller.lqr.velocity_filter_secs + ts);
+    let (omega, previous_angle, velocity, previous_position) = (4, 5, 6, 7);
+    let rate_row = |state: usize, previous: usize, filtered: usize| {
+        let mut row = vec![0.0; n];
+        row[filtered] = 1.0 - alpha;
+        row[state] += alpha / ts;
+        row[previous] -= alpha / ts;
+        row
+    };
+    let row_w = rate_row(ANGLE, previous_angle, omega);
+    let row_v = rate_row(POSITION, previous_position, velocity);
+    let mut row_u = vec![0.0; n];
+    for j in 0..n {
+        row_u[j] = -(k[1] * row_v[j] + k[3] * row_w[j]);
+    }
+    row_u[POSITION] -= k[0];
+    row_u[ANGLE] -= k[2];
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    let applied: Vec<f64> = if delay == 0 {
+        row_u.clone()
+    } else {
+        let mut r = vec![0.0; n];
+        r[8 + delay - 1] = 1.0;
+        r
+    };
+    plant_rows(&mut m, a, b, &applied);
+    for j in 0..n {
+        m[(omega, j)] = row_w[j];
+        m[(velocity, j)] = row_v[j];
+    }
+    m[(previous_angle, ANGLE)] = 1.0;
+    m[(previous_position, POSITION)] = 1.0;
+    for d in 0..delay {
+        if d == 0 {
+            for j in 0..n {
+                m[(8, j)] = row_u[j];
+            }
+        } else {
+            m[(8 + d, 8 + d - 1)] = 1.0;
+        }
+    }
+    Ok(m)
 }
 
 /// Fills the plant's rows of a closed-loop matrix: A x + B u with the input u = `input` · s

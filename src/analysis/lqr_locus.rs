@@ -10,10 +10,13 @@
 //! (large R) leaves the stable open-loop poles where they are and mirrors the unstable one into
 //! the unit circle (z to 1/z); cheap control (small R) pulls the poles towards the origin.
 
+use super::loops::closed_loop_matrix;
+use super::model::{LinearModel, ModelKind};
 use super::poly::C64;
 use super::rlocus::match_to;
 use super::AnalysisError;
 use crate::control::lqr::discrete_lqr_solution;
+use crate::control::ControllerMode;
 use crate::params::Params;
 
 /// The LQR design's closed-loop poles over a range of voltage weights.
@@ -26,6 +29,11 @@ pub struct LqrLocus {
     pub branches: Vec<Vec<C64>>,
     /// The poles at the configured weight.
     pub current_poles: Vec<C64>,
+    /// The running loop's poles at the configured weight: the same gain with the velocities
+    /// estimated by filtered differences, as the simulation runs it
+    /// ([`super::loops::closed_loop_matrix`]); four more than the design's, for the filters'
+    /// and the previous samples' states.
+    pub running_poles: Vec<C64>,
 }
 
 /// The LQR design's poles at `steps` voltage weights (at least 2).
@@ -67,9 +75,20 @@ pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisErro
     let branches = (0..4)
         .map(|b| columns.iter().map(|c| c[b]).collect())
         .collect();
+    let current_poles = poles_at(current)?;
+    let mut controller = params.controller.clone();
+    controller.mode = ControllerMode::Lqr;
+    let sampled =
+        LinearModel::new(ModelKind::Plant, params)?.sampled(params.interface.sample_time_secs, 0);
+    let running_poles = closed_loop_matrix(&sampled, &controller)?
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .collect();
     Ok(LqrLocus {
         voltage_weights_per_v2,
         branches,
-        current_poles: poles_at(current)?,
+        current_poles,
+        running_poles,
     })
 }

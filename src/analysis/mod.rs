@@ -48,4 +48,6 @@ pub enum AnalysisError {
     NotFinite,
     #[error("the LQR design failed: {0}")]
     Lqr(String),
+    #[error("LQR is designed and run in discrete time: its closed loop is in the z-plane")]
+    LqrIsDiscrete,
 }

@@ -779,12 +779,19 @@ impl PendulabApp {
                             );
                         }
                         plot.points(pole_marks("design poles", &locus.current_poles));
+                        let running: Vec<[f64; 2]> =
+                            locus.running_poles.iter().map(|z| [z.re, z.im]).collect();
+                        plot.points(
+                            Points::new("running loop's poles", PlotPoints::from(running))
+                                .radius(3.0)
+                                .color(theme::MEASURED),
+                        );
                         plot.line(unit_circle(&at));
                     });
                 snapshot::offer_png(&figure.response, &self.shots, "pendulab-lqr-poles.png");
                 ui.weak(
-                    "full state feedback on the rigid model: the running loop also has \
-                     velocity estimates and quantization",
+                    "design: full state feedback on the rigid model; the running loop \
+                     estimates the velocities by filtered differences (quantization left out)",
                 );
             }
         }

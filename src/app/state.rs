@@ -8,6 +8,7 @@ use crate::analysis::lqr_locus::{lqr_locus, LqrLocus};
 use crate::analysis::model::{LinearModel, ModelKind};
 use crate::analysis::response::{response, Input, Response};
 use crate::analysis::rlocus::{root_locus, LocusParam, LocusRequest, RootLocus};
+use crate::control::ControllerMode;
 use crate::effects::EffectId;
 use crate::params::Params;
 use crate::presets;
@@ -281,7 +282,8 @@ impl AppState {
     }
 
     /// The closed loop's response to a unit step (or impulse) of the control voltage at the
-    /// plant input, over 5 s, continuous or sampled like the locus; cached.
+    /// plant input, over 5 s, continuous or sampled like the locus (always sampled under LQR);
+    /// cached.
     pub fn response(&mut self) -> &Result<Response, String> {
         let key = (
             self.params().clone(),
@@ -289,13 +291,14 @@ impl AppState {
             self.response_input,
         );
         self.response.get(key, |(params, discrete, input)| {
+            // LQR runs sampled, and in the simulation without a computation delay.
+            let lqr = params.controller.mode == ControllerMode::Lqr;
+            let ts = params.interface.sample_time_secs;
             LinearModel::new(ModelKind::Plant, params)
-                .map(|model| {
-                    if *discrete {
-                        model.sampled(params.interface.sample_time_secs, 1)
-                    } else {
-                        model
-                    }
+                .map(|model| match (lqr, *discrete) {
+                    (true, _) => model.sampled(ts, 0),
+                    (false, true) => model.sampled(ts, 1),
+                    (false, false) => model,
                 })
                 .and_then(|model| response(&model, Some(&params.controller), *input, 5.0, 0.01))
                 .map_err(|e| e.to_string())

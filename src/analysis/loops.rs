@@ -222,7 +222,7 @@ pub fn closed_loop_matrix(
             controller.zero_shift.velocity_gain_rad_secs_per_m,
         ),
         ControllerMode::Lqr => return lqr_closed_loop_matrix(model, controller),
-        mode => return Err(AnalysisError::NeedsPid(mode)),
+        ControllerMode::Off => return Err(AnalysisError::NoController),
     };
     let a = &model.state_space.a;
     let b = &model.state_space.b;

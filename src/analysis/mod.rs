@@ -29,7 +29,7 @@ pub enum AnalysisError {
     #[error("the number of steps must be between 2 and 100000, got {0}")]
     BadSteps(usize),
     #[error(
-        "the linear analysis (root locus, closed-loop responses) covers the PID modes (pid, pid_position, zero_shift), not `{0:?}`"
+        "a root locus needs a PID controller mode (pid, pid_position or zero_shift), not `{0:?}`"
     )]
     NeedsPid(ControllerMode),
     #[error("the continuous closed loop needs derivative and velocity filters with positive time constants")]
@@ -50,4 +50,6 @@ pub enum AnalysisError {
     Lqr(String),
     #[error("LQR is designed and run in discrete time: its closed loop is in the z-plane")]
     LqrIsDiscrete,
+    #[error("with the controller off there is no closed loop")]
+    NoController,
 }

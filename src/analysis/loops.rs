@@ -301,15 +301,7 @@ pub fn closed_loop_matrix(
             row_u[POSITION] += kx;
             row_u[4] += ki;
             let mut m = DMatrix::<f64>::zeros(n, n);
-            // The input reaching the plant: u_k now, or the oldest stored input.
-            let applied: Vec<f64> = if delay == 0 {
-                row_u.clone()
-            } else {
-                let mut r = vec![0.0; n];
-                r[9 + delay - 1] = 1.0;
-                r
-            };
-            plant_rows(&mut m, a, b, &applied);
+            plant_and_delay_rows(&mut m, a, b, &row_u, 9, delay);
             for j in 0..n {
                 m[(4, j)] = if j == 4 { 1.0 } else { 0.0 } + ts * row_e[j];
                 m[(5, j)] = row_d[j];
@@ -317,16 +309,6 @@ pub fn closed_loop_matrix(
             }
             m[(6, ANGLE)] = 1.0;
             m[(8, POSITION)] = 1.0;
-            // The delay line: newest stored input is u_k, each shifts by one.
-            for d in 0..delay {
-                if d == 0 {
-                    for j in 0..n {
-                        m[(9, j)] = row_u[j];
-                    }
-                } else {
-                    m[(9 + d, 9 + d - 1)] = 1.0;
-                }
-            }
             Ok(m)
         }
     }
@@ -370,30 +352,44 @@ fn lqr_closed_loop_matrix(
     row_u[POSITION] -= k[0];
     row_u[ANGLE] -= k[2];
     let mut m = DMatrix::<f64>::zeros(n, n);
-    let applied: Vec<f64> = if delay == 0 {
-        row_u.clone()
-    } else {
-        let mut r = vec![0.0; n];
-        r[8 + delay - 1] = 1.0;
-        r
-    };
-    plant_rows(&mut m, a, b, &applied);
+    plant_and_delay_rows(&mut m, a, b, &row_u, 8, delay);
     for j in 0..n {
         m[(omega, j)] = row_w[j];
         m[(velocity, j)] = row_v[j];
     }
     m[(previous_angle, ANGLE)] = 1.0;
     m[(previous_position, POSITION)] = 1.0;
+    Ok(m)
+}
+
+/// Fills the plant's rows with the input that reaches it, u_k = `row_u` · s now or, with a
+/// delay, the oldest of the `delay` stored inputs (states `stored..stored + delay`, newest
+/// first), and the delay line's rows: the newest stored input is u_k, each shifts by one.
+fn plant_and_delay_rows(
+    m: &mut DMatrix<f64>,
+    a: &nalgebra::Matrix4<f64>,
+    b: &nalgebra::Vector4<f64>,
+    row_u: &[f64],
+    stored: usize,
+    delay: usize,
+) {
+    let applied: Vec<f64> = if delay == 0 {
+        row_u.to_vec()
+    } else {
+        let mut r = vec![0.0; row_u.len()];
+        r[stored + delay - 1] = 1.0;
+        r
+    };
+    plant_rows(m, a, b, &applied);
     for d in 0..delay {
         if d == 0 {
-            for j in 0..n {
-                m[(8, j)] = row_u[j];
+            for (j, u) in row_u.iter().enumerate() {
+                m[(stored, j)] = *u;
             }
         } else {
-            m[(8 + d, 8 + d - 1)] = 1.0;
+            m[(stored + d, stored + d - 1)] = 1.0;
         }
     }
-    Ok(m)
 }
 
 /// Fills the plant's rows of a closed-loop matrix: A x + B u with the input u = `input` · s

@@ -2,13 +2,15 @@
 //! LQR counterpart of the root locus (the "symmetric root locus", Franklin, Powell and
 //! Workman, "Digital Control of Dynamic Systems", 3rd ed., section 9.3.4).
 //!
-//! The poles are the eigenvalues of A - B K for the zero-order-hold model of the rigid plant at
-//! T_s ([`crate::linear`], every effect off) and the gain K of [`discrete_lqr_gain`] at each
-//! voltage weight R, the state weights as configured. Full state feedback: the simulated
-//! controller's filtered-difference velocity estimates, the quantization and any output delay
-//! are left out, so these are the design's poles, not the running loop's. Expensive control
-//! (large R) leaves the stable open-loop poles where they are and mirrors the unstable one into
-//! the unit circle (z to 1/z); cheap control (small R) pulls the poles towards the origin.
+//! The poles are the eigenvalues of A - B K for the zero-order-hold model of the rigid plant
+//! at T_s ([`crate::linear`], every effect off) and the gain K of
+//! [`crate::control::lqr::discrete_lqr_gain`] at each voltage weight R, the state weights as
+//! configured. Full state feedback: these are the design's poles. The running loop's, with
+//! the velocities estimated by filtered differences, come beside them at the configured
+//! weight; the quantization and any output delay are left out of both. Expensive control
+//! (large R) leaves the stable open-loop poles where they are and mirrors the unstable one
+//! into the unit circle (z to 1/z); cheap control (small R) pulls the poles towards the
+//! origin.
 
 use super::loops::closed_loop_matrix;
 use super::model::{LinearModel, ModelKind};

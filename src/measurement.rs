@@ -430,7 +430,10 @@ impl Record {
         Ok(())
     }
 
-    /// The record in the native format, facts first.
+    /// The record in the native format, facts first. Times are written exactly (the shortest
+    /// decimal that reads back to the same value): rounded, a step at the edge of the
+    /// sampling tolerance could cross it, and the file would not read back (found by the
+    /// measurement fuzz target, a 0.5 ms shift of one sample in a file mapped from ms).
     pub fn to_csv(&self) -> String {
         let mut text = String::new();
         for (key, value) in &self.facts {
@@ -440,7 +443,7 @@ impl Record {
         for i in 0..self.len() {
             let _ = writeln!(
                 text,
-                "{:.4},{:.6},{:.6},{:.6}",
+                "{},{:.6},{:.6},{:.6}",
                 self.time_secs[i], self.control_v[i], self.position_m[i], self.angle_rad[i]
             );
         }

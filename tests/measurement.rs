@@ -23,6 +23,22 @@ fn good_lines(samples: usize) -> String {
 }
 
 #[test]
+fn a_mapped_file_with_a_step_at_the_sampling_tolerance_writes_back_and_reads_again() {
+    // Times in ms; one sample 0.5 ms late makes a step of 10.5 ms, 5 % off the 10 ms the
+    // file declares: just accepted. Written with times rounded, the step read back came out
+    // a hair over 5 % and the file was refused (found by the measurement fuzz target).
+    let mut text = String::from("# stick_length_m: 1\n# sample_time_s: 0.01\ntime,u,pos,angle\n");
+    for k in 0..300 {
+        let t_ms = 5000.0 + 10.0 * k as f64 + if k == 36 { 0.5 } else { 0.0 };
+        text.push_str(&format!("{t_ms:.1},0.05,-23.438,0.6249\n"));
+    }
+    let mapping = ColumnMapping::parse("t=time:ms,x=pos:mm,phi=angle:deg,vc=u").expect("mapping");
+    let record = Record::from_csv_mapped(&text, &mapping).expect("accepted");
+    let again = Record::from_csv(&record.to_csv()).expect("its own output reads back");
+    assert_eq!(again.time_secs, record.time_secs, "times written exactly");
+}
+
+#[test]
 fn a_native_file_reads_and_writes_back_the_same() {
     let record = Record::from_csv(&good_lines(300)).expect("a good file");
     assert_eq!(record.len(), 300);

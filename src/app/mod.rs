@@ -694,12 +694,7 @@ impl PendulabApp {
             }
             Ok(locus) => {
                 let mut dragged_to = None;
-                let figure = Plot::new("root_locus")
-                    .height((ui.available_height() * 0.55).max(160.0))
-                    .data_aspect(1.0)
-                    .legend(Legend::default())
-                    .custom_x_axes(theme::narrow_x_axis("Re"))
-                    .y_axis_label("Im")
+                let figure = complex_plane("root_locus", ui)
                     // Dragging moves a pole along the locus (scroll and pinch still zoom).
                     .allow_drag(false)
                     .show(ui, |plot| {
@@ -709,9 +704,7 @@ impl PendulabApp {
                         // One legend entry for all branches: egui_plot groups items by name.
                         let at = *plot.transform();
                         for branch in &locus.branches {
-                            let points: Vec<[f64; 2]> =
-                                branch.iter().map(|z| [z.re, z.im]).collect();
-                            plot.line(lines::line("locus", &points, &at).color(theme::BRANCH));
+                            plot.line(branch_line("locus", branch, &at));
                         }
                         plot.points(pole_marks("closed-loop poles", &locus.current_poles));
                         if locus.plane_is_z {
@@ -762,32 +755,19 @@ impl PendulabApp {
                 ui.colored_label(theme::WARNING, message.clone());
             }
             Ok(locus) => {
-                let figure = Plot::new("lqr_locus")
-                    .height((ui.available_height() * 0.55).max(160.0))
-                    .data_aspect(1.0)
-                    .legend(Legend::default())
-                    .custom_x_axes(theme::narrow_x_axis("Re"))
-                    .y_axis_label("Im")
-                    .show(ui, |plot| {
-                        let at = *plot.transform();
-                        for branch in &locus.branches {
-                            let points: Vec<[f64; 2]> =
-                                branch.iter().map(|z| [z.re, z.im]).collect();
-                            plot.line(
-                                lines::line("as the weight varies", &points, &at)
-                                    .color(theme::BRANCH),
-                            );
-                        }
-                        plot.points(pole_marks("design poles", &locus.current_poles));
-                        let running: Vec<[f64; 2]> =
-                            locus.running_poles.iter().map(|z| [z.re, z.im]).collect();
-                        plot.points(
-                            Points::new("running loop's poles", PlotPoints::from(running))
-                                .radius(3.0)
-                                .color(theme::MEASURED),
-                        );
-                        plot.line(unit_circle(&at));
-                    });
+                let figure = complex_plane("lqr_locus", ui).show(ui, |plot| {
+                    let at = *plot.transform();
+                    for branch in &locus.branches {
+                        plot.line(branch_line("as the weight varies", branch, &at));
+                    }
+                    plot.points(pole_marks("design poles", &locus.current_poles));
+                    plot.points(
+                        pole_marks("running loop's poles", &locus.running_poles)
+                            .radius(3.0)
+                            .color(theme::MEASURED),
+                    );
+                    plot.line(unit_circle(&at));
+                });
                 snapshot::offer_png(&figure.response, &self.shots, "pendulab-lqr-poles.png");
                 ui.weak(
                     "design: full state feedback on the rigid model; the running loop \
@@ -851,6 +831,26 @@ fn unit_circle(at: &PlotTransform) -> Line<'static> {
         })
         .collect();
     lines::line("unit circle", &circle, at).color(theme::GRID)
+}
+
+/// A plot of the complex plane (Re, Im at one scale) in the analysis panel, `id` its name.
+fn complex_plane(id: &str, ui: &egui::Ui) -> Plot<'static> {
+    Plot::new(id)
+        .height((ui.available_height() * 0.55).max(160.0))
+        .data_aspect(1.0)
+        .legend(Legend::default())
+        .custom_x_axes(theme::narrow_x_axis("Re"))
+        .y_axis_label("Im")
+}
+
+/// One branch of a locus, a line through its poles.
+fn branch_line(
+    name: &str,
+    branch: &[crate::analysis::poly::C64],
+    at: &PlotTransform,
+) -> Line<'static> {
+    let points: Vec<[f64; 2]> = branch.iter().map(|z| [z.re, z.im]).collect();
+    lines::line(name, &points, at).color(theme::BRANCH)
 }
 
 /// Closed-loop poles marked on a locus plot.

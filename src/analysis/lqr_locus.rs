@@ -44,14 +44,17 @@ pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisErro
         return Err(AnalysisError::BadSteps(steps));
     }
     params.validate()?;
-    let model = crate::linear::linearize(params)?.discretize(params.interface.sample_time_secs);
+    // The sampled plant, once: its state space for the design, the model for the running loop.
+    let sampled =
+        LinearModel::new(ModelKind::Plant, params)?.sampled(params.interface.sample_time_secs, 0);
+    let model = &sampled.state_space;
     let weights = params.controller.lqr.clone();
     // Each weight's Riccati iteration starts from its neighbour's solution.
     let mut riccati = None;
     let mut poles_at = |voltage_weight_per_v2: f64| -> Result<Vec<C64>, AnalysisError> {
         let mut w = weights.clone();
         w.voltage_weight_per_v2 = voltage_weight_per_v2;
-        let (gain, p) = discrete_lqr_solution(&model, &w, riccati.as_ref())
+        let (gain, p) = discrete_lqr_solution(model, &w, riccati.as_ref())
             .map_err(|e| AnalysisError::Lqr(e.to_string()))?;
         riccati = Some(p);
         let closed = model.a - model.b * gain;
@@ -80,8 +83,6 @@ pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisErro
     let current_poles = poles_at(current)?;
     let mut controller = params.controller.clone();
     controller.mode = ControllerMode::Lqr;
-    let sampled =
-        LinearModel::new(ModelKind::Plant, params)?.sampled(params.interface.sample_time_secs, 0);
     let running_poles = closed_loop_matrix(&sampled, &controller)?
         .complex_eigenvalues()
         .iter()

@@ -42,9 +42,19 @@ pub fn simplify(
     if points.len() < 3 || !usable || points.iter().flatten().any(|v| !v.is_finite()) {
         return points.to_vec();
     }
+    // The plot's transform is affine: screen = reference + (value - value at reference) *
+    // dpos/dvalue. Taking the first point as the reference keeps the f32 screen coordinates
+    // small however long the run; this is `position_from_point` without a division per point.
+    let [x0, y0] = points[0];
+    let reference = transform.position_from_point(&PlotPoint::new(x0, y0));
     let all: Vec<egui::Pos2> = points
         .iter()
-        .map(|p| transform.position_from_point(&PlotPoint::new(p[0], p[1])))
+        .map(|p| {
+            egui::pos2(
+                reference.x + ((p[0] - x0) * dx) as f32,
+                reference.y + ((p[1] - y0) * dy) as f32,
+            )
+        })
         .collect();
     let chosen = if points.windows(2).all(|w| w[0][0] <= w[1][0]) {
         column_extremes(&all)
@@ -58,20 +68,22 @@ pub fn simplify(
     keep[points.len() - 1] = true;
     // Each range (first, last) has both ends kept; split at its farthest point while that
     // point is farther than the tolerance from the chord.
+    // Squared distances: the comparison is the same and needs no square root per point.
+    let tolerance_sq = tolerance_px * tolerance_px;
     let mut ranges = vec![(0, points.len() - 1)];
     while let Some((first, last)) = ranges.pop() {
         if last <= first + 1 {
             continue;
         }
-        let (a, b) = (screen[first], screen[last]);
-        let (mut farthest, mut distance) = (first, 0.0);
+        let chord = Segment::new(screen[first], screen[last]);
+        let (mut farthest, mut distance_sq) = (first, 0.0);
         for (k, p) in screen.iter().enumerate().take(last).skip(first + 1) {
-            let d = distance_to_segment(*p, a, b);
-            if d > distance {
-                (farthest, distance) = (k, d);
+            let d_sq = chord.distance_sq(*p);
+            if d_sq > distance_sq {
+                (farthest, distance_sq) = (k, d_sq);
             }
         }
-        if distance > tolerance_px {
+        if distance_sq > tolerance_sq {
             keep[farthest] = true;
             ranges.push((first, farthest));
             ranges.push((farthest, last));
@@ -114,15 +126,38 @@ fn column_extremes(screen: &[egui::Pos2]) -> Vec<usize> {
     chosen
 }
 
-/// Distance of `p` from the segment `a`-`b`, screen points.
-fn distance_to_segment(p: egui::Pos2, a: egui::Pos2, b: egui::Pos2) -> f32 {
-    let ab = b - a;
-    let length_sq = ab.length_sq();
-    if length_sq == 0.0 {
-        return (p - a).length();
+/// A segment on the screen, prepared for many distance queries: its direction and the inverse
+/// of its squared length are computed once (the search for the farthest point asks for every
+/// point of a range).
+struct Segment {
+    start: egui::Pos2,
+    direction: egui::Vec2,
+    /// 1 / |direction|²; 0 for a segment of zero length, whose distance is then from `start`.
+    inverse_length_sq: f32,
+}
+
+impl Segment {
+    fn new(start: egui::Pos2, end: egui::Pos2) -> Self {
+        let direction = end - start;
+        let length_sq = direction.length_sq();
+        let inverse_length_sq = if length_sq > 0.0 {
+            1.0 / length_sq
+        } else {
+            0.0
+        };
+        Self {
+            start,
+            direction,
+            inverse_length_sq,
+        }
     }
-    let t = ((p - a).dot(ab) / length_sq).clamp(0.0, 1.0);
-    (p - (a + t * ab)).length()
+
+    /// Squared distance of `p` from the segment, screen points squared.
+    fn distance_sq(&self, p: egui::Pos2) -> f32 {
+        let from_start = p - self.start;
+        let t = (from_start.dot(self.direction) * self.inverse_length_sq).clamp(0.0, 1.0);
+        (from_start - t * self.direction).length_sq()
+    }
 }
 
 #[cfg(test)]
@@ -161,11 +196,9 @@ mod tests {
             while kept[segment + 1][0] < p[0] {
                 segment += 1;
             }
-            let d = distance_to_segment(
-                screen(p),
-                screen(&kept[segment]),
-                screen(&kept[segment + 1]),
-            );
+            let d = Segment::new(screen(&kept[segment]), screen(&kept[segment + 1]))
+                .distance_sq(screen(p))
+                .sqrt();
             assert!(d <= 1.0, "{d} px off at t = {}", p[0]);
         }
     }

@@ -1,0 +1,65 @@
+//! One frame of the teaching app with the simulation running, traces of 60 s and the root locus
+//! live: the app's layout (`PendulabApp::show`) and egui's tessellation of what it drew, the CPU
+//! work eframe does each frame besides handing the triangles to WebGL. The browser's frame rate
+//! (BENCHMARKS.md) is this plus the renderer's time. Figures and machine in BENCHMARKS.md.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use pendulab::app::PendulabApp;
+use pendulab::params::Params;
+
+/// A context and the app after a few frames (fonts installed, layout settled) and 60 s run.
+fn running_app(width_px: f32, height_px: f32) -> (egui::Context, PendulabApp, f64, egui::Rect) {
+    let ctx = egui::Context::default();
+    let mut app = PendulabApp::with_params(Params::default());
+    let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(width_px, height_px));
+    let mut time_secs = 0.0;
+    for _ in 0..5 {
+        frame(&ctx, &mut app, &mut time_secs, screen);
+    }
+    app.state.run_for(60.0);
+    (ctx, app, time_secs, screen)
+}
+
+/// One frame at 60 Hz: the app's update and the tessellation of its shapes; returns the
+/// number of triangles' vertices, so that nothing is optimized away.
+fn frame(
+    ctx: &egui::Context,
+    app: &mut PendulabApp,
+    time_secs: &mut f64,
+    screen: egui::Rect,
+) -> usize {
+    *time_secs += 1.0 / 60.0;
+    let input = egui::RawInput {
+        screen_rect: Some(screen),
+        time: Some(*time_secs),
+        predicted_dt: 1.0 / 60.0,
+        ..Default::default()
+    };
+    let output = ctx.run_ui(input, |ui| app.show(ui));
+    let meshes = ctx.tessellate(output.shapes, output.pixels_per_point);
+    meshes
+        .iter()
+        .map(|m| match &m.primitive {
+            egui::epaint::Primitive::Mesh(mesh) => mesh.vertices.len(),
+            egui::epaint::Primitive::Callback(_) => 0,
+        })
+        .sum()
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("app_frame");
+    for (name, width_px, height_px) in [("1280x800", 1280.0, 800.0), ("640x400", 640.0, 400.0)] {
+        let (ctx, mut app, mut time_secs, screen) = running_app(width_px, height_px);
+        group.bench_function(name, |b| {
+            b.iter(|| frame(&ctx, &mut app, &mut time_secs, screen))
+        });
+        assert!(
+            app.state.simulation.status().is_running(),
+            "the cart fell during the bench"
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -277,6 +277,31 @@ fn the_quantized_traces_are_drawn_as_lines_not_filled_bands() {
     );
 }
 
+/// The texts drawn with the painter (not widgets, so not in the accessibility tree).
+fn painted_texts(harness: &Harness<'static, PendulabApp>) -> Vec<String> {
+    all_shapes(&harness.output().shapes)
+        .iter()
+        .filter_map(|shape| match shape {
+            egui::Shape::Text(text) => Some(text.galley.text().to_owned()),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_drive_is_shown_magnified_with_the_state_of_its_wheel_and_worm() {
+    let mut harness = harness();
+    harness.run_steps(2);
+    let texts = painted_texts(&harness);
+    assert!(texts.iter().any(|t| t == "drive, magnified"), "{texts:?}");
+    assert!(texts.iter().any(|t| t == "wheel: rolling"), "{texts:?}");
+    assert!(texts.iter().any(|t| t == "worm: in mesh"), "{texts:?}");
+    // Where there is no room (a narrow window), the cart is drawn without it.
+    let narrow = harness_of_size(egui::vec2(800.0, 500.0));
+    let texts = painted_texts(&narrow);
+    assert!(!texts.iter().any(|t| t == "drive, magnified"), "{texts:?}");
+}
+
 /// Frames until the workspace's fit or diagnosis and its fit-by-horizon curve have finished
 /// (at most `limit`).
 fn run_until_idle(harness: &mut Harness<'static, PendulabApp>, limit: usize) {

@@ -1,10 +1,11 @@
 //! The cart, drawn with the egui painter: track with its ±1 m ends, cart body, wheels (red
-//! while slipping), the stick on its pivot, the tilt limits, and the sensor's reading beside
-//! the true angle.
+//! while slipping), the stick on its pivot, the tilt limits, the sensor's reading beside the
+//! true angle, and the drive magnified in a corner (`drive_view`).
 
 use egui::{Pos2, Sense, Stroke};
 use glam::DVec2;
 
+use super::drive_view;
 use super::state::{AppCommand, AppState};
 use super::theme;
 
@@ -73,43 +74,6 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
         painter.line_segment([centre, tip], Stroke::new(2.0, colour));
     }
 
-    // The worm and gear on the driven (rear) axle, in an inset magnified so that the play of
-    // the backlash shows: the worm sits against one flank of the gear tooth, or floats in the
-    // gap (the play is drawn as a third of the tooth gap at full play); red when locked.
-    let gear_centre = to_screen(DVec2::new(x - 0.07, wheel_m));
-    let gear_radius = (0.6 * wheel_m as f32 * scale).max(6.0);
-    painter.circle_stroke(gear_centre, gear_radius, Stroke::new(2.0, theme::GRID));
-    let play_m = params.effects.backlash.play_m;
-    let offset = if params.effects.backlash.enabled && play_m > 0.0 {
-        (plant.mesh_gap_m / play_m).clamp(-0.5, 0.5) as f32
-    } else {
-        0.0
-    };
-    let tooth = gear_radius * 0.6;
-    let worm_centre = gear_centre + egui::vec2(offset * tooth, -gear_radius - 3.0);
-    let worm_colour = if plant.modes.worm.is_locked() {
-        theme::WARNING
-    } else if plant.modes.mesh == crate::plant::Mesh::Free {
-        theme::MEASURED
-    } else {
-        theme::WHEEL
-    };
-    painter.rect_filled(
-        egui::Rect::from_center_size(worm_centre, egui::vec2(tooth * 0.8, 5.0)),
-        1.0,
-        worm_colour,
-    );
-    if params.effects.backlash.enabled {
-        for side in [-1.0_f32, 1.0] {
-            let flank =
-                gear_centre + egui::vec2(side * 0.5 * tooth + side * 0.4 * tooth, -gear_radius);
-            painter.line_segment(
-                [flank, flank - egui::vec2(0.0, 7.0)],
-                Stroke::new(2.0, theme::GRID),
-            );
-        }
-    }
-
     // The stick from the pivot on top of the cart, and the ±20° limits.
     let pivot = DVec2::new(x, 2.0 * wheel_m + 0.04);
     let along = |angle: f64| DVec2::new(angle.sin(), angle.cos()) * stick_m;
@@ -134,11 +98,15 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
         );
     }
     painter.circle_filled(to_screen(pivot), 4.0, theme::WHEEL);
-    let mesh = match plant.modes.mesh {
-        crate::plant::Mesh::Free => "worm: free in its play",
-        crate::plant::Mesh::Engaged { .. } if plant.modes.worm.is_locked() => "worm: locked",
-        crate::plant::Mesh::Engaged { .. } => "worm: driving",
-    };
+    // The drive magnified, in the top right corner below the readout, where there is room.
+    let inset = egui::Rect::from_min_size(
+        egui::pos2(rect.right() - drive_view::SIZE.x - 8.0, rect.top() + 32.0),
+        drive_view::SIZE,
+    );
+    let figure = drive_view::DriveFigure::of(plant, params);
+    if rect.width() >= 2.0 * drive_view::SIZE.x && rect.height() >= drive_view::SIZE.y + 60.0 {
+        drive_view::paint(&painter, inset, &figure, ui.visuals());
+    }
     painter.text(
         rect.left_top() + egui::vec2(8.0, 8.0),
         egui::Align2::LEFT_TOP,
@@ -147,7 +115,7 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
             plant.angle_rad,
             state.trace.back().map_or(0.0, |s| s.measured_angle_rad),
             x,
-            mesh,
+            figure.worm.label(),
             if slipping { "   tires slipping" } else { "" }
         ),
         egui::FontId::proportional(14.0),

@@ -2,6 +2,7 @@
 //! [`AppCommand`]s; [`state::AppState`] applies them. The only module that imports egui.
 
 pub mod cart_view;
+pub mod drive_view;
 pub mod files;
 pub mod labs;
 pub mod lines;
@@ -215,8 +216,10 @@ impl PendulabApp {
 
     fn simulator_central(&mut self, ui: &mut egui::Ui) {
         egui::CentralPanel::default().show(ui, |ui| {
+            // The lecture's full-screen canvas gives the cart more of the height.
+            let share = if self.lecture_mode { 0.5 } else { 0.45 };
             let height = ui.available_height();
-            ui.allocate_ui(egui::vec2(ui.available_width(), height * 0.45), |ui| {
+            ui.allocate_ui(egui::vec2(ui.available_width(), height * share), |ui| {
                 if let Some(command) = cart_view::cart_ui(ui, &self.state) {
                     self.state.apply(command);
                 }
@@ -627,7 +630,7 @@ impl PendulabApp {
         let height = (ui.available_height() / 3.0).max(60.0);
         let figure = Plot::new("angle_trace")
             .height(height)
-            .legend(Legend::default())
+            .legend(theme::trace_legend())
             .y_axis_label("angle (rad)")
             .show(ui, |plot| {
                 let at = *plot.transform();
@@ -639,7 +642,7 @@ impl PendulabApp {
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
         let figure = Plot::new("position_trace")
             .height(height)
-            .legend(Legend::default())
+            .legend(theme::trace_legend())
             .y_axis_label("position (m)")
             .show(ui, |plot| {
                 let at = *plot.transform();
@@ -652,7 +655,7 @@ impl PendulabApp {
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-position-trace.png");
         let figure = Plot::new("drive_trace")
             .height(height)
-            .legend(Legend::default())
+            .legend(theme::trace_legend())
             .x_axis_label("t (s)")
             .show(ui, |plot| {
                 let at = *plot.transform();

@@ -72,6 +72,12 @@ pub fn high_contrast() -> egui::Visuals {
     visuals
 }
 
+/// The legend of a trace that scrolls: in the top left corner, over the oldest samples, so
+/// that the newest ones (at the right, where a lecture looks) are never hidden.
+pub fn trace_legend() -> egui_plot::Legend {
+    egui_plot::Legend::default().position(egui_plot::Corner::LeftTop)
+}
+
 /// The x axis of a narrow plot, labelled `label`. egui_plot labels x ticks only where they are
 /// 60 points or more apart, which on the root locus (about 300 points wide, ticks every 10 1/s)
 /// left a single "0"; 30 points still fit a number of three or four characters, and a label

@@ -41,7 +41,7 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
         )
     };
 
-    // Track and its ends (the cable length).
+    // Track and its ends (where the cable runs out).
     let left = to_screen(DVec2::new(-half_track_m, 0.0));
     let right = to_screen(DVec2::new(half_track_m, 0.0));
     painter.line_segment([left, right], Stroke::new(2.0, theme::TRACK));
@@ -55,6 +55,8 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
     // Cart: a 20 cm plank (section 3.1) on wheels of 2 cm radius.
     let x = plant.cart_position_m;
     let wheel_m = params.motor.wheel_radius_m;
+    let deck_m = 2.0 * wheel_m + 0.02;
+    cable(&painter, &to_screen, x, deck_m, half_track_m);
     let body_min = to_screen(DVec2::new(x - 0.1, 2.0 * wheel_m + 0.04));
     let body_max = to_screen(DVec2::new(x + 0.1, 2.0 * wheel_m));
     painter.rect_filled(
@@ -122,4 +124,46 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
         ui.visuals().text_color(),
     );
     command
+}
+
+/// The interface cable from the middle of the track (where it leaves for the PC) to the cart's
+/// deck, `deck_m` high. The interface cables were about two metres (chapter 3, introduction:
+/// "hardly enough to balance the stick for about eight seconds"); here, as the track ends
+/// are, it reaches exactly to them: a run ends where it is taut. It hangs as a parabola, whose
+/// sag h over a chord c for a length s is h = √(3 c (s − c) / 8) (the shallow-cable
+/// approximation s ≈ c + 8h²/3c), and lies on the floor where the parabola would pass through
+/// it; drawn in the warning colour when less than 10 % of it is slack.
+fn cable(
+    painter: &egui::Painter,
+    to_screen: &impl Fn(DVec2) -> Pos2,
+    cart_m: f64,
+    deck_m: f64,
+    length_m: f64,
+) {
+    let anchor = DVec2::new(0.0, 0.0);
+    let end = DVec2::new(cart_m, deck_m);
+    let chord_m = (end - anchor).length();
+    let slack_m = (length_m - chord_m).max(0.0);
+    let sag_m = (3.0 * chord_m * slack_m / 8.0).sqrt();
+    let points: Vec<Pos2> = (0..=24)
+        .map(|k| {
+            let t = f64::from(k) / 24.0;
+            let along = anchor + (end - anchor) * t;
+            let y = (along.y - 4.0 * sag_m * t * (1.0 - t)).max(0.0);
+            to_screen(DVec2::new(along.x, y))
+        })
+        .collect();
+    let colour = if slack_m < 0.1 * length_m {
+        theme::WARNING
+    } else {
+        theme::TRACK
+    };
+    painter.add(egui::Shape::line(points, Stroke::new(1.5, colour)));
+    let box_min = to_screen(DVec2::new(-0.04, 0.03));
+    let box_max = to_screen(DVec2::new(0.04, 0.0));
+    painter.rect_filled(
+        egui::Rect::from_two_pos(box_min, box_max),
+        1.0,
+        theme::TRACK,
+    );
 }

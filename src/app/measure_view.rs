@@ -174,8 +174,11 @@ pub fn controls_ui(
     });
     ui.horizontal(|ui| {
         ui.label("columns");
-        ui.text_edit_singleline(mapping_text)
-            .on_hover_text("for other files: t=time:ms,vc=u,x=pos:mm,phi=angle:deg");
+        ui.add(egui::TextEdit::singleline(mapping_text).hint_text("t,vc,x,phi in s, V, m, rad"))
+            .on_hover_text(
+                "for files with other column names or units, before opening them: \
+             t=time:ms,vc=u,x=pos:mm,phi=angle:deg",
+            );
     });
     if let Some(message) = &state.message {
         ui.colored_label(theme::WARNING, message);
@@ -289,9 +292,17 @@ pub fn controls_ui(
         .enumerate()
         .map(|(i, entry)| Bar::new(i as f64, entry.fits.mean()).name(&entry.label))
         .collect();
+    // Room for a few bars from the start, so that the first is not the plot's whole width.
+    let last_step = bars.len().max(4) as f64 - 1.0;
     let figure = Plot::new("ledger_waterfall")
         .height(130.0)
-        .y_axis_label("fit (%)")
+        .include_x(-0.6)
+        .include_x(last_step + 0.6)
+        .include_y(0.0)
+        .include_y(100.0)
+        .custom_x_axes(theme::narrow_x_axis("step"))
+        .custom_y_axes(theme::small_y_axis("fit (%)"))
+        .y_grid_spacer(theme::decimal_grid(theme::SMALL_Y_LABEL_PX))
         .show(ui, |plot| {
             plot.bar_chart(BarChart::new("fit", bars).color(theme::CONTROL));
         });
@@ -537,8 +548,9 @@ fn correlation_ui(
     } = correlogram;
     let figure = Plot::new(id)
         .height(height)
-        .x_axis_label("lag (samples)")
-        .y_axis_label(y_label)
+        .custom_x_axes(theme::narrow_x_axis("lag (samples)"))
+        .custom_y_axes(theme::small_y_axis(y_label))
+        .y_grid_spacer(theme::decimal_grid(theme::SMALL_Y_LABEL_PX))
         .show(ui, |plot| {
             let bars = values
                 .iter()

@@ -88,6 +88,59 @@ pub fn narrow_x_axis(label: &str) -> Vec<egui_plot::AxisHints<'static>> {
         .label_spacing(30.0..=45.0)]
 }
 
+/// Grid lines for a small plot's y axis, with its tick labels at least `label_px` points apart:
+/// the labelled lines are the smallest 1, 2 or 5 times a power of ten that far apart, with
+/// finer lines between (a fifth or a half of them) and coarser ones ten times apart.
+/// egui_plot's default spacer steps by powers of ten only, so a small plot whose range is
+/// about one unit (a correlogram from -0.2 to 1 in 80 points) had lines every 0.1, too close
+/// to label, and every 1: it labelled only 0 and 1. Each level is a multiple of the finer
+/// ones, as egui_plot's line strengths need. `GridInput::base_step_size` is 8 points of value
+/// (egui_plot's default `grid_spacing`), which gives the value per point.
+pub fn decimal_grid(label_px: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    egui_plot::uniform_grid_spacer(move |input| {
+        let per_point = input.base_step_size.max(f64::MIN_POSITIVE) / 8.0;
+        let wanted = per_point * label_px;
+        let decade = 10f64.powf(wanted.log10().floor());
+        let mantissa = wanted / decade;
+        let (labelled, finer) = if mantissa <= 1.0 {
+            (decade, 5.0)
+        } else if mantissa <= 2.0 {
+            (2.0 * decade, 2.0)
+        } else if mantissa <= 5.0 {
+            (5.0 * decade, 5.0)
+        } else {
+            (10.0 * decade, 5.0)
+        };
+        [labelled / finer, labelled, 10.0 * labelled]
+    })
+}
+
+/// The y axis of a small plot, labelled `label`, with its tick labels as close as their text
+/// allows (16 to 20 points, fully drawn from 20): for [`decimal_grid`] at 20 points.
+pub fn small_y_axis(label: &str) -> Vec<egui_plot::AxisHints<'static>> {
+    vec![egui_plot::AxisHints::new_y()
+        .label(label)
+        .label_spacing(16.0..=20.0)
+        .formatter(decimal_label)]
+}
+
+/// A tick label with the decimals its grid level needs: one for steps of 0.1 to 0.5, two for
+/// 0.01 to 0.05. egui_plot's default rounds the logarithm, which gives 0.5 no decimals and
+/// wrote the tick at 0.5 as "0".
+pub fn decimal_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    let decimals = (-mark.step_size.log10() - 1e-9).ceil().max(0.0) as usize;
+    // A mark at zero computed as a tiny negative multiple writes as "0", not "-0.0".
+    let value = if mark.value.abs() < 1e-9 * mark.step_size {
+        0.0
+    } else {
+        mark.value
+    };
+    format!("{value:.decimals$}")
+}
+
+/// Where [`small_y_axis`] draws its labels fully, points.
+pub const SMALL_Y_LABEL_PX: f64 = 20.0;
+
 /// egui's default fonts (Ubuntu Light, Hack, egui's icons) cut down to the scripts the app
 /// writes in (`scripts/subset-fonts`): 167 KB instead of the 675 KB of eframe's
 /// `default_fonts`, most of the web build's difference to a bare eframe app. Text outside
@@ -132,4 +185,60 @@ pub fn fonts() -> egui::FontDefinitions {
         family(["Hack", "Ubuntu-Light", "egui-icons"]),
     );
     fonts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The step sizes of the marks the spacer gives, smallest first.
+    fn steps(bounds: (f64, f64), points_per_unit: f64) -> Vec<f64> {
+        let marks = decimal_grid(SMALL_Y_LABEL_PX)(egui_plot::GridInput {
+            bounds,
+            base_step_size: 8.0 / points_per_unit,
+        });
+        let mut steps: Vec<f64> = marks.iter().map(|m| m.step_size).collect();
+        steps.sort_by(f64::total_cmp);
+        steps.dedup();
+        steps
+    }
+
+    #[test]
+    fn tick_labels_have_the_decimals_of_their_step() {
+        let label = |value, step_size| {
+            decimal_label(egui_plot::GridMark { value, step_size }, &(0.0..=1.0))
+        };
+        assert_eq!(label(0.5, 0.5), "0.5");
+        assert_eq!(label(1.0, 0.5), "1.0");
+        assert_eq!(label(-0.2, 0.2), "-0.2");
+        assert_eq!(label(0.05, 0.05), "0.05");
+        assert_eq!(label(20.0, 20.0), "20");
+        assert_eq!(label(-1e-17, 0.1), "0.0");
+    }
+
+    #[test]
+    fn the_decimal_grid_labels_one_two_or_five_times_a_power_of_ten_at_least_20_points_apart() {
+        // A correlogram from -0.2 to 1 in 80 points: labels every 0.5 (32 points), not only at
+        // 0 and 1 (0 is also a line of the coarsest level, 5).
+        assert_eq!(steps((-0.2, 1.0), 80.0 / 1.2), vec![0.1, 0.5, 5.0]);
+        for k in 0..200 {
+            let points_per_unit = 10f64.powf(-3.0 + f64::from(k) * 0.037);
+            let reach = 1000.0 / points_per_unit;
+            let found = steps((-reach, reach), points_per_unit);
+            let labelled_px = found[1] * points_per_unit;
+            assert!(
+                (SMALL_Y_LABEL_PX..2.5 * SMALL_Y_LABEL_PX + 1e-9).contains(&labelled_px),
+                "{points_per_unit} points per unit: {found:?}"
+            );
+            for step in &found {
+                let mantissa = step / 10f64.powf(step.log10().floor());
+                let nice = [1.0, 2.0, 5.0, 10.0]
+                    .iter()
+                    .any(|m| (mantissa - m).abs() < 1e-9);
+                assert!(nice, "{points_per_unit}: step {step}");
+                let multiple = step / found[0];
+                assert!((multiple - multiple.round()).abs() < 1e-9, "{found:?}");
+            }
+        }
+    }
 }

@@ -108,8 +108,6 @@ impl DriveFigure {
 
 /// Draws `figure` in `rect` (of about [`SIZE`]).
 pub fn paint(painter: &egui::Painter, rect: Rect, figure: &DriveFigure, visuals: &egui::Visuals) {
-    let text_colour = visuals.text_color();
-    let line = visuals.widgets.noninteractive.fg_stroke.color;
     painter.rect(
         rect,
         4.0,
@@ -117,46 +115,61 @@ pub fn paint(painter: &egui::Painter, rect: Rect, figure: &DriveFigure, visuals:
         Stroke::new(1.0, visuals.widgets.noninteractive.bg_stroke.color),
         egui::StrokeKind::Inside,
     );
-    let small = egui::FontId::proportional(12.0);
+    let ink = Ink {
+        painter,
+        line: visuals.widgets.noninteractive.fg_stroke.color,
+        text: visuals.text_color(),
+        font: egui::FontId::proportional(12.0),
+    };
     painter.text(
         rect.left_top() + egui::vec2(6.0, 4.0),
         egui::Align2::LEFT_TOP,
         "drive, magnified",
-        small.clone(),
-        text_colour,
+        ink.font.clone(),
+        ink.text,
     );
     let half = rect.width() / 2.0;
     paint_wheel(
-        painter,
+        &ink,
         Rect::from_min_size(rect.min, egui::vec2(half, rect.height())),
         figure,
-        line,
-        text_colour,
-        &small,
     );
     paint_worm(
-        painter,
+        &ink,
         Rect::from_min_size(
             rect.min + egui::vec2(half, 0.0),
             egui::vec2(half, rect.height()),
         ),
         figure,
-        line,
-        text_colour,
-        &small,
     );
+}
+
+/// What the inset's two drawings paint with.
+struct Ink<'a> {
+    painter: &'a egui::Painter,
+    /// Lines of the parts in their ordinary state.
+    line: Color32,
+    text: Color32,
+    font: egui::FontId,
+}
+
+impl Ink<'_> {
+    /// A drawing's caption, along the bottom of its `rect`.
+    fn caption(&self, rect: Rect, text: &str, colour: Color32) {
+        self.painter.text(
+            egui::pos2(rect.center().x, rect.bottom() - 4.0),
+            egui::Align2::CENTER_BOTTOM,
+            text,
+            self.font.clone(),
+            colour,
+        );
+    }
 }
 
 /// The wheel on the floor, its spokes turned by the wheel's travel and the floor's marks moved
 /// by the cart's.
-fn paint_wheel(
-    painter: &egui::Painter,
-    rect: Rect,
-    figure: &DriveFigure,
-    line: Color32,
-    text_colour: Color32,
-    font: &egui::FontId,
-) {
+fn paint_wheel(ink: &Ink<'_>, rect: Rect, figure: &DriveFigure) {
+    let (painter, line) = (ink.painter, ink.line);
     let radius = 0.28 * rect.height();
     let floor_y = rect.bottom() - 22.0;
     let centre = egui::pos2(rect.center().x, floor_y - radius);
@@ -200,27 +213,15 @@ fn paint_wheel(
     let colour = if figure.slipping {
         theme::SLIP
     } else {
-        text_colour
+        ink.text
     };
-    painter.text(
-        egui::pos2(rect.center().x, rect.bottom() - 4.0),
-        egui::Align2::CENTER_BOTTOM,
-        label,
-        font.clone(),
-        colour,
-    );
+    ink.caption(rect, &label, colour);
 }
 
 /// The worm wheel (turning with the wheel, on its axle) and the worm's rack above it, shifted
 /// within the play.
-fn paint_worm(
-    painter: &egui::Painter,
-    rect: Rect,
-    figure: &DriveFigure,
-    line: Color32,
-    text_colour: Color32,
-    font: &egui::FontId,
-) {
+fn paint_worm(ink: &Ink<'_>, rect: Rect, figure: &DriveFigure) {
+    let (painter, line) = (ink.painter, ink.line);
     let radius = 0.24 * rect.height();
     let tooth_height = 6.0;
     let centre = egui::pos2(rect.center().x, rect.top() + 28.0 + tooth_height + radius);
@@ -284,18 +285,11 @@ fn paint_worm(
             colour,
         );
     }
-    let label = figure.worm.label();
-    let colour = match figure.worm {
-        WormShown::Driving => text_colour,
+    let caption_colour = match figure.worm {
+        WormShown::Driving => ink.text,
         WormShown::Locked | WormShown::Free => colour,
     };
-    painter.text(
-        egui::pos2(rect.center().x, rect.bottom() - 4.0),
-        egui::Align2::CENTER_BOTTOM,
-        label,
-        font.clone(),
-        colour,
-    );
+    ink.caption(rect, figure.worm.label(), caption_colour);
 }
 
 /// The point at `radius` from `centre` at `angle` from the top, clockwise on the screen.

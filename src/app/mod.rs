@@ -806,6 +806,8 @@ impl PendulabApp {
                     .height(160.0)
                     .legend(Legend::default())
                     .custom_x_axes(theme::narrow_x_axis("t (s)"))
+                    .custom_y_axes(theme::small_y_axis(""))
+                    .y_grid_spacer(theme::decimal_grid(theme::SMALL_Y_LABEL_PX))
                     .show(ui, |plot| {
                         let at = *plot.transform();
                         plot.line(

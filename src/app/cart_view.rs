@@ -55,29 +55,41 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
     // Cart: a 20 cm plank (section 3.1) on wheels of 2 cm radius.
     let x = plant.cart_position_m;
     let wheel_m = params.motor.wheel_radius_m;
-    let deck_m = 2.0 * wheel_m + 0.02;
-    cable(&painter, &to_screen, x, deck_m, half_track_m);
-    let body_min = to_screen(DVec2::new(x - 0.1, 2.0 * wheel_m + 0.04));
-    let body_max = to_screen(DVec2::new(x + 0.1, 2.0 * wheel_m));
+    // The plank sits on the wheels and is 4 cm thick; the cable meets it halfway up.
+    let (deck_bottom_m, deck_top_m) = (2.0 * wheel_m, 2.0 * wheel_m + 0.04);
+    cable(
+        &painter,
+        &to_screen,
+        x,
+        0.5 * (deck_bottom_m + deck_top_m),
+        half_track_m,
+    );
+    let body_min = to_screen(DVec2::new(x - 0.1, deck_top_m));
+    let body_max = to_screen(DVec2::new(x + 0.1, deck_bottom_m));
     painter.rect_filled(
         egui::Rect::from_two_pos(body_min, body_max),
         2.0,
         theme::CART,
     );
-    let slipping = !plant.modes.tire.is_holding();
+    // What the drive inset draws; the wheels and the readout show the same state.
+    let figure = drive_view::DriveFigure::of(plant, params);
     for dx in [-0.07, 0.07] {
         let centre = to_screen(DVec2::new(x + dx, wheel_m));
         painter.circle_filled(centre, wheel_m as f32 * scale, theme::WHEEL);
         // A spoke turning with the wheel's own travel shows slip against the floor.
-        let turn = plant.wheel_travel_m / wheel_m;
+        let turn = figure.wheel_turn_rad;
         let spoke = DVec2::new(turn.sin(), turn.cos()) * wheel_m;
         let tip = to_screen(DVec2::new(x + dx, wheel_m) + spoke);
-        let colour = if slipping { theme::SLIP } else { theme::STICK };
+        let colour = if figure.slipping {
+            theme::SLIP
+        } else {
+            theme::STICK
+        };
         painter.line_segment([centre, tip], Stroke::new(2.0, colour));
     }
 
     // The stick from the pivot on top of the cart, and the ±20° limits.
-    let pivot = DVec2::new(x, 2.0 * wheel_m + 0.04);
+    let pivot = DVec2::new(x, deck_top_m);
     let along = |angle: f64| DVec2::new(angle.sin(), angle.cos()) * stick_m;
     let fall = params.stick.fall_angle_rad;
     for limit in [-fall, fall] {
@@ -101,12 +113,11 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
     }
     painter.circle_filled(to_screen(pivot), 4.0, theme::WHEEL);
     // The drive magnified, in the top right corner below the readout, where there is room.
-    let inset = egui::Rect::from_min_size(
-        egui::pos2(rect.right() - drive_view::SIZE.x - 8.0, rect.top() + 32.0),
-        drive_view::SIZE,
-    );
-    let figure = drive_view::DriveFigure::of(plant, params);
     if rect.width() >= 2.0 * drive_view::SIZE.x && rect.height() >= drive_view::SIZE.y + 60.0 {
+        let inset = egui::Rect::from_min_size(
+            egui::pos2(rect.right() - drive_view::SIZE.x - 8.0, rect.top() + 32.0),
+            drive_view::SIZE,
+        );
         drive_view::paint(&painter, inset, &figure, ui.visuals());
     }
     painter.text(
@@ -118,7 +129,11 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
             state.trace.back().map_or(0.0, |s| s.measured_angle_rad),
             x,
             figure.worm.label(),
-            if slipping { "   tires slipping" } else { "" }
+            if figure.slipping {
+                "   tires slipping"
+            } else {
+                ""
+            }
         ),
         egui::FontId::proportional(14.0),
         ui.visuals().text_color(),

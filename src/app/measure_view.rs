@@ -294,18 +294,16 @@ pub fn controls_ui(
         .collect();
     // Room for a few bars from the start, so that the first is not the plot's whole width.
     let last_step = bars.len().max(4) as f64 - 1.0;
-    let figure = Plot::new("ledger_waterfall")
+    let plot = Plot::new("ledger_waterfall")
         .height(130.0)
         .include_x(-0.6)
         .include_x(last_step + 0.6)
         .include_y(0.0)
         .include_y(100.0)
-        .custom_x_axes(theme::narrow_x_axis("step"))
-        .custom_y_axes(theme::small_y_axis("fit (%)"))
-        .y_grid_spacer(theme::decimal_grid(theme::SMALL_Y_LABEL_PX))
-        .show(ui, |plot| {
-            plot.bar_chart(BarChart::new("fit", bars).color(theme::CONTROL));
-        });
+        .custom_x_axes(theme::narrow_x_axis("step"));
+    let figure = theme::small_y_axis(plot, "fit (%)").show(ui, |plot| {
+        plot.bar_chart(BarChart::new("fit", bars).color(theme::CONTROL));
+    });
     snapshot::offer_png(&figure.response, shots, "pendulab-ledger-waterfall.png");
     for entry in state.ledger.iter().rev().take(6) {
         ui.weak(format!(
@@ -546,20 +544,18 @@ fn correlation_ui(
         first_lag,
         band,
     } = correlogram;
-    let figure = Plot::new(id)
+    let plot = Plot::new(id)
         .height(height)
-        .custom_x_axes(theme::narrow_x_axis("lag (samples)"))
-        .custom_y_axes(theme::small_y_axis(y_label))
-        .y_grid_spacer(theme::decimal_grid(theme::SMALL_Y_LABEL_PX))
-        .show(ui, |plot| {
-            let bars = values
-                .iter()
-                .enumerate()
-                .map(|(k, r)| Bar::new(first_lag + k as f64, *r))
-                .collect();
-            plot.bar_chart(BarChart::new(y_label, bars).color(theme::BRANCH));
-            plot.hline(HLine::new("99 %", band).color(theme::WARNING));
-            plot.hline(HLine::new("99 %", -band).color(theme::WARNING));
-        });
+        .custom_x_axes(theme::narrow_x_axis("lag (samples)"));
+    let figure = theme::small_y_axis(plot, y_label).show(ui, |plot| {
+        let bars = values
+            .iter()
+            .enumerate()
+            .map(|(k, r)| Bar::new(first_lag + k as f64, *r))
+            .collect();
+        plot.bar_chart(BarChart::new(y_label, bars).color(theme::BRANCH));
+        plot.hline(HLine::new("99 %", band).color(theme::WARNING));
+        plot.hline(HLine::new("99 %", -band).color(theme::WARNING));
+    });
     snapshot::offer_png(&figure.response, shots, &format!("pendulab-{id}.png"));
 }

@@ -802,21 +802,17 @@ impl PendulabApp {
                         .collect();
                     lines::line(name, &points, transform)
                 };
-                let figure = Plot::new("closed_loop_response")
+                let plot = Plot::new("closed_loop_response")
                     .height(160.0)
                     .legend(Legend::default())
-                    .custom_x_axes(theme::narrow_x_axis("t (s)"))
-                    .custom_y_axes(theme::small_y_axis(""))
-                    .y_grid_spacer(theme::decimal_grid(theme::SMALL_Y_LABEL_PX))
-                    .show(ui, |plot| {
-                        let at = *plot.transform();
-                        plot.line(
-                            series("angle (rad)", &at, &response.angle_rad).color(theme::TRUE),
-                        );
-                        plot.line(
-                            series("position (m)", &at, &response.position_m).color(theme::CONTROL),
-                        );
-                    });
+                    .custom_x_axes(theme::narrow_x_axis("t (s)"));
+                let figure = theme::small_y_axis(plot, "").show(ui, |plot| {
+                    let at = *plot.transform();
+                    plot.line(series("angle (rad)", &at, &response.angle_rad).color(theme::TRUE));
+                    plot.line(
+                        series("position (m)", &at, &response.position_m).color(theme::CONTROL),
+                    );
+                });
                 snapshot::offer_png(
                     &figure.response,
                     &self.shots,

@@ -96,7 +96,7 @@ pub fn narrow_x_axis(label: &str) -> Vec<egui_plot::AxisHints<'static>> {
 /// to label, and every 1: it labelled only 0 and 1. Each level is a multiple of the finer
 /// ones, as egui_plot's line strengths need. `GridInput::base_step_size` is 8 points of value
 /// (egui_plot's default `grid_spacing`), which gives the value per point.
-pub fn decimal_grid(label_px: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+fn decimal_grid(label_px: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     egui_plot::uniform_grid_spacer(move |input| {
         let per_point = input.base_step_size.max(f64::MIN_POSITIVE) / 8.0;
         let wanted = per_point * label_px;
@@ -115,19 +115,21 @@ pub fn decimal_grid(label_px: f64) -> impl Fn(egui_plot::GridInput) -> Vec<egui_
     })
 }
 
-/// The y axis of a small plot, labelled `label`, with its tick labels as close as their text
-/// allows (16 to 20 points, fully drawn from 20): for [`decimal_grid`] at 20 points.
-pub fn small_y_axis(label: &str) -> Vec<egui_plot::AxisHints<'static>> {
-    vec![egui_plot::AxisHints::new_y()
+/// `plot` with the y axis of a small plot, labelled `label`: tick labels as close as their
+/// text allows (16 to 20 points, fully drawn from 20), on a `decimal_grid` labelled every
+/// 20 points or more, with the decimals of their step (`decimal_label`).
+pub fn small_y_axis<'a>(plot: egui_plot::Plot<'a>, label: &str) -> egui_plot::Plot<'a> {
+    plot.custom_y_axes(vec![egui_plot::AxisHints::new_y()
         .label(label)
-        .label_spacing(16.0..=20.0)
-        .formatter(decimal_label)]
+        .label_spacing(16.0..=SMALL_Y_LABEL_PX as f32)
+        .formatter(decimal_label)])
+        .y_grid_spacer(decimal_grid(SMALL_Y_LABEL_PX))
 }
 
 /// A tick label with the decimals its grid level needs: one for steps of 0.1 to 0.5, two for
 /// 0.01 to 0.05. egui_plot's default rounds the logarithm, which gives 0.5 no decimals and
 /// wrote the tick at 0.5 as "0".
-pub fn decimal_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+fn decimal_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
     let decimals = (-mark.step_size.log10() - 1e-9).ceil().max(0.0) as usize;
     // A mark at zero computed as a tiny negative multiple writes as "0", not "-0.0".
     let value = if mark.value.abs() < 1e-9 * mark.step_size {
@@ -139,7 +141,7 @@ pub fn decimal_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusiv
 }
 
 /// Where [`small_y_axis`] draws its labels fully, points.
-pub const SMALL_Y_LABEL_PX: f64 = 20.0;
+const SMALL_Y_LABEL_PX: f64 = 20.0;
 
 /// egui's default fonts (Ubuntu Light, Hack, egui's icons) cut down to the scripts the app
 /// writes in (`scripts/subset-fonts`): 167 KB instead of the 675 KB of eframe's

@@ -212,6 +212,10 @@ fn lecture_mode_is_large_black_on_white_with_few_controls_and_shortcuts_on_quest
     harness.event(egui::Event::Text("?".into()));
     harness.run_steps(2);
     assert!(harness.query_by_label("Keyboard shortcuts").is_some());
+    for (key, what) in [("Space", "play / pause"), ("← →", "nudge the stick")] {
+        assert!(harness.query_by_label(key).is_some(), "{key}");
+        assert!(harness.query_by_label(what).is_some(), "{what}");
+    }
 
     harness.key_press(egui::Key::L);
     harness.run_steps(3);
@@ -720,6 +724,132 @@ fn dragging_the_cart_view_pushes_the_stick() {
         .state()
         .angular_velocity_rad_per_s;
     assert!(pushed - still > 0.2, "{still} -> {pushed}");
+}
+
+/// What egui_plot keeps of each of the simulator's three traces (bounds and screen frame).
+fn trace_transforms(harness: &Harness<'static, PendulabApp>) -> Vec<egui_plot::PlotTransform> {
+    pendulab::app::TRACE_PLOTS
+        .iter()
+        .map(|name| {
+            egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(name))
+                .unwrap_or_else(|| panic!("the {name} plot is shown"))
+                .transform()
+        })
+        .collect()
+}
+
+/// The traces' time ranges `[min, max]`, to compare them.
+fn time_ranges(transforms: &[egui_plot::PlotTransform]) -> Vec<[f64; 2]> {
+    transforms
+        .iter()
+        .map(|t| [t.bounds().min()[0], t.bounds().max()[0]])
+        .collect()
+}
+
+#[test]
+fn the_traces_share_one_time_axis_in_view_and_on_the_screen() {
+    let mut harness = harness();
+    harness.run_steps(30);
+    harness.get_by_label("Pause").click();
+    harness.run_steps(2);
+    let shown = trace_transforms(&harness);
+    let angle = shown[0].frame();
+    for other in &shown[1..] {
+        // The time axes start and end at the same x, whatever their tick labels are.
+        assert!(
+            (other.frame().left() - angle.left()).abs() < 0.5,
+            "{:?} vs {angle:?}",
+            other.frame()
+        );
+        assert!(
+            (other.frame().right() - angle.right()).abs() < 0.5,
+            "{:?} vs {angle:?}",
+            other.frame()
+        );
+    }
+    let ranges = time_ranges(&shown);
+    assert!(ranges[0][1] > ranges[0][0], "{ranges:?}");
+    assert!(ranges.iter().all(|r| r == &ranges[0]), "{ranges:?}");
+
+    // Dragging the angle trace to the right pans all three back in time.
+    let start = angle.center();
+    let press = |pos, pressed| egui::Event::PointerButton {
+        pos,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    harness
+        .input_mut()
+        .events
+        .push(egui::Event::PointerMoved(start));
+    harness.input_mut().events.push(press(start, true));
+    harness.run_steps(1);
+    for step in 1..=5 {
+        let pos = start + egui::vec2(30.0 * step as f32, 0.0);
+        harness
+            .input_mut()
+            .events
+            .push(egui::Event::PointerMoved(pos));
+        harness.run_steps(1);
+    }
+    harness
+        .input_mut()
+        .events
+        .push(press(start + egui::vec2(150.0, 0.0), false));
+    harness.run_steps(2);
+    let panned = time_ranges(&trace_transforms(&harness));
+    let seconds_per_point = (ranges[0][1] - ranges[0][0]) / f64::from(angle.width());
+    assert!(
+        ranges[0][0] - panned[0][0] > 100.0 * seconds_per_point,
+        "{ranges:?} -> {panned:?}"
+    );
+    assert!(panned.iter().all(|r| r == &panned[0]), "{panned:?}");
+}
+
+/// The numbers written just below `frame` (a plot's time-axis tick labels), left to right.
+fn tick_labels_below(harness: &Harness<'static, PendulabApp>, frame: egui::Rect) -> Vec<f64> {
+    let mut labels: Vec<(f32, f64)> = all_shapes(&harness.output().shapes)
+        .iter()
+        .filter_map(|shape| match shape {
+            egui::Shape::Text(text)
+                if text.pos.y >= frame.bottom() - 1.0
+                    && text.pos.y < frame.bottom() + 30.0
+                    && frame.x_range().contains(text.pos.x) =>
+            {
+                Some((text.pos.x, text.galley.text().parse().ok()?))
+            }
+            _ => None,
+        })
+        .collect();
+    labels.sort_by(|a, b| a.0.total_cmp(&b.0));
+    labels.into_iter().map(|(_, value)| value).collect()
+}
+
+#[test]
+fn the_time_axis_is_labelled_in_steps_of_1_2_or_5_whatever_the_window_holds() {
+    // On egui_plot's powers of ten, a trace of 8 to 10 s faded its labels every second out
+    // and kept only 0 and 10.
+    let mut harness = harness();
+    for seconds in [3.0, 6.0, 9.0, 30.0] {
+        harness.state_mut().state.run_for(seconds);
+        harness.run_steps(3);
+        let drive = *trace_transforms(&harness)[2].frame();
+        let labels = tick_labels_below(&harness, drive);
+        assert!(labels.len() >= 4, "{seconds} s more: {labels:?}");
+        let step = labels[1] - labels[0];
+        assert!(
+            labels
+                .windows(2)
+                .all(|w| ((w[1] - w[0]) - step).abs() < 1e-9),
+            "uneven: {labels:?}"
+        );
+        let mantissa = step / 10f64.powf(step.log10().floor());
+        assert!(
+            [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-9),
+            "step {step}: {labels:?}"
+        );
+    }
 }
 
 /// A scratch folder for files the app saves, emptied first.

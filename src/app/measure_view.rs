@@ -395,10 +395,9 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let t = &record.time_secs;
     let height = (ui.available_height() / 4.2).max(70.0);
     let link = egui::Id::unique("measure_time_axis");
-    let figure = Plot::new("measure_x")
+    let figure = theme::stacked_trace(Plot::new("measure_x"), ui, link)
         .height(height)
         .legend(Legend::default())
-        .link_axis(link, [true, false])
         .y_axis_label("x (m)")
         .show(ui, |plot| {
             let at = *plot.transform();
@@ -406,10 +405,9 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
             plot.line(thin("x model", &at, t, &prediction.position_m).color(theme::TRUE));
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-x.png");
-    let figure = Plot::new("measure_phi")
+    let figure = theme::stacked_trace(Plot::new("measure_phi"), ui, link)
         .height(height)
         .legend(Legend::default())
-        .link_axis(link, [true, false])
         .y_axis_label("φ (rad)")
         .show(ui, |plot| {
             let at = *plot.transform();
@@ -420,10 +418,9 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let Some(analysis) = &state.analysis else {
         return;
     };
-    let figure = Plot::new("measure_residual")
+    let figure = theme::stacked_trace(Plot::new("measure_residual"), ui, link)
         .height(height)
         .legend(Legend::default())
-        .link_axis(link, [true, false])
         .x_axis_label("t (s)")
         .y_axis_label("φ residual (rad)")
         .show(ui, |plot| {

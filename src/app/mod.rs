@@ -31,6 +31,11 @@ pub enum Workspace {
     Measurement,
 }
 
+/// The ids (`egui::Id::unique` of these) of the simulator's three trace plots, top to bottom:
+/// angle, position, and control voltage with motor current. egui_plot keeps each plot's
+/// bounds and screen frame under its id (`egui_plot::PlotMemory`), where tests read them.
+pub const TRACE_PLOTS: [&str; 3] = ["angle_trace", "position_trace", "drive_trace"];
+
 /// Storage key of the saved configuration.
 const STORAGE_KEY: &str = "pendulab-params";
 
@@ -233,16 +238,24 @@ impl PendulabApp {
             egui::Window::new("Keyboard shortcuts")
                 .collapsible(false)
                 .show(ui.ctx(), |ui| {
-                    for (key, what) in [
-                        ("Space", "play / pause"),
-                        ("S", "one sample"),
-                        ("R", "reset"),
-                        ("← →", "nudge the stick"),
-                        ("L", "lecture mode"),
-                        ("?", "this help"),
-                    ] {
-                        ui.label(format!("{key:>6}   {what}"));
-                    }
+                    // A grid, not padded text: the proportional font does not line up spaces.
+                    egui::Grid::new("shortcuts")
+                        .num_columns(2)
+                        .spacing([24.0, 6.0])
+                        .show(ui, |ui| {
+                            for (key, what) in [
+                                ("Space", "play / pause"),
+                                ("S", "one sample"),
+                                ("R", "reset"),
+                                ("← →", "nudge the stick"),
+                                ("L", "lecture mode"),
+                                ("?", "this help"),
+                            ] {
+                                ui.label(egui::RichText::new(key).strong());
+                                ui.label(what);
+                                ui.end_row();
+                            }
+                        });
                 });
         }
     }
@@ -628,7 +641,9 @@ impl PendulabApp {
             lines::line(name, &points, transform).width(width)
         };
         let height = (ui.available_height() / 3.0).max(60.0);
-        let figure = Plot::new("angle_trace")
+        let stack = egui::Id::unique("simulator_traces");
+        let [angle_id, position_id, drive_id] = TRACE_PLOTS.map(egui::Id::unique);
+        let figure = theme::stacked_trace(Plot::new("angle_trace").id(angle_id), ui, stack)
             .height(height)
             .legend(theme::trace_legend())
             .y_axis_label("angle (rad)")
@@ -640,7 +655,7 @@ impl PendulabApp {
                 );
             });
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
-        let figure = Plot::new("position_trace")
+        let figure = theme::stacked_trace(Plot::new("position_trace").id(position_id), ui, stack)
             .height(height)
             .legend(theme::trace_legend())
             .y_axis_label("position (m)")
@@ -653,10 +668,11 @@ impl PendulabApp {
                 );
             });
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-position-trace.png");
-        let figure = Plot::new("drive_trace")
+        let figure = theme::stacked_trace(Plot::new("drive_trace").id(drive_id), ui, stack)
             .height(height)
             .legend(theme::trace_legend())
             .x_axis_label("t (s)")
+            .y_axis_label("V, A")
             .show(ui, |plot| {
                 let at = *plot.transform();
                 plot.line(

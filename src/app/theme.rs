@@ -78,6 +78,41 @@ pub fn trace_legend() -> egui_plot::Legend {
     egui_plot::Legend::default().position(egui_plot::Corner::LeftTop)
 }
 
+/// `plot` as one of a stack of time traces that share their time axis: panning or zooming
+/// one pans or zooms them all, the hovered time is marked on each (`link_cursor`), and the
+/// y axes are given one width so that the time axes line up. egui_plot sizes a y axis by its
+/// widest tick label, and the angle's ("0.01"), the position's ("-0.005") and the voltage's
+/// ("1") differ: each trace's time axis started at a different x, so a time could not be
+/// read across them. The width holds a tick label of six characters ("-0.005") and the
+/// axis's label beside it, as egui_plot 0.38 measures a y axis (`axis.rs`: the widest tick
+/// label with 4 points either side, then the label's row and a quarter of it as a gap); a
+/// wider tick label still widens its own axis. The time axis is labelled on a `decimal_grid`
+/// (every 1, 2 or 5 times a power of ten seconds, at least `TIME_LABEL_PX` apart): on
+/// egui_plot's powers of ten a trace 500 points wide labelled every second up to 8 s of
+/// trace, then faded them out and labelled only 0 and 10 until the window held 10 s.
+pub fn stacked_trace<'a>(
+    plot: egui_plot::Plot<'a>,
+    ui: &egui::Ui,
+    stack: egui::Id,
+) -> egui_plot::Plot<'a> {
+    const SIDE_MARGIN_PT: f32 = 4.0;
+    const LABEL_GAP: f32 = 0.25;
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let row_pt = ui.text_style_height(&egui::TextStyle::Body);
+    let widest_tick_pt = ui
+        .painter()
+        .layout_no_wrap("-0.005".to_owned(), font, Color32::PLACEHOLDER)
+        .size()
+        .x;
+    plot.custom_x_axes(vec![egui_plot::AxisHints::new_x()
+        .label_spacing((0.8 * TIME_LABEL_PX) as f32..=TIME_LABEL_PX as f32)
+        .formatter(decimal_label)])
+        .x_grid_spacer(decimal_grid(TIME_LABEL_PX))
+        .link_axis(stack, [true, false])
+        .link_cursor(stack, [true, false])
+        .y_axis_min_width(widest_tick_pt + 2.0 * SIDE_MARGIN_PT + row_pt * (1.0 + LABEL_GAP))
+}
+
 /// The x axis of a narrow plot, labelled `label`. egui_plot labels x ticks only where they are
 /// 60 points or more apart, which on the root locus (about 300 points wide, ticks every 10 1/s)
 /// left a single "0"; 30 points still fit a number of three or four characters, and a label
@@ -142,6 +177,10 @@ fn decimal_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f6
 
 /// Where [`small_y_axis`] draws its labels fully, points.
 const SMALL_Y_LABEL_PX: f64 = 20.0;
+
+/// Least distance in points between labelled ticks on a trace's time axis: a label such as
+/// "12.5" is about 30 points wide, and twice that keeps the labels apart at a glance.
+const TIME_LABEL_PX: f64 = 60.0;
 
 /// egui's default fonts (Ubuntu Light, Hack, egui's icons) cut down to the scripts the app
 /// writes in (`scripts/subset-fonts`): 167 KB instead of the 675 KB of eframe's

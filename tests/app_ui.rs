@@ -807,23 +807,50 @@ fn the_traces_share_one_time_axis_in_view_and_on_the_screen() {
     assert!(panned.iter().all(|r| r == &panned[0]), "{panned:?}");
 }
 
-/// The numbers written just below `frame` (a plot's time-axis tick labels), left to right.
-fn tick_labels_below(harness: &Harness<'static, PendulabApp>, frame: egui::Rect) -> Vec<f64> {
+/// The numbers written in `area`, ordered along x or (`along_y`) along y.
+fn numbers_in(
+    harness: &Harness<'static, PendulabApp>,
+    area: egui::Rect,
+    along_y: bool,
+) -> Vec<f64> {
     let mut labels: Vec<(f32, f64)> = all_shapes(&harness.output().shapes)
         .iter()
         .filter_map(|shape| match shape {
-            egui::Shape::Text(text)
-                if text.pos.y >= frame.bottom() - 1.0
-                    && text.pos.y < frame.bottom() + 30.0
-                    && frame.x_range().contains(text.pos.x) =>
-            {
-                Some((text.pos.x, text.galley.text().parse().ok()?))
+            egui::Shape::Text(text) if area.contains(text.pos) => {
+                let at = if along_y { text.pos.y } else { text.pos.x };
+                Some((at, text.galley.text().parse().ok()?))
             }
             _ => None,
         })
         .collect();
     labels.sort_by(|a, b| a.0.total_cmp(&b.0));
     labels.into_iter().map(|(_, value)| value).collect()
+}
+
+/// The numbers written just below `frame`: a plot's time-axis tick labels, left to right.
+fn tick_labels_below(harness: &Harness<'static, PendulabApp>, frame: egui::Rect) -> Vec<f64> {
+    let below = egui::Rect::from_x_y_ranges(
+        frame.x_range(),
+        frame.bottom() - 1.0..=frame.bottom() + 30.0,
+    );
+    numbers_in(harness, below, false)
+}
+
+#[test]
+fn each_trace_labels_its_y_axis_at_three_levels_or_more() {
+    // egui_plot's own labels gave the angle and position traces "0.01" and "0" only.
+    let mut harness = harness();
+    harness.state_mut().state.run_for(5.0);
+    harness.run_steps(3);
+    for (name, shown) in pendulab::app::TRACE_PLOTS
+        .iter()
+        .zip(trace_transforms(&harness))
+    {
+        let frame = shown.frame();
+        let left = egui::Rect::from_x_y_ranges(frame.left() - 80.0..=frame.left(), frame.y_range());
+        let labels = numbers_in(&harness, left, true);
+        assert!(labels.len() >= 3, "{name}: {labels:?}");
+    }
 }
 
 #[test]

@@ -395,20 +395,18 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let t = &record.time_secs;
     let height = (ui.available_height() / 4.2).max(70.0);
     let link = egui::Id::unique("measure_time_axis");
-    let figure = theme::stacked_trace(Plot::new("measure_x"), ui, link)
+    let figure = theme::stacked_trace("measure_x", ui, link, "x (m)")
         .height(height)
         .legend(Legend::default())
-        .y_axis_label("x (m)")
         .show(ui, |plot| {
             let at = *plot.transform();
             plot.line(thin("x measured", &at, t, &record.position_m).color(theme::MEASURED));
             plot.line(thin("x model", &at, t, &prediction.position_m).color(theme::TRUE));
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-x.png");
-    let figure = theme::stacked_trace(Plot::new("measure_phi"), ui, link)
+    let figure = theme::stacked_trace("measure_phi", ui, link, "φ (rad)")
         .height(height)
         .legend(Legend::default())
-        .y_axis_label("φ (rad)")
         .show(ui, |plot| {
             let at = *plot.transform();
             plot.line(thin("φ measured", &at, t, &record.angle_rad).color(theme::MEASURED));
@@ -418,11 +416,10 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let Some(analysis) = &state.analysis else {
         return;
     };
-    let figure = theme::stacked_trace(Plot::new("measure_residual"), ui, link)
+    let figure = theme::stacked_trace("measure_residual", ui, link, "φ residual (rad)")
         .height(height)
         .legend(Legend::default())
         .x_axis_label("t (s)")
-        .y_axis_label("φ residual (rad)")
         .show(ui, |plot| {
             let at = *plot.transform();
             for segment in &analysis.phi.failing {

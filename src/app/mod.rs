@@ -642,11 +642,10 @@ impl PendulabApp {
         };
         let height = (ui.available_height() / 3.0).max(60.0);
         let stack = egui::Id::unique("simulator_traces");
-        let [angle_id, position_id, drive_id] = TRACE_PLOTS.map(egui::Id::unique);
-        let figure = theme::stacked_trace(Plot::new("angle_trace").id(angle_id), ui, stack)
+        let [angle, position, drive] = TRACE_PLOTS;
+        let figure = theme::stacked_trace(angle, ui, stack, "angle (rad)")
             .height(height)
             .legend(theme::trace_legend())
-            .y_axis_label("angle (rad)")
             .show(ui, |plot| {
                 let at = *plot.transform();
                 plot.line(series("angle, true", &at, |s| s.angle_rad).color(theme::TRUE));
@@ -655,10 +654,9 @@ impl PendulabApp {
                 );
             });
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
-        let figure = theme::stacked_trace(Plot::new("position_trace").id(position_id), ui, stack)
+        let figure = theme::stacked_trace(position, ui, stack, "position (m)")
             .height(height)
             .legend(theme::trace_legend())
-            .y_axis_label("position (m)")
             .show(ui, |plot| {
                 let at = *plot.transform();
                 plot.line(series("position, true", &at, |s| s.position_m).color(theme::TRUE));
@@ -668,11 +666,10 @@ impl PendulabApp {
                 );
             });
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-position-trace.png");
-        let figure = theme::stacked_trace(Plot::new("drive_trace").id(drive_id), ui, stack)
+        let figure = theme::stacked_trace(drive, ui, stack, "V, A")
             .height(height)
             .legend(theme::trace_legend())
             .x_axis_label("t (s)")
-            .y_axis_label("V, A")
             .show(ui, |plot| {
                 let at = *plot.transform();
                 plot.line(

@@ -78,7 +78,8 @@ pub fn trace_legend() -> egui_plot::Legend {
     egui_plot::Legend::default().position(egui_plot::Corner::LeftTop)
 }
 
-/// `plot` as one of a stack of time traces that share their time axis: panning or zooming
+/// The plot `name` (its memory under `egui::Id::unique(name)`) as one of a stack of time
+/// traces that share their time axis: panning or zooming
 /// one pans or zooms them all, the hovered time is marked on each (`link_cursor`), and the
 /// y axes are given one width so that the time axes line up. egui_plot sizes a y axis by its
 /// widest tick label, and the angle's ("0.01"), the position's ("-0.005") and the voltage's
@@ -89,12 +90,16 @@ pub fn trace_legend() -> egui_plot::Legend {
 /// wider tick label still widens its own axis. The time axis is labelled on a `decimal_grid`
 /// (every 1, 2 or 5 times a power of ten seconds, at least `TIME_LABEL_PX` apart): on
 /// egui_plot's powers of ten a trace 500 points wide labelled every second up to 8 s of
-/// trace, then faded them out and labelled only 0 and 10 until the window held 10 s.
+/// trace, then faded them out and labelled only 0 and 10 until the window held 10 s. The
+/// y axis, labelled `y_label`, is a `small_y_axis`: egui_plot's own labelled a trace's
+/// centimetres with "0.01" and "0" only.
 pub fn stacked_trace<'a>(
-    plot: egui_plot::Plot<'a>,
+    name: &str,
     ui: &egui::Ui,
     stack: egui::Id,
+    y_label: &str,
 ) -> egui_plot::Plot<'a> {
+    let plot = egui_plot::Plot::new(name).id(egui::Id::unique(name));
     const SIDE_MARGIN_PT: f32 = 4.0;
     const LABEL_GAP: f32 = 0.25;
     let font = egui::TextStyle::Body.resolve(ui.style());
@@ -104,9 +109,10 @@ pub fn stacked_trace<'a>(
         .layout_no_wrap("-0.005".to_owned(), font, Color32::PLACEHOLDER)
         .size()
         .x;
-    plot.custom_x_axes(vec![egui_plot::AxisHints::new_x()
-        .label_spacing((0.8 * TIME_LABEL_PX) as f32..=TIME_LABEL_PX as f32)
-        .formatter(decimal_label)])
+    small_y_axis(plot, y_label)
+        .custom_x_axes(vec![egui_plot::AxisHints::new_x()
+            .label_spacing((0.8 * TIME_LABEL_PX) as f32..=TIME_LABEL_PX as f32)
+            .formatter(decimal_label)])
         .x_grid_spacer(decimal_grid(TIME_LABEL_PX))
         .link_axis(stack, [true, false])
         .link_cursor(stack, [true, false])
@@ -162,17 +168,17 @@ pub fn small_y_axis<'a>(plot: egui_plot::Plot<'a>, label: &str) -> egui_plot::Pl
 }
 
 /// A tick label with the decimals its grid level needs: one for steps of 0.1 to 0.5, two for
-/// 0.01 to 0.05. egui_plot's default rounds the logarithm, which gives 0.5 no decimals and
+/// 0.01 to 0.05; zero as "0". egui_plot's default rounds the logarithm, which gives 0.5 no decimals and
 /// wrote the tick at 0.5 as "0".
 fn decimal_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    // Zero is written "0", also when computed as a tiny negative multiple of the step. It is
+    // labelled by the coarsest grid level, whose decimals ("0.0" among "0.005" and "0.010")
+    // looked like a loss of precision at the axis's most read value.
+    if mark.value.abs() < 1e-9 * mark.step_size {
+        return "0".to_owned();
+    }
     let decimals = (-mark.step_size.log10() - 1e-9).ceil().max(0.0) as usize;
-    // A mark at zero computed as a tiny negative multiple writes as "0", not "-0.0".
-    let value = if mark.value.abs() < 1e-9 * mark.step_size {
-        0.0
-    } else {
-        mark.value
-    };
-    format!("{value:.decimals$}")
+    format!("{:.decimals$}", mark.value)
 }
 
 /// Where [`small_y_axis`] draws its labels fully, points.
@@ -254,7 +260,8 @@ mod tests {
         assert_eq!(label(-0.2, 0.2), "-0.2");
         assert_eq!(label(0.05, 0.05), "0.05");
         assert_eq!(label(20.0, 20.0), "20");
-        assert_eq!(label(-1e-17, 0.1), "0.0");
+        assert_eq!(label(-1e-17, 0.1), "0");
+        assert_eq!(label(0.0, 0.05), "0");
     }
 
     #[test]

@@ -202,10 +202,9 @@ pub fn controls_ui(
         commands.push(MeasureCommand::SetHorizon(horizon));
     }
     if !state.by_horizon.is_empty() {
-        let figure = Plot::new("fit_by_horizon")
+        let figure = theme::small_y_axis(Plot::new("fit_by_horizon"), "fit (%)")
             .height(90.0)
             .x_axis_label("horizon (s)")
-            .y_axis_label("fit (%)")
             .legend(Legend::default())
             .show(ui, |plot| {
                 // Below -50 % (a free-running unstable stick) the curve is cut off.
@@ -272,9 +271,8 @@ pub fn controls_ui(
     });
     if let Some((words, history)) = state.progress() {
         ui.label(words);
-        let figure = Plot::new("fit_progress")
+        let figure = theme::small_y_axis(Plot::new("fit_progress"), "mean fit (%)")
             .height(110.0)
-            .y_axis_label("mean fit (%)")
             .show(ui, |plot| {
                 let points: Vec<[f64; 2]> = history
                     .iter()

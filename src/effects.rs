@@ -58,6 +58,24 @@ impl EffectId {
         }
     }
 
+    /// The effect's name in words, as the app and prose write it (`id` is for files and the
+    /// command line).
+    pub fn label(self) -> &'static str {
+        match self {
+            EffectId::DeadZone => "dead zone",
+            EffectId::Backlash => "backlash",
+            EffectId::WormSelfLocking => "worm self-locking",
+            EffectId::TireSlip => "tire slip",
+            EffectId::CoulombFriction => "Coulomb friction",
+            EffectId::PivotFriction => "pivot friction",
+            EffectId::AngleOffset => "angle zero error",
+            EffectId::BatterySag => "battery sag",
+            EffectId::Quantization => "quantization",
+            EffectId::SensorNoise => "sensor noise",
+            EffectId::InputDelay => "input delay",
+        }
+    }
+
     /// Parses a stable id.
     pub fn from_id(id: &str) -> Result<Self, ParamError> {
         Self::ALL

@@ -6,6 +6,7 @@
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use pendulab::app::PendulabApp;
+use pendulab::effects::EffectId;
 use pendulab::params::Params;
 
 fn harness() -> Harness<'static, PendulabApp> {
@@ -82,7 +83,7 @@ fn the_nudge_button_and_the_arrow_keys_kick_the_stick() {
 fn toggling_an_effect_changes_the_running_model() {
     let mut harness = harness();
     assert!(!harness.state().state.params().effects.tire_slip.enabled);
-    harness.get_by_label("tire_slip").click();
+    harness.get_by_label("tire slip").click();
     harness.run_steps(2);
     assert!(harness.state().state.params().effects.tire_slip.enabled);
     assert!(
@@ -339,7 +340,7 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
 
     // Add the effect the cart hides (or none), fit, and the fit rises over the white box.
     if let Some(effect) = hidden {
-        harness.get_by_label(effect.id()).click();
+        harness.get_by_label(effect.label()).click();
         harness.run_steps(2);
         assert!(harness.state().measure.model.effects.is_enabled(effect));
     }
@@ -361,7 +362,7 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     );
 
     // The lab checks an answer.
-    let answer = hidden.map_or("none", |e| e.id());
+    let answer = hidden.map_or("none", |e| e.label());
     harness.get_by_label(&format!("answer: {answer}")).click();
     harness.run_steps(2);
     let verdict = harness
@@ -408,7 +409,7 @@ fn the_workspace_diagnoses_over_frames() {
         .state_mut()
         .measure
         .apply(pendulab::app::MeasureCommand::LoadMystery {
-            hidden: Some(pendulab::effects::EffectId::DeadZone),
+            hidden: Some(EffectId::DeadZone),
             seed: 1,
         });
     harness.run_steps(2);
@@ -422,10 +423,7 @@ fn the_workspace_diagnoses_over_frames() {
         .diagnosis
         .clone()
         .expect("a diagnosis");
-    assert_eq!(
-        diagnosis.verdict,
-        Some(pendulab::effects::EffectId::DeadZone)
-    );
+    assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
 }
 
 #[test]
@@ -1051,4 +1049,18 @@ fn the_fonts_have_every_character_the_app_writes() {
     });
     assert!(literals.contains('φ'), "the scan found the literals");
     assert!(missing.is_empty(), "no glyph for {missing:?}");
+}
+
+#[test]
+fn every_effect_is_switched_by_its_name_in_words() {
+    let harness = harness();
+    let mut labels: Vec<&str> = EffectId::ALL.iter().map(|e| e.label()).collect();
+    for (effect, label) in EffectId::ALL.iter().zip(&labels) {
+        assert!(harness.query_by_label(label).is_some(), "{label}");
+        // The id (files, the command line) is in the hover text, not on the switch.
+        assert!(pendulab::app::effect_hover(*effect).ends_with(effect.id()));
+    }
+    labels.sort_unstable();
+    labels.dedup();
+    assert_eq!(labels.len(), EffectId::ALL.len(), "labels are distinct");
 }

@@ -107,7 +107,7 @@ pub fn check(lab: Lab, app: &AppState) -> Progress {
                 return not_yet("set the controller to PID (angle only)".into());
             }
             if !params.effects.is_enabled(EffectId::AngleOffset) {
-                return not_yet("switch the angle_offset effect on".into());
+                return not_yet("switch the angle zero error effect on".into());
             }
             let drift = summary.max_abs_position_m;
             if drift >= 0.5 || matches!(sim.status(), crate::sim::Status::LeftTrack { .. }) {
@@ -120,7 +120,7 @@ pub fn check(lab: Lab, app: &AppState) -> Progress {
         }
         Lab::LimitCycle => {
             if !params.effects.is_enabled(EffectId::WormSelfLocking) {
-                return not_yet("keep the worm: switch worm_self_locking back on".into());
+                return not_yet("keep the worm: switch worm self-locking back on".into());
             }
             if !running {
                 return not_yet(format!("{}: reset", sim.status()));

@@ -167,14 +167,14 @@ impl MeasureState {
             }
             MeasureCommand::SetEffect(effect, enabled) => {
                 if !CANDIDATES.contains(&effect) {
-                    self.message = Some(format!("{effect} is part of every model"));
+                    self.message = Some(format!("{} is part of every model", effect.label()));
                     return;
                 }
                 self.job = None;
                 self.model.effects.set_enabled(effect, enabled);
                 self.refresh();
                 let sign = if enabled { "+" } else { "−" };
-                self.push_ledger(format!("{sign} {effect}"));
+                self.push_ledger(format!("{sign} {}", effect.label()));
             }
             MeasureCommand::Fit => self.start_fit(),
             MeasureCommand::Diagnose => match &self.record {
@@ -220,9 +220,7 @@ impl MeasureState {
             },
             MeasureCommand::Guess(guess) => {
                 self.lab_verdict = self.mystery.as_ref().map(|cart| {
-                    let name = |e: Option<EffectId>| {
-                        e.map_or("no hidden effect".into(), |e| e.id().to_string())
-                    };
+                    let name = |e: Option<EffectId>| e.map_or("no hidden effect", |e| e.label());
                     if guess == cart.hidden {
                         format!("Right: the cart had {}.", name(cart.hidden))
                     } else {
@@ -355,7 +353,7 @@ impl MeasureState {
                         let effects: Vec<&str> = CANDIDATES
                             .iter()
                             .filter(|e| self.model.effects.is_enabled(**e))
-                            .map(|e| e.id())
+                            .map(|e| e.label())
                             .collect();
                         let with = if effects.is_empty() {
                             "white box".to_string()

@@ -227,8 +227,8 @@ pub fn controls_ui(
         let mut enabled = state.model.effects.is_enabled(effect);
         ui.horizontal(|ui| {
             if ui
-                .add_enabled(!busy, egui::Checkbox::new(&mut enabled, effect.id()))
-                .on_hover_text(effect.physics())
+                .add_enabled(!busy, egui::Checkbox::new(&mut enabled, effect.label()))
+                .on_hover_text(super::effect_hover(effect))
                 .changed()
             {
                 commands.push(MeasureCommand::SetEffect(effect, enabled));
@@ -315,7 +315,11 @@ pub fn controls_ui(
         ui.label(&diagnosis.summary);
         for candidate in diagnosis.candidates.iter().take(4) {
             ui.collapsing(
-                format!("{}  (score {:.0})", candidate.effect, candidate.score),
+                format!(
+                    "{}  (score {:.0})",
+                    candidate.effect.label(),
+                    candidate.score
+                ),
                 |ui| {
                     ui.label(&candidate.physics);
                     ui.label(format!("In this record: {}", candidate.signature));
@@ -336,7 +340,7 @@ pub fn controls_ui(
                 commands.push(MeasureCommand::Guess(None));
             }
             for effect in CANDIDATES {
-                if ui.button(format!("answer: {effect}")).clicked() {
+                if ui.button(format!("answer: {}", effect.label())).clicked() {
                     commands.push(MeasureCommand::Guess(Some(effect)));
                 }
             }

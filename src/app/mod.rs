@@ -36,6 +36,16 @@ pub enum Workspace {
 /// bounds and screen frame under its id (`egui_plot::PlotMemory`), where tests read them.
 pub const TRACE_PLOTS: [&str; 3] = ["angle_trace", "position_trace", "drive_trace"];
 
+/// An effect's physics and its id, shown on hovering its switch: the id is what configuration
+/// files and the command line call it.
+pub fn effect_hover(effect: EffectId) -> String {
+    format!(
+        "{}\n\nIn files and on the command line: {}",
+        effect.physics(),
+        effect.id()
+    )
+}
+
 /// Storage key of the saved configuration.
 const STORAGE_KEY: &str = "pendulab-params";
 
@@ -582,8 +592,8 @@ impl PendulabApp {
         for effect in EffectId::ALL {
             let mut enabled = params.effects.is_enabled(effect);
             if ui
-                .checkbox(&mut enabled, effect.id())
-                .on_hover_text(effect.physics())
+                .checkbox(&mut enabled, effect.label())
+                .on_hover_text(effect_hover(effect))
                 .changed()
             {
                 params.effects.set_enabled(effect, enabled);

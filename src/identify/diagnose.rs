@@ -194,9 +194,9 @@ impl DiagnoseSession {
                 "fitting the baseline".into(),
                 session.fits().map(|f| f.mean()),
             ),
-            Stage::Grid { effect, .. } => (format!("trying strengths of {effect}"), None),
+            Stage::Grid { effect, .. } => (format!("trying strengths of {}", effect.label()), None),
             Stage::Fitting { effect, session } => (
-                format!("fitting with {effect}"),
+                format!("fitting with {}", effect.label()),
                 session.fits().map(|f| f.mean()),
             ),
             Stage::Done => ("done".into(), None),
@@ -395,13 +395,22 @@ impl DiagnoseSession {
         let base = baseline.result.fits;
         let summary = match (verdict, candidates.first()) {
             (Some(effect), Some(best)) => format!(
-                "missing: {effect}: adding it raises the fit from {:.1} % to {:.1} % (x) and \
-                 from {:.1} % to {:.1} % (φ), BIC score {:.0}",
-                base.fit_x, best.fits.fit_x, base.fit_phi, best.fits.fit_phi, best.score
+                "missing: {} ({effect}): adding it raises the fit from {:.1} % to {:.1} % (x) \
+                 and from {:.1} % to {:.1} % (φ), BIC score {:.0}",
+                effect.label(),
+                base.fit_x,
+                best.fits.fit_x,
+                base.fit_phi,
+                best.fits.fit_phi,
+                best.score
             ),
             (None, Some(best)) => format!(
-                "nothing significant is missing: the best candidate, {}, scores {:.1} (below {})",
-                best.effect, best.score, VERDICT_SCORE
+                "nothing significant is missing: the best candidate, {} ({}), scores {:.1} \
+                 (below {})",
+                best.effect.label(),
+                best.effect,
+                best.score,
+                VERDICT_SCORE
             ),
             (None, None) | (Some(_), None) => "the model already has every candidate effect".into(),
         };

@@ -678,6 +678,24 @@ fn a_lab_starts_from_its_button() {
     assert!((harness.state().state.params().stick.length_m - 0.3).abs() < 1e-12);
 }
 
+/// Drags with the primary button from `start` by `by`, moving in `steps` frames.
+fn drag(
+    harness: &mut Harness<'static, PendulabApp>,
+    start: egui::Pos2,
+    by: egui::Vec2,
+    steps: u32,
+) {
+    harness.hover_at(start);
+    harness.drag_at(start);
+    harness.run_steps(1);
+    for step in 1..=steps {
+        harness.hover_at(start + by * (step as f32 / steps as f32));
+        harness.run_steps(1);
+    }
+    harness.drop_at(start + by);
+    harness.run_steps(1);
+}
+
 #[test]
 fn dragging_the_cart_view_pushes_the_stick() {
     let mut harness = harness();
@@ -689,32 +707,12 @@ fn dragging_the_cart_view_pushes_the_stick() {
         .simulation
         .state()
         .angular_velocity_rad_per_s;
-    let start = egui::pos2(700.0, 200.0);
-    let press = |pos, pressed| egui::Event::PointerButton {
-        pos,
-        button: egui::PointerButton::Primary,
-        pressed,
-        modifiers: egui::Modifiers::NONE,
-    };
-    harness
-        .input_mut()
-        .events
-        .push(egui::Event::PointerMoved(start));
-    harness.input_mut().events.push(press(start, true));
-    harness.run_steps(1);
-    for step in 1..=4 {
-        let pos = start + egui::vec2(8.0 * step as f32, 0.0);
-        harness
-            .input_mut()
-            .events
-            .push(egui::Event::PointerMoved(pos));
-        harness.run_steps(1);
-    }
-    harness
-        .input_mut()
-        .events
-        .push(press(start + egui::vec2(32.0, 0.0), false));
-    harness.run_steps(1);
+    drag(
+        &mut harness,
+        egui::pos2(700.0, 200.0),
+        egui::vec2(32.0, 0.0),
+        4,
+    );
     let pushed = harness
         .state()
         .state
@@ -770,32 +768,8 @@ fn the_traces_share_one_time_axis_in_view_and_on_the_screen() {
     assert!(ranges.iter().all(|r| r == &ranges[0]), "{ranges:?}");
 
     // Dragging the angle trace to the right pans all three back in time.
-    let start = angle.center();
-    let press = |pos, pressed| egui::Event::PointerButton {
-        pos,
-        button: egui::PointerButton::Primary,
-        pressed,
-        modifiers: egui::Modifiers::NONE,
-    };
-    harness
-        .input_mut()
-        .events
-        .push(egui::Event::PointerMoved(start));
-    harness.input_mut().events.push(press(start, true));
+    drag(&mut harness, angle.center(), egui::vec2(150.0, 0.0), 5);
     harness.run_steps(1);
-    for step in 1..=5 {
-        let pos = start + egui::vec2(30.0 * step as f32, 0.0);
-        harness
-            .input_mut()
-            .events
-            .push(egui::Event::PointerMoved(pos));
-        harness.run_steps(1);
-    }
-    harness
-        .input_mut()
-        .events
-        .push(press(start + egui::vec2(150.0, 0.0), false));
-    harness.run_steps(2);
     let panned = time_ranges(&trace_transforms(&harness));
     let seconds_per_point = (ranges[0][1] - ranges[0][0]) / f64::from(angle.width());
     assert!(

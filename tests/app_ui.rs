@@ -826,6 +826,29 @@ fn each_trace_labels_its_y_axis_at_three_levels_or_more() {
 }
 
 #[test]
+fn hovering_a_paused_trace_reads_the_sample_with_its_time_and_unit() {
+    let mut harness = harness();
+    harness.state_mut().state.run_for(3.0);
+    harness.get_by_label("Pause").click();
+    harness.run_steps(2);
+    let sample = harness.state().state.trace.back().expect("samples").clone();
+    let angle = trace_transforms(&harness)[0];
+    let at = angle.position_from_point(&egui_plot::PlotPoint::new(
+        sample.time_secs,
+        sample.angle_rad,
+    ));
+    harness.hover_at(at);
+    harness.run_steps(2);
+    let texts = painted_texts(&harness);
+    let read = format!("t = {:.2} s", sample.time_secs);
+    let label = texts
+        .iter()
+        .find(|t| t.contains(&read) && t.ends_with(" rad"))
+        .unwrap_or_else(|| panic!("no hover text with {read} in {texts:?}"));
+    assert!(label.starts_with("angle, "), "{label}");
+}
+
+#[test]
 fn the_time_axis_is_labelled_in_steps_of_1_2_or_5_whatever_the_window_holds() {
     // On egui_plot's powers of ten, a trace of 8 to 10 s faded its labels every second out
     // and kept only 0 and 10.

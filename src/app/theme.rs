@@ -92,7 +92,8 @@ pub fn trace_legend() -> egui_plot::Legend {
 /// egui_plot's powers of ten a trace 500 points wide labelled every second up to 8 s of
 /// trace, then faded them out and labelled only 0 and 10 until the window held 10 s. The
 /// y axis, labelled `y_label`, is a `small_y_axis`: egui_plot's own labelled a trace's
-/// centimetres with "0.01" and "0" only.
+/// centimetres with "0.01" and "0" only. Hovering a trace writes the nearest sample's time
+/// and value with its unit (`trace_hover`).
 pub fn stacked_trace<'a>(
     name: &str,
     ui: &egui::Ui,
@@ -117,6 +118,50 @@ pub fn stacked_trace<'a>(
         .link_axis(stack, [true, false])
         .link_cursor(stack, [true, false])
         .y_axis_min_width(widest_tick_pt + 2.0 * SIDE_MARGIN_PT + row_pt * (1.0 + LABEL_GAP))
+        .label_formatter(trace_hover(unit_in(y_label).map(str::to_owned)))
+}
+
+/// The text beside the pointer on a trace: the nearest sample's series, time and value with
+/// its unit (the series's own, as in "control voltage (V)", else the axis's), so that a
+/// paused trace can be read. Away from the samples, the time under the pointer. egui_plot
+/// shows no text at all without a formatter, only the crosshair.
+fn trace_hover(
+    axis_unit: Option<String>,
+) -> impl Fn(&egui_plot::HoverPosition<'_>) -> Option<String> {
+    move |hover| match *hover {
+        egui_plot::HoverPosition::NearDataPoint {
+            plot_name,
+            position,
+            ..
+        } => {
+            let unit = unit_in(plot_name).or(axis_unit.as_deref());
+            let value = significant(position.y, 4);
+            Some(match unit {
+                Some(unit) => format!("{plot_name}\nt = {:.2} s\n{value} {unit}", position.x),
+                None => format!("{plot_name}\nt = {:.2} s\n{value}", position.x),
+            })
+        }
+        egui_plot::HoverPosition::Elsewhere { position } => {
+            Some(format!("t = {:.2} s", position.x))
+        }
+    }
+}
+
+/// The unit a label ends with in parentheses: "rad" of "angle (rad)".
+fn unit_in(label: &str) -> Option<&str> {
+    let inner = label.trim_end().strip_suffix(')')?;
+    let open = inner.rfind('(')?;
+    Some(&inner[open + 1..]).filter(|unit| !unit.is_empty())
+}
+
+/// `value` with `digits` significant digits in fixed notation (at most 9 decimals): a trace's
+/// angles are thousandths of a radian and its voltages units.
+fn significant(value: f64, digits: i32) -> String {
+    if value == 0.0 || !value.is_finite() {
+        return format!("{value}");
+    }
+    let decimals = (digits - 1 - value.abs().log10().floor() as i32).clamp(0, 9) as usize;
+    format!("{value:.decimals$}")
 }
 
 /// The x axis of a narrow plot, labelled `label`. egui_plot labels x ticks only where they are
@@ -248,6 +293,37 @@ mod tests {
         steps.sort_by(f64::total_cmp);
         steps.dedup();
         steps
+    }
+
+    #[test]
+    fn a_hovered_sample_is_read_with_its_unit() {
+        assert_eq!(unit_in("angle (rad)"), Some("rad"));
+        assert_eq!(unit_in("control voltage (V)"), Some("V"));
+        assert_eq!(unit_in("V, A"), None);
+        assert_eq!(unit_in("x ()"), None);
+        assert_eq!(significant(0.0041234, 4), "0.004123");
+        assert_eq!(significant(-1.23456, 4), "-1.235");
+        assert_eq!(significant(12.5, 4), "12.50");
+        assert_eq!(significant(0.0, 4), "0");
+        let hover = trace_hover(Some("rad".into()));
+        let near = |name| egui_plot::HoverPosition::NearDataPoint {
+            plot_name: name,
+            position: egui_plot::PlotPoint::new(3.214, 0.0041234),
+            index: 0,
+        };
+        assert_eq!(
+            hover(&near("angle, true")).as_deref(),
+            Some("angle, true\nt = 3.21 s\n0.004123 rad")
+        );
+        // A series with its own unit keeps it.
+        assert_eq!(
+            hover(&near("motor current (A)")).as_deref(),
+            Some("motor current (A)\nt = 3.21 s\n0.004123 A")
+        );
+        let elsewhere = egui_plot::HoverPosition::Elsewhere {
+            position: egui_plot::PlotPoint::new(1.0, 2.0),
+        };
+        assert_eq!(hover(&elsewhere).as_deref(), Some("t = 1.00 s"));
     }
 
     #[test]

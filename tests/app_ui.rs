@@ -849,6 +849,34 @@ fn hovering_a_paused_trace_reads_the_sample_with_its_time_and_unit() {
 }
 
 #[test]
+fn hovering_a_pole_gives_its_damping_natural_frequency_and_gain() {
+    let mut harness = harness();
+    let pole = {
+        let locus = harness.state_mut().state.locus().as_ref().expect("a locus");
+        *locus
+            .current_poles
+            .iter()
+            .find(|p| p.im > 1.0)
+            .expect("a complex closed-loop pole")
+    };
+    let plot =
+        egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(pendulab::app::LOCUS_PLOT))
+            .expect("the locus is shown")
+            .transform();
+    harness.hover_at(plot.position_from_point(&egui_plot::PlotPoint::new(pole.re, pole.im)));
+    harness.run_steps(2);
+    let damping = pendulab::analysis::damping::Damping::of_s(pole).expect("defined");
+    let texts = painted_texts(&harness);
+    let tip = texts
+        .iter()
+        .find(|t| t.starts_with("closed-loop poles\ns = "))
+        .unwrap_or_else(|| panic!("no pole tip in {texts:?}"));
+    assert!(tip.contains(&format!("ζ = {:.3}", damping.ratio)), "{tip}");
+    assert!(tip.contains(" ± "), "a complex pair: {tip}");
+    assert!(tip.ends_with("kp = 25.00"), "the current gain: {tip}");
+}
+
+#[test]
 fn the_time_axis_is_labelled_in_steps_of_1_2_or_5_whatever_the_window_holds() {
     // On egui_plot's powers of ten, a trace of 8 to 10 s faded its labels every second out
     // and kept only 0 and 10.

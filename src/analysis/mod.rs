@@ -2,6 +2,7 @@
 //! and transfer functions, their poles, zeros and responses, Table 4.1 as a what-if, root loci
 //! in any parameter, and the open loop's Bode data and margins. Data only; the app draws it.
 
+pub mod damping;
 pub mod freq;
 pub mod loops;
 pub mod lqr_locus;

@@ -36,6 +36,9 @@ pub enum Workspace {
 /// bounds and screen frame under its id (`egui_plot::PlotMemory`), where tests read them.
 pub const TRACE_PLOTS: [&str; 3] = ["angle_trace", "position_trace", "drive_trace"];
 
+/// The root-locus plot's name; egui_plot keeps its memory under `egui::Id::unique` of it.
+pub const LOCUS_PLOT: &str = "root_locus";
+
 /// An effect's physics and its id, shown on hovering its switch: the id is what configuration
 /// files and the command line call it.
 pub fn effect_hover(effect: EffectId) -> String {
@@ -714,13 +717,24 @@ impl PendulabApp {
         if param != self.state.locus_param || discrete != self.state.locus_discrete {
             self.state.apply(AppCommand::SetLocus { param, discrete });
         }
+        let sample_time_secs = self.state.params().interface.sample_time_secs;
         match self.state.locus() {
             Err(message) => {
                 ui.colored_label(theme::WARNING, message.clone());
             }
             Ok(locus) => {
                 let mut dragged_to = None;
-                let figure = complex_plane("root_locus", ui)
+                let tip = pole_tip(
+                    locus.plane_is_z.then_some(sample_time_secs),
+                    Swept {
+                        name: locus.param.name(),
+                        values: &locus.values,
+                        branches: &locus.branches,
+                        current: locus.current_value,
+                    },
+                );
+                let figure = complex_plane(LOCUS_PLOT, ui)
+                    .label_formatter(tip)
                     // Dragging moves a pole along the locus (scroll and pinch still zoom).
                     .allow_drag(false)
                     .show(ui, |plot| {
@@ -776,24 +790,40 @@ impl PendulabApp {
     fn lqr_locus_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("LQR design poles");
         ui.weak("z-plane, as the voltage weight goes from 1/1000 to 100 times its value");
+        let params = self.state.params();
+        let (sample_time_secs, weight_per_v2) = (
+            params.interface.sample_time_secs,
+            params.controller.lqr.voltage_weight_per_v2,
+        );
         match self.state.lqr_locus() {
             Err(message) => {
                 ui.colored_label(theme::WARNING, message.clone());
             }
             Ok(locus) => {
-                let figure = complex_plane("lqr_locus", ui).show(ui, |plot| {
-                    let at = *plot.transform();
-                    for branch in &locus.branches {
-                        plot.line(branch_line("as the weight varies", branch, &at));
-                    }
-                    plot.points(pole_marks("design poles", &locus.current_poles));
-                    plot.points(
-                        pole_marks("running loop's poles", &locus.running_poles)
-                            .radius(3.0)
-                            .color(theme::MEASURED),
-                    );
-                    plot.line(unit_circle(&at));
-                });
+                let tip = pole_tip(
+                    Some(sample_time_secs),
+                    Swept {
+                        name: "voltage weight (1/V²)",
+                        values: &locus.voltage_weights_per_v2,
+                        branches: &locus.branches,
+                        current: weight_per_v2,
+                    },
+                );
+                let figure = complex_plane("lqr_locus", ui)
+                    .label_formatter(tip)
+                    .show(ui, |plot| {
+                        let at = *plot.transform();
+                        for branch in &locus.branches {
+                            plot.line(branch_line("as the weight varies", branch, &at));
+                        }
+                        plot.points(pole_marks("design poles", &locus.current_poles));
+                        plot.points(
+                            pole_marks("running loop's poles", &locus.running_poles)
+                                .radius(3.0)
+                                .color(theme::MEASURED),
+                        );
+                        plot.line(unit_circle(&at));
+                    });
                 snapshot::offer_png(&figure.response, &self.shots, "pendulab-lqr-poles.png");
                 ui.weak(
                     "design: full state feedback on the rigid model; the running loop \
@@ -854,17 +884,97 @@ fn unit_circle(at: &PlotTransform) -> Line<'static> {
             [a.cos(), a.sin()]
         })
         .collect();
-    lines::line("unit circle", &circle, at).color(theme::GRID)
+    lines::line(UNIT_CIRCLE, &circle, at).color(theme::GRID)
 }
 
-/// A plot of the complex plane (Re, Im at one scale) in the analysis panel, `id` its name.
-fn complex_plane(id: &str, ui: &egui::Ui) -> Plot<'static> {
+/// The unit circle's name in a z-plane plot.
+const UNIT_CIRCLE: &str = "unit circle";
+
+/// A plot of the complex plane (Re, Im at one scale) in the analysis panel, `id` its name
+/// (its memory under `egui::Id::unique(id)`: [`LOCUS_PLOT`], "lqr_locus").
+fn complex_plane<'a>(id: &str, ui: &egui::Ui) -> Plot<'a> {
     Plot::new(id)
+        .id(egui::Id::unique(id))
         .height((ui.available_height() * 0.55).max(160.0))
         .data_aspect(1.0)
         .legend(Legend::default())
         .custom_x_axes(theme::narrow_x_axis("Re"))
         .y_axis_label("Im")
+}
+
+/// A locus swept over a parameter, for the data tip: `branches[b][k]` at `values[k]`.
+struct Swept<'a> {
+    /// The parameter as the tip writes it ("kp", "R").
+    name: &'a str,
+    values: &'a [f64],
+    branches: &'a [Vec<crate::analysis::poly::C64>],
+    /// The configuration's own value, where the marked poles are.
+    current: f64,
+}
+
+/// The data tip of a pole plot: the hovered pole, its damping ratio and natural frequency
+/// (`analysis::damping`; in the z-plane those of s = ln(z)/T at `sample_time_secs`), and the
+/// parameter value it belongs to (a branch point's own, the marked poles' the current one).
+/// Nothing on the unit circle or away from the poles.
+fn pole_tip<'a>(
+    sample_time_secs: Option<f64>,
+    swept: Swept<'a>,
+) -> impl Fn(&egui_plot::HoverPosition<'_>) -> Option<String> + 'a {
+    use crate::analysis::damping::Damping;
+    use crate::analysis::poly::C64;
+    move |hover| {
+        let egui_plot::HoverPosition::NearDataPoint {
+            plot_name,
+            position,
+            ..
+        } = *hover
+        else {
+            return None;
+        };
+        if plot_name == UNIT_CIRCLE {
+            return None;
+        }
+        let pole = C64::new(position.x, position.y);
+        let (symbol, damping) = match sample_time_secs {
+            Some(t) => ("z", Damping::of_z(pole, t)),
+            None => ("s", Damping::of_s(pole)),
+        };
+        let number = |x: f64| theme::significant(x, 4);
+        let mut tip = if pole.im == 0.0 {
+            format!("{plot_name}\n{symbol} = {}", number(pole.re))
+        } else {
+            format!(
+                "{plot_name}\n{symbol} = {} ± {}j",
+                number(pole.re),
+                number(pole.im.abs())
+            )
+        };
+        match damping {
+            Some(d) => {
+                tip += &format!(
+                    "\nζ = {:.3}, ωn = {} rad/s",
+                    d.ratio,
+                    number(d.natural_freq_rad_per_s)
+                )
+            }
+            None if sample_time_secs.is_some() && pole.norm() == 0.0 => {
+                tip += "\na sample of delay";
+            }
+            None => {}
+        }
+        // The nearest branch point names its value; the marked poles are at the current one.
+        let nearest = swept
+            .branches
+            .iter()
+            .flat_map(|branch| branch.iter().zip(swept.values))
+            .map(|(z, value)| ((z - pole).norm_sqr(), *value))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let value = nearest
+            .filter(|(distance_sq, _)| *distance_sq == 0.0)
+            .map_or(swept.current, |(_, value)| value);
+        tip += &format!("\n{} = {}", swept.name, number(value));
+        Some(tip)
+    }
 }
 
 /// One branch of a locus, a line through its poles.
@@ -931,5 +1041,55 @@ impl eframe::App for PendulabApp {
     #[cfg(target_arch = "wasm32")]
     fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
         Some(&mut *self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::poly::C64;
+
+    #[test]
+    fn a_pole_tip_names_the_branch_points_value_and_else_the_current_one() {
+        let branches = vec![vec![C64::new(-1.0, 0.0), C64::new(-2.0, 0.0)]];
+        let values = [0.5, 1.0];
+        let tip = pole_tip(
+            None,
+            Swept {
+                name: "kp",
+                values: &values,
+                branches: &branches,
+                current: 0.75,
+            },
+        );
+        let at = |name, re, im| egui_plot::HoverPosition::NearDataPoint {
+            plot_name: name,
+            position: egui_plot::PlotPoint::new(re, im),
+            index: 0,
+        };
+        assert_eq!(
+            tip(&at("locus", -2.0, 0.0)).as_deref(),
+            Some("locus\ns = -2.000\nζ = 1.000, ωn = 2.000 rad/s\nkp = 1.000")
+        );
+        assert_eq!(
+            tip(&at("closed-loop poles", -1.5, 0.0)).as_deref(),
+            Some("closed-loop poles\ns = -1.500\nζ = 1.000, ωn = 1.500 rad/s\nkp = 0.7500")
+        );
+        assert_eq!(tip(&at(UNIT_CIRCLE, 1.0, 0.0)), None);
+
+        // In the z-plane: a pole at the origin is a sample of delay.
+        let z_tip = pole_tip(
+            Some(0.01),
+            Swept {
+                name: "kp",
+                values: &values,
+                branches: &branches,
+                current: 0.75,
+            },
+        );
+        assert_eq!(
+            z_tip(&at("closed-loop poles", 0.0, 0.0)).as_deref(),
+            Some("closed-loop poles\nz = 0\na sample of delay\nkp = 0.7500")
+        );
     }
 }

@@ -156,7 +156,7 @@ fn unit_in(label: &str) -> Option<&str> {
 
 /// `value` with `digits` significant digits in fixed notation (at most 9 decimals): a trace's
 /// angles are thousandths of a radian and its voltages units.
-fn significant(value: f64, digits: i32) -> String {
+pub(crate) fn significant(value: f64, digits: i32) -> String {
     if value == 0.0 || !value.is_finite() {
         return format!("{value}");
     }

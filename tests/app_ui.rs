@@ -1089,3 +1089,31 @@ fn every_effect_is_switched_by_its_name_in_words() {
     labels.dedup();
     assert_eq!(labels.len(), EffectId::ALL.len(), "labels are distinct");
 }
+
+#[test]
+fn a_run_that_left_the_track_says_so_over_the_cart_and_whole_in_the_run_bar() {
+    // The browser's 1280 points: the run bar's last row had "left the track at 3.78" and a
+    // lone "s" below it.
+    let mut harness = harness_of_size(egui::vec2(1280.0, 800.0));
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::LoadPreset(
+            "thesis-1m-angle-only".into(),
+        ));
+    harness.state_mut().state.run_for(20.0);
+    harness.run_steps(2);
+    let status = harness.state().state.simulation.status().to_string();
+    assert!(status.starts_with("left the track at "), "{status}");
+    let shown: Vec<_> = all_shapes(&harness.output().shapes)
+        .into_iter()
+        .filter_map(|shape| match shape {
+            egui::Shape::Text(text) if text.galley.text() == status => Some(text.clone()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(shown.len(), 2, "in the run bar and over the cart");
+    for text in &shown {
+        assert_eq!(text.galley.rows.len(), 1, "on one row: {status}");
+    }
+}

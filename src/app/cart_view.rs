@@ -120,6 +120,17 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
         );
         drive_view::paint(&painter, inset, &figure, ui.visuals());
     }
+    // How a run ended, where a lecture looks: over the track, large.
+    let status = state.simulation.status();
+    if status.ended_at_secs().is_some() {
+        painter.text(
+            egui::pos2(rect.center().x, ground_y - 0.5 * (ground_y - rect.top())),
+            egui::Align2::CENTER_CENTER,
+            status.to_string(),
+            egui::FontId::proportional(28.0),
+            theme::WARNING,
+        );
+    }
     painter.text(
         rect.left_top() + egui::vec2(8.0, 8.0),
         egui::Align2::LEFT_TOP,

@@ -361,9 +361,17 @@ impl PendulabApp {
                 self.show_help = !self.show_help;
             }
             ui.separator();
-            let status = self.state.simulation.status().to_string();
+            let status = self.state.simulation.status();
             let t = self.state.simulation.time_secs();
-            ui.label(format!("t = {t:.2} s   {status}"));
+            // Whole, never broken over two rows ("left the track at 3.78" and "s").
+            ui.add(egui::Label::new(format!("t = {t:.2} s")).extend());
+            let status_text = egui::RichText::new(status.to_string());
+            let status_text = if status.ended_at_secs().is_some() {
+                status_text.strong().color(theme::WARNING)
+            } else {
+                status_text
+            };
+            ui.add(egui::Label::new(status_text).extend());
             if let Some(message) = &self.state.message {
                 ui.colored_label(theme::WARNING, message);
             }

@@ -1117,3 +1117,18 @@ fn a_run_that_left_the_track_says_so_over_the_cart_and_whole_in_the_run_bar() {
         assert_eq!(text.galley.rows.len(), 1, "on one row: {status}");
     }
 }
+
+#[test]
+fn the_root_locus_labels_its_real_axis_at_four_values_or_more() {
+    // At the browser's 1280 points the locus is about 290 points wide: on egui_plot's powers
+    // of ten its labels every 10 were 31 points apart, too close to draw, and only 0 was.
+    for size in [egui::vec2(1280.0, 800.0), egui::vec2(1400.0, 900.0)] {
+        let harness = harness_of_size(size);
+        let plot =
+            egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(pendulab::app::LOCUS_PLOT))
+                .expect("the locus is shown")
+                .transform();
+        let labels = tick_labels_below(&harness, *plot.frame());
+        assert!(labels.len() >= 4, "{size:?}: {labels:?}");
+    }
+}

@@ -120,16 +120,26 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
         );
         drive_view::paint(&painter, inset, &figure, ui.visuals());
     }
-    // How a run ended, where a lecture looks: over the track, large.
+    // How a run ended, where a lecture looks: large, on a plate, between the drive inset and
+    // the track.
     let status = state.simulation.status();
     if status.ended_at_secs().is_some() {
-        painter.text(
-            egui::pos2(rect.center().x, ground_y - 0.5 * (ground_y - rect.top())),
-            egui::Align2::CENTER_CENTER,
+        let galley = painter.layout_no_wrap(
             status.to_string(),
             egui::FontId::proportional(28.0),
             theme::WARNING,
         );
+        let below_inset = rect.top() + 32.0 + drive_view::SIZE.y;
+        let centre = egui::pos2(rect.center().x, 0.5 * (below_inset + ground_y - 12.0));
+        let plate = egui::Rect::from_center_size(centre, galley.size() + egui::vec2(16.0, 8.0));
+        painter.rect(
+            plate,
+            4.0,
+            ui.visuals().panel_fill.gamma_multiply(0.85),
+            Stroke::new(1.5, theme::WARNING),
+            egui::StrokeKind::Outside,
+        );
+        painter.galley(plate.center() - 0.5 * galley.size(), galley, theme::WARNING);
     }
     painter.text(
         rect.left_top() + egui::vec2(8.0, 8.0),

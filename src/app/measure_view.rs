@@ -292,13 +292,12 @@ pub fn controls_ui(
         .collect();
     // Room for a few bars from the start, so that the first is not the plot's whole width.
     let last_step = bars.len().max(4) as f64 - 1.0;
-    let plot = Plot::new("ledger_waterfall")
+    let plot = theme::narrow_x_axis(Plot::new("ledger_waterfall"), "step")
         .height(130.0)
         .include_x(-0.6)
         .include_x(last_step + 0.6)
         .include_y(0.0)
-        .include_y(100.0)
-        .custom_x_axes(theme::narrow_x_axis("step"));
+        .include_y(100.0);
     let figure = theme::small_y_axis(plot, "fit (%)").show(ui, |plot| {
         plot.bar_chart(BarChart::new("fit", bars).color(theme::CONTROL));
     });
@@ -540,9 +539,7 @@ fn correlation_ui(
         first_lag,
         band,
     } = correlogram;
-    let plot = Plot::new(id)
-        .height(height)
-        .custom_x_axes(theme::narrow_x_axis("lag (samples)"));
+    let plot = theme::narrow_x_axis(Plot::new(id), "lag (samples)").height(height);
     let figure = theme::small_y_axis(plot, y_label).show(ui, |plot| {
         let bars = values
             .iter()

@@ -863,10 +863,9 @@ impl PendulabApp {
                         .collect();
                     lines::line(name, &points, transform)
                 };
-                let plot = Plot::new("closed_loop_response")
+                let plot = theme::narrow_x_axis(Plot::new("closed_loop_response"), "t (s)")
                     .height(160.0)
-                    .legend(Legend::default())
-                    .custom_x_axes(theme::narrow_x_axis("t (s)"));
+                    .legend(Legend::default());
                 let figure = theme::small_y_axis(plot, "").show(ui, |plot| {
                     let at = *plot.transform();
                     plot.line(series("angle (rad)", &at, &response.angle_rad).color(theme::TRUE));
@@ -901,12 +900,10 @@ const UNIT_CIRCLE: &str = "unit circle";
 /// A plot of the complex plane (Re, Im at one scale) in the analysis panel, `id` its name
 /// (its memory under `egui::Id::unique(id)`: [`LOCUS_PLOT`], "lqr_locus").
 fn complex_plane<'a>(id: &str, ui: &egui::Ui) -> Plot<'a> {
-    Plot::new(id)
-        .id(egui::Id::unique(id))
+    theme::narrow_x_axis(Plot::new(id).id(egui::Id::unique(id)), "Re")
         .height((ui.available_height() * 0.55).max(160.0))
         .data_aspect(1.0)
         .legend(Legend::default())
-        .custom_x_axes(theme::narrow_x_axis("Re"))
         .y_axis_label("Im")
 }
 

@@ -164,15 +164,22 @@ pub(crate) fn significant(value: f64, digits: i32) -> String {
     format!("{value:.decimals$}")
 }
 
-/// The x axis of a narrow plot, labelled `label`. egui_plot labels x ticks only where they are
-/// 60 points or more apart, which on the root locus (about 300 points wide, ticks every 10 1/s)
-/// left a single "0"; 30 points still fit a number of three or four characters, and a label
-/// that does not fit is skipped.
-pub fn narrow_x_axis(label: &str) -> Vec<egui_plot::AxisHints<'static>> {
-    vec![egui_plot::AxisHints::new_x()
+/// `plot` with the x axis of a narrow plot, labelled `label`. egui_plot labels x ticks only
+/// where they are 60 points or more apart, which on the root locus (about 300 points wide,
+/// ticks every 10 1/s) left a single "0"; 36 to 45 points still fit a number of three or four
+/// characters, and a label that does not fit is skipped. The ticks are on a `decimal_grid`:
+/// on egui_plot's powers of ten, a locus 290 points wide put its labels every 10 at 31
+/// points, too close to draw, and labelled only 0.
+pub fn narrow_x_axis<'a>(plot: egui_plot::Plot<'a>, label: &str) -> egui_plot::Plot<'a> {
+    plot.custom_x_axes(vec![egui_plot::AxisHints::new_x()
         .label(label)
-        .label_spacing(30.0..=45.0)]
+        .label_spacing((0.8 * NARROW_X_LABEL_PX) as f32..=NARROW_X_LABEL_PX as f32)
+        .formatter(decimal_label)])
+        .x_grid_spacer(decimal_grid(NARROW_X_LABEL_PX))
 }
+
+/// Least distance in points between labelled ticks on a narrow plot's x axis.
+const NARROW_X_LABEL_PX: f64 = 45.0;
 
 /// Grid lines for a small plot's y axis, with its tick labels at least `label_px` points apart:
 /// the labelled lines are the smallest 1, 2 or 5 times a power of ten that far apart, with

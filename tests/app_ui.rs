@@ -1132,3 +1132,39 @@ fn the_root_locus_labels_its_real_axis_at_four_values_or_more() {
         assert!(labels.len() >= 4, "{size:?}: {labels:?}");
     }
 }
+
+/// The texts painted above the traces (in the cart view), exactly `text`.
+fn cart_view_texts_equal(harness: &Harness<'static, PendulabApp>, text: &str) -> usize {
+    let traces_top = trace_transforms(harness)[0].frame().top();
+    all_shapes(&harness.output().shapes)
+        .iter()
+        .filter(|shape| {
+            matches!(shape, egui::Shape::Text(t) if t.galley.text() == text && t.pos.y < traces_top)
+        })
+        .count()
+}
+
+#[test]
+fn hovering_a_paused_trace_recalls_the_cart_as_it_was_then() {
+    let mut harness = harness();
+    harness.state_mut().state.run_for(3.0);
+    harness.get_by_label("Pause").click();
+    harness.run_steps(2);
+    let then = harness.state().state.trace[100].clone();
+    let angle = trace_transforms(&harness)[0];
+    let at = angle.position_from_point(&egui_plot::PlotPoint::new(then.time_secs, 0.0));
+    let label = format!("t = {:.2} s", then.time_secs);
+    assert_eq!(cart_view_texts_equal(&harness, &label), 0);
+    harness.hover_at(at);
+    harness.run_steps(2);
+    assert_eq!(
+        cart_view_texts_equal(&harness, &label),
+        1,
+        "the moment is recalled"
+    );
+    // Running again, the trace moves under the pointer: nothing is recalled.
+    harness.get_by_label("Play").click();
+    harness.hover_at(at);
+    harness.run_steps(2);
+    assert_eq!(cart_view_texts_equal(&harness, &label), 0);
+}

@@ -8,6 +8,7 @@ use glam::DVec2;
 use super::drive_view;
 use super::state::{AppCommand, AppState};
 use super::theme;
+use crate::sim::Sample;
 
 /// Angular-velocity change per point of horizontal drag on the cart view, rad/s: a flick of
 /// about 10 points is the arrow key's 0.15 rad/s nudge.
@@ -17,7 +18,11 @@ const MAX_DRAG_NUDGE_RAD_PER_S: f64 = 0.6;
 
 /// Draws the cart in the space given. Dragging sideways pushes the stick: the command to send
 /// is returned.
-pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
+pub fn cart_ui(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    recalled: Option<&Sample>,
+) -> Option<AppCommand> {
     let (response, painter) = ui.allocate_painter(ui.available_size(), Sense::drag());
     let command = response.dragged().then(|| {
         let push = f64::from(response.drag_delta().x) * DRAG_NUDGE_RAD_PER_S_PER_POINT;
@@ -112,6 +117,33 @@ pub fn cart_ui(ui: &mut egui::Ui, state: &AppState) -> Option<AppCommand> {
         );
     }
     painter.circle_filled(to_screen(pivot), 4.0, theme::WHEEL);
+    // A paused trace hovered at time t: the cart and the stick as they were then, faded, with
+    // the time over the stick's top.
+    if let Some(then) = recalled {
+        let faded = |colour: egui::Color32| colour.gamma_multiply(0.35);
+        let then_x = then.position_m;
+        painter.rect_filled(
+            egui::Rect::from_two_pos(
+                to_screen(DVec2::new(then_x - 0.1, deck_top_m)),
+                to_screen(DVec2::new(then_x + 0.1, deck_bottom_m)),
+            ),
+            2.0,
+            faded(theme::CART),
+        );
+        let then_pivot = DVec2::new(then_x, deck_top_m);
+        let then_top = to_screen(then_pivot + along(then.angle_rad));
+        painter.line_segment(
+            [to_screen(then_pivot), then_top],
+            Stroke::new(5.0, faded(theme::STICK)),
+        );
+        painter.text(
+            then_top - egui::vec2(0.0, 4.0),
+            egui::Align2::CENTER_BOTTOM,
+            format!("t = {:.2} s", then.time_secs),
+            egui::FontId::proportional(14.0),
+            ui.visuals().weak_text_color(),
+        );
+    }
     // The drive magnified, in the top right corner below the readout, where there is room.
     if rect.width() >= 2.0 * drive_view::SIZE.x && rect.height() >= drive_view::SIZE.y + 60.0 {
         let inset = egui::Rect::from_min_size(

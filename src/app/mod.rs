@@ -94,6 +94,9 @@ pub struct PendulabApp {
     pub egui_ctx: Option<egui::Context>,
     pub lecture_mode: bool,
     pub show_help: bool,
+    /// The time under the pointer on a paused trace (the previous frame's), whose cart and
+    /// stick the cart view draws faded beside the live ones.
+    recalled_time_secs: Option<f64>,
     last_frame_secs: Option<f64>,
     /// Whether the app's fonts ([`theme::fonts`]) are in the context.
     fonts_installed: bool,
@@ -117,6 +120,7 @@ impl PendulabApp {
             lab: None,
             lecture_mode: false,
             show_help: false,
+            recalled_time_secs: None,
             last_frame_secs: None,
             fonts_installed: false,
         }
@@ -238,7 +242,10 @@ impl PendulabApp {
             let share = if self.lecture_mode { 0.5 } else { 0.45 };
             let height = ui.available_height();
             ui.allocate_ui(egui::vec2(ui.available_width(), height * share), |ui| {
-                if let Some(command) = cart_view::cart_ui(ui, &self.state) {
+                let recalled = self
+                    .recalled_time_secs
+                    .and_then(|t| state::sample_near(&self.state.trace, t));
+                if let Some(command) = cart_view::cart_ui(ui, &self.state, recalled) {
                     self.state.apply(command);
                 }
             });
@@ -674,6 +681,7 @@ impl PendulabApp {
                     series("angle, measured", &at, |s| s.measured_angle_rad).color(theme::MEASURED),
                 );
             });
+        let mut hovered_time_secs = hovered_time(&figure);
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
         let figure = theme::stacked_trace(position, ui, stack, "position (m)")
             .height(height)
@@ -686,6 +694,7 @@ impl PendulabApp {
                         .color(theme::MEASURED),
                 );
             });
+        hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-position-trace.png");
         let figure = theme::stacked_trace(drive, ui, stack, "V, A")
             .height(height)
@@ -700,7 +709,10 @@ impl PendulabApp {
                     series("motor current (A)", &at, |s| s.motor_current_a).color(theme::CURRENT),
                 );
             });
+        hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-drive-trace.png");
+        // Only a paused run is recalled: a running one's trace moves under the pointer.
+        self.recalled_time_secs = hovered_time_secs.filter(|_| !self.state.playing);
     }
 
     fn locus_ui(&mut self, ui: &mut egui::Ui) {
@@ -905,6 +917,12 @@ fn complex_plane<'a>(id: &str, ui: &egui::Ui) -> Plot<'a> {
         .data_aspect(1.0)
         .legend(Legend::default())
         .y_axis_label("Im")
+}
+
+/// The time under the pointer on a plot whose x axis is time, if it is hovered.
+fn hovered_time<R>(figure: &egui_plot::PlotResponse<R>) -> Option<f64> {
+    let pointer = figure.response.hover_pos()?;
+    Some(figure.transform.value_from_position(pointer).x)
 }
 
 /// A locus swept over a parameter, for the data tip: `branches[b][k]` at `values[k]`.

@@ -54,6 +54,17 @@ pub enum AppCommand {
 }
 
 /// Everything the app shows, without the widgets.
+/// The sample of `trace` (in time order) nearest to `time_secs`, if there is one.
+pub fn sample_near(trace: &VecDeque<Sample>, time_secs: f64) -> Option<&Sample> {
+    let after = trace.partition_point(|s| s.time_secs < time_secs);
+    let before = after.checked_sub(1).and_then(|i| trace.get(i));
+    match (before, trace.get(after)) {
+        (Some(b), Some(a)) if time_secs - b.time_secs <= a.time_secs - time_secs => Some(b),
+        (_, Some(a)) => Some(a),
+        (b, None) => b,
+    }
+}
+
 pub struct AppState {
     pub simulation: Simulation,
     pub seed: u64,
@@ -333,7 +344,26 @@ impl<K: PartialEq, V> Memo<K, V> {
 
 #[cfg(test)]
 mod tests {
-    use super::Memo;
+    use super::{sample_near, Memo};
+    use crate::params::Params;
+    use crate::sim::Simulation;
+
+    #[test]
+    fn the_sample_nearest_a_time_is_found_at_both_ends_and_between() {
+        let mut simulation = Simulation::new(Params::default(), 1).expect("default parameters");
+        let trace: std::collections::VecDeque<_> =
+            (0..5).filter_map(|_| simulation.step()).collect();
+        let times: Vec<f64> = trace.iter().map(|s| s.time_secs).collect();
+        let near = |t| sample_near(&trace, t).map(|s| s.time_secs);
+        assert_eq!(near(-1.0), Some(times[0]));
+        assert_eq!(near(times[2] + 0.4 * (times[3] - times[2])), Some(times[2]));
+        assert_eq!(near(times[2] + 0.6 * (times[3] - times[2])), Some(times[3]));
+        assert_eq!(near(times[4] + 1.0), Some(times[4]));
+        assert_eq!(
+            sample_near(&std::collections::VecDeque::new(), 1.0).map(|s| s.time_secs),
+            None
+        );
+    }
 
     #[test]
     fn a_memo_computes_again_only_for_another_key() {

@@ -44,9 +44,16 @@ proptest! {
         cells[column] = junk.clone();
         lines[index] = cells.join(",");
         let corrupted = lines.join("\n");
+        // A junk cell starting with '#' in the first column turns the line into a comment.
+        // Within the file the time steps then jump: refused as irregular rather than by line.
+        // The first or the last sample commented out leaves a regular record one sample
+        // shorter, which is read.
+        if column == 0 && junk.starts_with('#') && (line == 0 || line == 249) {
+            let record = Record::from_csv(&corrupted).expect("the other 249 samples are regular");
+            prop_assert_eq!(record.time_secs.len(), 249);
+            return Ok(());
+        }
         let error = Record::from_csv(&corrupted).expect_err("a corrupted file");
-        // A junk cell starting with '#' turns the line into a comment and the time steps
-        // then jump: refused as irregular rather than by line.
         let message = error.to_string();
         prop_assert!(message.contains(&format!("line {}", index + 1)) || message.contains("irregular"),
             "{message}");

@@ -78,22 +78,22 @@ pub fn trace_legend() -> egui_plot::Legend {
     egui_plot::Legend::default().position(egui_plot::Corner::LeftTop)
 }
 
-/// The plot `name` (its memory under `egui::Id::unique(name)`) as one of a stack of time
-/// traces that share their time axis: panning or zooming
-/// one pans or zooms them all, the hovered time is marked on each (`link_cursor`), and the
-/// y axes are given one width so that the time axes line up. egui_plot sizes a y axis by its
-/// widest tick label, and the angle's ("0.01"), the position's ("-0.005") and the voltage's
-/// ("1") differ: each trace's time axis started at a different x, so a time could not be
-/// read across them. The width holds a tick label of six characters ("-0.005") and the
-/// axis's label beside it, as egui_plot 0.38 measures a y axis (`axis.rs`: the widest tick
-/// label with 4 points either side, then the label's row and a quarter of it as a gap); a
-/// wider tick label still widens its own axis. The time axis is labelled on a `decimal_grid`
-/// (every 1, 2 or 5 times a power of ten seconds, at least `TIME_LABEL_PX` apart): on
-/// egui_plot's powers of ten a trace 500 points wide labelled every second up to 8 s of
-/// trace, then faded them out and labelled only 0 and 10 until the window held 10 s. The
-/// y axis, labelled `y_label`, is a `small_y_axis`: egui_plot's own labelled a trace's
-/// centimetres with "0.01" and "0" only. Hovering a trace writes the nearest sample's time
-/// and value with its unit (`trace_hover`).
+/// The plot `name` (its memory under `egui::Id::unique(name)`) as one of the stack of time
+/// traces `stack`, which share their time axis:
+/// - panning or zooming one pans or zooms them all, and the hovered time is marked on each
+///   (egui_plot's `link_axis` and `link_cursor`);
+/// - the y axes have one width, so that the time axes line up. egui_plot sizes a y axis by its
+///   widest tick label, and the angle's ("0.01"), the position's ("-0.005") and the voltage's
+///   ("1") differ, so each time axis started at a different x. The width holds a six-character
+///   tick label ("-0.005") and the axis label beside it, measured as egui_plot 0.38 does
+///   (`axis.rs`: the widest tick label with 4 points either side, then the label's row and a
+///   quarter of it as a gap). A wider tick label still widens its own axis;
+/// - the time ticks are on a `decimal_grid` (every 1, 2 or 5 times a power of ten seconds, at
+///   least `TIME_LABEL_PX` apart). On egui_plot's powers of ten, a trace 500 points wide
+///   labelled every second up to 8 s, then faded those out and labelled only 0 and 10;
+/// - the y axis, labelled `y_label`, is a `small_y_axis`. egui_plot's own labelled a trace's
+///   centimetres with "0.01" and "0" only;
+/// - hovering writes the nearest sample's time and value with its unit (`trace_hover`).
 pub fn stacked_trace<'a>(
     name: &str,
     ui: &egui::Ui,
@@ -220,8 +220,8 @@ pub fn small_y_axis<'a>(plot: egui_plot::Plot<'a>, label: &str) -> egui_plot::Pl
 }
 
 /// A tick label with the decimals its grid level needs: one for steps of 0.1 to 0.5, two for
-/// 0.01 to 0.05; zero as "0". egui_plot's default rounds the logarithm, which gives 0.5 no decimals and
-/// wrote the tick at 0.5 as "0".
+/// 0.01 to 0.05; zero as "0". egui_plot's default rounds the logarithm, which gives 0.5 no
+/// decimals and wrote the tick at 0.5 as "0".
 fn decimal_label(mark: egui_plot::GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
     // Zero is written "0", also when computed as a tiny negative multiple of the step. It is
     // labelled by the coarsest grid level, whose decimals ("0.0" among "0.005" and "0.010")

@@ -1168,3 +1168,31 @@ fn hovering_a_paused_trace_recalls_the_cart_as_it_was_then() {
     harness.run_steps(2);
     assert_eq!(cart_view_texts_equal(&harness, &label), 0);
 }
+
+#[test]
+fn hovering_the_closed_loop_response_reads_its_value_with_the_unit() {
+    let mut harness = harness();
+    let response =
+        egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(pendulab::app::RESPONSE_PLOT))
+            .expect("the response is shown")
+            .transform();
+    let (t, position_m) = {
+        let shown = harness
+            .state_mut()
+            .state
+            .response()
+            .as_ref()
+            .expect("a response");
+        let k = shown.time_secs.len() / 2;
+        (shown.time_secs[k], shown.position_m[k])
+    };
+    harness.hover_at(response.position_from_point(&egui_plot::PlotPoint::new(t, position_m)));
+    harness.run_steps(2);
+    let texts = painted_texts(&harness);
+    assert!(
+        texts
+            .iter()
+            .any(|text| text.starts_with("position (m)\nt = ") && text.ends_with(" m")),
+        "{texts:?}"
+    );
+}

@@ -39,6 +39,9 @@ pub const TRACE_PLOTS: [&str; 3] = ["angle_trace", "position_trace", "drive_trac
 /// The root-locus plot's name; egui_plot keeps its memory under `egui::Id::unique` of it.
 pub const LOCUS_PLOT: &str = "root_locus";
 
+/// The closed-loop response plot's name; its memory is under `egui::Id::unique` of it.
+pub const RESPONSE_PLOT: &str = "closed_loop_response";
+
 /// An effect's physics and its id, shown on hovering its switch: the id is what configuration
 /// files and the command line call it.
 pub fn effect_hover(effect: EffectId) -> String {
@@ -875,9 +878,11 @@ impl PendulabApp {
                         .collect();
                     lines::line(name, &points, transform)
                 };
-                let plot = theme::narrow_x_axis(Plot::new("closed_loop_response"), "t (s)")
+                let plot = Plot::new(RESPONSE_PLOT).id(egui::Id::unique(RESPONSE_PLOT));
+                let plot = theme::narrow_x_axis(plot, "t (s)")
                     .height(160.0)
-                    .legend(Legend::default());
+                    .legend(Legend::default())
+                    .label_formatter(theme::trace_hover(None));
                 let figure = theme::small_y_axis(plot, "").show(ui, |plot| {
                     let at = *plot.transform();
                     plot.line(series("angle (rad)", &at, &response.angle_rad).color(theme::TRUE));

@@ -121,11 +121,12 @@ pub fn stacked_trace<'a>(
         .label_formatter(trace_hover(unit_in(y_label).map(str::to_owned)))
 }
 
-/// The text beside the pointer on a trace: the nearest sample's series, time and value with
-/// its unit (the series's own, as in "control voltage (V)", else the axis's), so that a
-/// paused trace can be read. Away from the samples, the time under the pointer. egui_plot
-/// shows no text at all without a formatter, only the crosshair.
-fn trace_hover(
+/// The text beside the pointer on a plot over time (a trace, a response): the nearest
+/// sample's series, time and value with its unit (the series's own, as in "control voltage
+/// (V)", else `axis_unit`), so that a paused trace can be read. Away from the samples, the
+/// time under the pointer. egui_plot shows no text at all without a formatter, only the
+/// crosshair.
+pub fn trace_hover(
     axis_unit: Option<String>,
 ) -> impl Fn(&egui_plot::HoverPosition<'_>) -> Option<String> {
     move |hover| match *hover {

@@ -722,16 +722,28 @@ fn dragging_the_cart_view_pushes_the_stick() {
     assert!(pushed - still > 0.2, "{still} -> {pushed}");
 }
 
-/// What egui_plot keeps of each of the simulator's three traces (bounds and screen frame).
+/// What egui_plot keeps of the plot `name` (its bounds and screen frame), which is shown.
+fn plot_transform(harness: &Harness<'static, PendulabApp>, name: &str) -> egui_plot::PlotTransform {
+    egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(name))
+        .unwrap_or_else(|| panic!("the {name} plot is shown"))
+        .transform()
+}
+
+/// What egui_plot keeps of each of the simulator's three traces.
 fn trace_transforms(harness: &Harness<'static, PendulabApp>) -> Vec<egui_plot::PlotTransform> {
     pendulab::app::TRACE_PLOTS
         .iter()
-        .map(|name| {
-            egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(name))
-                .unwrap_or_else(|| panic!("the {name} plot is shown"))
-                .transform()
-        })
+        .map(|name| plot_transform(harness, name))
         .collect()
+}
+
+/// The app run for `secs` of simulated time and then paused with its button.
+fn paused_after(secs: f64) -> Harness<'static, PendulabApp> {
+    let mut harness = harness();
+    harness.state_mut().state.run_for(secs);
+    harness.get_by_label("Pause").click();
+    harness.run_steps(2);
+    harness
 }
 
 /// The traces' time ranges `[min, max]`, to compare them.
@@ -827,10 +839,7 @@ fn each_trace_labels_its_y_axis_at_three_levels_or_more() {
 
 #[test]
 fn hovering_a_paused_trace_reads_the_sample_with_its_time_and_unit() {
-    let mut harness = harness();
-    harness.state_mut().state.run_for(3.0);
-    harness.get_by_label("Pause").click();
-    harness.run_steps(2);
+    let mut harness = paused_after(3.0);
     let sample = harness.state().state.trace.back().expect("samples").clone();
     let angle = trace_transforms(&harness)[0];
     let at = angle.position_from_point(&egui_plot::PlotPoint::new(
@@ -859,10 +868,7 @@ fn hovering_a_pole_gives_its_damping_natural_frequency_and_gain() {
             .find(|p| p.im > 1.0)
             .expect("a complex closed-loop pole")
     };
-    let plot =
-        egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(pendulab::app::LOCUS_PLOT))
-            .expect("the locus is shown")
-            .transform();
+    let plot = plot_transform(&harness, pendulab::app::LOCUS_PLOT);
     harness.hover_at(plot.position_from_point(&egui_plot::PlotPoint::new(pole.re, pole.im)));
     harness.run_steps(2);
     let damping = pendulab::analysis::damping::Damping::of_s(pole).expect("defined");
@@ -1124,10 +1130,7 @@ fn the_root_locus_labels_its_real_axis_at_four_values_or_more() {
     // of ten its labels every 10 were 31 points apart, too close to draw, and only 0 was.
     for size in [egui::vec2(1280.0, 800.0), egui::vec2(1400.0, 900.0)] {
         let harness = harness_of_size(size);
-        let plot =
-            egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(pendulab::app::LOCUS_PLOT))
-                .expect("the locus is shown")
-                .transform();
+        let plot = plot_transform(&harness, pendulab::app::LOCUS_PLOT);
         let labels = tick_labels_below(&harness, *plot.frame());
         assert!(labels.len() >= 4, "{size:?}: {labels:?}");
     }
@@ -1146,10 +1149,7 @@ fn cart_view_texts_equal(harness: &Harness<'static, PendulabApp>, text: &str) ->
 
 #[test]
 fn hovering_a_paused_trace_recalls_the_cart_as_it_was_then() {
-    let mut harness = harness();
-    harness.state_mut().state.run_for(3.0);
-    harness.get_by_label("Pause").click();
-    harness.run_steps(2);
+    let mut harness = paused_after(3.0);
     let then = harness.state().state.trace[100].clone();
     let angle = trace_transforms(&harness)[0];
     let at = angle.position_from_point(&egui_plot::PlotPoint::new(then.time_secs, 0.0));
@@ -1172,10 +1172,7 @@ fn hovering_a_paused_trace_recalls_the_cart_as_it_was_then() {
 #[test]
 fn hovering_the_closed_loop_response_reads_its_value_with_the_unit() {
     let mut harness = harness();
-    let response =
-        egui_plot::PlotMemory::load(&harness.ctx, egui::Id::unique(pendulab::app::RESPONSE_PLOT))
-            .expect("the response is shown")
-            .transform();
+    let response = plot_transform(&harness, pendulab::app::RESPONSE_PLOT);
     let (t, position_m) = {
         let shown = harness
             .state_mut()

@@ -69,13 +69,26 @@ pub fn cart_ui(
         0.5 * (deck_bottom_m + deck_top_m),
         half_track_m,
     );
-    let body_min = to_screen(DVec2::new(x - 0.1, deck_top_m));
-    let body_max = to_screen(DVec2::new(x + 0.1, deck_bottom_m));
-    painter.rect_filled(
-        egui::Rect::from_two_pos(body_min, body_max),
-        2.0,
-        theme::CART,
-    );
+    let along = |angle: f64| DVec2::new(angle.sin(), angle.cos()) * stick_m;
+    // The plank of a cart at `x_m`, and its stick on the pivot at `angle_rad` (returning the
+    // stick's top): the live cart and a recalled one are drawn alike.
+    let plank = |x_m: f64, colour| {
+        painter.rect_filled(
+            egui::Rect::from_two_pos(
+                to_screen(DVec2::new(x_m - 0.1, deck_top_m)),
+                to_screen(DVec2::new(x_m + 0.1, deck_bottom_m)),
+            ),
+            2.0,
+            colour,
+        );
+    };
+    let stick = |x_m: f64, angle_rad: f64, colour| {
+        let pivot = DVec2::new(x_m, deck_top_m);
+        let top = to_screen(pivot + along(angle_rad));
+        painter.line_segment([to_screen(pivot), top], Stroke::new(5.0, colour));
+        top
+    };
+    plank(x, theme::CART);
     // What the drive inset draws; the wheels and the readout show the same state.
     let figure = drive_view::DriveFigure::of(plant, params);
     for dx in [-0.07, 0.07] {
@@ -95,7 +108,6 @@ pub fn cart_ui(
 
     // The stick from the pivot on top of the cart, and the ±20° limits.
     let pivot = DVec2::new(x, deck_top_m);
-    let along = |angle: f64| DVec2::new(angle.sin(), angle.cos()) * stick_m;
     let fall = params.stick.fall_angle_rad;
     for limit in [-fall, fall] {
         painter.line_segment(
@@ -103,10 +115,7 @@ pub fn cart_ui(
             Stroke::new(1.0, theme::GRID),
         );
     }
-    painter.line_segment(
-        [to_screen(pivot), to_screen(pivot + along(plant.angle_rad))],
-        Stroke::new(5.0, theme::STICK),
-    );
+    stick(x, plant.angle_rad, theme::STICK);
     if let Some(sample) = state.trace.back() {
         painter.line_segment(
             [
@@ -121,21 +130,8 @@ pub fn cart_ui(
     // the time over the stick's top.
     if let Some(then) = recalled {
         let faded = |colour: egui::Color32| colour.gamma_multiply(0.35);
-        let then_x = then.position_m;
-        painter.rect_filled(
-            egui::Rect::from_two_pos(
-                to_screen(DVec2::new(then_x - 0.1, deck_top_m)),
-                to_screen(DVec2::new(then_x + 0.1, deck_bottom_m)),
-            ),
-            2.0,
-            faded(theme::CART),
-        );
-        let then_pivot = DVec2::new(then_x, deck_top_m);
-        let then_top = to_screen(then_pivot + along(then.angle_rad));
-        painter.line_segment(
-            [to_screen(then_pivot), then_top],
-            Stroke::new(5.0, faded(theme::STICK)),
-        );
+        plank(then.position_m, faded(theme::CART));
+        let then_top = stick(then.position_m, then.angle_rad, faded(theme::STICK));
         painter.text(
             then_top - egui::vec2(0.0, 4.0),
             egui::Align2::CENTER_BOTTOM,
@@ -155,7 +151,7 @@ pub fn cart_ui(
     // How a run ended, where a lecture looks: large, on a plate, between the drive inset and
     // the track.
     let status = state.simulation.status();
-    if status.ended_at_secs().is_some() {
+    if !status.is_running() {
         let galley = painter.layout_no_wrap(
             status.to_string(),
             egui::FontId::proportional(28.0),

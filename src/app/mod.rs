@@ -376,10 +376,10 @@ impl PendulabApp {
             // Whole, never broken over two rows ("left the track at 3.78" and "s").
             ui.add(egui::Label::new(format!("t = {t:.2} s")).extend());
             let status_text = egui::RichText::new(status.to_string());
-            let status_text = if status.ended_at_secs().is_some() {
-                status_text.strong().color(theme::WARNING)
-            } else {
+            let status_text = if status.is_running() {
                 status_text
+            } else {
+                status_text.strong().color(theme::WARNING)
             };
             ui.add(egui::Label::new(status_text).extend());
             if let Some(message) = &self.state.message {

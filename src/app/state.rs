@@ -53,7 +53,6 @@ pub enum AppCommand {
     },
 }
 
-/// Everything the app shows, without the widgets.
 /// The sample of `trace` (in time order) nearest to `time_secs`, if there is one.
 pub fn sample_near(trace: &VecDeque<Sample>, time_secs: f64) -> Option<&Sample> {
     let after = trace.partition_point(|s| s.time_secs < time_secs);
@@ -65,6 +64,7 @@ pub fn sample_near(trace: &VecDeque<Sample>, time_secs: f64) -> Option<&Sample> 
     }
 }
 
+/// Everything the app shows, without the widgets.
 pub struct AppState {
     pub simulation: Simulation,
     pub seed: u64,

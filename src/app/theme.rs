@@ -110,11 +110,7 @@ pub fn stacked_trace<'a>(
         .layout_no_wrap("-0.005".to_owned(), font, Color32::PLACEHOLDER)
         .size()
         .x;
-    small_y_axis(plot, y_label)
-        .custom_x_axes(vec![egui_plot::AxisHints::new_x()
-            .label_spacing((0.8 * TIME_LABEL_PX) as f32..=TIME_LABEL_PX as f32)
-            .formatter(decimal_label)])
-        .x_grid_spacer(decimal_grid(TIME_LABEL_PX))
+    decimal_x_axis(small_y_axis(plot, y_label), "", TIME_LABEL_PX)
         .link_axis(stack, [true, false])
         .link_cursor(stack, [true, false])
         .y_axis_min_width(widest_tick_pt + 2.0 * SIDE_MARGIN_PT + row_pt * (1.0 + LABEL_GAP))
@@ -172,11 +168,22 @@ pub(crate) fn significant(value: f64, digits: i32) -> String {
 /// on egui_plot's powers of ten, a locus 290 points wide put its labels every 10 at 31
 /// points, too close to draw, and labelled only 0.
 pub fn narrow_x_axis<'a>(plot: egui_plot::Plot<'a>, label: &str) -> egui_plot::Plot<'a> {
+    decimal_x_axis(plot, label, NARROW_X_LABEL_PX)
+}
+
+/// `plot` with an x axis labelled `label` whose ticks are on a `decimal_grid` at least
+/// `label_px` points apart, drawn fully from there and faded in from 0.8 of it, with the
+/// decimals of their step (`decimal_label`).
+fn decimal_x_axis<'a>(
+    plot: egui_plot::Plot<'a>,
+    label: &str,
+    label_px: f64,
+) -> egui_plot::Plot<'a> {
     plot.custom_x_axes(vec![egui_plot::AxisHints::new_x()
         .label(label)
-        .label_spacing((0.8 * NARROW_X_LABEL_PX) as f32..=NARROW_X_LABEL_PX as f32)
+        .label_spacing((0.8 * label_px) as f32..=label_px as f32)
         .formatter(decimal_label)])
-        .x_grid_spacer(decimal_grid(NARROW_X_LABEL_PX))
+        .x_grid_spacer(decimal_grid(label_px))
 }
 
 /// Least distance in points between labelled ticks on a narrow plot's x axis.

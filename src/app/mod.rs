@@ -230,7 +230,11 @@ impl PendulabApp {
                 Err(message) => self.measure.message = Some(message),
             }
         }
-        self.measure.tick();
+        // The previous frame's interval and the app's CPU time in it set this frame's budget.
+        let interval_secs = f64::from(ui.input(|i| i.unstable_dt));
+        let budget_secs =
+            measure_state::frame_budget_secs(interval_secs, self.last_update_secs.map(f64::from));
+        self.measure.tick(budget_secs);
         for file in self.shots.take_files() {
             let result = file.and_then(|(name, bytes)| {
                 files::save_file(&self.save_target, &name, "image/png", &bytes)

@@ -1152,7 +1152,13 @@ fn hovering_a_paused_trace_recalls_the_cart_as_it_was_then() {
     let mut harness = paused_after(3.0);
     let then = harness.state().state.trace[100].clone();
     let angle = trace_transforms(&harness)[0];
-    let at = angle.position_from_point(&egui_plot::PlotPoint::new(then.time_secs, 0.0));
+    // At the top of the plot, away from the lines: the moment under the pointer.
+    let at = egui::pos2(
+        angle
+            .position_from_point(&egui_plot::PlotPoint::new(then.time_secs, 0.0))
+            .x,
+        angle.frame().top() + 4.0,
+    );
     let label = format!("t = {:.2} s", then.time_secs);
     assert_eq!(cart_view_texts_equal(&harness, &label), 0);
     harness.hover_at(at);
@@ -1167,6 +1173,38 @@ fn hovering_a_paused_trace_recalls_the_cart_as_it_was_then() {
     harness.hover_at(at);
     harness.run_steps(2);
     assert_eq!(cart_view_texts_equal(&harness, &label), 0);
+}
+
+#[test]
+fn the_recalled_cart_is_at_the_moment_the_data_tip_reads() {
+    // The tip reads the nearest drawn sample, which on a simplified line can be a few
+    // samples from the pointer's time; the cart recalled must be that sample's.
+    let mut harness = paused_after(3.0);
+    let angle = trace_transforms(&harness)[0];
+    let trace = harness.state().state.trace.clone();
+    let mut compared = 0;
+    for index in (20..trace.len()).step_by(23) {
+        let sample = &trace[index];
+        // Beside the line, a few milliseconds after the sample.
+        let at = angle.position_from_point(&egui_plot::PlotPoint::new(
+            sample.time_secs + 0.004,
+            sample.angle_rad,
+        )) + egui::vec2(0.0, 3.0);
+        harness.hover_at(at);
+        harness.run_steps(2);
+        let texts = painted_texts(&harness);
+        let Some(tip) = texts.iter().find(|t| t.starts_with("angle, ")) else {
+            continue;
+        };
+        let read = tip.lines().nth(1).expect("the tip's time").to_owned();
+        assert_eq!(
+            cart_view_texts_equal(&harness, &read),
+            1,
+            "{tip:?}, {texts:?}"
+        );
+        compared += 1;
+    }
+    assert!(compared >= 5, "{compared} tips compared");
 }
 
 #[test]

@@ -396,7 +396,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let t = &record.time_secs;
     let height = (ui.available_height() / 4.2).max(70.0);
     let link = egui::Id::unique("measure_time_axis");
-    let figure = theme::stacked_trace("measure_x", ui, link, "x (m)")
+    let figure = theme::stacked_trace("measure_x", ui, link, "x (m)", None)
         .height(height)
         .legend(Legend::default())
         .show(ui, |plot| {
@@ -405,7 +405,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
             plot.line(thin("x model", &at, t, &prediction.position_m).color(theme::TRUE));
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-x.png");
-    let figure = theme::stacked_trace("measure_phi", ui, link, "φ (rad)")
+    let figure = theme::stacked_trace("measure_phi", ui, link, "φ (rad)", None)
         .height(height)
         .legend(Legend::default())
         .show(ui, |plot| {
@@ -417,7 +417,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let Some(analysis) = &state.analysis else {
         return;
     };
-    let figure = theme::stacked_trace("measure_residual", ui, link, "φ residual (rad)")
+    let figure = theme::stacked_trace("measure_residual", ui, link, "φ residual (rad)", None)
         .height(height)
         .legend(Legend::default())
         .x_axis_label("t (s)")

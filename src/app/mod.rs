@@ -677,8 +677,10 @@ impl PendulabApp {
         };
         let height = (ui.available_height() / 3.0).max(60.0);
         let stack = egui::Id::unique("simulator_traces");
+        // The time of the sample the data tip reads, if it reads one.
+        let tipped = std::cell::Cell::new(None);
         let [angle, position, drive] = TRACE_PLOTS;
-        let figure = theme::stacked_trace(angle, ui, stack, "angle (rad)")
+        let figure = theme::stacked_trace(angle, ui, stack, "angle (rad)", Some(&tipped))
             .height(height)
             .legend(theme::trace_legend())
             .show(ui, |plot| {
@@ -690,7 +692,7 @@ impl PendulabApp {
             });
         let mut hovered_time_secs = hovered_time(&figure);
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
-        let figure = theme::stacked_trace(position, ui, stack, "position (m)")
+        let figure = theme::stacked_trace(position, ui, stack, "position (m)", Some(&tipped))
             .height(height)
             .legend(theme::trace_legend())
             .show(ui, |plot| {
@@ -703,7 +705,7 @@ impl PendulabApp {
             });
         hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-position-trace.png");
-        let figure = theme::stacked_trace(drive, ui, stack, "V, A")
+        let figure = theme::stacked_trace(drive, ui, stack, "V, A", Some(&tipped))
             .height(height)
             .legend(theme::trace_legend())
             .x_axis_label("t (s)")
@@ -718,8 +720,12 @@ impl PendulabApp {
             });
         hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-drive-trace.png");
-        // Only a paused run is recalled: a running one's trace moves under the pointer.
-        self.recalled_time_secs = hovered_time_secs.filter(|_| !self.state.playing);
+        // Only a paused run is recalled: a running one's trace moves under the pointer. The
+        // moment is the data tip's, else the pointer's.
+        self.recalled_time_secs = tipped
+            .get()
+            .or(hovered_time_secs)
+            .filter(|_| !self.state.playing);
     }
 
     fn locus_ui(&mut self, ui: &mut egui::Ui) {
@@ -886,7 +892,7 @@ impl PendulabApp {
                 let plot = theme::narrow_x_axis(plot, "t (s)")
                     .height(160.0)
                     .legend(Legend::default())
-                    .label_formatter(theme::trace_hover(None));
+                    .label_formatter(theme::trace_hover(None, None));
                 let figure = theme::small_y_axis(plot, "").show(ui, |plot| {
                     let at = *plot.transform();
                     plot.line(series("angle (rad)", &at, &response.angle_rad).color(theme::TRUE));

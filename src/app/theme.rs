@@ -1,5 +1,7 @@
 //! Colours and sizes in one place (design tokens), lecture mode's large type, and the fonts.
 
+use std::cell::Cell;
+
 use egui::Color32;
 
 pub const TRUE: Color32 = Color32::from_rgb(40, 110, 220);
@@ -93,12 +95,14 @@ pub fn trace_legend() -> egui_plot::Legend {
 ///   labelled every second up to 8 s, then faded those out and labelled only 0 and 10;
 /// - the y axis, labelled `y_label`, is a `small_y_axis`. egui_plot's own labelled a trace's
 ///   centimetres with "0.01" and "0" only;
-/// - hovering writes the nearest sample's time and value with its unit (`trace_hover`).
+/// - hovering writes the nearest sample's time and value with its unit (`trace_hover`), and
+///   notes that time in `tipped`, if given.
 pub fn stacked_trace<'a>(
     name: &str,
     ui: &egui::Ui,
     stack: egui::Id,
     y_label: &str,
+    tipped: Option<&'a Cell<Option<f64>>>,
 ) -> egui_plot::Plot<'a> {
     let plot = egui_plot::Plot::new(name).id(egui::Id::unique(name));
     const SIDE_MARGIN_PT: f32 = 4.0;
@@ -114,23 +118,29 @@ pub fn stacked_trace<'a>(
         .link_axis(stack, [true, false])
         .link_cursor(stack, [true, false])
         .y_axis_min_width(widest_tick_pt + 2.0 * SIDE_MARGIN_PT + row_pt * (1.0 + LABEL_GAP))
-        .label_formatter(trace_hover(unit_in(y_label).map(str::to_owned)))
+        .label_formatter(trace_hover(unit_in(y_label).map(str::to_owned), tipped))
 }
 
 /// The text beside the pointer on a plot over time (a trace, a response): the nearest
 /// sample's series, time and value with its unit (the series's own, as in "control voltage
 /// (V)", else `axis_unit`), so that a paused trace can be read. Away from the samples, the
 /// time under the pointer. egui_plot shows no text at all without a formatter, only the
-/// crosshair.
-pub fn trace_hover(
+/// crosshair. The time of the sample read is noted in `tipped`, if given: on a simplified line
+/// (`lines::simplify`) the nearest drawn sample can be some way from the pointer's time, and
+/// what else shows the moment (the recalled cart) shows this one.
+pub fn trace_hover<'a>(
     axis_unit: Option<String>,
-) -> impl Fn(&egui_plot::HoverPosition<'_>) -> Option<String> {
+    tipped: Option<&'a Cell<Option<f64>>>,
+) -> impl Fn(&egui_plot::HoverPosition<'_>) -> Option<String> + 'a {
     move |hover| match *hover {
         egui_plot::HoverPosition::NearDataPoint {
             plot_name,
             position,
             ..
         } => {
+            if let Some(tipped) = tipped {
+                tipped.set(Some(position.x));
+            }
             let unit = unit_in(plot_name).or(axis_unit.as_deref());
             let value = significant(position.y, 4);
             Some(match unit {
@@ -320,7 +330,7 @@ mod tests {
         assert_eq!(significant(-1.23456, 4), "-1.235");
         assert_eq!(significant(12.5, 4), "12.50");
         assert_eq!(significant(0.0, 4), "0");
-        let hover = trace_hover(Some("rad".into()));
+        let hover = trace_hover(Some("rad".into()), None);
         let near = |name| egui_plot::HoverPosition::NearDataPoint {
             plot_name: name,
             position: egui_plot::PlotPoint::new(3.214, 0.0041234),

@@ -883,6 +883,59 @@ fn hovering_a_pole_gives_its_damping_natural_frequency_and_gain() {
 }
 
 #[test]
+fn the_lqr_poles_are_read_in_the_s_plane_or_the_z_plane() {
+    use pendulab::analysis::damping::{s_of_z, Damping};
+    let mut harness = harness();
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::LoadPreset("lqr".into()));
+    harness.run_steps(2);
+    let sample_time_secs = harness.state().state.params().interface.sample_time_secs;
+    let z = {
+        let locus = harness
+            .state_mut()
+            .state
+            .lqr_locus()
+            .as_ref()
+            .expect("a locus");
+        *locus
+            .current_poles
+            .iter()
+            .find(|p| p.im > 0.01)
+            .expect("a complex design pole")
+    };
+    let damping = Damping::of_z(z, sample_time_secs).expect("defined");
+    let tip_at = |harness: &mut Harness<'static, PendulabApp>, pole: egui_plot::PlotPoint| {
+        let plot = plot_transform(harness, pendulab::app::LQR_PLOT);
+        harness.hover_at(plot.position_from_point(&pole));
+        harness.run_steps(2);
+        let texts = painted_texts(harness);
+        texts
+            .into_iter()
+            .find(|t| t.starts_with("design poles\n"))
+            .unwrap_or_else(|| panic!("no pole tip at {pole:?}"))
+    };
+    // The s-plane first (the locus panel's default): the same pole as s = ln(z) / T, with
+    // the same damping.
+    assert!(!harness.state().state.locus_discrete);
+    let s = s_of_z(z, sample_time_secs).expect("defined");
+    let tip = tip_at(&mut harness, egui_plot::PlotPoint::new(s.re, s.im));
+    assert!(tip.contains("\ns = "), "{tip}");
+    assert!(tip.contains(&format!("ζ = {:.3}", damping.ratio)), "{tip}");
+    assert!(tip.ends_with("voltage weight (1/V²) = 5.000"), "{tip}");
+    // The fast poles the s-plane leaves out are said.
+    assert!(painted_texts(&harness)
+        .iter()
+        .any(|t| t.contains("faster than π/T")));
+    harness.get_by_label("z-plane (10 ms)").click();
+    harness.run_steps(2);
+    let tip = tip_at(&mut harness, egui_plot::PlotPoint::new(z.re, z.im));
+    assert!(tip.contains("\nz = "), "{tip}");
+    assert!(tip.contains(&format!("ζ = {:.3}", damping.ratio)), "{tip}");
+}
+
+#[test]
 fn the_time_axis_is_labelled_in_steps_of_1_2_or_5_whatever_the_window_holds() {
     // On egui_plot's powers of ten, a trace of 8 to 10 s faded its labels every second out
     // and kept only 0 and 10.

@@ -675,3 +675,51 @@ fn asymptotes_and_breakaway_points_follow_the_rules() {
         );
     }
 }
+
+#[test]
+fn the_lqr_poles_in_the_s_plane_are_those_whose_samples_the_z_plane_poles_are() {
+    let params = pendulab::presets::find("lqr").expect("preset");
+    let t = params.interface.sample_time_secs;
+    let locus = pendulab::analysis::lqr_locus::lqr_locus(&params, 30).expect("computes");
+    let plane = locus.in_s_plane(t);
+    let fastest_re = -std::f64::consts::PI / t;
+    // Each branch point shown is its z-plane point, e^(s T) = z, at the same weight.
+    assert_eq!(plane.branches.len(), locus.branches.len());
+    for (shown, branch) in plane.branches.iter().zip(&locus.branches) {
+        assert!(!shown.is_empty());
+        for (weight, s) in shown {
+            let k = locus
+                .voltage_weights_per_v2
+                .iter()
+                .position(|r| r == weight)
+                .expect("a weight of the sweep");
+            assert!(
+                ((s * t).exp() - branch[k]).norm() < 1e-12,
+                "{s} at {weight}"
+            );
+            assert!(s.re >= fastest_re && s.im.abs() <= std::f64::consts::PI / t + 1e-9);
+        }
+    }
+    // What is left out is what is faster than the samples show: the running loop's filter
+    // and delay states near z = 0.
+    let fast = |poles: &[C64]| {
+        poles
+            .iter()
+            .filter(|z| z.norm() < (-std::f64::consts::PI).exp())
+            .count()
+    };
+    assert_eq!(
+        plane.left_out,
+        fast(&locus.current_poles) + fast(&locus.running_poles)
+    );
+    assert!(plane.left_out > 0, "{:?}", locus.running_poles);
+    assert_eq!(
+        plane.current_poles.len() + plane.running_poles.len() + plane.left_out,
+        locus.current_poles.len() + locus.running_poles.len()
+    );
+    // The LQR design is stable at every weight: all on the left.
+    assert!(plane.branches.iter().flatten().all(|(_, s)| s.re < 0.0));
+    // No sample time, nothing shown.
+    let none = locus.in_s_plane(0.0);
+    assert!(none.current_poles.is_empty() && none.branches.iter().all(Vec::is_empty));
+}

@@ -26,17 +26,23 @@ impl Damping {
         })
     }
 
-    /// Of a pole `z` of a system sampled every `sample_time_secs`: that of the s with
-    /// z = e^(s T), s = ln(z) / T on the principal branch (|Im s| ≤ π / T; Franklin, Powell
-    /// and Workman, *Digital Control of Dynamic Systems*, the mapping from s to z). None at
-    /// z = 0 (a pure delay, s → -∞) and at z = 1 (s = 0), and for a sample time that is not
-    /// positive.
+    /// Of a pole `z` of a system sampled every `sample_time_secs`: that of its continuous
+    /// pole, [`s_of_z`]. None at z = 0 (a pure delay, s → -∞) and at z = 1 (s = 0), and for
+    /// a sample time that is not positive.
     pub fn of_z(z: C64, sample_time_secs: f64) -> Option<Self> {
-        if z.norm() == 0.0 || sample_time_secs.is_nan() || sample_time_secs <= 0.0 {
-            return None;
-        }
-        Self::of_s(z.ln() / sample_time_secs)
+        Self::of_s(s_of_z(z, sample_time_secs)?)
     }
+}
+
+/// The continuous pole `s`, 1/s, whose samples every `sample_time_secs` a pole `z` of the
+/// sampled system gives: z = e^(s T), s = ln(z) / T on the principal branch (|Im s| ≤ π / T;
+/// Franklin, Powell and Workman, *Digital Control of Dynamic Systems*, the mapping from s to
+/// z). None at z = 0 (a pure delay, s → -∞) and for a sample time that is not positive.
+pub fn s_of_z(z: C64, sample_time_secs: f64) -> Option<C64> {
+    if z.norm() == 0.0 || sample_time_secs.is_nan() || sample_time_secs <= 0.0 {
+        return None;
+    }
+    Some(z.ln() / sample_time_secs)
 }
 
 #[cfg(test)]

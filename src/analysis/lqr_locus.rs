@@ -12,6 +12,7 @@
 //! into the unit circle (z to 1/z); cheap control (small R) pulls the poles towards the
 //! origin.
 
+use super::damping::s_of_z;
 use super::loops::closed_loop_matrix;
 use super::model::{LinearModel, ModelKind};
 use super::poly::C64;
@@ -36,6 +37,56 @@ pub struct LqrLocus {
     /// ([`super::loops::closed_loop_matrix`]); four more than the design's, for the filters'
     /// and the previous samples' states.
     pub running_poles: Vec<C64>,
+}
+
+/// The LQR design's poles in the s-plane ([`LqrLocus::in_s_plane`]), 1/s.
+#[derive(Clone, Debug)]
+pub struct SPlaneLqrLocus {
+    /// `branches[b]`: the points of z-plane branch b that are shown, each with its voltage
+    /// weight R, 1/V².
+    pub branches: Vec<Vec<(f64, C64)>>,
+    pub current_poles: Vec<C64>,
+    pub running_poles: Vec<C64>,
+    /// How many poles of the design and of the running loop, at the configured weight, are
+    /// left out as faster than the samples show.
+    pub left_out: usize,
+}
+
+impl LqrLocus {
+    /// The same poles in the s-plane: each z mapped to s = ln(z) / T at the sample time
+    /// `sample_time_secs` ([`s_of_z`]), the continuous poles whose response the samples
+    /// follow. Poles faster than the samples can show are left out: those with
+    /// Re s < -π / T, that is |z| < e^(-π) (a transient that falls to 4 % within one sample;
+    /// z = 0, a sample of delay, is at s → -∞). They would stretch the plane to thousands of
+    /// 1/s and crowd the rest into a corner. The running loop has some (its velocity filters'
+    /// and previous samples' states). Nothing is shown for a sample time that is not positive.
+    pub fn in_s_plane(&self, sample_time_secs: f64) -> SPlaneLqrLocus {
+        let fastest_re = -std::f64::consts::PI / sample_time_secs;
+        let shown = |z: C64| -> Option<C64> {
+            s_of_z(z, sample_time_secs)
+                .filter(|s| s.re >= fastest_re && s.re.is_finite() && s.im.is_finite())
+        };
+        let poles =
+            |poles: &[C64]| -> Vec<C64> { poles.iter().filter_map(|&z| shown(z)).collect() };
+        let current_poles = poles(&self.current_poles);
+        let running_poles = poles(&self.running_poles);
+        SPlaneLqrLocus {
+            branches: self
+                .branches
+                .iter()
+                .map(|branch| {
+                    (self.voltage_weights_per_v2.iter().zip(branch))
+                        .filter_map(|(&r, &z)| Some((r, shown(z)?)))
+                        .collect()
+                })
+                .collect(),
+            left_out: self.current_poles.len() + self.running_poles.len()
+                - current_poles.len()
+                - running_poles.len(),
+            current_poles,
+            running_poles,
+        }
+    }
 }
 
 /// The LQR design's poles at `steps` voltage weights (at least 2).

@@ -39,6 +39,9 @@ pub const TRACE_PLOTS: [&str; 3] = ["angle_trace", "position_trace", "drive_trac
 /// The root-locus plot's name; egui_plot keeps its memory under `egui::Id::unique` of it.
 pub const LOCUS_PLOT: &str = "root_locus";
 
+/// The LQR pole plot's name, as [`LOCUS_PLOT`].
+pub const LQR_PLOT: &str = "lqr_locus";
+
 /// The closed-loop response plot's name; its memory is under `egui::Id::unique` of it.
 pub const RESPONSE_PLOT: &str = "closed_loop_response";
 
@@ -761,8 +764,10 @@ impl PendulabApp {
                     locus.plane_is_z.then_some(sample_time_secs),
                     Swept {
                         name: locus.param.name(),
-                        values: &locus.values,
-                        branches: &locus.branches,
+                        points: SweptPoints::Shared {
+                            values: &locus.values,
+                            branches: &locus.branches,
+                        },
                         current: locus.current_value,
                     },
                 );
@@ -777,7 +782,7 @@ impl PendulabApp {
                         // One legend entry for all branches: egui_plot groups items by name.
                         let at = *plot.transform();
                         for branch in &locus.branches {
-                            plot.line(branch_line("locus", branch, &at));
+                            plot.line(branch_line("locus", branch.iter().copied(), &at));
                         }
                         plot.points(pole_marks("closed-loop poles", &locus.current_poles));
                         if locus.plane_is_z {
@@ -819,51 +824,101 @@ impl PendulabApp {
         self.response_ui(ui);
     }
 
-    /// Under LQR there is no gain to sweep: the design's poles as its voltage weight varies.
+    /// Under LQR there is no gain to sweep: the design's poles as its voltage weight varies,
+    /// in the z-plane or mapped to the s-plane (`LqrLocus::in_s_plane`).
     fn lqr_locus_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("LQR design poles");
-        ui.weak("z-plane, as the voltage weight goes from 1/1000 to 100 times its value");
         let params = self.state.params();
         let (sample_time_secs, weight_per_v2) = (
             params.interface.sample_time_secs,
             params.controller.lqr.voltage_weight_per_v2,
         );
-        match self.state.lqr_locus() {
+        let mut discrete = self.state.locus_discrete;
+        ui.checkbox(
+            &mut discrete,
+            format!("z-plane ({} ms)", sample_time_secs * 1e3),
+        );
+        if discrete != self.state.locus_discrete {
+            self.state.apply(AppCommand::SetLocus {
+                param: self.state.locus_param,
+                discrete,
+            });
+        }
+        ui.weak("as the voltage weight goes from 1/1000 to 100 times its value");
+        const SWEPT: &str = "voltage weight (1/V²)";
+        const BRANCHES: &str = "as the weight varies";
+        const DESIGN: &str = "design poles";
+        const RUNNING: &str = "running loop's poles";
+        let running_marks = |poles| {
+            pole_marks(RUNNING, poles)
+                .radius(3.0)
+                .color(theme::MEASURED)
+        };
+        let figure = match self.state.lqr_locus() {
             Err(message) => {
                 ui.colored_label(theme::WARNING, message.clone());
+                return;
             }
-            Ok(locus) => {
+            Ok(locus) if discrete => {
                 let tip = pole_tip(
                     Some(sample_time_secs),
                     Swept {
-                        name: "voltage weight (1/V²)",
-                        values: &locus.voltage_weights_per_v2,
-                        branches: &locus.branches,
+                        name: SWEPT,
+                        points: SweptPoints::Shared {
+                            values: &locus.voltage_weights_per_v2,
+                            branches: &locus.branches,
+                        },
                         current: weight_per_v2,
                     },
                 );
-                let figure = complex_plane("lqr_locus", ui)
+                complex_plane(LQR_PLOT, ui)
                     .label_formatter(tip)
                     .show(ui, |plot| {
                         let at = *plot.transform();
                         for branch in &locus.branches {
-                            plot.line(branch_line("as the weight varies", branch, &at));
+                            plot.line(branch_line(BRANCHES, branch.iter().copied(), &at));
                         }
-                        plot.points(pole_marks("design poles", &locus.current_poles));
-                        plot.points(
-                            pole_marks("running loop's poles", &locus.running_poles)
-                                .radius(3.0)
-                                .color(theme::MEASURED),
-                        );
+                        plot.points(pole_marks(DESIGN, &locus.current_poles));
+                        plot.points(running_marks(&locus.running_poles));
                         plot.line(unit_circle(&at));
-                    });
-                snapshot::offer_png(&figure.response, &self.shots, "pendulab-lqr-poles.png");
-                ui.weak(
-                    "design: full state feedback on the rigid model; the running loop \
-                     estimates the velocities by filtered differences (quantization left out)",
-                );
+                    })
             }
-        }
+            Ok(locus) => {
+                let plane = locus.in_s_plane(sample_time_secs);
+                let tip = pole_tip(
+                    None,
+                    Swept {
+                        name: SWEPT,
+                        points: SweptPoints::Paired(&plane.branches),
+                        current: weight_per_v2,
+                    },
+                );
+                let figure = complex_plane(LQR_PLOT, ui)
+                    .label_formatter(tip)
+                    .show(ui, |plot| {
+                        let at = *plot.transform();
+                        for branch in &plane.branches {
+                            plot.line(branch_line(BRANCHES, branch.iter().map(|p| p.1), &at));
+                        }
+                        plot.points(pole_marks(DESIGN, &plane.current_poles));
+                        plot.points(running_marks(&plane.running_poles));
+                    });
+                if plane.left_out > 0 {
+                    ui.weak(format!(
+                        "{} poles faster than π/T = {:.0} 1/s (|z| < e^-π, gone within a \
+                         sample) are not shown",
+                        plane.left_out,
+                        std::f64::consts::PI / sample_time_secs
+                    ));
+                }
+                figure
+            }
+        };
+        snapshot::offer_png(&figure.response, &self.shots, "pendulab-lqr-poles.png");
+        ui.weak(
+            "design: full state feedback on the rigid model; the running loop estimates the \
+             velocities by filtered differences (quantization left out)",
+        );
     }
 
     fn response_ui(&mut self, ui: &mut egui::Ui) {
@@ -940,14 +995,43 @@ fn hovered_time<R>(figure: &egui_plot::PlotResponse<R>) -> Option<f64> {
     Some(figure.transform.value_from_position(pointer).x)
 }
 
-/// A locus swept over a parameter, for the data tip: `branches[b][k]` at `values[k]`.
+/// A locus swept over a parameter, for the data tip.
 struct Swept<'a> {
     /// The parameter as the tip writes it ("kp", "R").
     name: &'a str,
-    values: &'a [f64],
-    branches: &'a [Vec<crate::analysis::poly::C64>],
+    points: SweptPoints<'a>,
     /// The configuration's own value, where the marked poles are.
     current: f64,
+}
+
+/// The points of a swept locus with their parameter values.
+enum SweptPoints<'a> {
+    /// `branches[b][k]` at `values[k]`: a root locus, the LQR poles in the z-plane.
+    Shared {
+        values: &'a [f64],
+        branches: &'a [Vec<crate::analysis::poly::C64>],
+    },
+    /// Each point with its value: the LQR poles in the s-plane, whose branches have gaps.
+    Paired(&'a [Vec<(f64, crate::analysis::poly::C64)>]),
+}
+
+impl SweptPoints<'_> {
+    /// The value of the point nearest `pole`, with its squared distance.
+    fn nearest(&self, pole: crate::analysis::poly::C64) -> Option<(f64, f64)> {
+        let closer = |a: &(f64, f64), b: &(f64, f64)| a.0.total_cmp(&b.0);
+        match self {
+            Self::Shared { values, branches } => branches
+                .iter()
+                .flat_map(|branch| branch.iter().zip(values.iter()))
+                .map(|(z, value)| ((z - pole).norm_sqr(), *value))
+                .min_by(closer),
+            Self::Paired(branches) => branches
+                .iter()
+                .flatten()
+                .map(|(value, z)| ((z - pole).norm_sqr(), *value))
+                .min_by(closer),
+        }
+    }
 }
 
 /// The data tip of a pole plot: the hovered pole, its damping ratio and natural frequency
@@ -1001,13 +1085,9 @@ fn pole_tip<'a>(
             None => {}
         }
         // The nearest branch point names its value; the marked poles are at the current one.
-        let nearest = swept
-            .branches
-            .iter()
-            .flat_map(|branch| branch.iter().zip(swept.values))
-            .map(|(z, value)| ((z - pole).norm_sqr(), *value))
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        let value = nearest
+        let value = swept
+            .points
+            .nearest(pole)
             .filter(|(distance_sq, _)| *distance_sq == 0.0)
             .map_or(swept.current, |(_, value)| value);
         tip += &format!("\n{} = {}", swept.name, number(value));
@@ -1018,10 +1098,10 @@ fn pole_tip<'a>(
 /// One branch of a locus, a line through its poles.
 fn branch_line(
     name: &str,
-    branch: &[crate::analysis::poly::C64],
+    branch: impl IntoIterator<Item = crate::analysis::poly::C64>,
     at: &PlotTransform,
 ) -> Line<'static> {
-    let points: Vec<[f64; 2]> = branch.iter().map(|z| [z.re, z.im]).collect();
+    let points: Vec<[f64; 2]> = branch.into_iter().map(|z| [z.re, z.im]).collect();
     lines::line(name, &points, at).color(theme::BRANCH)
 }
 
@@ -1095,8 +1175,10 @@ mod tests {
             None,
             Swept {
                 name: "kp",
-                values: &values,
-                branches: &branches,
+                points: SweptPoints::Shared {
+                    values: &values,
+                    branches: &branches,
+                },
                 current: 0.75,
             },
         );
@@ -1120,8 +1202,10 @@ mod tests {
             Some(0.01),
             Swept {
                 name: "kp",
-                values: &values,
-                branches: &branches,
+                points: SweptPoints::Shared {
+                    values: &values,
+                    branches: &branches,
+                },
                 current: 0.75,
             },
         );
@@ -1129,5 +1213,22 @@ mod tests {
             z_tip(&at("closed-loop poles", 0.0, 0.0)).as_deref(),
             Some("closed-loop poles\nz = 0\na sample of delay\nkp = 0.7500")
         );
+
+        // Points with their own values (a branch with a gap): the nearest one's.
+        let paired = [vec![(0.5, C64::new(-1.0, 0.0)), (2.0, C64::new(-3.0, 0.0))]];
+        let paired_tip = pole_tip(
+            None,
+            Swept {
+                name: "R",
+                points: SweptPoints::Paired(&paired),
+                current: 1.0,
+            },
+        );
+        assert!(paired_tip(&at("locus", -3.0, 0.0))
+            .expect("a tip")
+            .ends_with("\nR = 2.000"));
+        assert!(paired_tip(&at("design poles", -2.0, 0.0))
+            .expect("a tip")
+            .ends_with("\nR = 1.000"));
     }
 }

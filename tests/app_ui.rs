@@ -936,6 +936,46 @@ fn the_lqr_poles_are_read_in_the_s_plane_or_the_z_plane() {
 }
 
 #[test]
+fn the_panels_leave_their_background_to_the_clear_colour() {
+    // A panel's fill covers its whole area, which a software renderer rasterizes every frame;
+    // the clear colour paints it for nothing.
+    let mut harness = harness();
+    for lecture in [false, true] {
+        if lecture {
+            harness.key_press(egui::Key::L);
+            harness.run_steps(3);
+        }
+        let screen = harness.ctx.content_rect();
+        // The harness's own frame around the app's ui (egui_kittest's `AppKind::run_ui`, 8
+        // points in from the screen's left, top and right); eframe gives the app the bare
+        // screen.
+        let is_harness_frame = |rect: egui::Rect| {
+            rect.min == screen.min + egui::vec2(8.0, 8.0) && rect.max.x == screen.max.x - 8.0
+        };
+        let large_fills: Vec<String> = all_shapes(&harness.output().shapes)
+            .into_iter()
+            .filter_map(|shape| match shape {
+                egui::Shape::Rect(r)
+                    if r.fill.a() > 0
+                        && r.rect.area() > 0.2 * screen.area()
+                        && !is_harness_frame(r.rect) =>
+                {
+                    Some(format!("{:?} {:?}", r.rect, r.fill))
+                }
+                _ => None,
+            })
+            .collect();
+        assert!(large_fills.is_empty(), "lecture {lecture}: {large_fills:?}");
+        let visuals = harness.ctx.global_style().visuals.clone();
+        assert_eq!(
+            eframe::App::clear_color(harness.state(), &visuals),
+            visuals.panel_fill.to_normalized_gamma_f32(),
+            "lecture {lecture}"
+        );
+    }
+}
+
+#[test]
 fn the_time_axis_is_labelled_in_steps_of_1_2_or_5_whatever_the_window_holds() {
     // On egui_plot's powers of ten, a trace of 8 to 10 s faded its labels every second out
     // and kept only 0 and 10.

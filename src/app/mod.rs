@@ -156,9 +156,13 @@ impl PendulabApp {
         theme::apply(ui.ctx(), self.lecture_mode);
         self.measurement_frame(ui);
 
-        egui::Panel::top("run_bar").show(ui, |ui| self.run_bar_ui(ui));
+        let side = theme::unfilled(egui::Frame::side_top_panel(ui.style()));
+        egui::Panel::top("run_bar")
+            .frame(side)
+            .show(ui, |ui| self.run_bar_ui(ui));
         if self.workspace == Workspace::Measurement {
             egui::Panel::left("measure_controls")
+                .frame(side)
                 .resizable(true)
                 .default_size(330.0)
                 .show(ui, |ui| {
@@ -172,17 +176,21 @@ impl PendulabApp {
                         );
                     });
                 });
-            egui::CentralPanel::default().show(ui, |ui| {
-                measure_view::figures_ui(ui, &self.measure, &self.shots)
-            });
+            egui::CentralPanel::default()
+                .frame(theme::unfilled(egui::Frame::central_panel(ui.style())))
+                .show(ui, |ui| {
+                    measure_view::figures_ui(ui, &self.measure, &self.shots)
+                });
         } else if !self.lecture_mode {
             egui::Panel::left("tuning")
+                .frame(side)
                 .resizable(true)
                 .default_size(300.0)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| self.tuning_ui(ui));
                 });
             egui::Panel::right("analysis")
+                .frame(side)
                 .resizable(true)
                 .default_size(360.0)
                 .show(ui, |ui| self.locus_ui(ui));
@@ -247,7 +255,8 @@ impl PendulabApp {
     }
 
     fn simulator_central(&mut self, ui: &mut egui::Ui) {
-        egui::CentralPanel::default().show(ui, |ui| {
+        let frame = theme::unfilled(egui::Frame::central_panel(ui.style()));
+        egui::CentralPanel::default().frame(frame).show(ui, |ui| {
             // The lecture's full-screen canvas gives the cart more of the height.
             let share = if self.lecture_mode { 0.5 } else { 0.45 };
             let height = ui.available_height();
@@ -1149,6 +1158,11 @@ impl eframe::App for PendulabApp {
         }
         self.previous_frame_worked = self.measure.has_pending_work();
         self.show(ui);
+    }
+
+    /// The panels' fill: the panels themselves paint none (`theme::unfilled`).
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

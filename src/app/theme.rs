@@ -304,6 +304,15 @@ pub fn fonts() -> egui::FontDefinitions {
     fonts
 }
 
+/// `frame` without its fill, for the panels: the app clears the screen to the panels' colour
+/// (its `clear_color`), so that a software renderer has one full-screen fill less to
+/// rasterize a frame. In headless Chromium with SwiftShader that took the frame rate from 13.0
+/// to 14.6 frames per second at 1280 x 800 and from 38.7 to 48.5 at 800 x 500
+/// (BENCHMARKS.md, "Frames per second").
+pub fn unfilled(frame: egui::Frame) -> egui::Frame {
+    frame.fill(Color32::TRANSPARENT)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -243,10 +243,11 @@ fn all_shapes(shapes: &[egui::epaint::ClippedShape]) -> Vec<&egui::Shape> {
 }
 
 #[test]
-fn the_quantized_traces_are_drawn_as_lines_not_filled_bands() {
+fn the_quantized_traces_are_drawn_as_lines_and_only_gapless_runs_as_bands() {
     // The encoder's steps are 7.8 mm, so with the cart within a centimetre the measured
     // position is a staircase of a few levels. egui_plot's default would draw its simplified
-    // points as a band filled from step to step (`app::lines::line`).
+    // points as a band filled from step to step; `app::lines::line` bands only the runs whose
+    // points are in every pixel column (a noisy trace's), where the band is the line's pixels.
     let mut harness = harness();
     harness.state_mut().state.run_for(10.0);
     harness.run_steps(3);
@@ -259,6 +260,7 @@ fn the_quantized_traces_are_drawn_as_lines_not_filled_bands() {
         (2..10).contains(&levels.len()),
         "a staircase of a few levels: {levels:?}"
     );
+    let position_frame = *trace_transforms(&harness)[1].frame();
     let shapes = all_shapes(&harness.output().shapes);
     let lines = shapes
         .iter()
@@ -269,17 +271,26 @@ fn the_quantized_traces_are_drawn_as_lines_not_filled_bands() {
             )
         })
         .count();
-    let bands = shapes
-        .iter()
-        .filter(|shape| matches!(shape, egui::Shape::Band(_)))
-        .count();
     assert!(lines > 10, "{lines} lines drawn");
-    assert_eq!(
-        bands,
-        0,
-        "{bands} filled bands among {} shapes",
-        shapes.len()
-    );
+    for shape in &shapes {
+        let egui::Shape::Band(band) = shape else {
+            continue;
+        };
+        // egui_plot's band points are its one-point buckets, the later ones shifted by half a
+        // point: neighbours of a gapless run are at most two and a half points apart.
+        let widest = band
+            .points
+            .windows(2)
+            .map(|w| w[1].x - w[0].x)
+            .fold(0.0, f32::max);
+        assert!(widest <= 2.5, "a band across a gap of {widest} points");
+        let x = band.points[0].x;
+        assert!(
+            !(position_frame.x_range().contains(x)
+                && position_frame.y_range().contains(band.points[0].y.min)),
+            "a band in the position trace, the staircase's or the smooth line's"
+        );
+    }
 }
 
 /// The texts drawn with the painter (not widgets, so not in the accessibility tree).

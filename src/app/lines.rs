@@ -10,6 +10,8 @@
 //! never decreasing) is first reduced to the first, lowest, highest and last sample of each
 //! pixel column, which draw the same pixels (M4: Jugel et al., "M4: a visualization-oriented
 //! time series data aggregation", VLDB 2014), so the search is bounded by the plot's width.
+//! [`line`] then draws the runs whose points fill every pixel column (a noisy trace) as a band
+//! from each column's lowest to its highest point, and the rest as a polyline ([`pieces`]).
 
 use egui_plot::{Line, PlotPoint, PlotPoints, PlotTransform};
 
@@ -18,16 +20,95 @@ use egui_plot::{Line, PlotPoint, PlotPoints, PlotTransform};
 pub const TOLERANCE_PX: f32 = 0.25;
 
 /// A plot line named `name` through the points of `points` that show at `transform`
-/// ([`simplify`]), drawn as a polyline.
+/// ([`simplify`]), as the pieces that draw it ([`pieces`]): where the kept points crowd into
+/// every pixel column (a noisy trace), a filled band from each column's lowest to its highest
+/// point; elsewhere a polyline.
 ///
-/// egui_plot 0.38 by default merges the points of a line that lie within one pixel column into
-/// a filled band from their lowest to their highest and joins neighbouring bands with straight
-/// edges (`Line::allow_band`). That suits a dense line, but once `simplify` has dropped the flat
-/// runs of a quantized signal it fills the space between one step and the next: an encoder
-/// trace became a wide filled parallelogram. The points kept here already draw the line.
-pub fn line(name: &str, points: &[[f64; 2]], transform: &PlotTransform) -> Line<'static> {
+/// egui_plot 0.38 can draw any line as such a band (`Line::allow_band`, its default): it
+/// merges the points within each pixel column and joins neighbouring columns with straight
+/// edges. Across a gap, where `simplify` has dropped the flat run of a quantized signal, that
+/// fills the space between one step and the next (an encoder trace became a wide filled
+/// parallelogram), so only the runs without gaps are banded. There it draws the pixels the
+/// polyline draws, to within a pixel, with one quad a column instead of three feathered
+/// segments over each other: in a software renderer that fills every pixel on the CPU, the
+/// polyline of a noisy 60 s trace covered its plot several times over.
+pub fn line(name: &str, points: &[[f64; 2]], transform: &PlotTransform) -> Drawn {
     let kept = simplify(points, transform, TOLERANCE_PX);
-    Line::new(name, PlotPoints::from(kept)).allow_band(false)
+    Drawn(
+        pieces(&kept, transform.dpos_dvalue()[0])
+            .into_iter()
+            .map(|(piece, band)| Line::new(name, PlotPoints::from(piece)).allow_band(band))
+            .collect(),
+    )
+}
+
+/// The pieces of one line, all named alike (egui_plot gives them one legend entry and
+/// hides and shows them together).
+pub struct Drawn(Vec<Line<'static>>);
+
+impl Drawn {
+    pub fn color(self, color: impl Into<egui::Color32>) -> Self {
+        let color = color.into();
+        Self(self.0.into_iter().map(|line| line.color(color)).collect())
+    }
+
+    pub fn width(self, width: f32) -> Self {
+        Self(self.0.into_iter().map(|line| line.width(width)).collect())
+    }
+
+    /// Adds the pieces to the plot.
+    pub fn draw(self, plot: &mut egui_plot::PlotUi<'_>) {
+        for line in self.0 {
+            plot.line(line);
+        }
+    }
+}
+
+/// Fewest points of a run that is drawn as a band: shorter runs gain nothing.
+const MIN_BAND_POINTS: usize = 8;
+
+/// `points` split into consecutive pieces, each with whether it may be drawn as a band:
+/// a run whose neighbouring points are at most a pixel column apart on the screen, at
+/// `px_per_x` points per unit of x, and that has more points than columns, in a line whose
+/// x never decreases on the screen. Neighbouring pieces share their end point, so the line
+/// stays joined. A line that goes back in x (a root-locus branch) is one polyline.
+pub fn pieces(points: &[[f64; 2]], px_per_x: f64) -> Vec<(Vec<[f64; 2]>, bool)> {
+    let n = points.len();
+    // Screen x from the first point's, in f32 as the screen is.
+    let screen_x: Vec<f32> = points
+        .iter()
+        .map(|p| ((p[0] - points[0][0]) * px_per_x) as f32)
+        .collect();
+    let ordered = screen_x.windows(2).all(|w| w[0] <= w[1]);
+    if n < MIN_BAND_POINTS || !ordered {
+        return vec![(points.to_vec(), false)];
+    }
+    // Runs without a gap of more than a column.
+    let mut runs = Vec::new();
+    let mut start = 0;
+    for k in 1..=n {
+        if k == n || screen_x[k] - screen_x[k - 1] > 1.0 {
+            let (first, last) = (start, k - 1);
+            let columns = (screen_x[last] - screen_x[first]).floor() as usize + 1;
+            if last + 1 - first >= MIN_BAND_POINTS && last + 1 - first > columns {
+                runs.push((first, last));
+            }
+            start = k;
+        }
+    }
+    let mut out = Vec::new();
+    let mut done = 0;
+    for (first, last) in runs {
+        if first > done {
+            out.push((points[done..=first].to_vec(), false));
+        }
+        out.push((points[first..=last].to_vec(), true));
+        done = last;
+    }
+    if done < n - 1 || out.is_empty() {
+        out.push((points[done..n].to_vec(), false));
+    }
+    out
 }
 
 /// The points of `points` that draw the same line, within `tolerance_px`, at `transform`.
@@ -253,5 +334,100 @@ mod tests {
         let mut gap = line.clone();
         gap[50][1] = f64::NAN;
         assert_eq!(simplify(&gap, &transform(), TOLERANCE_PX).len(), 100);
+    }
+
+    /// The pieces joined again: each shares its first point with the previous one's last.
+    fn joined(pieces: &[(Vec<[f64; 2]>, bool)]) -> Vec<[f64; 2]> {
+        let mut all: Vec<[f64; 2]> = Vec::new();
+        for (k, (piece, _)) in pieces.iter().enumerate() {
+            if k > 0 {
+                assert_eq!(
+                    all.last(),
+                    piece.first(),
+                    "piece {k} starts where the last ended"
+                );
+            }
+            all.extend(&piece[usize::from(k > 0)..]);
+        }
+        all
+    }
+
+    #[test]
+    fn a_noisy_trace_is_banded_where_its_points_fill_every_column() {
+        let transform = transform();
+        let px_per_s = transform.dpos_dvalue()[0];
+        // Noise for the first 30 s, then a slow sine: the noise is banded, the sine is not.
+        let full: Vec<[f64; 2]> = (0..6000)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                let y = if t < 30.0 {
+                    if (k * 7919) % 3 == 0 {
+                        0.1
+                    } else {
+                        0.0
+                    }
+                } else {
+                    (t * 0.7).sin() * 0.8
+                };
+                [t, y]
+            })
+            .collect();
+        let kept = simplify(&full, &transform, TOLERANCE_PX);
+        let pieces = pieces(&kept, px_per_s);
+        assert_eq!(
+            joined(&pieces),
+            kept,
+            "the pieces draw every kept point, in order"
+        );
+        let banded: Vec<&Vec<[f64; 2]>> = pieces
+            .iter()
+            .filter(|(_, band)| *band)
+            .map(|(p, _)| p)
+            .collect();
+        assert!(!banded.is_empty());
+        for piece in &banded {
+            // No gap of more than a column inside a band: there the band is the polyline's
+            // pixels, to within a column.
+            assert!(piece
+                .windows(2)
+                .all(|w| (w[1][0] - w[0][0]) * px_per_s <= 1.0));
+            assert!(
+                piece.last().expect("points")[0] <= 30.0 + 0.1,
+                "the sine is not banded"
+            );
+        }
+        let in_bands: usize = banded.iter().map(|p| p.len()).sum();
+        let noisy = kept.iter().filter(|p| p[0] < 30.0).count();
+        assert!(
+            in_bands * 10 >= noisy * 9,
+            "{in_bands} of {noisy} noisy points banded"
+        );
+    }
+
+    #[test]
+    fn a_staircase_a_short_line_and_a_curve_back_in_x_are_polylines() {
+        let staircase: Vec<[f64; 2]> = (0..6000)
+            .map(|k| [k as f64 * 0.01, ((k / 50) % 7) as f64 * 2.0 / 256.0])
+            .collect();
+        let transform = transform();
+        let kept = simplify(&staircase, &transform, TOLERANCE_PX);
+        let px_per_s = transform.dpos_dvalue()[0];
+        let split = pieces(&kept, px_per_s);
+        assert!(
+            split.iter().all(|(_, band)| !band),
+            "{} pieces",
+            split.len()
+        );
+        assert_eq!(joined(&split), kept);
+        let short: Vec<[f64; 2]> = (0..5).map(|k| [k as f64 * 0.01, 0.0]).collect();
+        assert_eq!(pieces(&short, px_per_s), vec![(short.clone(), false)]);
+        let circle: Vec<[f64; 2]> = (0..=200)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 200.0;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        assert_eq!(pieces(&circle, 300.0), vec![(circle.clone(), false)]);
+        assert_eq!(pieces(&circle, f64::NAN), vec![(circle, false)]);
     }
 }

@@ -32,7 +32,7 @@ pub fn mystery_hidden(seed: u64) -> Option<EffectId> {
 }
 
 /// A line of `y` against `t` with the samples that show at the plot's scale.
-fn thin(name: &str, transform: &PlotTransform, t: &[f64], y: &[f64]) -> Line<'static> {
+fn thin(name: &str, transform: &PlotTransform, t: &[f64], y: &[f64]) -> lines::Drawn {
     let points: Vec<[f64; 2]> = t.iter().zip(y).map(|(t, y)| [*t, *y]).collect();
     lines::line(name, &points, transform)
 }
@@ -401,8 +401,12 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         .legend(Legend::default())
         .show(ui, |plot| {
             let at = *plot.transform();
-            plot.line(thin("x measured", &at, t, &record.position_m).color(theme::MEASURED));
-            plot.line(thin("x model", &at, t, &prediction.position_m).color(theme::TRUE));
+            thin("x measured", &at, t, &record.position_m)
+                .color(theme::MEASURED)
+                .draw(plot);
+            thin("x model", &at, t, &prediction.position_m)
+                .color(theme::TRUE)
+                .draw(plot);
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-x.png");
     let figure = theme::stacked_trace("measure_phi", ui, link, "φ (rad)", None)
@@ -410,8 +414,12 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         .legend(Legend::default())
         .show(ui, |plot| {
             let at = *plot.transform();
-            plot.line(thin("φ measured", &at, t, &record.angle_rad).color(theme::MEASURED));
-            plot.line(thin("φ model", &at, t, &prediction.angle_rad).color(theme::TRUE));
+            thin("φ measured", &at, t, &record.angle_rad)
+                .color(theme::MEASURED)
+                .draw(plot);
+            thin("φ model", &at, t, &prediction.angle_rad)
+                .color(theme::TRUE)
+                .draw(plot);
         });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-phi.png");
     let Some(analysis) = &state.analysis else {
@@ -432,7 +440,9 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
                     .fill(theme::WARNING.gamma_multiply(0.25)),
                 );
             }
-            plot.line(thin("φ residual", &at, t, &analysis.phi.residual).color(theme::CONTROL));
+            thin("φ residual", &at, t, &analysis.phi.residual)
+                .color(theme::CONTROL)
+                .draw(plot);
             plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
             plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));
         });

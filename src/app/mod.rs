@@ -12,7 +12,7 @@ pub mod snapshot;
 pub mod state;
 pub mod theme;
 
-use egui_plot::{Legend, Line, Plot, PlotPoints, PlotTransform, Points};
+use egui_plot::{Legend, Plot, PlotPoints, PlotTransform, Points};
 
 use crate::analysis::rlocus::LocusParam;
 use crate::control::ControllerMode;
@@ -679,11 +679,11 @@ impl PendulabApp {
     fn traces_ui(&mut self, ui: &mut egui::Ui) {
         let trace = &self.state.trace;
         let width = theme::line_width(self.lecture_mode);
-        // Each line with the samples that show at the plot's scale (`lines::simplify`).
+        // Each line with the samples that show at the plot's scale (`lines::line`).
         let series = |name: &str,
                       transform: &PlotTransform,
                       f: fn(&crate::sim::Sample) -> f64|
-         -> Line<'static> {
+         -> lines::Drawn {
             let points: Vec<[f64; 2]> = trace.iter().map(|s| [s.time_secs, f(s)]).collect();
             lines::line(name, &points, transform).width(width)
         };
@@ -697,10 +697,12 @@ impl PendulabApp {
             .legend(theme::trace_legend())
             .show(ui, |plot| {
                 let at = *plot.transform();
-                plot.line(series("angle, true", &at, |s| s.angle_rad).color(theme::TRUE));
-                plot.line(
-                    series("angle, measured", &at, |s| s.measured_angle_rad).color(theme::MEASURED),
-                );
+                series("angle, true", &at, |s| s.angle_rad)
+                    .color(theme::TRUE)
+                    .draw(plot);
+                series("angle, measured", &at, |s| s.measured_angle_rad)
+                    .color(theme::MEASURED)
+                    .draw(plot);
             });
         let mut hovered_time_secs = hovered_time(&figure);
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
@@ -709,11 +711,12 @@ impl PendulabApp {
             .legend(theme::trace_legend())
             .show(ui, |plot| {
                 let at = *plot.transform();
-                plot.line(series("position, true", &at, |s| s.position_m).color(theme::TRUE));
-                plot.line(
-                    series("position, encoder", &at, |s| s.measured_position_m)
-                        .color(theme::MEASURED),
-                );
+                series("position, true", &at, |s| s.position_m)
+                    .color(theme::TRUE)
+                    .draw(plot);
+                series("position, encoder", &at, |s| s.measured_position_m)
+                    .color(theme::MEASURED)
+                    .draw(plot);
             });
         hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-position-trace.png");
@@ -723,12 +726,12 @@ impl PendulabApp {
             .x_axis_label("t (s)")
             .show(ui, |plot| {
                 let at = *plot.transform();
-                plot.line(
-                    series("control voltage (V)", &at, |s| s.control_v).color(theme::CONTROL),
-                );
-                plot.line(
-                    series("motor current (A)", &at, |s| s.motor_current_a).color(theme::CURRENT),
-                );
+                series("control voltage (V)", &at, |s| s.control_v)
+                    .color(theme::CONTROL)
+                    .draw(plot);
+                series("motor current (A)", &at, |s| s.motor_current_a)
+                    .color(theme::CURRENT)
+                    .draw(plot);
             });
         hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-drive-trace.png");
@@ -791,11 +794,11 @@ impl PendulabApp {
                         // One legend entry for all branches: egui_plot groups items by name.
                         let at = *plot.transform();
                         for branch in &locus.branches {
-                            plot.line(branch_line("locus", branch.iter().copied(), &at));
+                            branch_line("locus", branch.iter().copied(), &at).draw(plot);
                         }
                         plot.points(pole_marks("closed-loop poles", &locus.current_poles));
                         if locus.plane_is_z {
-                            plot.line(unit_circle(&at));
+                            unit_circle(&at).draw(plot);
                         }
                     });
                 snapshot::offer_png(&figure.response, &self.shots, "pendulab-root-locus.png");
@@ -885,11 +888,11 @@ impl PendulabApp {
                     .show(ui, |plot| {
                         let at = *plot.transform();
                         for branch in &locus.branches {
-                            plot.line(branch_line(BRANCHES, branch.iter().copied(), &at));
+                            branch_line(BRANCHES, branch.iter().copied(), &at).draw(plot);
                         }
                         plot.points(pole_marks(DESIGN, &locus.current_poles));
                         plot.points(running_marks(&locus.running_poles));
-                        plot.line(unit_circle(&at));
+                        unit_circle(&at).draw(plot);
                     })
             }
             Ok(locus) => {
@@ -907,7 +910,7 @@ impl PendulabApp {
                     .show(ui, |plot| {
                         let at = *plot.transform();
                         for branch in &plane.branches {
-                            plot.line(branch_line(BRANCHES, branch.iter().map(|p| p.1), &at));
+                            branch_line(BRANCHES, branch.iter().map(|p| p.1), &at).draw(plot);
                         }
                         plot.points(pole_marks(DESIGN, &plane.current_poles));
                         plot.points(running_marks(&plane.running_poles));
@@ -943,7 +946,7 @@ impl PendulabApp {
                 ui.colored_label(theme::WARNING, message.clone());
             }
             Ok(response) => {
-                let series = |name: &str, transform: &PlotTransform, y: &[f64]| -> Line<'static> {
+                let series = |name: &str, transform: &PlotTransform, y: &[f64]| -> lines::Drawn {
                     let points: Vec<[f64; 2]> = response
                         .time_secs
                         .iter()
@@ -959,10 +962,12 @@ impl PendulabApp {
                     .label_formatter(theme::trace_hover(None, None));
                 let figure = theme::small_y_axis(plot, "").show(ui, |plot| {
                     let at = *plot.transform();
-                    plot.line(series("angle (rad)", &at, &response.angle_rad).color(theme::TRUE));
-                    plot.line(
-                        series("position (m)", &at, &response.position_m).color(theme::CONTROL),
-                    );
+                    series("angle (rad)", &at, &response.angle_rad)
+                        .color(theme::TRUE)
+                        .draw(plot);
+                    series("position (m)", &at, &response.position_m)
+                        .color(theme::CONTROL)
+                        .draw(plot);
                 });
                 snapshot::offer_png(
                     &figure.response,
@@ -975,7 +980,7 @@ impl PendulabApp {
 }
 
 /// The unit circle of a z-plane plot.
-fn unit_circle(at: &PlotTransform) -> Line<'static> {
+fn unit_circle(at: &PlotTransform) -> lines::Drawn {
     let circle: Vec<[f64; 2]> = (0..=200)
         .map(|k| {
             let a = std::f64::consts::TAU * k as f64 / 200.0;
@@ -1109,7 +1114,7 @@ fn branch_line(
     name: &str,
     branch: impl IntoIterator<Item = crate::analysis::poly::C64>,
     at: &PlotTransform,
-) -> Line<'static> {
+) -> lines::Drawn {
     let points: Vec<[f64; 2]> = branch.into_iter().map(|z| [z.re, z.im]).collect();
     lines::line(name, &points, at).color(theme::BRANCH)
 }

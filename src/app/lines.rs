@@ -10,7 +10,7 @@
 //! never decreasing) is first reduced to the first, lowest, highest and last sample of each
 //! pixel column, which draw the same pixels (M4: Jugel et al., "M4: a visualization-oriented
 //! time series data aggregation", VLDB 2014), so the search is bounded by the plot's width.
-//! [`line`] then draws the runs whose points fill every pixel column (a noisy trace) as a band
+//! [`line()`] then draws the runs whose points fill every pixel column (a noisy trace) as a band
 //! from each column's lowest to its highest point, and the rest as a polyline ([`pieces`]).
 
 use egui_plot::{Line, PlotPoint, PlotPoints, PlotTransform};

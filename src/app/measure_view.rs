@@ -396,32 +396,39 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let t = &record.time_secs;
     let height = (ui.available_height() / 4.2).max(70.0);
     let link = egui::Id::unique("measure_time_axis");
-    let figure = theme::stacked_trace("measure_x", ui, link, "x (m)", None)
-        .height(height)
-        .legend(Legend::default())
-        .show(ui, |plot| {
-            let at = *plot.transform();
-            thin("x measured", &at, t, &record.position_m)
-                .color(theme::MEASURED)
-                .draw(plot);
-            thin("x model", &at, t, &prediction.position_m)
-                .color(theme::TRUE)
-                .draw(plot);
-        });
-    snapshot::offer_png(&figure.response, shots, "pendulab-measure-x.png");
-    let figure = theme::stacked_trace("measure_phi", ui, link, "φ (rad)", None)
-        .height(height)
-        .legend(Legend::default())
-        .show(ui, |plot| {
-            let at = *plot.transform();
-            thin("φ measured", &at, t, &record.angle_rad)
-                .color(theme::MEASURED)
-                .draw(plot);
-            thin("φ model", &at, t, &prediction.angle_rad)
-                .color(theme::TRUE)
-                .draw(plot);
-        });
-    snapshot::offer_png(&figure.response, shots, "pendulab-measure-phi.png");
+    // The measured and the model's position, then angle, each with the PNG's file name.
+    let plots = [
+        (
+            "measure_x",
+            "x (m)",
+            [
+                ("x measured", &record.position_m, theme::MEASURED),
+                ("x model", &prediction.position_m, theme::TRUE),
+            ],
+            "pendulab-measure-x.png",
+        ),
+        (
+            "measure_phi",
+            "φ (rad)",
+            [
+                ("φ measured", &record.angle_rad, theme::MEASURED),
+                ("φ model", &prediction.angle_rad, theme::TRUE),
+            ],
+            "pendulab-measure-phi.png",
+        ),
+    ];
+    for (name, y_label, lines, png) in plots {
+        let figure = theme::stacked_trace(name, ui, link, y_label, None)
+            .height(height)
+            .legend(Legend::default())
+            .show(ui, |plot| {
+                let at = *plot.transform();
+                for (line_name, y, color) in lines {
+                    thin(line_name, &at, t, y).color(color).draw(plot);
+                }
+            });
+        snapshot::offer_png(&figure.response, shots, png);
+    }
     let Some(analysis) = &state.analysis else {
         return;
     };

@@ -691,50 +691,57 @@ impl PendulabApp {
         let stack = egui::Id::unique("simulator_traces");
         // The time of the sample the data tip reads, if it reads one.
         let tipped = std::cell::Cell::new(None);
-        let [angle, position, drive] = TRACE_PLOTS;
-        let figure = theme::stacked_trace(angle, ui, stack, "angle (rad)", Some(&tipped))
-            .height(height)
-            .legend(theme::trace_legend())
-            .show(ui, |plot| {
+        // A line of a trace: its name, the signal, its colour.
+        type TraceLine = (&'static str, fn(&crate::sim::Sample) -> f64, egui::Color32);
+        // Each plot: its y label, its lines (the true signal first), the PNG's file name.
+        let plots: [(&str, [TraceLine; 2], &str); 3] = [
+            (
+                "angle (rad)",
+                [
+                    ("angle, true", |s| s.angle_rad, theme::TRUE),
+                    ("angle, measured", |s| s.measured_angle_rad, theme::MEASURED),
+                ],
+                "pendulab-angle-trace.png",
+            ),
+            (
+                "position (m)",
+                [
+                    ("position, true", |s| s.position_m, theme::TRUE),
+                    (
+                        "position, encoder",
+                        |s| s.measured_position_m,
+                        theme::MEASURED,
+                    ),
+                ],
+                "pendulab-position-trace.png",
+            ),
+            (
+                "V, A",
+                [
+                    ("control voltage (V)", |s| s.control_v, theme::CONTROL),
+                    ("motor current (A)", |s| s.motor_current_a, theme::CURRENT),
+                ],
+                "pendulab-drive-trace.png",
+            ),
+        ];
+        let mut hovered_time_secs = None;
+        for (k, (name, (y_label, lines, png))) in TRACE_PLOTS.iter().zip(plots).enumerate() {
+            let mut plot = theme::stacked_trace(name, ui, stack, y_label, Some(&tipped))
+                .height(height)
+                .legend(theme::trace_legend());
+            // The time axis is labelled once, under the last plot.
+            if k + 1 == TRACE_PLOTS.len() {
+                plot = plot.x_axis_label("t (s)");
+            }
+            let figure = plot.show(ui, |plot| {
                 let at = *plot.transform();
-                series("angle, true", &at, |s| s.angle_rad)
-                    .color(theme::TRUE)
-                    .draw(plot);
-                series("angle, measured", &at, |s| s.measured_angle_rad)
-                    .color(theme::MEASURED)
-                    .draw(plot);
+                for (series_name, signal, color) in lines {
+                    series(series_name, &at, signal).color(color).draw(plot);
+                }
             });
-        let mut hovered_time_secs = hovered_time(&figure);
-        snapshot::offer_png(&figure.response, &self.shots, "pendulab-angle-trace.png");
-        let figure = theme::stacked_trace(position, ui, stack, "position (m)", Some(&tipped))
-            .height(height)
-            .legend(theme::trace_legend())
-            .show(ui, |plot| {
-                let at = *plot.transform();
-                series("position, true", &at, |s| s.position_m)
-                    .color(theme::TRUE)
-                    .draw(plot);
-                series("position, encoder", &at, |s| s.measured_position_m)
-                    .color(theme::MEASURED)
-                    .draw(plot);
-            });
-        hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
-        snapshot::offer_png(&figure.response, &self.shots, "pendulab-position-trace.png");
-        let figure = theme::stacked_trace(drive, ui, stack, "V, A", Some(&tipped))
-            .height(height)
-            .legend(theme::trace_legend())
-            .x_axis_label("t (s)")
-            .show(ui, |plot| {
-                let at = *plot.transform();
-                series("control voltage (V)", &at, |s| s.control_v)
-                    .color(theme::CONTROL)
-                    .draw(plot);
-                series("motor current (A)", &at, |s| s.motor_current_a)
-                    .color(theme::CURRENT)
-                    .draw(plot);
-            });
-        hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
-        snapshot::offer_png(&figure.response, &self.shots, "pendulab-drive-trace.png");
+            hovered_time_secs = hovered_time_secs.or(hovered_time(&figure));
+            snapshot::offer_png(&figure.response, &self.shots, png);
+        }
         // Only a paused run is recalled: a running one's trace moves under the pointer. The
         // moment is the data tip's, else the pointer's.
         self.recalled_time_secs = tipped

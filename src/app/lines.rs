@@ -430,4 +430,41 @@ mod tests {
         assert_eq!(pieces(&circle, 300.0), vec![(circle.clone(), false)]);
         assert_eq!(pieces(&circle, f64::NAN), vec![(circle, false)]);
     }
+
+    #[test]
+    fn any_time_series_is_split_into_joined_pieces_with_bands_only_where_gapless() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for case in 0..500 {
+            let n = rng.random_range(0..300);
+            let px_per_x = 10f64.powf(rng.random_range(-1.0..2.0));
+            // Steps from none (equal times) to several columns, in bursts.
+            let mut x = 0.0;
+            let points: Vec<[f64; 2]> = (0..n)
+                .map(|_| {
+                    x += match rng.random_range(0..4) {
+                        0 => 0.0,
+                        1 | 2 => rng.random_range(0.0..1.0) / px_per_x,
+                        _ => rng.random_range(1.0..20.0) / px_per_x,
+                    };
+                    [x, rng.random_range(-1.0..1.0)]
+                })
+                .collect();
+            let split = pieces(&points, px_per_x);
+            assert_eq!(joined(&split), points, "case {case}");
+            for (piece, band) in &split {
+                // An empty line is one empty piece (it keeps its legend entry).
+                assert!(!piece.is_empty() || points.is_empty(), "case {case}");
+                if *band {
+                    assert!(piece.len() >= MIN_BAND_POINTS, "case {case}");
+                    assert!(
+                        piece
+                            .windows(2)
+                            .all(|w| ((w[1][0] - w[0][0]) * px_per_x) as f32 <= 1.0 + 1e-4),
+                        "case {case}: a band across a gap"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -330,6 +330,47 @@ fn run_until_idle(harness: &mut Harness<'static, PendulabApp>, limit: usize) {
     panic!("the job did not finish in {limit} frames");
 }
 
+/// How soon the app asked for its next frame, s (egui's root viewport's repaint delay).
+fn repaint_delay_secs(harness: &Harness<'static, PendulabApp>) -> f64 {
+    harness.output().viewport_output[&egui::ViewportId::ROOT]
+        .repaint_delay
+        .as_secs_f64()
+}
+
+#[test]
+fn the_still_measurement_workspace_repaints_a_few_times_a_second_not_every_frame() {
+    let mut harness = harness();
+    assert!(harness.state().state.playing);
+    harness.run_steps(2);
+    assert_eq!(repaint_delay_secs(&harness), 0.0, "the simulator, running");
+    harness.get_by_label("Model vs measurement").click();
+    // Until egui has laid the new panels out (it asks for frames at once while it does).
+    harness.run();
+    let delay = repaint_delay_secs(&harness);
+    assert!(
+        (delay - pendulab::app::BACKGROUND_FRAME_SECS).abs() < 1e-6,
+        "behind the workspace: {delay} s"
+    );
+    // The simulation keeps real time behind it: 2 s of such frames, 2 s simulated.
+    let before = harness.state().state.simulation.time_secs();
+    let mut now_secs = harness.ctx.input(|i| i.time);
+    for _ in 0..25 {
+        now_secs += pendulab::app::BACKGROUND_FRAME_SECS;
+        harness.input_mut().time = Some(now_secs);
+        harness.step();
+    }
+    let simulated = harness.state().state.simulation.time_secs() - before;
+    assert!(
+        (simulated - 2.0).abs() < 0.02,
+        "{simulated} s simulated in 2 s"
+    );
+    // Work in the workspace asks for every frame.
+    harness.get_by_label("#12").click();
+    harness.run_steps(1);
+    assert!(harness.state().measure.has_pending_work());
+    assert_eq!(repaint_delay_secs(&harness), 0.0, "a fit running");
+}
+
 #[test]
 fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     let mut harness = harness();

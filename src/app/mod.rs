@@ -39,6 +39,12 @@ pub const TRACE_PLOTS: [&str; 3] = ["angle_trace", "position_trace", "drive_trac
 /// The root-locus plot's name; egui_plot keeps its memory under `egui::Id::unique` of it.
 pub const LOCUS_PLOT: &str = "root_locus";
 
+/// The time between frames, s, while the simulation runs behind the measurement workspace and
+/// nothing else changes: under the most a frame advances the simulation
+/// ([`state::MAX_FRAME_SECS`], 0.1 s), so it keeps real time.
+pub const BACKGROUND_FRAME_SECS: f64 = 0.08;
+const _: () = assert!(BACKGROUND_FRAME_SECS < state::MAX_FRAME_SECS);
+
 /// The LQR pole plot's name, as [`LOCUS_PLOT`].
 pub const LQR_PLOT: &str = "lqr_locus";
 
@@ -199,8 +205,14 @@ impl PendulabApp {
             self.simulator_central(ui);
         }
         self.help_window(ui);
-        if self.state.playing || self.measure.has_pending_work() {
+        let simulating = self.state.playing && self.workspace == Workspace::Simulator;
+        if simulating || self.measure.has_pending_work() {
             ui.ctx().request_repaint();
+        } else if self.state.playing {
+            // The measurement workspace is still: the simulation runs on behind it (and the
+            // run bar's clock with it) at a few frames a second, not at the display's rate.
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_secs_f64(BACKGROUND_FRAME_SECS));
         }
     }
 

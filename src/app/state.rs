@@ -19,7 +19,7 @@ pub const TRACE_SECS: f64 = 60.0;
 
 /// The largest simulated time advanced in one frame, s: a frame that took long (a hidden
 /// tab) does not make the simulation jump.
-const MAX_FRAME_SECS: f64 = 0.1;
+pub const MAX_FRAME_SECS: f64 = 0.1;
 
 /// Something a user asks of the app.
 #[derive(Clone, Debug, PartialEq)]

@@ -259,7 +259,7 @@ const SMALL_Y_LABEL_PX: f64 = 20.0;
 const TIME_LABEL_PX: f64 = 60.0;
 
 /// egui's default fonts (Ubuntu Light, Hack, egui's icons) cut down to the scripts the app
-/// writes in (`scripts/subset-fonts`): 167 KB instead of the 675 KB of eframe's
+/// writes in (`scripts/subset-fonts`): 133 KB instead of the 675 KB of eframe's
 /// `default_fonts`, most of the web build's difference to a bare eframe app. Text outside
 /// them (a file name in another script) shows as boxes.
 pub fn fonts() -> egui::FontDefinitions {

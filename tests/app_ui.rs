@@ -988,6 +988,36 @@ fn the_lqr_poles_are_read_in_the_s_plane_or_the_z_plane() {
 }
 
 #[test]
+fn the_z_plane_switches_name_the_configured_sample_time() {
+    // Both pole plots sample at the interface's period; their switches say which.
+    let mut harness = harness();
+    let mut params = Params::default();
+    params.interface.sample_time_secs = 0.02;
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::SetParams(Box::new(
+            params.clone(),
+        )));
+    harness.run_steps(2);
+    assert_eq!(
+        harness.state().state.params().interface.sample_time_secs,
+        0.02
+    );
+    assert!(harness
+        .query_by_label("z-plane (20 ms, 1 sample delay)")
+        .is_some());
+    params.controller.mode = pendulab::control::ControllerMode::Lqr;
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::SetParams(Box::new(params)));
+    harness.run_steps(2);
+    assert!(harness.query_by_label("LQR design poles").is_some());
+    assert!(harness.query_by_label("z-plane (20 ms)").is_some());
+}
+
+#[test]
 fn the_panels_leave_their_background_to_the_clear_colour() {
     // A panel's fill covers its whole area, which a software renderer rasterizes every frame;
     // the clear colour paints it for nothing.

@@ -719,6 +719,17 @@ fn the_lqr_poles_in_the_s_plane_are_those_whose_samples_the_z_plane_poles_are() 
     );
     // The LQR design is stable at every weight: all on the left.
     assert!(plane.branches.iter().flatten().all(|(_, s)| s.re < 0.0));
+    // The z-plane shows every point where it was computed, with its weight.
+    let z_plane = locus.in_z_plane();
+    assert_eq!(z_plane.left_out, 0);
+    assert_eq!(z_plane.current_poles, locus.current_poles);
+    assert_eq!(z_plane.running_poles, locus.running_poles);
+    for (shown, branch) in z_plane.branches.iter().zip(&locus.branches) {
+        let weights: Vec<f64> = shown.iter().map(|p| p.0).collect();
+        let points: Vec<C64> = shown.iter().map(|p| p.1).collect();
+        assert_eq!(weights, locus.voltage_weights_per_v2);
+        assert_eq!(&points, branch);
+    }
     // No sample time, nothing shown.
     let none = locus.in_s_plane(0.0);
     assert!(none.current_poles.is_empty() && none.branches.iter().all(Vec::is_empty));

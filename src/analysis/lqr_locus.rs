@@ -39,20 +39,26 @@ pub struct LqrLocus {
     pub running_poles: Vec<C64>,
 }
 
-/// The LQR design's poles in the s-plane ([`LqrLocus::in_s_plane`]), 1/s.
+/// The LQR design's poles as one plane shows them ([`LqrLocus::in_z_plane`],
+/// [`LqrLocus::in_s_plane`]): z, dimensionless, or s, 1/s.
 #[derive(Clone, Debug)]
-pub struct SPlaneLqrLocus {
+pub struct LqrPlane {
     /// `branches[b]`: the points of z-plane branch b that are shown, each with its voltage
     /// weight R, 1/V².
     pub branches: Vec<Vec<(f64, C64)>>,
     pub current_poles: Vec<C64>,
     pub running_poles: Vec<C64>,
     /// How many poles of the design and of the running loop, at the configured weight, are
-    /// left out as faster than the samples show.
+    /// left out as faster than the plane shows.
     pub left_out: usize,
 }
 
 impl LqrLocus {
+    /// The poles where they are computed, in the z-plane, each branch point with its weight.
+    pub fn in_z_plane(&self) -> LqrPlane {
+        self.shown_as(Some)
+    }
+
     /// The same poles in the s-plane: each z mapped to s = ln(z) / T at the sample time
     /// `sample_time_secs` ([`s_of_z`]), the continuous poles whose response the samples
     /// follow. Poles faster than the samples can show are left out: those with
@@ -60,17 +66,21 @@ impl LqrLocus {
     /// z = 0, a sample of delay, is at s → -∞). They would stretch the plane to thousands of
     /// 1/s and crowd the rest into a corner. The running loop has some (its velocity filters'
     /// and previous samples' states). Nothing is shown for a sample time that is not positive.
-    pub fn in_s_plane(&self, sample_time_secs: f64) -> SPlaneLqrLocus {
+    pub fn in_s_plane(&self, sample_time_secs: f64) -> LqrPlane {
         let fastest_re = -std::f64::consts::PI / sample_time_secs;
-        let shown = |z: C64| -> Option<C64> {
+        self.shown_as(|z| {
             s_of_z(z, sample_time_secs)
                 .filter(|s| s.re >= fastest_re && s.re.is_finite() && s.im.is_finite())
-        };
+        })
+    }
+
+    /// Each pole through `shown`: where it is drawn, or `None` to leave it out.
+    fn shown_as(&self, shown: impl Fn(C64) -> Option<C64>) -> LqrPlane {
         let poles =
             |poles: &[C64]| -> Vec<C64> { poles.iter().filter_map(|&z| shown(z)).collect() };
         let current_poles = poles(&self.current_poles);
         let running_poles = poles(&self.running_poles);
-        SPlaneLqrLocus {
+        LqrPlane {
             branches: self
                 .branches
                 .iter()

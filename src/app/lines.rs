@@ -33,9 +33,8 @@ pub const TOLERANCE_PX: f32 = 0.25;
 /// segments over each other: in a software renderer that fills every pixel on the CPU, the
 /// polyline of a noisy 60 s trace covered its plot several times over.
 pub fn line(name: &str, points: &[[f64; 2]], transform: &PlotTransform) -> Drawn {
-    let kept = simplify(points, transform, TOLERANCE_PX);
     Drawn(
-        pieces(&kept, transform.dpos_dvalue()[0])
+        pieces(&simplify(points, transform, TOLERANCE_PX))
             .into_iter()
             .map(|(piece, band)| Line::new(name, PlotPoints::from(piece)).allow_band(band))
             .collect(),
@@ -67,22 +66,21 @@ impl Drawn {
 /// Fewest points of a run that is drawn as a band: shorter runs gain nothing.
 const MIN_BAND_POINTS: usize = 8;
 
-/// `points` split into consecutive pieces, each with whether it may be drawn as a band:
-/// a run whose neighbouring points are at most a pixel column apart on the screen, at
-/// `px_per_x` points per unit of x, and that has more points than columns, in a line whose
-/// x never decreases on the screen. Neighbouring pieces share their end point, so the line
-/// stays joined. A line that goes back in x (a root-locus branch) is one polyline.
-pub fn pieces(points: &[[f64; 2]], px_per_x: f64) -> Vec<(Vec<[f64; 2]>, bool)> {
+/// The line's points split into consecutive pieces, each with whether it may be drawn as a
+/// band: a run whose neighbouring points are at most a pixel column apart on the screen and
+/// that has more points than columns, in a line whose x never decreases on the screen.
+/// Neighbouring pieces share their end point, so the line stays joined. A line that goes back
+/// in x (a root-locus branch), or that was not mapped to the screen, is one polyline.
+pub fn pieces(line: &Simplified) -> Vec<(Vec<[f64; 2]>, bool)> {
+    let points = &line.points;
     let n = points.len();
-    // Screen x from the first point's, in f32 as the screen is.
-    let screen_x: Vec<f32> = points
-        .iter()
-        .map(|p| ((p[0] - points[0][0]) * px_per_x) as f32)
-        .collect();
-    let ordered = screen_x.windows(2).all(|w| w[0] <= w[1]);
-    if n < MIN_BAND_POINTS || !ordered {
-        return vec![(points.to_vec(), false)];
-    }
+    let Some(screen_x) = line
+        .screen_x
+        .as_deref()
+        .filter(|x| n >= MIN_BAND_POINTS && x.windows(2).all(|w| w[0] <= w[1]))
+    else {
+        return vec![(points.clone(), false)];
+    };
     // Runs without a gap of more than a column.
     let mut runs = Vec::new();
     let mut start = 0;
@@ -111,17 +109,26 @@ pub fn pieces(points: &[[f64; 2]], px_per_x: f64) -> Vec<(Vec<[f64; 2]>, bool)> 
     out
 }
 
+/// A line's points after [`simplify`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Simplified {
+    pub points: Vec<[f64; 2]>,
+    /// Each point's x on the screen, points (logical pixels); `None` where the line was not
+    /// mapped to the screen and is drawn in full.
+    pub screen_x: Option<Vec<f32>>,
+}
+
 /// The points of `points` that draw the same line, within `tolerance_px`, at `transform`.
-/// Returns every point when the transform is not yet usable or a point is not finite.
-pub fn simplify(
-    points: &[[f64; 2]],
-    transform: &PlotTransform,
-    tolerance_px: f32,
-) -> Vec<[f64; 2]> {
+/// Returns every point, unmapped, when the transform is not yet usable, a point is not
+/// finite, or there are fewer than three.
+pub fn simplify(points: &[[f64; 2]], transform: &PlotTransform, tolerance_px: f32) -> Simplified {
     let [dx, dy] = transform.dpos_dvalue();
     let usable = dx.is_finite() && dy.is_finite() && dx != 0.0 && dy != 0.0;
     if points.len() < 3 || !usable || points.iter().flatten().any(|v| !v.is_finite()) {
-        return points.to_vec();
+        return Simplified {
+            points: points.to_vec(),
+            screen_x: None,
+        };
     }
     // The plot's transform is affine: screen = reference + (value - value at reference) *
     // dpos/dvalue. Taking the first point as the reference keeps the f32 screen coordinates
@@ -170,11 +177,13 @@ pub fn simplify(
             ranges.push((farthest, last));
         }
     }
-    points
-        .iter()
-        .zip(keep)
-        .filter_map(|(p, kept)| kept.then_some(*p))
-        .collect()
+    let (points, screen_x) = (points.iter().zip(&screen).zip(keep))
+        .filter_map(|((p, on_screen), kept)| kept.then_some((*p, on_screen.x)))
+        .unzip();
+    Simplified {
+        points,
+        screen_x: Some(screen_x),
+    }
 }
 
 /// Indices of the first, lowest, highest and last point of each pixel column of `screen`
@@ -265,7 +274,7 @@ mod tests {
             })
             .collect();
         let transform = transform();
-        let kept = simplify(&full, &transform, TOLERANCE_PX);
+        let kept = simplify(&full, &transform, TOLERANCE_PX).points;
         assert!(kept.len() < 300, "{} points kept", kept.len());
         assert_eq!(kept.first(), full.first());
         assert_eq!(kept.last(), full.last());
@@ -290,7 +299,7 @@ mod tests {
         let full: Vec<[f64; 2]> = (0..6000)
             .map(|k| [k as f64 * 0.01, ((k / 50) % 7) as f64 * 2.0 / 256.0])
             .collect();
-        let kept = simplify(&full, &transform(), TOLERANCE_PX);
+        let kept = simplify(&full, &transform(), TOLERANCE_PX).points;
         // Two points per step edge at most, and every level still drawn.
         assert!(kept.len() <= 2 * 120 + 2, "{}", kept.len());
         for level in 0..7 {
@@ -305,7 +314,7 @@ mod tests {
         let full: Vec<[f64; 2]> = (0..6000)
             .map(|k| [k as f64 * 0.01, if (k * 7919) % 3 == 0 { 0.1 } else { 0.0 }])
             .collect();
-        let kept = simplify(&full, &transform(), TOLERANCE_PX);
+        let kept = simplify(&full, &transform(), TOLERANCE_PX).points;
         assert!(kept.len() <= 4 * 601, "{}", kept.len());
         // Both levels still drawn in every column.
         for column in 0..600 {
@@ -330,10 +339,24 @@ mod tests {
             egui::Vec2b::FALSE,
         );
         let line: Vec<[f64; 2]> = (0..100).map(|k| [k as f64, 0.0]).collect();
-        assert_eq!(simplify(&line, &degenerate, TOLERANCE_PX).len(), 100);
+        let unmapped = |points: &[[f64; 2]]| Simplified {
+            points: points.to_vec(),
+            screen_x: None,
+        };
+        assert_eq!(simplify(&line, &degenerate, TOLERANCE_PX), unmapped(&line));
         let mut gap = line.clone();
         gap[50][1] = f64::NAN;
-        assert_eq!(simplify(&gap, &transform(), TOLERANCE_PX).len(), 100);
+        let kept = simplify(&gap, &transform(), TOLERANCE_PX);
+        assert_eq!(kept.points.len(), 100);
+        assert_eq!(kept.screen_x, None);
+    }
+
+    /// `points` as mapped to the screen at `px_per_x` points per unit of x, none dropped.
+    fn mapped(points: &[[f64; 2]], px_per_x: f64) -> Simplified {
+        Simplified {
+            points: points.to_vec(),
+            screen_x: Some(points.iter().map(|p| (p[0] * px_per_x) as f32).collect()),
+        }
     }
 
     /// The pieces joined again: each shares its first point with the previous one's last.
@@ -372,8 +395,9 @@ mod tests {
                 [t, y]
             })
             .collect();
-        let kept = simplify(&full, &transform, TOLERANCE_PX);
-        let pieces = pieces(&kept, px_per_s);
+        let simplified = simplify(&full, &transform, TOLERANCE_PX);
+        let pieces = pieces(&simplified);
+        let kept = simplified.points;
         assert_eq!(
             joined(&pieces),
             kept,
@@ -412,23 +436,39 @@ mod tests {
         let transform = transform();
         let kept = simplify(&staircase, &transform, TOLERANCE_PX);
         let px_per_s = transform.dpos_dvalue()[0];
-        let split = pieces(&kept, px_per_s);
+        let split = pieces(&kept);
         assert!(
             split.iter().all(|(_, band)| !band),
             "{} pieces",
             split.len()
         );
-        assert_eq!(joined(&split), kept);
+        assert_eq!(joined(&split), kept.points);
         let short: Vec<[f64; 2]> = (0..5).map(|k| [k as f64 * 0.01, 0.0]).collect();
-        assert_eq!(pieces(&short, px_per_s), vec![(short.clone(), false)]);
+        assert_eq!(
+            pieces(&mapped(&short, px_per_s)),
+            vec![(short.clone(), false)]
+        );
+        // A noisy line drawn in full (the first frame) is not banded either.
+        let noisy: Vec<[f64; 2]> = (0..100)
+            .map(|k| [k as f64 * 0.01, (k % 2) as f64])
+            .collect();
+        assert!(pieces(&mapped(&noisy, px_per_s)).iter().any(|p| p.1));
+        let unmapped = Simplified {
+            points: noisy.clone(),
+            screen_x: None,
+        };
+        assert_eq!(pieces(&unmapped), vec![(noisy, false)]);
         let circle: Vec<[f64; 2]> = (0..=200)
             .map(|k| {
                 let a = std::f64::consts::TAU * k as f64 / 200.0;
                 [a.cos(), a.sin()]
             })
             .collect();
-        assert_eq!(pieces(&circle, 300.0), vec![(circle.clone(), false)]);
-        assert_eq!(pieces(&circle, f64::NAN), vec![(circle, false)]);
+        assert_eq!(
+            pieces(&mapped(&circle, 300.0)),
+            vec![(circle.clone(), false)]
+        );
+        assert_eq!(pieces(&mapped(&circle, f64::NAN)), vec![(circle, false)]);
     }
 
     #[test]
@@ -450,7 +490,7 @@ mod tests {
                     [x, rng.random_range(-1.0..1.0)]
                 })
                 .collect();
-            let split = pieces(&points, px_per_x);
+            let split = pieces(&mapped(&points, px_per_x));
             assert_eq!(joined(&split), points, "case {case}");
             for (piece, band) in &split {
                 // An empty line is one empty piece (it keeps its legend entry).

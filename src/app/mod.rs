@@ -771,6 +771,7 @@ impl PendulabApp {
         ui.heading("Root locus");
         let mut param = self.state.locus_param;
         let mut discrete = self.state.locus_discrete;
+        let sample_time_secs = self.state.params().interface.sample_time_secs;
         ui.horizontal(|ui| {
             egui::ComboBox::from_label("in")
                 .selected_text(param.name())
@@ -779,12 +780,14 @@ impl PendulabApp {
                         ui.selectable_value(&mut param, p, p.name());
                     }
                 });
-            ui.checkbox(&mut discrete, "z-plane (10 ms, 1 sample delay)");
+            ui.checkbox(
+                &mut discrete,
+                format!("z-plane ({} ms, 1 sample delay)", sample_time_secs * 1e3),
+            );
         });
         if param != self.state.locus_param || discrete != self.state.locus_discrete {
             self.state.apply(AppCommand::SetLocus { param, discrete });
         }
-        let sample_time_secs = self.state.params().interface.sample_time_secs;
         match self.state.locus() {
             Err(message) => {
                 ui.colored_label(theme::WARNING, message.clone());
@@ -856,7 +859,7 @@ impl PendulabApp {
     }
 
     /// Under LQR there is no gain to sweep: the design's poles as its voltage weight varies,
-    /// in the z-plane or mapped to the s-plane (`LqrLocus::in_s_plane`).
+    /// in the z-plane or mapped to the s-plane (`AppState::lqr_plane`).
     fn lqr_locus_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("LQR design poles");
         let params = self.state.params();
@@ -876,75 +879,46 @@ impl PendulabApp {
             });
         }
         ui.weak("as the voltage weight goes from 1/1000 to 100 times its value");
-        const SWEPT: &str = "voltage weight (1/V²)";
-        const BRANCHES: &str = "as the weight varies";
-        const DESIGN: &str = "design poles";
-        const RUNNING: &str = "running loop's poles";
-        let running_marks = |poles| {
-            pole_marks(RUNNING, poles)
-                .radius(3.0)
-                .color(theme::MEASURED)
-        };
-        let figure = match self.state.lqr_locus() {
+        let plane = match self.state.lqr_plane() {
             Err(message) => {
                 ui.colored_label(theme::WARNING, message.clone());
                 return;
             }
-            Ok(locus) if discrete => {
-                let tip = pole_tip(
-                    Some(sample_time_secs),
-                    Swept {
-                        name: SWEPT,
-                        points: SweptPoints::Shared {
-                            values: &locus.voltage_weights_per_v2,
-                            branches: &locus.branches,
-                        },
-                        current: weight_per_v2,
-                    },
-                );
-                complex_plane(LQR_PLOT, ui)
-                    .label_formatter(tip)
-                    .show(ui, |plot| {
-                        let at = *plot.transform();
-                        for branch in &locus.branches {
-                            branch_line(BRANCHES, branch.iter().copied(), &at).draw(plot);
-                        }
-                        plot.points(pole_marks(DESIGN, &locus.current_poles));
-                        plot.points(running_marks(&locus.running_poles));
-                        unit_circle(&at).draw(plot);
-                    })
-            }
-            Ok(locus) => {
-                let plane = locus.in_s_plane(sample_time_secs);
-                let tip = pole_tip(
-                    None,
-                    Swept {
-                        name: SWEPT,
-                        points: SweptPoints::Paired(&plane.branches),
-                        current: weight_per_v2,
-                    },
-                );
-                let figure = complex_plane(LQR_PLOT, ui)
-                    .label_formatter(tip)
-                    .show(ui, |plot| {
-                        let at = *plot.transform();
-                        for branch in &plane.branches {
-                            branch_line(BRANCHES, branch.iter().map(|p| p.1), &at).draw(plot);
-                        }
-                        plot.points(pole_marks(DESIGN, &plane.current_poles));
-                        plot.points(running_marks(&plane.running_poles));
-                    });
-                if plane.left_out > 0 {
-                    ui.weak(format!(
-                        "{} poles faster than π/T = {:.0} 1/s (|z| < e^-π, gone within a \
-                         sample) are not shown",
-                        plane.left_out,
-                        std::f64::consts::PI / sample_time_secs
-                    ));
-                }
-                figure
-            }
+            Ok(plane) => plane,
         };
+        let tip = pole_tip(
+            discrete.then_some(sample_time_secs),
+            Swept {
+                name: "voltage weight (1/V²)",
+                points: SweptPoints::Paired(&plane.branches),
+                current: weight_per_v2,
+            },
+        );
+        let figure = complex_plane(LQR_PLOT, ui)
+            .label_formatter(tip)
+            .show(ui, |plot| {
+                let at = *plot.transform();
+                for branch in &plane.branches {
+                    branch_line("as the weight varies", branch.iter().map(|p| p.1), &at).draw(plot);
+                }
+                plot.points(pole_marks("design poles", &plane.current_poles));
+                plot.points(
+                    pole_marks("running loop's poles", &plane.running_poles)
+                        .radius(3.0)
+                        .color(theme::MEASURED),
+                );
+                if discrete {
+                    unit_circle(&at).draw(plot);
+                }
+            });
+        if plane.left_out > 0 {
+            ui.weak(format!(
+                "{} poles faster than π/T = {:.0} 1/s (|z| < e^-π, gone within a sample) are \
+                 not shown",
+                plane.left_out,
+                std::f64::consts::PI / sample_time_secs
+            ));
+        }
         snapshot::offer_png(&figure.response, &self.shots, "pendulab-lqr-poles.png");
         ui.weak(
             "design: full state feedback on the rigid model; the running loop estimates the \
@@ -1039,12 +1013,12 @@ struct Swept<'a> {
 
 /// The points of a swept locus with their parameter values.
 enum SweptPoints<'a> {
-    /// `branches[b][k]` at `values[k]`: a root locus, the LQR poles in the z-plane.
+    /// `branches[b][k]` at `values[k]`: a root locus.
     Shared {
         values: &'a [f64],
         branches: &'a [Vec<crate::analysis::poly::C64>],
     },
-    /// Each point with its value: the LQR poles in the s-plane, whose branches have gaps.
+    /// Each point with its value: the LQR poles, whose s-plane branches have gaps.
     Paired(&'a [Vec<(f64, crate::analysis::poly::C64)>]),
 }
 

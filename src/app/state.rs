@@ -4,7 +4,7 @@
 
 use std::collections::VecDeque;
 
-use crate::analysis::lqr_locus::{lqr_locus, LqrLocus};
+use crate::analysis::lqr_locus::{lqr_locus, LqrLocus, LqrPlane};
 use crate::analysis::model::{LinearModel, ModelKind};
 use crate::analysis::response::{response, Input, Response};
 use crate::analysis::rlocus::{root_locus, LocusParam, LocusRequest, RootLocus};
@@ -77,6 +77,8 @@ pub struct AppState {
     pub locus_discrete: bool,
     locus: Memo<(Params, LocusParam, bool), Result<RootLocus, String>>,
     lqr_locus: Memo<Params, Result<LqrLocus, String>>,
+    /// `lqr_locus` in the z-plane (true) or the s-plane.
+    lqr_plane: Memo<(Params, bool), Result<LqrPlane, String>>,
     /// Which response the response panel shows.
     pub response_input: Input,
     response: Memo<(Params, bool, Input), Result<Response, String>>,
@@ -106,6 +108,7 @@ impl AppState {
             locus_discrete: false,
             locus: Memo::default(),
             lqr_locus: Memo::default(),
+            lqr_plane: Memo::default(),
             response_input: Input::Step,
             response: Memo::default(),
             message,
@@ -287,8 +290,25 @@ impl AppState {
     /// Where the LQR design puts the poles over a range of voltage weights; cached.
     pub fn lqr_locus(&mut self) -> &Result<LqrLocus, String> {
         let key = self.params().clone();
-        self.lqr_locus.get(key, |params| {
-            lqr_locus(params, 30).map_err(|e| e.to_string())
+        self.lqr_locus.get(key, sweep_lqr)
+    }
+
+    /// The LQR poles in the plane the locus panel shows (`locus_discrete`); cached, like the
+    /// sweep they come from.
+    pub fn lqr_plane(&mut self) -> &Result<LqrPlane, String> {
+        let key = (self.params().clone(), self.locus_discrete);
+        let Self {
+            lqr_locus: sweep,
+            lqr_plane,
+            ..
+        } = self;
+        lqr_plane.get(key, |(params, discrete)| {
+            let locus = sweep.get(params.clone(), sweep_lqr).as_ref()?;
+            Ok(if *discrete {
+                locus.in_z_plane()
+            } else {
+                locus.in_s_plane(params.interface.sample_time_secs)
+            })
         })
     }
 
@@ -315,6 +335,11 @@ impl AppState {
                 .map_err(|e| e.to_string())
         })
     }
+}
+
+/// The LQR design's poles over weights from 1/1000 to 100 times the configured one.
+fn sweep_lqr(params: &Params) -> Result<LqrLocus, String> {
+    lqr_locus(params, 30).map_err(|e| e.to_string())
 }
 
 /// A value computed from a key, kept until it is asked for with another key.

@@ -798,6 +798,16 @@ fn paused_after(secs: f64) -> Harness<'static, PendulabApp> {
     harness
 }
 
+/// The traces' frames are equally tall, whatever axes are under them (the last one's
+/// frame was shorter by its "t (s)").
+fn same_heights(shown: &[egui_plot::PlotTransform]) {
+    let heights: Vec<f32> = shown.iter().map(|t| t.frame().height()).collect();
+    assert!(
+        heights.iter().all(|h| (h - heights[0]).abs() < 0.5),
+        "{heights:?}"
+    );
+}
+
 /// The traces' time ranges `[min, max]`, to compare them.
 fn time_ranges(transforms: &[egui_plot::PlotTransform]) -> Vec<[f64; 2]> {
     transforms
@@ -827,6 +837,7 @@ fn the_traces_share_one_time_axis_in_view_and_on_the_screen() {
             other.frame()
         );
     }
+    same_heights(&shown);
     let ranges = time_ranges(&shown);
     assert!(ranges[0][1] > ranges[0][0], "{ranges:?}");
     assert!(ranges.iter().all(|r| r == &ranges[0]), "{ranges:?}");
@@ -886,6 +897,50 @@ fn each_trace_labels_its_y_axis_at_three_levels_or_more() {
         let left = egui::Rect::from_x_y_ranges(frame.left() - 80.0..=frame.left(), frame.y_range());
         let labels = numbers_in(&harness, left, true);
         assert!(labels.len() >= 3, "{name}: {labels:?}");
+    }
+}
+
+#[test]
+fn in_lecture_mode_the_time_axis_is_numbered_once_and_each_trace_keeps_three_levels() {
+    // Large type on a 1280 x 800 projector left each trace, under the cart, about 65 points
+    // tall, and the angle and position traces two y labels each; the time ticks under every
+    // trace took a row of the large type apiece, though the stack shares one time axis.
+    let mut harness = harness_of_size(egui::vec2(1280.0, 800.0));
+    harness.key_press(egui::Key::L);
+    harness.state_mut().state.run_for(5.0);
+    harness.run_steps(3);
+    assert!(harness.state().lecture_mode);
+    let shown = trace_transforms(&harness);
+    let last = shown.len() - 1;
+    same_heights(&shown);
+    // The cart is drawn beside the traces, its readout wrapped within its column, and the
+    // drive inset above the stick.
+    let middle = harness.ctx.content_rect().center().x;
+    assert!(shown.iter().all(|t| t.frame().left() > middle));
+    let readout = all_shapes(&harness.output().shapes)
+        .into_iter()
+        .find_map(|shape| match shape {
+            egui::Shape::Text(text) if text.galley.text().contains("(sensor ") => {
+                Some(text.visual_bounding_rect())
+            }
+            _ => None,
+        })
+        .expect("the readout");
+    assert!(readout.right() < middle, "{readout:?}");
+    assert!(painted_texts(&harness)
+        .iter()
+        .any(|t| t == "drive, magnified"));
+    for (k, (name, shown)) in pendulab::app::TRACE_PLOTS.iter().zip(&shown).enumerate() {
+        let frame = shown.frame();
+        let left = egui::Rect::from_x_y_ranges(frame.left() - 80.0..=frame.left(), frame.y_range());
+        let levels = numbers_in(&harness, left, true);
+        assert!(levels.len() >= 3, "{name}: {levels:?}");
+        let ticks = tick_labels_below(&harness, *frame);
+        if k == last {
+            assert!(ticks.len() >= 3, "{name} numbers the time axis: {ticks:?}");
+        } else {
+            assert!(ticks.is_empty(), "{name}: {ticks:?}");
+        }
     }
 }
 

@@ -140,12 +140,45 @@ pub fn cart_ui(
             ui.visuals().weak_text_color(),
         );
     }
-    // The drive magnified, in the top right corner below the readout, where there is room.
-    if rect.width() >= 2.0 * drive_view::SIZE.x && rect.height() >= drive_view::SIZE.y + 60.0 {
-        let inset = egui::Rect::from_min_size(
-            egui::pos2(rect.right() - drive_view::SIZE.x - 8.0, rect.top() + 32.0),
-            drive_view::SIZE,
-        );
+    // The readout along the top; in a narrow view (the lecture's column) each of its parts
+    // on a line of its own.
+    let mut parts = vec![
+        format!(
+            "angle {:+.4} rad (sensor {:+.4})",
+            plant.angle_rad,
+            state.trace.back().map_or(0.0, |s| s.measured_angle_rad)
+        ),
+        format!("x {:+.3} m", x),
+        figure.worm.label().to_owned(),
+    ];
+    if figure.slipping {
+        parts.push("tires slipping".to_owned());
+    }
+    let font = egui::FontId::proportional(14.0);
+    let colour = ui.visuals().text_color();
+    let mut readout = painter.layout_no_wrap(parts.join("   "), font.clone(), colour);
+    if readout.size().x > rect.width() - 16.0 {
+        readout = painter.layout_no_wrap(parts.join("\n"), font, colour);
+    }
+    let readout_bottom = rect.top() + 8.0 + readout.size().y;
+    painter.galley(
+        rect.left_top() + egui::vec2(8.0, 8.0),
+        readout,
+        egui::Color32::PLACEHOLDER,
+    );
+    // The drive magnified, in the top right corner below the readout, where there is room:
+    // a view twice its width, or one where it stays above the upright stick's top.
+    let inset = egui::Rect::from_min_size(
+        egui::pos2(
+            rect.right() - drive_view::SIZE.x - 8.0,
+            readout_bottom + 6.0,
+        ),
+        drive_view::SIZE,
+    );
+    let upright_top_y = to_screen(pivot + DVec2::new(0.0, stick_m)).y;
+    let room = rect.width() >= 2.0 * drive_view::SIZE.x || inset.bottom() + 8.0 <= upright_top_y;
+    let shows_inset = room && rect.contains_rect(inset) && inset.bottom() + 60.0 <= ground_y;
+    if shows_inset {
         drive_view::paint(&painter, inset, &figure, ui.visuals());
     }
     // How a run ended, where a lecture looks: large, on a plate, between the drive inset and
@@ -157,8 +190,12 @@ pub fn cart_ui(
             egui::FontId::proportional(28.0),
             theme::WARNING,
         );
-        let below_inset = rect.top() + 32.0 + drive_view::SIZE.y;
-        let centre = egui::pos2(rect.center().x, 0.5 * (below_inset + ground_y - 12.0));
+        let above = if shows_inset {
+            inset.bottom()
+        } else {
+            readout_bottom
+        };
+        let centre = egui::pos2(rect.center().x, 0.5 * (above + ground_y - 12.0));
         let plate = egui::Rect::from_center_size(centre, galley.size() + egui::vec2(16.0, 8.0));
         painter.rect(
             plate,
@@ -169,24 +206,6 @@ pub fn cart_ui(
         );
         painter.galley(plate.center() - 0.5 * galley.size(), galley, theme::WARNING);
     }
-    painter.text(
-        rect.left_top() + egui::vec2(8.0, 8.0),
-        egui::Align2::LEFT_TOP,
-        format!(
-            "angle {:+.4} rad (sensor {:+.4})   x {:+.3} m   {}{}",
-            plant.angle_rad,
-            state.trace.back().map_or(0.0, |s| s.measured_angle_rad),
-            x,
-            figure.worm.label(),
-            if figure.slipping {
-                "   tires slipping"
-            } else {
-                ""
-            }
-        ),
-        egui::FontId::proportional(14.0),
-        ui.visuals().text_color(),
-    );
     command
 }
 

@@ -15,7 +15,7 @@ use crate::identify::CANDIDATES;
 use super::lines;
 use super::measure_state::{MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
-use super::theme;
+use super::theme::{self, TimeAxis};
 
 /// Seeds of the mystery carts bundled with the app; the hidden effect follows from the seed
 /// ([`mystery_hidden`]). They are seeds whose secret the diagnosis names in the lab's 20 s
@@ -418,7 +418,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         ),
     ];
     for (name, y_label, lines, png) in plots {
-        let figure = theme::stacked_trace(name, ui, link, y_label, None)
+        let figure = theme::stacked_trace(name, ui, link, y_label, TimeAxis::Numbered, None)
             .height(height)
             .legend(Legend::default())
             .show(ui, |plot| {
@@ -432,27 +432,34 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let Some(analysis) = &state.analysis else {
         return;
     };
-    let figure = theme::stacked_trace("measure_residual", ui, link, "φ residual (rad)", None)
-        .height(height)
-        .legend(Legend::default())
-        .x_axis_label("t (s)")
-        .show(ui, |plot| {
-            let at = *plot.transform();
-            for segment in &analysis.phi.failing {
-                plot.span(
-                    Span::new(
-                        "outside the 99 % band",
-                        segment.start_secs..=segment.end_secs,
-                    )
-                    .fill(theme::WARNING.gamma_multiply(0.25)),
-                );
-            }
-            thin("φ residual", &at, t, &analysis.phi.residual)
-                .color(theme::CONTROL)
-                .draw(plot);
-            plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
-            plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));
-        });
+    let residual = "φ residual (rad)";
+    let figure = theme::stacked_trace(
+        "measure_residual",
+        ui,
+        link,
+        residual,
+        TimeAxis::Labelled,
+        None,
+    )
+    .height(height)
+    .legend(Legend::default())
+    .show(ui, |plot| {
+        let at = *plot.transform();
+        for segment in &analysis.phi.failing {
+            plot.span(
+                Span::new(
+                    "outside the 99 % band",
+                    segment.start_secs..=segment.end_secs,
+                )
+                .fill(theme::WARNING.gamma_multiply(0.25)),
+            );
+        }
+        thin("φ residual", &at, t, &analysis.phi.residual)
+            .color(theme::CONTROL)
+            .draw(plot);
+        plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
+        plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));
+    });
     snapshot::offer_png(&figure.response, shots, "pendulab-measure-residual.png");
     ui.columns(4, |columns| {
         let small = (height * 0.9).max(70.0);

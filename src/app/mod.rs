@@ -21,6 +21,7 @@ use crate::params::{Params, StickMaterial, StickParams};
 use crate::presets;
 pub use measure_state::{MeasureCommand, MeasureState};
 pub use state::{AppCommand, AppState};
+use theme::TimeAxis;
 
 /// The app's two workspaces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -269,19 +270,33 @@ impl PendulabApp {
     fn simulator_central(&mut self, ui: &mut egui::Ui) {
         let frame = theme::unfilled(egui::Frame::central_panel(ui.style()));
         egui::CentralPanel::default().frame(frame).show(ui, |ui| {
-            // The lecture's full-screen canvas gives the cart more of the height.
-            let share = if self.lecture_mode { 0.5 } else { 0.45 };
-            let height = ui.available_height();
-            ui.allocate_ui(egui::vec2(ui.available_width(), height * share), |ui| {
-                let recalled = self
-                    .recalled_time_secs
-                    .and_then(|t| state::sample_near(&self.state.trace, t));
-                if let Some(command) = cart_view::cart_ui(ui, &self.state, recalled) {
-                    self.state.apply(command);
-                }
-            });
-            self.traces_ui(ui);
+            if self.lecture_mode {
+                // The lecture's full-screen canvas is wide: the cart beside the traces, each
+                // the full height (under each other, the large type left the traces a few
+                // rows each and the cart was as small as the height allowed).
+                ui.columns(2, |columns| {
+                    if let [cart, traces] = columns {
+                        self.cart_ui(cart);
+                        self.traces_ui(traces);
+                    }
+                });
+            } else {
+                let height = ui.available_height();
+                ui.allocate_ui(egui::vec2(ui.available_width(), height * 0.45), |ui| {
+                    self.cart_ui(ui);
+                });
+                self.traces_ui(ui);
+            }
         });
+    }
+
+    fn cart_ui(&mut self, ui: &mut egui::Ui) {
+        let recalled = self
+            .recalled_time_secs
+            .and_then(|t| state::sample_near(&self.state.trace, t));
+        if let Some(command) = cart_view::cart_ui(ui, &self.state, recalled) {
+            self.state.apply(command);
+        }
     }
 
     fn help_window(&mut self, ui: &mut egui::Ui) {
@@ -699,7 +714,18 @@ impl PendulabApp {
             let points: Vec<[f64; 2]> = trace.iter().map(|s| [s.time_secs, f(s)]).collect();
             lines::line(name, &points, transform).width(width)
         };
-        let height = (ui.available_height() / 3.0).max(60.0);
+        // The time axis is labelled once, under the last trace. In a lecture, whose large type
+        // leaves the traces little height, it is numbered only there too (the stack shares one
+        // time axis); elsewhere each trace keeps its numbers, as its PNG does.
+        let time_axes = [0, 1, 2].map(|k| match k {
+            2 => TimeAxis::Labelled,
+            _ if self.lecture_mode => TimeAxis::Hidden,
+            _ => TimeAxis::Numbered,
+        });
+        // Each trace's frame gets a third of the height its axes and the gaps leave.
+        let axes_pt: f32 = time_axes.iter().map(|axis| axis.height_pt(ui)).sum();
+        let gaps_pt = 2.0 * ui.spacing().item_spacing.y;
+        let frame_pt = ((ui.available_height() - axes_pt - gaps_pt) / 3.0).max(40.0);
         let stack = egui::Id::unique("simulator_traces");
         // The time of the sample the data tip reads, if it reads one.
         let tipped = std::cell::Cell::new(None);
@@ -737,14 +763,11 @@ impl PendulabApp {
             ),
         ];
         let mut hovered_time_secs = None;
-        for (k, (name, (y_label, lines, png))) in TRACE_PLOTS.iter().zip(plots).enumerate() {
-            let mut plot = theme::stacked_trace(name, ui, stack, y_label, Some(&tipped))
-                .height(height)
+        let traces = TRACE_PLOTS.iter().zip(plots).zip(time_axes);
+        for ((name, (y_label, lines, png)), time_axis) in traces {
+            let plot = theme::stacked_trace(name, ui, stack, y_label, time_axis, Some(&tipped))
+                .height(frame_pt + time_axis.height_pt(ui))
                 .legend(theme::trace_legend());
-            // The time axis is labelled once, under the last plot.
-            if k + 1 == TRACE_PLOTS.len() {
-                plot = plot.x_axis_label("t (s)");
-            }
             let figure = plot.show(ui, |plot| {
                 let at = *plot.transform();
                 for (series_name, signal, color) in lines {

@@ -96,17 +96,18 @@ pub fn trace_legend() -> egui_plot::Legend {
 /// - the y axis, labelled `y_label`, is a `small_y_axis`. egui_plot's own labelled a trace's
 ///   centimetres with "0.01" and "0" only;
 /// - hovering writes the nearest sample's time and value with its unit (`trace_hover`), and
-///   notes that time in `tipped`, if given.
+///   notes that time in `tipped`, if given;
+/// - the time axis under it is as `time_axis` says, [`TimeAxis::height_pt`] tall.
 pub fn stacked_trace<'a>(
     name: &str,
     ui: &egui::Ui,
     stack: egui::Id,
     y_label: &str,
+    time_axis: TimeAxis,
     tipped: Option<&'a Cell<Option<f64>>>,
 ) -> egui_plot::Plot<'a> {
     let plot = egui_plot::Plot::new(name).id(egui::Id::unique(name));
     const SIDE_MARGIN_PT: f32 = 4.0;
-    const LABEL_GAP: f32 = 0.25;
     let font = egui::TextStyle::Body.resolve(ui.style());
     let row_pt = ui.text_style_height(&egui::TextStyle::Body);
     let widest_tick_pt = ui
@@ -114,12 +115,56 @@ pub fn stacked_trace<'a>(
         .layout_no_wrap("-0.005".to_owned(), font, Color32::PLACEHOLDER)
         .size()
         .x;
-    decimal_x_axis(small_y_axis(plot, y_label), "", TIME_LABEL_PX)
+    let label = if time_axis == TimeAxis::Labelled {
+        TIME_AXIS_LABEL
+    } else {
+        ""
+    };
+    // The axis's least height is its whole height, so that a stack's frames are as tall as
+    // planned from the first frame (egui_plot sizes it by the labels of the frame before).
+    small_y_axis(plot, y_label)
+        .custom_x_axes(vec![
+            decimal_x_hints(label, TIME_LABEL_PX).min_thickness(time_axis.height_pt(ui))
+        ])
+        .x_grid_spacer(decimal_grid(TIME_LABEL_PX))
+        .show_axes([time_axis != TimeAxis::Hidden, true])
         .link_axis(stack, [true, false])
         .link_cursor(stack, [true, false])
         .y_axis_min_width(widest_tick_pt + 2.0 * SIDE_MARGIN_PT + row_pt * (1.0 + LABEL_GAP))
         .label_formatter(trace_hover(unit_in(y_label).map(str::to_owned), tipped))
 }
+
+/// The label of a stack's time axis.
+const TIME_AXIS_LABEL: &str = "t (s)";
+
+/// What a trace of a stack shows of the time axis under it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimeAxis {
+    /// Only the grid: the trace below numbers the shared axis.
+    Hidden,
+    /// The tick labels.
+    Numbered,
+    /// The tick labels and "t (s)" under them: the stack's last trace.
+    Labelled,
+}
+
+impl TimeAxis {
+    /// The height the axis takes under the plot's frame, points, as egui_plot 0.38 lays it
+    /// out (`axis.rs`): a row of tick labels, then for the label its row and a quarter of it
+    /// as a gap; at least the axis's 14-point least thickness.
+    pub fn height_pt(self, ui: &egui::Ui) -> f32 {
+        let row_pt = ui.text_style_height(&egui::TextStyle::Body);
+        match self {
+            Self::Hidden => 0.0,
+            Self::Numbered => row_pt.max(14.0),
+            Self::Labelled => (row_pt * (2.0 + LABEL_GAP)).max(14.0),
+        }
+    }
+}
+
+/// The gap between an axis label and the plot, a fraction of its row (egui_plot 0.38's
+/// `AXIS_LABEL_GAP`).
+const LABEL_GAP: f32 = 0.25;
 
 /// The text beside the pointer on a plot over time (a trace, a response): the nearest
 /// sample's series, time and value with its unit (the series's own, as in "control voltage
@@ -189,11 +234,16 @@ fn decimal_x_axis<'a>(
     label: &str,
     label_px: f64,
 ) -> egui_plot::Plot<'a> {
-    plot.custom_x_axes(vec![egui_plot::AxisHints::new_x()
+    plot.custom_x_axes(vec![decimal_x_hints(label, label_px)])
+        .x_grid_spacer(decimal_grid(label_px))
+}
+
+/// The x axis of [`decimal_x_axis`], without its grid.
+fn decimal_x_hints(label: &str, label_px: f64) -> egui_plot::AxisHints<'static> {
+    egui_plot::AxisHints::new_x()
         .label(label)
         .label_spacing((0.8 * label_px) as f32..=label_px as f32)
-        .formatter(decimal_label)])
-        .x_grid_spacer(decimal_grid(label_px))
+        .formatter(decimal_label)
 }
 
 /// Least distance in points between labelled ticks on a narrow plot's x axis.

@@ -1,10 +1,11 @@
 // Frames per second of a built web app in headless Chromium with SwiftShader, the same way
 // tests/e2e/browser.mjs measures Pendulab: requestAnimationFrame callbacks over 3 s, after the
 // page has run for 3 s. For the baseline app beside Pendulab (scripts/web-size).
-// Usage: PLAYWRIGHT_CORE=... node bench/web_fps.mjs DIST_DIR [WIDTHxHEIGHT, default 1280x800] [diagnose]
+// Usage: PLAYWRIGHT_CORE=... node bench/web_fps.mjs DIST_DIR [WIDTHxHEIGHT, default 1280x800] [diagnose|lecture]
 // For Pendulab, the traces are first filled (60 s of simulation run at once). With `diagnose`
 // (Pendulab only), the workspace instead diagnoses mystery cart #12 and the frame intervals
 // while it runs are reported, with the app's longest CPU time of a frame that did its work.
+// With `lecture` (Pendulab only), lecture mode is switched on (the L key) first.
 import { spawn } from 'node:child_process';
 import http from 'node:http';
 import { framesPerSecond, launch } from '../tests/e2e/chromium.mjs';
@@ -12,6 +13,7 @@ import { framesPerSecond, launch } from '../tests/e2e/chromium.mjs';
 const dist = process.argv[2];
 const [width, height] = (process.argv[3] || '1280x800').split('x').map(Number);
 const diagnose = process.argv[4] === 'diagnose';
+const lecture = process.argv[4] === 'lecture';
 const { chromium } = await import(process.env.PLAYWRIGHT_CORE || 'playwright-core');
 const port = 19000 + Math.floor(Math.random() * 1000);
 const server = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dist], { stdio: 'ignore' });
@@ -55,11 +57,16 @@ try {
       longest_update_ms: done.longest_working_update_ms,
     }));
   } else {
+    if (lecture) {
+      await page.mouse.click(width / 2, height / 2);
+      await page.keyboard.press('l');
+      await page.waitForTimeout(500);
+    }
     await page.evaluate(() => window.wasmBindings && window.wasmBindings.pendulab_run_secs
       && window.wasmBindings.pendulab_run_secs(60));
     await page.waitForTimeout(500);
     const fps = await framesPerSecond(page);
-    console.log(JSON.stringify({ dist, width, height, fps }));
+    console.log(JSON.stringify({ dist, width, height, lecture, fps }));
   }
 } finally {
   await browser.close();

@@ -229,15 +229,17 @@ fn lecture_mode_is_large_black_on_white_with_few_controls_and_shortcuts_on_quest
     assert!(harness.query_by_label("Effects").is_some());
 }
 
-/// Every drawn shape, nested ones included.
+/// Every drawn shape, nested ones included, in the order they are painted.
 fn all_shapes(shapes: &[egui::epaint::ClippedShape]) -> Vec<&egui::Shape> {
-    let mut out = Vec::new();
-    let mut stack: Vec<&egui::Shape> = shapes.iter().map(|clipped| &clipped.shape).collect();
-    while let Some(shape) = stack.pop() {
+    fn flatten<'a>(shape: &'a egui::Shape, out: &mut Vec<&'a egui::Shape>) {
         match shape {
-            egui::Shape::Vec(inner) => stack.extend(inner),
+            egui::Shape::Vec(inner) => inner.iter().for_each(|shape| flatten(shape, out)),
             shape => out.push(shape),
         }
+    }
+    let mut out = Vec::new();
+    for clipped in shapes {
+        flatten(&clipped.shape, &mut out);
     }
     out
 }
@@ -291,6 +293,37 @@ fn the_quantized_traces_are_drawn_as_lines_and_only_gapless_runs_as_bands() {
             "a band in the position trace, the staircase's or the smooth line's"
         );
     }
+}
+
+#[test]
+fn the_control_voltage_is_drawn_over_the_motor_current() {
+    // At the driver's gain of 8 the current swings several times as far as the control
+    // voltage; drawn over it, it hid the controller's output.
+    let mut harness = harness();
+    harness.state_mut().state.run_for(10.0);
+    harness.run_steps(3);
+    let trace = &harness.state().state.trace;
+    let swing =
+        |f: fn(&pendulab::sim::Sample) -> f64| trace.iter().map(|s| f(s).abs()).fold(0.0, f64::max);
+    assert!(swing(|s| s.motor_current_a) > 2.0 * swing(|s| s.control_v));
+    let drive = *trace_transforms(&harness)[2].frame();
+    let colour = |shape: &egui::Shape| match shape {
+        egui::Shape::Path(path) if drive.intersects(path.visual_bounding_rect()) => {
+            Some(path.stroke.color.clone())
+        }
+        egui::Shape::Band(band) if drive.intersects(band.visual_bounding_rect()) => {
+            Some(egui::epaint::ColorMode::Solid(band.fill))
+        }
+        _ => None,
+    };
+    let shapes = all_shapes(&harness.output().shapes);
+    let last_of = |wanted: egui::Color32| {
+        shapes
+            .iter()
+            .rposition(|shape| colour(shape) == Some(egui::epaint::ColorMode::Solid(wanted)))
+            .unwrap_or_else(|| panic!("no line of {wanted:?} in the drive trace"))
+    };
+    assert!(last_of(pendulab::app::theme::CONTROL) > last_of(pendulab::app::theme::CURRENT));
 }
 
 /// The texts drawn with the painter (not widgets, so not in the accessibility tree).
@@ -1423,7 +1456,11 @@ fn the_recalled_cart_is_at_the_moment_the_data_tip_reads() {
         harness.hover_at(at);
         harness.run_steps(2);
         let texts = painted_texts(&harness);
-        let Some(tip) = texts.iter().find(|t| t.starts_with("angle, ")) else {
+        // The tip, not the legend's entries.
+        let Some(tip) = texts
+            .iter()
+            .find(|t| t.starts_with("angle, ") && t.contains('\n'))
+        else {
             continue;
         };
         let read = tip.lines().nth(1).expect("the tip's time").to_owned();

@@ -731,7 +731,9 @@ impl PendulabApp {
         let tipped = std::cell::Cell::new(None);
         // A line of a trace: its name, the signal, its colour.
         type TraceLine = (&'static str, fn(&crate::sim::Sample) -> f64, egui::Color32);
-        // Each plot: its y label, its lines (the true signal first), the PNG's file name.
+        // Each plot: its y label, its lines in the order they are drawn (the true signal first,
+        // the measured one over it; the control voltage over the motor current, which at the
+        // driver's gain of 8 is several times larger and hid it), the PNG's file name.
         let plots: [(&str, [TraceLine; 2], &str); 3] = [
             (
                 "angle (rad)",
@@ -756,8 +758,8 @@ impl PendulabApp {
             (
                 "V, A",
                 [
-                    ("control voltage (V)", |s| s.control_v, theme::CONTROL),
                     ("motor current (A)", |s| s.motor_current_a, theme::CURRENT),
+                    ("control voltage (V)", |s| s.control_v, theme::CONTROL),
                 ],
                 "pendulab-drive-trace.png",
             ),

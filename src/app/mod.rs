@@ -717,15 +717,20 @@ impl PendulabApp {
         // The time axis is labelled once, under the last trace. In a lecture, whose large type
         // leaves the traces little height, it is numbered only there too (the stack shares one
         // time axis); elsewhere each trace keeps its numbers, as its PNG does.
-        let time_axes = [0, 1, 2].map(|k| match k {
-            2 => TimeAxis::Labelled,
-            _ if self.lecture_mode => TimeAxis::Hidden,
-            _ => TimeAxis::Numbered,
+        let count = TRACE_PLOTS.len();
+        let time_axes: [TimeAxis; TRACE_PLOTS.len()] = std::array::from_fn(|k| {
+            if k + 1 == count {
+                TimeAxis::Labelled
+            } else if self.lecture_mode {
+                TimeAxis::Hidden
+            } else {
+                TimeAxis::Numbered
+            }
         });
-        // Each trace's frame gets a third of the height its axes and the gaps leave.
+        // Each trace's frame gets an equal share of the height its axes and the gaps leave.
         let axes_pt: f32 = time_axes.iter().map(|axis| axis.height_pt(ui)).sum();
-        let gaps_pt = 2.0 * ui.spacing().item_spacing.y;
-        let frame_pt = ((ui.available_height() - axes_pt - gaps_pt) / 3.0).max(40.0);
+        let gaps_pt = (count - 1) as f32 * ui.spacing().item_spacing.y;
+        let frame_pt = ((ui.available_height() - axes_pt - gaps_pt) / count as f32).max(40.0);
         let stack = egui::Id::unique("simulator_traces");
         // The time of the sample the data tip reads, if it reads one.
         let tipped = std::cell::Cell::new(None);
@@ -807,7 +812,10 @@ impl PendulabApp {
                 });
             ui.checkbox(
                 &mut discrete,
-                format!("z-plane ({} ms, 1 sample delay)", sample_time_secs * 1e3),
+                format!(
+                    "z-plane ({}, 1 sample delay)",
+                    theme::milliseconds(sample_time_secs)
+                ),
             );
         });
         if param != self.state.locus_param || discrete != self.state.locus_discrete {
@@ -895,7 +903,7 @@ impl PendulabApp {
         let mut discrete = self.state.locus_discrete;
         ui.checkbox(
             &mut discrete,
-            format!("z-plane ({} ms)", sample_time_secs * 1e3),
+            format!("z-plane ({})", theme::milliseconds(sample_time_secs)),
         );
         if discrete != self.state.locus_discrete {
             self.state.apply(AppCommand::SetLocus {

@@ -206,6 +206,12 @@ fn unit_in(label: &str) -> Option<&str> {
     Some(&inner[open + 1..]).filter(|unit| !unit.is_empty())
 }
 
+/// A duration in milliseconds as a label writes it: "10 ms", "2.5 ms", to the microsecond
+/// (0.003 s is "3 ms", not the "3.0000000000000004 ms" of the product in floating point).
+pub fn milliseconds(secs: f64) -> String {
+    format!("{} ms", (secs * 1e6).round() / 1e3)
+}
+
 /// `value` with `digits` significant digits in fixed notation (at most 9 decimals): a trace's
 /// angles are thousandths of a radian and its voltages units.
 pub(crate) fn significant(value: f64, digits: i32) -> String {
@@ -377,6 +383,19 @@ mod tests {
         steps.sort_by(f64::total_cmp);
         steps.dedup();
         steps
+    }
+
+    #[test]
+    fn a_sample_time_is_written_in_milliseconds_without_floating_point_residue() {
+        assert_eq!(milliseconds(0.01), "10 ms");
+        assert_eq!(milliseconds(0.003), "3 ms");
+        assert_eq!(milliseconds(0.0025), "2.5 ms");
+        assert_eq!(milliseconds(0.0001), "0.1 ms");
+        assert_ne!(
+            format!("{} ms", 0.003 * 1e3),
+            "3 ms",
+            "the product's residue"
+        );
     }
 
     #[test]

@@ -207,7 +207,7 @@ fn unit_in(label: &str) -> Option<&str> {
 }
 
 /// A duration in milliseconds as a label writes it: "10 ms", "2.5 ms", to the microsecond
-/// (0.003 s is "3 ms", not the "3.0000000000000004 ms" of the product in floating point).
+/// (0.0041 s is "4.1 ms", not the "4.1000000000000005 ms" of the product in floating point).
 pub fn milliseconds(secs: f64) -> String {
     format!("{} ms", (secs * 1e6).round() / 1e3)
 }
@@ -389,13 +389,11 @@ mod tests {
     fn a_sample_time_is_written_in_milliseconds_without_floating_point_residue() {
         assert_eq!(milliseconds(0.01), "10 ms");
         assert_eq!(milliseconds(0.003), "3 ms");
+        assert_eq!(milliseconds(0.0041), "4.1 ms");
         assert_eq!(milliseconds(0.0025), "2.5 ms");
         assert_eq!(milliseconds(0.0001), "0.1 ms");
-        assert_ne!(
-            format!("{} ms", 0.003 * 1e3),
-            "3 ms",
-            "the product's residue"
-        );
+        // What the product alone would have written.
+        assert_eq!(format!("{} ms", 0.0041 * 1e3), "4.1000000000000005 ms");
     }
 
     #[test]

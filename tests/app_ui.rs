@@ -978,6 +978,31 @@ fn in_lecture_mode_the_time_axis_is_numbered_once_and_each_trace_keeps_three_lev
 }
 
 #[test]
+fn the_run_bar_keeps_every_label_on_the_screen_in_a_narrow_lecture() {
+    // Lecture mode's large type on a 1024 x 768 projector: the speed slider's label ran off
+    // the window's right edge, the slider being one widget the wrapping row did not break.
+    let mut harness = harness_of_size(egui::vec2(1024.0, 768.0));
+    harness.key_press(egui::Key::L);
+    harness.run_steps(3);
+    let screen = harness.ctx.content_rect();
+    let texts: Vec<egui::Rect> = all_shapes(&harness.output().shapes)
+        .into_iter()
+        .filter_map(|shape| match shape {
+            egui::Shape::Text(text) if text.galley.text() == "speed" => {
+                Some(text.visual_bounding_rect())
+            }
+            _ => None,
+        })
+        .collect();
+    assert_eq!(texts.len(), 1, "{texts:?}");
+    assert!(
+        screen.contains_rect(texts[0]),
+        "{:?} in {screen:?}",
+        texts[0]
+    );
+}
+
+#[test]
 fn hovering_a_paused_trace_reads_the_sample_with_its_time_and_unit() {
     let mut harness = paused_after(3.0);
     let sample = harness.state().state.trace.back().expect("samples").clone();

@@ -381,6 +381,26 @@ impl PendulabApp {
                 self.state.apply(AppCommand::Nudge(0.15));
             }
             let mut speed = self.state.speed;
+            // The slider, its value and its label are one widget, which the wrapping row does
+            // not break: where it would not fit (lecture mode's large type on a 1024-point
+            // wide window), it starts the next row instead of losing its label at the edge.
+            let label_pt = ui
+                .painter()
+                .layout_no_wrap(
+                    "speed".to_owned(),
+                    egui::TextStyle::Body.resolve(ui.style()),
+                    egui::Color32::PLACEHOLDER,
+                )
+                .size()
+                .x;
+            let spacing = ui.spacing();
+            let speed_pt = spacing.slider_width
+                + spacing.interact_size.x
+                + label_pt
+                + 3.0 * spacing.item_spacing.x;
+            if ui.available_size_before_wrap().x < speed_pt {
+                ui.end_row();
+            }
             if ui
                 .add(
                     egui::Slider::new(&mut speed, 0.1..=10.0)

@@ -337,6 +337,22 @@ fn painted_texts(harness: &Harness<'static, PendulabApp>) -> Vec<String> {
         .collect()
 }
 
+/// Where the painted texts that `wanted` accepts are drawn, in paint order.
+fn painted_text_rects(
+    harness: &Harness<'static, PendulabApp>,
+    wanted: impl Fn(&str) -> bool,
+) -> Vec<egui::Rect> {
+    all_shapes(&harness.output().shapes)
+        .iter()
+        .filter_map(|shape| match shape {
+            egui::Shape::Text(text) if wanted(text.galley.text()) => {
+                Some(text.visual_bounding_rect())
+            }
+            _ => None,
+        })
+        .collect()
+}
+
 #[test]
 fn the_drive_is_shown_magnified_with_the_state_of_its_wheel_and_worm() {
     let mut harness = harness();
@@ -950,14 +966,8 @@ fn in_lecture_mode_the_time_axis_is_numbered_once_and_each_trace_keeps_three_lev
     // drive inset above the stick.
     let middle = harness.ctx.content_rect().center().x;
     assert!(shown.iter().all(|t| t.frame().left() > middle));
-    let readout = all_shapes(&harness.output().shapes)
-        .into_iter()
-        .find_map(|shape| match shape {
-            egui::Shape::Text(text) if text.galley.text().contains("(sensor ") => {
-                Some(text.visual_bounding_rect())
-            }
-            _ => None,
-        })
+    let readout = *painted_text_rects(&harness, |text| text.contains("(sensor "))
+        .first()
         .expect("the readout");
     assert!(readout.right() < middle, "{readout:?}");
     assert!(painted_texts(&harness)
@@ -985,15 +995,7 @@ fn the_run_bar_keeps_every_label_on_the_screen_in_a_narrow_lecture() {
     harness.key_press(egui::Key::L);
     harness.run_steps(3);
     let screen = harness.ctx.content_rect();
-    let texts: Vec<egui::Rect> = all_shapes(&harness.output().shapes)
-        .into_iter()
-        .filter_map(|shape| match shape {
-            egui::Shape::Text(text) if text.galley.text() == "speed" => {
-                Some(text.visual_bounding_rect())
-            }
-            _ => None,
-        })
-        .collect();
+    let texts = painted_text_rects(&harness, |text| text == "speed");
     assert_eq!(texts.len(), 1, "{texts:?}");
     assert!(
         screen.contains_rect(texts[0]),

@@ -432,12 +432,11 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     let Some(analysis) = &state.analysis else {
         return;
     };
-    let residual = "φ residual (rad)";
     let figure = theme::stacked_trace(
         "measure_residual",
         ui,
         link,
-        residual,
+        "φ residual (rad)",
         TimeAxis::Labelled,
         None,
     )

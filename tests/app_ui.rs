@@ -480,7 +480,7 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
 #[test]
 fn every_bundled_mystery_cart_is_solved_by_the_diagnosis() {
     use pendulab::app::measure_state::MYSTERY_SECONDS;
-    use pendulab::app::measure_view::{mystery_hidden, MYSTERY_SEEDS};
+    use pendulab::identify::generate::{mystery_hidden, MYSTERY_SEEDS};
     use pendulab::identify::{diagnose::diagnose, fit::FitOptions, generate::generate};
     let mut secrets = std::collections::BTreeSet::new();
     for seed in MYSTERY_SEEDS {

@@ -8,28 +8,14 @@ use std::rc::Rc;
 
 use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, PlotTransform, Points, Span};
 
-use crate::effects::EffectId;
 use crate::identify::fit::effect_free;
+use crate::identify::generate::{mystery_hidden, MYSTERY_SEEDS};
 use crate::identify::CANDIDATES;
 
 use super::lines;
 use super::measure_state::{MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
 use super::theme::{self, TimeAxis};
-
-/// Seeds of the mystery carts bundled with the app; the hidden effect follows from the seed
-/// ([`mystery_hidden`]). They are seeds whose secret the diagnosis names in the lab's 20 s
-/// record (`tests/app_ui.rs` checks each): tire slip and pivot friction are weak in 20 s and
-/// missed on some seeds, and a lab cart the method cannot solve would mark a right method
-/// wrong. Pivot friction is left out; longer carts come from `pendulab generate --seconds 60`.
-pub const MYSTERY_SEEDS: [u64; 8] = [11, 12, 13, 15, 17, 18, 20, 22];
-
-/// The hidden effect of bundled mystery cart `seed`: one of the candidates or none.
-pub fn mystery_hidden(seed: u64) -> Option<EffectId> {
-    let choices = CANDIDATES.len() as u64 + 1;
-    let pick = (seed.wrapping_mul(2654435761) >> 7) % choices;
-    CANDIDATES.get(pick as usize).copied()
-}
 
 /// A line of `y` against `t` with the samples that show at the plot's scale.
 fn thin(name: &str, transform: &PlotTransform, t: &[f64], y: &[f64]) -> lines::Drawn {

@@ -153,7 +153,7 @@ mod web {
                 app.workspace = pendulab::app::Workspace::Measurement;
                 app.measure
                     .apply(pendulab::app::MeasureCommand::LoadMystery {
-                        hidden: pendulab::app::measure_view::mystery_hidden(seed),
+                        hidden: pendulab::identify::generate::mystery_hidden(seed),
                         seed,
                     });
                 app.measure.apply(pendulab::app::MeasureCommand::Diagnose);

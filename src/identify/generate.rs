@@ -18,7 +18,7 @@ use crate::measurement::Record;
 use crate::params::Params;
 use crate::sim::Simulation;
 
-use super::IdentifyError;
+use super::{IdentifyError, CANDIDATES};
 
 /// What a mystery cart really is, for checking an answer.
 #[derive(Clone, Debug, Serialize)]
@@ -29,6 +29,20 @@ pub struct MysteryCart {
     pub strength: Option<(String, f64)>,
     /// The full parameters the run was simulated with.
     pub params: Params,
+}
+
+/// Seeds of the mystery carts bundled with the app; the hidden effect follows from the seed
+/// ([`mystery_hidden`]). They are seeds whose secret the diagnosis names in the lab's 20 s
+/// record (`tests/app_ui.rs` checks each): tire slip and pivot friction are weak in 20 s and
+/// missed on some seeds, and a lab cart the method cannot solve would mark a right method
+/// wrong. Pivot friction is left out; longer carts come from `pendulab generate --seconds 60`.
+pub const MYSTERY_SEEDS: [u64; 8] = [11, 12, 13, 15, 17, 18, 20, 22];
+
+/// The hidden effect of bundled mystery cart `seed`: one of the candidates or none.
+pub fn mystery_hidden(seed: u64) -> Option<EffectId> {
+    let choices = CANDIDATES.len() as u64 + 1;
+    let pick = (seed.wrapping_mul(2654435761) >> 7) % choices;
+    CANDIDATES.get(pick as usize).copied()
 }
 
 /// Draws the cart for `hidden` and `seed`.

@@ -5,8 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::check::{check_finite, check_non_negative, check_positive, check_range};
 use crate::error::ParamError;
-use crate::params::{check_finite, check_non_negative, check_positive, check_range};
 
 /// Stable identifiers of the effects.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -85,6 +85,16 @@ impl EffectId {
                 id: id.into(),
                 valid: Self::ALL.iter().map(|e| e.id().to_string()).collect(),
             })
+    }
+
+    /// The effect's physics and its id, as the app's switch shows it on hovering: the id is
+    /// what configuration files and the command line call it.
+    pub fn physics_with_id(self) -> String {
+        format!(
+            "{}\n\nIn files and on the command line: {}",
+            self.physics(),
+            self.id()
+        )
     }
 
     /// One line of physics, with the thesis section that describes it.

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::check::{check_finite, check_non_negative, check_positive};
 use crate::error::ParamError;
-use crate::params::{check_finite, check_non_negative, check_positive};
 
 /// Shape of the excitation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

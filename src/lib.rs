@@ -8,6 +8,7 @@
 pub mod analysis;
 #[cfg(feature = "app")]
 pub mod app;
+pub mod check;
 pub mod cli;
 pub mod control;
 pub mod effects;
@@ -22,6 +23,7 @@ pub mod params;
 pub mod plant;
 pub mod presets;
 pub mod sim;
+pub mod state_space;
 
 pub use effects::EffectId;
 pub use error::ParamError;

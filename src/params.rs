@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::check::{check_non_negative, check_positive, check_range};
 use crate::effects::Effects;
 use crate::error::ParamError;
 
@@ -494,53 +495,5 @@ fn parse_like(like: &serde_json::Value, text: &str) -> Option<serde_json::Value>
         Value::String(_) => Some(Value::String(text.to_string())),
         Value::Null => serde_json::from_str(text).ok(),
         _ => None,
-    }
-}
-
-pub(crate) fn check_positive(path: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::OutOfRange {
-            path: path.into(),
-            value,
-            reason: "must be a positive finite number".into(),
-        })
-    }
-}
-
-pub(crate) fn check_non_negative(path: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ParamError::OutOfRange {
-            path: path.into(),
-            value,
-            reason: "must be zero or a positive finite number".into(),
-        })
-    }
-}
-
-pub(crate) fn check_finite(path: &str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ParamError::OutOfRange {
-            path: path.into(),
-            value,
-            reason: "must be a finite number".into(),
-        })
-    }
-}
-
-pub(crate) fn check_range(path: &str, value: f64, low: f64, high: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= low && value <= high {
-        Ok(())
-    } else {
-        Err(ParamError::OutOfRange {
-            path: path.into(),
-            value,
-            reason: format!("must lie in [{low}, {high}]"),
-        })
     }
 }

@@ -10,12 +10,13 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::control::{ControlError, Controller};
+use crate::control::{ControlError, Controller, ControllerMode, LoopContext};
 use crate::error::ParamError;
 use crate::excitation::ExcitationKind;
 use crate::interface;
+use crate::linear::linearize;
 use crate::params::Params;
-use crate::plant::{Mesh, Plant, PlantState};
+use crate::plant::{Mesh, Plant, PlantError, PlantState};
 
 /// How a run stands.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,10 +84,27 @@ pub enum SimError {
     Param(#[from] ParamError),
     #[error(transparent)]
     Control(#[from] ControlError),
+    #[error("LQR design failed: the linearized model could not be formed ({0})")]
+    LinearModel(#[from] PlantError),
     #[error("the nudge must be a finite angular velocity, got {0} rad/s")]
     BadNudge(f64),
     #[error("the pulse must have a finite amplitude and a non-negative finite duration")]
     BadPulse,
+}
+
+/// What the controller is told of its loop: T_s, the DAC's range and, in LQR mode, the rigid
+/// plant linearized around upright ([`linearize`]) and sampled at T_s.
+fn loop_context(params: &Params) -> Result<LoopContext, SimError> {
+    let sample_time_secs = params.interface.sample_time_secs;
+    let sampled_model = match params.controller.mode {
+        ControllerMode::Lqr => Some(linearize(params)?.discretize(sample_time_secs)),
+        _ => None,
+    };
+    Ok(LoopContext {
+        sample_time_secs,
+        control_range_v: params.interface.control_range_v,
+        sampled_model,
+    })
 }
 
 /// One sample of a run: what the computer saw and sent at `time_secs`, the true state then,
@@ -180,7 +198,7 @@ impl Simulation {
         params.validate()?;
         let plant = Plant::new(&params);
         let state = plant.initial_state(params.initial.position_m, params.initial.angle_rad);
-        let controller = Controller::new(&params)?;
+        let controller = Controller::new(&params.controller, &loop_context(&params)?)?;
         let mut excitation_rng = ChaCha8Rng::seed_from_u64(seed);
         excitation_rng.set_stream(1);
         Ok(Self {
@@ -240,7 +258,7 @@ impl Simulation {
             Command::SetParams(params) => {
                 params.validate()?;
                 let mut controller = self.controller.clone();
-                controller.retune(&params)?;
+                controller.retune(&params.controller, &loop_context(&params)?)?;
                 let plant = Plant::new(&params);
                 plant.reconcile(&mut self.state);
                 self.controller = controller;

@@ -1379,7 +1379,7 @@ fn every_effect_is_switched_by_its_name_in_words() {
     for (effect, label) in EffectId::ALL.iter().zip(&labels) {
         assert!(harness.query_by_label(label).is_some(), "{label}");
         // The id (files, the command line) is in the hover text, not on the switch.
-        assert!(pendulab::app::effect_hover(*effect).ends_with(effect.id()));
+        assert!(effect.physics_with_id().ends_with(effect.id()));
     }
     labels.sort_unstable();
     labels.dedup();

@@ -214,7 +214,7 @@ pub fn controls_ui(
         ui.horizontal(|ui| {
             if ui
                 .add_enabled(!busy, egui::Checkbox::new(&mut enabled, effect.label()))
-                .on_hover_text(super::effect_hover(effect))
+                .on_hover_text(effect.physics_with_id())
                 .changed()
             {
                 commands.push(MeasureCommand::SetEffect(effect, enabled));

@@ -52,16 +52,6 @@ pub const LQR_PLOT: &str = "lqr_locus";
 /// The closed-loop response plot's name; its memory is under `egui::Id::unique` of it.
 pub const RESPONSE_PLOT: &str = "closed_loop_response";
 
-/// An effect's physics and its id, shown on hovering its switch: the id is what configuration
-/// files and the command line call it.
-pub fn effect_hover(effect: EffectId) -> String {
-    format!(
-        "{}\n\nIn files and on the command line: {}",
-        effect.physics(),
-        effect.id()
-    )
-}
-
 /// Storage key of the saved configuration.
 const STORAGE_KEY: &str = "pendulab-params";
 
@@ -677,7 +667,7 @@ impl PendulabApp {
             let mut enabled = params.effects.is_enabled(effect);
             if ui
                 .checkbox(&mut enabled, effect.label())
-                .on_hover_text(effect_hover(effect))
+                .on_hover_text(effect.physics_with_id())
                 .changed()
             {
                 params.effects.set_enabled(effect, enabled);

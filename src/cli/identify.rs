@@ -18,7 +18,7 @@ use crate::identify::white_box_model;
 use crate::measurement::{ColumnMapping, Record, MAX_FILE_BYTES};
 use crate::params::Params;
 
-use super::{params_from_config_text, CliError};
+use super::config::{params_from_config_text, CliError};
 
 /// A measurement file and how to read it.
 #[derive(Debug, Args, Clone)]

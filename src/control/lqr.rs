@@ -9,7 +9,7 @@
 use nalgebra::{Matrix4, RowVector4};
 use serde::{Deserialize, Serialize};
 
-use crate::linear::StateSpace;
+use crate::state_space::StateSpace;
 
 /// Weights of the LQR cost, and the velocity estimator.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

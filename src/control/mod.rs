@@ -11,8 +11,9 @@ use std::collections::VecDeque;
 use nalgebra::RowVector4;
 use serde::{Deserialize, Serialize};
 
+use crate::check::{check_finite, check_non_negative, check_positive};
 use crate::error::ParamError;
-use crate::params::{check_finite, check_non_negative, check_positive, Params};
+use crate::state_space::StateSpace;
 pub use lqr::LqrParams;
 pub use pid::PidParams;
 
@@ -252,8 +253,20 @@ impl ControllerParams {
 pub enum ControlError {
     #[error("LQR design failed: {0}")]
     Lqr(#[from] lqr::LqrError),
-    #[error("LQR design failed: the linearized model could not be formed ({0})")]
-    Model(#[from] crate::plant::PlantError),
+    #[error("LQR design failed: the loop gave no linearized model of the plant")]
+    NoModel,
+}
+
+/// What a controller is told of the loop it runs in, beside its own settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopContext {
+    /// T_s, s.
+    pub sample_time_secs: f64,
+    /// The DAC's range, ± V: the output saturates there.
+    pub control_range_v: f64,
+    /// The plant linearized around upright and sampled at T_s (zero-order hold), for the
+    /// LQR design; needed only in LQR mode.
+    pub sampled_model: Option<StateSpace>,
 }
 
 /// One sample's measurements as the computer reads them.
@@ -306,12 +319,13 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller for validated parameters; the LQR gain is designed here when needed.
-    pub fn new(params: &Params) -> Result<Self, ControlError> {
+    /// A controller for validated settings in its loop; the LQR gain is designed here when
+    /// needed.
+    pub fn new(settings: &ControllerParams, context: &LoopContext) -> Result<Self, ControlError> {
         let mut controller = Self {
-            params: params.controller.clone(),
-            sample_time_secs: params.interface.sample_time_secs,
-            range_v: params.interface.control_range_v,
+            params: settings.clone(),
+            sample_time_secs: context.sample_time_secs,
+            range_v: context.control_range_v,
             pid: pid::PidState::default(),
             lqr_gain: None,
             position_rate: FilteredDifference::default(),
@@ -320,23 +334,29 @@ impl Controller {
             zero_window_sum: 0.0,
             zero_estimate_rad: 0.0,
         };
-        controller.retune(params)?;
+        controller.retune(settings, context)?;
         Ok(controller)
     }
 
-    /// Applies new parameters live, keeping the controller's memory (no reset).
-    pub fn retune(&mut self, params: &Params) -> Result<(), ControlError> {
-        let lqr_gain = if params.controller.mode == ControllerMode::Lqr {
-            let model =
-                crate::linear::linearize(params)?.discretize(params.interface.sample_time_secs);
-            Some(lqr::discrete_lqr_gain(&model, &params.controller.lqr)?)
+    /// Applies new settings live, keeping the controller's memory (no reset).
+    pub fn retune(
+        &mut self,
+        settings: &ControllerParams,
+        context: &LoopContext,
+    ) -> Result<(), ControlError> {
+        let lqr_gain = if settings.mode == ControllerMode::Lqr {
+            let model = context
+                .sampled_model
+                .as_ref()
+                .ok_or(ControlError::NoModel)?;
+            Some(lqr::discrete_lqr_gain(model, &settings.lqr)?)
         } else {
             None
         };
         self.lqr_gain = lqr_gain;
-        self.params = params.controller.clone();
-        self.sample_time_secs = params.interface.sample_time_secs;
-        self.range_v = params.interface.control_range_v;
+        self.params = settings.clone();
+        self.sample_time_secs = context.sample_time_secs;
+        self.range_v = context.control_range_v;
         Ok(())
     }
 
@@ -433,10 +453,16 @@ impl Controller {
 mod tests {
     use super::*;
 
-    fn controller(configure: impl FnOnce(&mut Params)) -> Controller {
-        let mut params = Params::default();
-        configure(&mut params);
-        Controller::new(&params).expect("valid")
+    /// A controller in the thesis's loop: 10 ms, ±1.5 V (no LQR in these tests).
+    fn controller(configure: impl FnOnce(&mut ControllerParams)) -> Controller {
+        let mut settings = ControllerParams::default();
+        configure(&mut settings);
+        let context = LoopContext {
+            sample_time_secs: 0.01,
+            control_range_v: 1.5,
+            sampled_model: None,
+        };
+        Controller::new(&settings, &context).expect("valid")
     }
 
     fn at(angle_rad: f64) -> Measurement {
@@ -449,15 +475,15 @@ mod tests {
     #[test]
     fn dead_zone_compensation_adds_the_dead_zone_away_from_zero() {
         let mut c = controller(|p| {
-            p.controller.mode = ControllerMode::Pid;
-            p.controller.pid = PidParams {
+            p.mode = ControllerMode::Pid;
+            p.pid = PidParams {
                 kp_v_per_rad: 10.0,
                 ki_v_per_rad_secs: 0.0,
                 kd_v_secs_per_rad: 0.0,
                 ..PidParams::default()
             };
-            p.controller.dead_zone_compensation.enabled = true;
-            p.controller.dead_zone_compensation.threshold_v = 0.1;
+            p.dead_zone_compensation.enabled = true;
+            p.dead_zone_compensation.threshold_v = 0.1;
         });
         assert!((c.update(at(0.01)).control_v - 0.2).abs() < 1e-12);
         assert!((c.update(at(-0.01)).control_v + 0.2).abs() < 1e-12);
@@ -469,10 +495,10 @@ mod tests {
         let gains = PidParams::default();
         let run = |tracking: bool| {
             let mut c = controller(|p| {
-                p.controller.mode = ControllerMode::Pid;
-                p.controller.pid = gains.clone();
+                p.mode = ControllerMode::Pid;
+                p.pid = gains.clone();
                 if !tracking {
-                    p.controller.pid.anti_windup_secs = 1e9;
+                    p.pid.anti_windup_secs = 1e9;
                 }
             });
             // Five seconds saturated by a large error, then the error reverses; 0.3 s later the
@@ -500,9 +526,9 @@ mod tests {
     #[test]
     fn auto_zero_is_the_mean_measured_angle_over_the_window() {
         let mut c = controller(|p| {
-            p.controller.mode = ControllerMode::Pid;
-            p.controller.auto_zero.enabled = true;
-            p.controller.auto_zero.window_secs = 1.0;
+            p.mode = ControllerMode::Pid;
+            p.auto_zero.enabled = true;
+            p.auto_zero.window_secs = 1.0;
         });
         let mut last = None;
         for k in 0..300 {

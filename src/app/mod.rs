@@ -16,7 +16,7 @@ use egui_plot::{Legend, Plot, PlotPoints, PlotTransform, Points};
 
 use crate::analysis::rlocus::LocusParam;
 use crate::control::ControllerMode;
-use crate::effects::EffectId;
+use crate::effects::{EffectId, SPECS};
 use crate::params::{Params, StickMaterial, StickParams};
 use crate::presets;
 pub use measure_state::{MeasureCommand, MeasureState};
@@ -673,40 +673,19 @@ impl PendulabApp {
                 params.effects.set_enabled(effect, enabled);
             }
         }
+        // Each effect's sliders as its specification gives them; a slider's write keeps the
+        // effect valid (the sliding friction at most the static, say).
         let e = &mut params.effects;
         egui::CollapsingHeader::new("effect parameters").show(ui, |ui| {
-            ui.add(
-                egui::Slider::new(&mut e.dead_zone.threshold_v, 0.0..=0.5).text("dead zone (V)"),
-            );
-            ui.add(egui::Slider::new(&mut e.backlash.play_m, 0.0..=3e-3).text("backlash play (m)"));
-            ui.add(
-                egui::Slider::new(&mut e.tire_slip.static_friction_coefficient, 0.1..=1.5)
-                    .text("tire μ static"),
-            );
-            e.tire_slip.sliding_friction_coefficient = e
-                .tire_slip
-                .sliding_friction_coefficient
-                .min(e.tire_slip.static_friction_coefficient);
-            ui.add(
-                egui::Slider::new(&mut e.pivot_friction.static_torque_nm, 0.0..=0.03)
-                    .text("pivot stiction (N m)"),
-            );
-            e.pivot_friction.coulomb_torque_nm = e
-                .pivot_friction
-                .coulomb_torque_nm
-                .min(e.pivot_friction.static_torque_nm);
-            ui.add(
-                egui::Slider::new(&mut e.angle_offset.offset_rad, -0.03..=0.03)
-                    .text("angle zero error (rad)"),
-            );
-            ui.add(
-                egui::Slider::new(&mut e.sensor_noise.angle_std_rad, 0.0..=0.01)
-                    .text("angle noise (rad)"),
-            );
-            ui.add(
-                egui::Slider::new(&mut e.input_delay.delay_secs, 0.0..=0.05)
-                    .text("output delay (s)"),
-            );
+            for slider in SPECS.iter().flat_map(|spec| spec.sliders) {
+                let mut value = (slider.param.read)(e);
+                if ui
+                    .add(egui::Slider::new(&mut value, slider.range()).text(slider.label))
+                    .changed()
+                {
+                    (slider.param.write)(e, value);
+                }
+            }
         });
         if params != before {
             self.state.apply(AppCommand::SetParams(Box::new(params)));

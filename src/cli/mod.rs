@@ -265,7 +265,22 @@ fn list_effects(json: bool, out: &mut dyn Write) -> Result<(), CliError> {
                         |(path, value, unit)| json!({"path": path, "default": value, "unit": unit}),
                     )
                     .collect();
-                json!({"id": effect.id(), "physics": effect.physics(), "parameters": parameters})
+                let strength = effect.spec().strength.map(|s| {
+                    json!({
+                        "path": s.param.path,
+                        "unit": s.param.unit,
+                        "typical": [s.typical.0, s.typical.1],
+                        "signed": s.signed,
+                        "fit_bounds": [s.fit_bounds.0, s.fit_bounds.1],
+                    })
+                });
+                json!({
+                    "id": effect.id(),
+                    "label": effect.label(),
+                    "physics": effect.physics(),
+                    "parameters": parameters,
+                    "strength": strength,
+                })
             })
             .collect();
         writeln!(out, "{}", serde_json::Value::Array(list))?;
@@ -274,6 +289,15 @@ fn list_effects(json: bool, out: &mut dyn Write) -> Result<(), CliError> {
             writeln!(out, "{:<18} {}", effect.id(), effect.physics())?;
             for (path, value, unit) in effect_parameters(&defaults, effect) {
                 writeln!(out, "{:<18}   {path} = {value} {unit}", "")?;
+            }
+            if let Some(s) = effect.spec().strength {
+                let sign = if s.signed { "±" } else { "" };
+                writeln!(
+                    out,
+                    "{:<18}   strength {}: typically {sign}{} to {sign}{} {}, fitted within {} to {}",
+                    "", s.param.path, s.typical.0, s.typical.1, s.param.unit, s.fit_bounds.0,
+                    s.fit_bounds.1
+                )?;
             }
         }
     }

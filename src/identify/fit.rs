@@ -18,7 +18,7 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use crate::effects::EffectId;
+use crate::effects::{EffectId, ParamSpec, Strength};
 use crate::measurement::Record;
 use crate::params::Params;
 
@@ -36,8 +36,15 @@ pub struct FreeParam {
     pub hi: f64,
     /// Search in log p (parameters spanning decades); otherwise in p.
     pub log: bool,
-    read: fn(&Params) -> f64,
-    write: fn(&mut Params, f64),
+    access: Access,
+}
+
+/// Where a free parameter is read and written: in the parameters, or an effect's strength
+/// (with its partners) as its specification says.
+#[derive(Clone, Copy)]
+enum Access {
+    Params(fn(&Params) -> f64, fn(&mut Params, f64)),
+    Effect(ParamSpec),
 }
 
 impl std::fmt::Debug for FreeParam {
@@ -47,12 +54,33 @@ impl std::fmt::Debug for FreeParam {
 }
 
 impl FreeParam {
+    /// An effect's strength as its specification states it: the parameter, its unit and
+    /// the bounds a fit searches.
+    pub fn of_strength(strength: &Strength) -> Self {
+        let (lo, hi) = strength.fit_bounds;
+        FreeParam {
+            path: strength.param.path,
+            unit: strength.param.unit,
+            lo,
+            hi,
+            log: strength.fit_log,
+            access: Access::Effect(strength.param),
+        }
+    }
+
     pub fn value(&self, params: &Params) -> f64 {
-        (self.read)(params)
+        match self.access {
+            Access::Params(read, _) => read(params),
+            Access::Effect(param) => (param.read)(&params.effects),
+        }
     }
 
     pub fn set(&self, params: &mut Params, value: f64) {
-        (self.write)(params, value.clamp(self.lo, self.hi));
+        let value = value.clamp(self.lo, self.hi);
+        match self.access {
+            Access::Params(_, write) => write(params, value),
+            Access::Effect(param) => (param.write)(&mut params.effects, value),
+        }
     }
 
     fn search_of(&self, value: f64) -> f64 {
@@ -98,8 +126,10 @@ macro_rules! free {
             lo: $lo,
             hi: $hi,
             log: $log,
-            read: |$p: &Params| $field,
-            write: |$p: &mut Params, value: f64| $field = value,
+            access: Access::Params(
+                |$p: &Params| $field,
+                |$p: &mut Params, value: f64| $field = value,
+            ),
         }
     };
 }
@@ -132,100 +162,15 @@ pub fn white_box_free() -> Vec<FreeParam> {
     ]
 }
 
-/// The parameter that sets an effect's strength, with bounds wide around what the thesis
-/// reports. Partners move with it at the default ratio (static 1.5 times sliding Coulomb
-/// friction, pivot stiction twice its Coulomb torque, sliding tire friction 0.75 of static).
+/// The parameter that sets an effect's strength, with the bounds its specification gives
+/// (wide around what the thesis reports; [`crate::effects::spec`]). Partners move with it at
+/// the default ratio (static 1.5 times sliding Coulomb friction, pivot stiction twice its
+/// Coulomb torque, sliding tire friction 0.75 of static).
 pub fn effect_free(effect: EffectId) -> Result<Vec<FreeParam>, IdentifyError> {
-    let free = match effect {
-        EffectId::DeadZone => vec![free!(
-            "effects.dead_zone.threshold_v",
-            "V",
-            0.005,
-            0.5,
-            true,
-            |p| p.effects.dead_zone.threshold_v
-        )],
-        EffectId::Backlash => vec![free!(
-            "effects.backlash.play_m",
-            "m",
-            5e-5,
-            5e-3,
-            true,
-            |p| p.effects.backlash.play_m
-        )],
-        EffectId::WormSelfLocking => vec![free!(
-            "effects.worm_self_locking.back_drive_efficiency",
-            "",
-            -0.95,
-            -0.02,
-            false,
-            |p| p.effects.worm_self_locking.back_drive_efficiency
-        )],
-        EffectId::TireSlip => vec![FreeParam {
-            path: "effects.tire_slip.static_friction_coefficient",
-            unit: "",
-            lo: 0.05,
-            hi: 1.5,
-            log: true,
-            read: |p| p.effects.tire_slip.static_friction_coefficient,
-            write: |p, value| {
-                p.effects.tire_slip.static_friction_coefficient = value;
-                p.effects.tire_slip.sliding_friction_coefficient = 0.75 * value;
-            },
-        }],
-        EffectId::CoulombFriction => vec![FreeParam {
-            path: "effects.coulomb_friction.sliding_force_n",
-            unit: "N",
-            lo: 0.01,
-            hi: 4.0,
-            log: true,
-            read: |p| p.effects.coulomb_friction.sliding_force_n,
-            write: |p, value| {
-                p.effects.coulomb_friction.sliding_force_n = value;
-                p.effects.coulomb_friction.static_force_n = 1.5 * value;
-            },
-        }],
-        EffectId::PivotFriction => vec![FreeParam {
-            path: "effects.pivot_friction.coulomb_torque_nm",
-            unit: "N m",
-            lo: 1e-5,
-            hi: 3e-2,
-            log: true,
-            read: |p| p.effects.pivot_friction.coulomb_torque_nm,
-            write: |p, value| {
-                p.effects.pivot_friction.coulomb_torque_nm = value;
-                p.effects.pivot_friction.static_torque_nm = 2.0 * value;
-            },
-        }],
-        EffectId::AngleOffset => vec![free!(
-            "effects.angle_offset.offset_rad",
-            "rad",
-            -0.06,
-            0.06,
-            false,
-            |p| p.effects.angle_offset.offset_rad
-        )],
-        EffectId::BatterySag => vec![free!(
-            "effects.battery_sag.internal_resistance_ohm",
-            "Ω",
-            0.05,
-            10.0,
-            true,
-            |p| p.effects.battery_sag.internal_resistance_ohm
-        )],
-        EffectId::InputDelay => vec![free!(
-            "effects.input_delay.delay_secs",
-            "s",
-            2e-4,
-            3e-2,
-            true,
-            |p| p.effects.input_delay.delay_secs
-        )],
-        EffectId::Quantization | EffectId::SensorNoise => {
-            return Err(IdentifyError::NotACandidate(effect.id().into()))
-        }
-    };
-    Ok(free)
+    match &effect.spec().strength {
+        Some(strength) => Ok(vec![FreeParam::of_strength(strength)]),
+        None => Err(IdentifyError::NotACandidate(effect.id().into())),
+    }
 }
 
 /// How a fit runs.

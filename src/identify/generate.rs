@@ -76,61 +76,28 @@ pub fn mystery_params(hidden: Option<EffectId>, seed: u64) -> Result<MysteryCart
         None => None,
         Some(effect) => {
             params.effects.set_enabled(effect, true);
-            let e = &mut params.effects;
-            let (path, value) = match effect {
-                EffectId::DeadZone => {
-                    e.dead_zone.threshold_v = draw(0.06, 0.2);
-                    ("effects.dead_zone.threshold_v", e.dead_zone.threshold_v)
-                }
-                EffectId::Backlash => {
-                    e.backlash.play_m = draw(0.8e-3, 2.5e-3);
-                    ("effects.backlash.play_m", e.backlash.play_m)
-                }
-                EffectId::WormSelfLocking => {
-                    e.worm_self_locking.back_drive_efficiency = draw(-0.8, -0.3);
-                    (
-                        "effects.worm_self_locking.back_drive_efficiency",
-                        e.worm_self_locking.back_drive_efficiency,
-                    )
-                }
-                EffectId::TireSlip => {
-                    let mu = draw(0.6, 0.8);
-                    e.tire_slip.static_friction_coefficient = mu;
-                    e.tire_slip.sliding_friction_coefficient = 0.75 * mu;
-                    ("effects.tire_slip.static_friction_coefficient", mu)
-                }
-                EffectId::CoulombFriction => {
-                    let force = draw(0.3, 0.9);
-                    e.coulomb_friction.sliding_force_n = force;
-                    e.coulomb_friction.static_force_n = 1.5 * force;
-                    ("effects.coulomb_friction.sliding_force_n", force)
-                }
-                EffectId::PivotFriction => {
-                    let torque = draw(2e-3, 5e-3);
-                    e.pivot_friction.coulomb_torque_nm = torque;
-                    e.pivot_friction.static_torque_nm = 2.0 * torque;
-                    ("effects.pivot_friction.coulomb_torque_nm", torque)
-                }
-                EffectId::AngleOffset => {
-                    let sign = if draw(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
-                    e.angle_offset.offset_rad = sign * draw(0.006, 0.02);
-                    ("effects.angle_offset.offset_rad", e.angle_offset.offset_rad)
-                }
-                EffectId::BatterySag => {
-                    e.battery_sag.internal_resistance_ohm = draw(1.5, 4.0);
-                    (
-                        "effects.battery_sag.internal_resistance_ohm",
-                        e.battery_sag.internal_resistance_ohm,
-                    )
-                }
-                EffectId::InputDelay => {
-                    e.input_delay.delay_secs = draw(4e-3, 12e-3);
-                    ("effects.input_delay.delay_secs", e.input_delay.delay_secs)
-                }
-                EffectId::Quantization | EffectId::SensorNoise => {
-                    return Err(IdentifyError::NotACandidate(effect.id().into()))
-                }
+            let Some(strength) = effect.spec().strength else {
+                return Err(IdentifyError::NotACandidate(effect.id().into()));
             };
+            // A strength drawn from the specification's typical range (a signed one with a
+            // random sign first), its partners following at the default ratio.
+            let (lo, hi) = strength.typical;
+            let sign = if strength.signed && draw(0.0, 1.0) < 0.5 {
+                -1.0
+            } else {
+                1.0
+            };
+            let magnitude = draw(lo, hi);
+            let param = strength.param;
+            (param.write)(
+                &mut params.effects,
+                if strength.signed {
+                    sign * magnitude
+                } else {
+                    magnitude
+                },
+            );
+            let (path, value) = (param.path, (param.read)(&params.effects));
             Some((path.to_string(), value))
         }
     };

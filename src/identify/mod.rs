@@ -40,19 +40,7 @@ pub enum IdentifyError {
     Simulation(String),
 }
 
-/// The effects a diagnosis tries, in the order of the physics core's ids. Quantization and
-/// sensor noise are known properties of the interface, always in the model.
-pub const CANDIDATES: [EffectId; 9] = [
-    EffectId::DeadZone,
-    EffectId::Backlash,
-    EffectId::WormSelfLocking,
-    EffectId::TireSlip,
-    EffectId::CoulombFriction,
-    EffectId::PivotFriction,
-    EffectId::AngleOffset,
-    EffectId::BatterySag,
-    EffectId::InputDelay,
-];
+pub use crate::effects::CANDIDATES;
 
 /// The white-box model of chapter 4 for a record: rigid body (eq. 4.1, 4.2), DC motor and gear
 /// with viscous friction (eq. 4.8 to 4.12), the known 8-bit interface and sensor noise, and no

@@ -1,0 +1,37 @@
+//! The effects' stable identifiers, in the order the thesis meets them.
+
+use serde::{Deserialize, Serialize};
+
+/// Stable identifiers of the effects.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EffectId {
+    DeadZone,
+    Backlash,
+    WormSelfLocking,
+    TireSlip,
+    CoulombFriction,
+    PivotFriction,
+    AngleOffset,
+    BatterySag,
+    Quantization,
+    SensorNoise,
+    InputDelay,
+}
+
+impl EffectId {
+    /// Every effect, in the order the thesis meets them.
+    pub const ALL: [EffectId; 11] = [
+        EffectId::DeadZone,
+        EffectId::Backlash,
+        EffectId::WormSelfLocking,
+        EffectId::TireSlip,
+        EffectId::CoulombFriction,
+        EffectId::PivotFriction,
+        EffectId::AngleOffset,
+        EffectId::BatterySag,
+        EffectId::Quantization,
+        EffectId::SensorNoise,
+        EffectId::InputDelay,
+    ];
+}

@@ -1,0 +1,478 @@
+//! One specification per effect, and the one list of them ([`SPECS`]): its id and name, its
+//! physics in plain words with the thesis section, the parameter that sets its strength (unit,
+//! the range a plausible cart has, the bounds a fit searches, how its partners follow) and the
+//! parameters the app offers as sliders (range, and the rule that keeps the effect valid).
+//! The fit, the mystery-cart generator, the diagnosis's candidates, the app's sliders and the
+//! `pendulab effects` listing all read it; defaults are [`Effects::default`]'s.
+
+use std::ops::RangeInclusive;
+
+use super::id::EffectId;
+use super::kinds::Effects;
+use crate::error::ParamError;
+
+/// One parameter of an effect, as a slider or a fit moves it.
+#[derive(Clone, Copy)]
+pub struct ParamSpec {
+    /// The dotted path (see [`crate::params::Params::get`]).
+    pub path: &'static str,
+    /// The unit, as written after a value ("" for a ratio).
+    pub unit: &'static str,
+    pub read: fn(&Effects) -> f64,
+    /// Sets the parameter and whatever must follow it for the effect to stay valid.
+    pub write: fn(&mut Effects, f64),
+}
+
+impl std::fmt::Debug for ParamSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({})", self.path, self.unit)
+    }
+}
+
+/// The parameter that sets an effect's strength: what a fit estimates and a mystery cart
+/// draws.
+#[derive(Clone, Copy, Debug)]
+pub struct Strength {
+    /// Its `write` moves the partners at their default ratio (the static friction 1.5 times
+    /// the sliding, say), so that one number sets the effect.
+    pub param: ParamSpec,
+    /// Where a plausible cart of the thesis's kind has it, away from "off": a mystery cart
+    /// draws its strength uniformly from here (in magnitude, with a random sign when
+    /// `signed`).
+    pub typical: (f64, f64),
+    pub signed: bool,
+    /// The bounds a fit searches, wide around the typical range.
+    pub fit_bounds: (f64, f64),
+    /// Search in log p (a strength spanning decades); otherwise in p.
+    pub fit_log: bool,
+}
+
+/// A parameter the app offers as a slider.
+#[derive(Clone, Copy, Debug)]
+pub struct Slider {
+    /// Its text beside the slider, with the unit.
+    pub label: &'static str,
+    pub param: ParamSpec,
+    pub range: (f64, f64),
+}
+
+impl Slider {
+    pub fn range(&self) -> RangeInclusive<f64> {
+        self.range.0..=self.range.1
+    }
+}
+
+/// Everything that is said once about an effect.
+#[derive(Clone, Copy, Debug)]
+pub struct EffectSpec {
+    pub effect: EffectId,
+    /// The stable id of the CLI and the file formats.
+    pub id: &'static str,
+    /// The name in words, as the app and prose write it.
+    pub label: &'static str,
+    /// One line of physics, with the thesis section that describes it.
+    pub physics: &'static str,
+    /// `None` for the interface's known properties (quantization, sensor noise), which are
+    /// always in a model and never a diagnosis's candidate.
+    pub strength: Option<Strength>,
+    pub sliders: &'static [Slider],
+}
+
+/// A plain parameter: read and written as it is.
+macro_rules! param {
+    ($path:literal, $unit:literal, |$e:ident| $field:expr) => {
+        ParamSpec {
+            path: $path,
+            unit: $unit,
+            read: |$e: &Effects| $field,
+            write: |$e: &mut Effects, value: f64| $field = value,
+        }
+    };
+}
+
+/// Every effect, in the order of [`EffectId::ALL`].
+pub const SPECS: [EffectSpec; 11] = [
+    EffectSpec {
+        effect: EffectId::DeadZone,
+        id: "dead_zone",
+        label: "dead zone",
+        physics: "the motor does not move the cart below a control voltage (section 3.4)",
+        strength: Some(Strength {
+            param: param!("effects.dead_zone.threshold_v", "V", |e| e
+                .dead_zone
+                .threshold_v),
+            typical: (0.06, 0.2),
+            signed: false,
+            fit_bounds: (0.005, 0.5),
+            fit_log: true,
+        }),
+        sliders: &[Slider {
+            label: "dead zone (V)",
+            param: param!("effects.dead_zone.threshold_v", "V", |e| e
+                .dead_zone
+                .threshold_v),
+            range: (0.0, 0.5),
+        }],
+    },
+    EffectSpec {
+        effect: EffectId::Backlash,
+        id: "backlash",
+        label: "backlash",
+        physics: "play between motor shaft and gear: the motor runs free on each reversal, then \
+                  the worm strikes the gear with a torque peak (section 3.6, Figure 3.5)",
+        strength: Some(Strength {
+            param: param!("effects.backlash.play_m", "m", |e| e.backlash.play_m),
+            typical: (0.8e-3, 2.5e-3),
+            signed: false,
+            fit_bounds: (5e-5, 5e-3),
+            fit_log: true,
+        }),
+        sliders: &[Slider {
+            label: "backlash play (m)",
+            param: param!("effects.backlash.play_m", "m", |e| e.backlash.play_m),
+            range: (0.0, 3e-3),
+        }],
+    },
+    EffectSpec {
+        effect: EffectId::WormSelfLocking,
+        id: "worm_self_locking",
+        label: "worm self-locking",
+        physics: "the load cannot drive the worm back: when the motor stops driving, the wheels \
+                  are blocked and stop abruptly (section 3.6)",
+        strength: Some(Strength {
+            param: param!("effects.worm_self_locking.back_drive_efficiency", "", |e| e
+                .worm_self_locking
+                .back_drive_efficiency),
+            typical: (-0.8, -0.3),
+            signed: false,
+            fit_bounds: (-0.95, -0.02),
+            fit_log: false,
+        }),
+        sliders: &[],
+    },
+    EffectSpec {
+        effect: EffectId::TireSlip,
+        id: "tire_slip",
+        label: "tire slip",
+        physics: "traction limited by static and sliding friction times the tire load, lower at \
+                  higher speed; the wheel encoder leaves the true position (eq. 3.3, 3.4, Fig. \
+                  3.4)",
+        strength: Some(Strength {
+            // The sliding coefficient follows at 0.75 of the static one, the defaults' ratio.
+            param: ParamSpec {
+                path: "effects.tire_slip.static_friction_coefficient",
+                unit: "",
+                read: |e| e.tire_slip.static_friction_coefficient,
+                write: |e, value| {
+                    e.tire_slip.static_friction_coefficient = value;
+                    e.tire_slip.sliding_friction_coefficient = 0.75 * value;
+                },
+            },
+            typical: (0.6, 0.8),
+            signed: false,
+            fit_bounds: (0.05, 1.5),
+            fit_log: true,
+        }),
+        sliders: &[Slider {
+            label: "tire μ static",
+            // The sliding coefficient stays at most the static one.
+            param: ParamSpec {
+                path: "effects.tire_slip.static_friction_coefficient",
+                unit: "",
+                read: |e| e.tire_slip.static_friction_coefficient,
+                write: |e, value| {
+                    let slip = &mut e.tire_slip;
+                    slip.static_friction_coefficient = value;
+                    slip.sliding_friction_coefficient =
+                        slip.sliding_friction_coefficient.min(value);
+                },
+            },
+            range: (0.1, 1.5),
+        }],
+    },
+    EffectSpec {
+        effect: EffectId::CoulombFriction,
+        id: "coulomb_friction",
+        label: "Coulomb friction",
+        physics: "constant friction with stiction opposing the drive's motion (section 3.6)",
+        strength: Some(Strength {
+            // The breakaway force follows at 1.5 times the sliding one, the defaults' ratio.
+            param: ParamSpec {
+                path: "effects.coulomb_friction.sliding_force_n",
+                unit: "N",
+                read: |e| e.coulomb_friction.sliding_force_n,
+                write: |e, value| {
+                    e.coulomb_friction.sliding_force_n = value;
+                    e.coulomb_friction.static_force_n = 1.5 * value;
+                },
+            },
+            typical: (0.3, 0.9),
+            signed: false,
+            fit_bounds: (0.01, 4.0),
+            fit_log: true,
+        }),
+        sliders: &[],
+    },
+    EffectSpec {
+        effect: EffectId::PivotFriction,
+        id: "pivot_friction",
+        label: "pivot friction",
+        physics: "stiction and Stribeck friction at the stick's pivot, a source of limit cycles \
+                  (section 3.6, Figure 3.6)",
+        strength: Some(Strength {
+            // The stiction follows at twice the Coulomb torque, the defaults' ratio.
+            param: ParamSpec {
+                path: "effects.pivot_friction.coulomb_torque_nm",
+                unit: "N m",
+                read: |e| e.pivot_friction.coulomb_torque_nm,
+                write: |e, value| {
+                    e.pivot_friction.coulomb_torque_nm = value;
+                    e.pivot_friction.static_torque_nm = 2.0 * value;
+                },
+            },
+            typical: (2e-3, 5e-3),
+            signed: false,
+            fit_bounds: (1e-5, 3e-2),
+            fit_log: true,
+        }),
+        sliders: &[Slider {
+            label: "pivot stiction (N m)",
+            // The Coulomb torque stays at most the stiction.
+            param: ParamSpec {
+                path: "effects.pivot_friction.static_torque_nm",
+                unit: "N m",
+                read: |e| e.pivot_friction.static_torque_nm,
+                write: |e, value| {
+                    let pivot = &mut e.pivot_friction;
+                    pivot.static_torque_nm = value;
+                    pivot.coulomb_torque_nm = pivot.coulomb_torque_nm.min(value);
+                },
+            },
+            range: (0.0, 0.03),
+        }],
+    },
+    EffectSpec {
+        effect: EffectId::AngleOffset,
+        id: "angle_offset",
+        label: "angle zero error",
+        physics: "the angle sensor's zero error, with optional slow drift, makes the cart wander \
+                  (chapter 3, section 3.3)",
+        strength: Some(Strength {
+            param: param!("effects.angle_offset.offset_rad", "rad", |e| e
+                .angle_offset
+                .offset_rad),
+            typical: (0.006, 0.02),
+            signed: true,
+            fit_bounds: (-0.06, 0.06),
+            fit_log: false,
+        }),
+        sliders: &[Slider {
+            label: "angle zero error (rad)",
+            param: param!("effects.angle_offset.offset_rad", "rad", |e| e
+                .angle_offset
+                .offset_rad),
+            range: (-0.03, 0.03),
+        }],
+    },
+    EffectSpec {
+        effect: EffectId::BatterySag,
+        id: "battery_sag",
+        label: "battery sag",
+        physics: "batteries with internal resistance: the motor voltage drops with current \
+                  (section 9.2)",
+        strength: Some(Strength {
+            param: param!("effects.battery_sag.internal_resistance_ohm", "Ω", |e| e
+                .battery_sag
+                .internal_resistance_ohm),
+            typical: (1.5, 4.0),
+            signed: false,
+            fit_bounds: (0.05, 10.0),
+            fit_log: true,
+        }),
+        sliders: &[],
+    },
+    EffectSpec {
+        effect: EffectId::Quantization,
+        id: "quantization",
+        label: "quantization",
+        physics: "8-bit interface: angle ADC over ±0.349 rad, position counter over ±1 m, control \
+                  DAC over ±1.5 V (section 2.4)",
+        strength: None,
+        sliders: &[],
+    },
+    EffectSpec {
+        effect: EffectId::SensorNoise,
+        id: "sensor_noise",
+        label: "sensor noise",
+        physics: "white Gaussian noise on the angle signal (section 2.2.1)",
+        strength: None,
+        sliders: &[Slider {
+            label: "angle noise (rad)",
+            param: param!("effects.sensor_noise.angle_std_rad", "rad", |e| e
+                .sensor_noise
+                .angle_std_rad),
+            range: (0.0, 0.01),
+        }],
+    },
+    EffectSpec {
+        effect: EffectId::InputDelay,
+        id: "input_delay",
+        label: "input delay",
+        physics: "computation and transport delay of the controller output (section 2.5)",
+        strength: Some(Strength {
+            param: param!("effects.input_delay.delay_secs", "s", |e| e
+                .input_delay
+                .delay_secs),
+            typical: (4e-3, 12e-3),
+            signed: false,
+            fit_bounds: (2e-4, 3e-2),
+            fit_log: true,
+        }),
+        sliders: &[Slider {
+            label: "output delay (s)",
+            param: param!("effects.input_delay.delay_secs", "s", |e| e
+                .input_delay
+                .delay_secs),
+            range: (0.0, 0.05),
+        }],
+    },
+];
+
+/// How many effects have a strength: the diagnosis's candidates.
+const CANDIDATE_COUNT: usize = {
+    let mut count = 0;
+    let mut k = 0;
+    while k < SPECS.len() {
+        if SPECS[k].strength.is_some() {
+            count += 1;
+        }
+        k += 1;
+    }
+    count
+};
+
+/// The effects a diagnosis tries: those with a strength, in the order of [`SPECS`].
+/// Quantization and sensor noise are known properties of the interface, always in the model.
+pub const CANDIDATES: [EffectId; CANDIDATE_COUNT] = {
+    let mut out = [EffectId::DeadZone; CANDIDATE_COUNT];
+    let (mut k, mut n) = (0, 0);
+    while k < SPECS.len() {
+        if SPECS[k].strength.is_some() {
+            out[n] = SPECS[k].effect;
+            n += 1;
+        }
+        k += 1;
+    }
+    out
+};
+
+impl EffectId {
+    /// The effect's specification.
+    pub fn spec(self) -> &'static EffectSpec {
+        &SPECS[self as usize]
+    }
+
+    /// The stable id used by the CLI and the file formats.
+    pub fn id(self) -> &'static str {
+        self.spec().id
+    }
+
+    /// The effect's name in words, as the app and prose write it (`id` is for files and the
+    /// command line).
+    pub fn label(self) -> &'static str {
+        self.spec().label
+    }
+
+    /// One line of physics, with the thesis section that describes it.
+    pub fn physics(self) -> &'static str {
+        self.spec().physics
+    }
+
+    /// The effect's physics and its id, as the app's switch shows it on hovering: the id is
+    /// what configuration files and the command line call it.
+    pub fn physics_with_id(self) -> String {
+        format!(
+            "{}\n\nIn files and on the command line: {}",
+            self.physics(),
+            self.id()
+        )
+    }
+
+    /// Parses a stable id.
+    pub fn from_id(id: &str) -> Result<Self, ParamError> {
+        Self::ALL
+            .into_iter()
+            .find(|effect| effect.id() == id)
+            .ok_or_else(|| ParamError::UnknownEffect {
+                id: id.into(),
+                valid: Self::ALL.iter().map(|e| e.id().to_string()).collect(),
+            })
+    }
+}
+
+impl std::fmt::Display for EffectId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.id())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_specifications_are_in_the_order_of_the_ids() {
+        for (k, effect) in EffectId::ALL.into_iter().enumerate() {
+            assert_eq!(SPECS[k].effect, effect, "row {k}");
+            assert_eq!(effect.spec().effect, effect);
+        }
+    }
+
+    #[test]
+    fn ranges_hold_the_defaults_and_fits_hold_the_typical_range() {
+        let defaults = Effects::default();
+        for spec in SPECS {
+            for slider in spec.sliders {
+                let value = (slider.param.read)(&defaults);
+                assert!(slider.range().contains(&value), "{}: {value}", slider.label);
+            }
+            if let Some(strength) = spec.strength {
+                let (lo, hi) = strength.fit_bounds;
+                let (a, b) = strength.typical;
+                assert!(lo < hi && a < b, "{}", spec.id);
+                assert!(
+                    lo <= a && b <= hi,
+                    "{}: typical within the fit's bounds",
+                    spec.id
+                );
+                if strength.signed {
+                    assert!(lo <= -b, "{}: the negative side too", spec.id);
+                }
+                if strength.fit_log {
+                    assert!(lo > 0.0, "{}: a log search needs positive bounds", spec.id);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_strength_and_its_partners_give_a_valid_effect_over_the_fit_bounds() {
+        for spec in SPECS {
+            let Some(strength) = spec.strength else {
+                continue;
+            };
+            for value in [strength.fit_bounds.0, strength.fit_bounds.1] {
+                let mut effects = Effects::default();
+                (strength.param.write)(&mut effects, value);
+                assert_eq!(effects.validate(), Ok(()), "{} at {value}", spec.id);
+            }
+        }
+    }
+
+    #[test]
+    fn the_candidates_are_the_effects_with_a_strength() {
+        assert_eq!(CANDIDATES.len(), 9);
+        assert!(!CANDIDATES.contains(&EffectId::Quantization));
+        assert!(!CANDIDATES.contains(&EffectId::SensorNoise));
+    }
+}

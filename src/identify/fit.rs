@@ -1,6 +1,6 @@
 //! Gray-box fit (chapter 6): chosen physical parameters of the nonlinear model estimated from a
-//! record by Levenberg-Marquardt (Marquardt 1963; Moré, "The Levenberg-Marquardt algorithm:
-//! implementation and theory", 1978), one iteration at a time ([`FitSession`]).
+//! record by Levenberg-Marquardt ([`super::least_squares`]), a piece of a prediction at a time
+//! ([`FitSession`]).
 //!
 //! The residual is the k-step prediction error of both outputs, each divided by the spread of
 //! its measured signal, so that the cost is ||r_x||² + ||r_φ||² with ||r_y|| = 1 - fit_y / 100.
@@ -22,6 +22,9 @@ use crate::effects::{EffectId, ParamSpec, Strength};
 use crate::measurement::Record;
 use crate::params::Params;
 
+use super::least_squares::{
+    JacobianSource, LeastSquares, LeastSquaresOptions, Progress, Purpose, Request, SearchState,
+};
 use super::predict::{horizon_samples, Fits, Prediction, PredictionRun};
 use super::residuals::correlation_time_samples;
 use super::IdentifyError;
@@ -281,28 +284,25 @@ fn fits_of(r: &DVector<f64>) -> Fits {
 pub const STEP_SAMPLE_RUNS: usize = 500;
 
 const JACOBIAN_STEP_U: f64 = 0.02;
-/// Largest damping before a step counts as impossible (the cost has no descent direction the
-/// finite differences can see).
-const MAX_DAMPING: f64 = 1e8;
 
 /// A fit in progress, [`STEP_SAMPLE_RUNS`] of work per [`FitSession::step`] (each prediction
 /// of the record spans several steps), so that the app can spread the fit over frames and draw
 /// the error falling while the page stays responsive.
 ///
-/// Each iteration: the Jacobian J by forward differences in u, then the damped Gauss-Newton
-/// step (JᵀJ + λ diag(JᵀJ)) δ = -Jᵀr (Marquardt 1963, with Moré's diagonal scaling); a step
-/// that lowers the cost is taken and λ divided by 3, one that does not multiplies λ by 4 and
-/// is tried again within the same iteration. Converged when an iteration lowers the cost by
-/// less than `tolerance` relative, or moves u by less than `tolerance` (relative to |u| + 1).
-/// After the search, the Jacobian at the optimum for the standard deviations, a column a step.
+/// The search is the crate's one least-squares engine ([`LeastSquares`]: Levenberg-Marquardt
+/// with the Jacobian by forward differences of `JACOBIAN_STEP_U` in u), which asks for the
+/// residuals at a point; the session predicts the record there, a few steps at a time, and
+/// tells it. After the search, the Jacobian at the optimum for the standard deviations, a
+/// column a step.
 pub struct FitSession {
     base: Params,
     free: Vec<FreeParam>,
     record: Record,
     weighting: Weighting,
     horizon: usize,
-    u: DVector<f64>,
-    /// The prediction at `u` and its residuals, once the first prediction is done.
+    search: LeastSquares,
+    /// The prediction at the search's current point and its residuals, once the first
+    /// prediction is done.
     current: Option<Evaluated>,
     /// The prediction under way, of the point the phase is at.
     in_flight: Option<PredictionRun>,
@@ -310,12 +310,7 @@ pub struct FitSession {
     std_u: Option<Vec<f64>>,
     /// Work of the predictions finished so far, sample-runs (see [`PredictionRun::sample_runs`]).
     sample_runs: usize,
-    damping: f64,
-    iterations: usize,
-    max_iterations: usize,
-    tolerance: f64,
     history: Vec<f64>,
-    state: SessionState,
     phase: Phase,
 }
 
@@ -333,31 +328,15 @@ enum Evaluation {
     Failed,
 }
 
-/// Where the session is: the starting prediction, gathering the Jacobian's columns, trying
-/// damped steps (`trial`: the point under way), or the Jacobian at the optimum of the
-/// parameters `inside` their bounds.
+/// Where the session is: the search, or the Jacobian at the optimum of the parameters
+/// `inside` their bounds.
 enum Phase {
-    Start,
-    Jacobian {
-        columns: Vec<DVector<f64>>,
-    },
-    Trial {
-        jtj: DMatrix<f64>,
-        gradient: DVector<f64>,
-        trial: Option<DVector<f64>>,
-    },
+    Search,
     Covariance {
         inside: Vec<usize>,
         columns: Vec<DVector<f64>>,
     },
     Done,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-enum SessionState {
-    Running,
-    Converged(String),
-    Stopped(String),
 }
 
 impl FitSession {
@@ -381,24 +360,29 @@ impl FitSession {
             free.iter().map(|f| f.search_of(f.value(params))),
         );
         let start = PredictionRun::new(&apply(params, free, &u), record, horizon)?;
+        let search = LeastSquares::new(
+            u,
+            LeastSquaresOptions {
+                max_iterations: options.max_iterations,
+                tolerance: options.tolerance,
+                jacobian: JacobianSource::ForwardDifference {
+                    step: JACOBIAN_STEP_U,
+                },
+            },
+        );
         Ok(Self {
             base: params.clone(),
             free: free.to_vec(),
             record: record.clone(),
             weighting: Weighting::new(record),
             horizon,
-            u,
+            search,
             current: None,
             in_flight: Some(start),
             std_u: None,
             sample_runs: 0,
-            damping: 1e-3,
-            iterations: 0,
-            max_iterations: options.max_iterations.max(1),
-            tolerance: options.tolerance,
             history: Vec::new(),
-            state: SessionState::Running,
-            phase: Phase::Start,
+            phase: Phase::Search,
         })
     }
 
@@ -440,7 +424,7 @@ impl FitSession {
 
     /// Whether the search still runs (the standard deviations may still be computed after).
     pub fn is_running(&self) -> bool {
-        self.state == SessionState::Running
+        self.search.is_running()
     }
 
     /// The fits at the current parameters, once the first prediction is done.
@@ -455,7 +439,7 @@ impl FitSession {
 
     /// The model at the current parameters.
     pub fn current_params(&self) -> Params {
-        apply(&self.base, &self.free, &self.u)
+        apply(&self.base, &self.free, self.search.point())
     }
 
     /// Work done so far, sample-runs: samples integrated by the predictions, each run of the
@@ -470,7 +454,7 @@ impl FitSession {
 
     /// Iterations done.
     pub fn iterations(&self) -> usize {
-        self.iterations
+        self.search.iterations()
     }
 
     /// Mean fit at the start and after each iteration, percent.
@@ -483,135 +467,49 @@ impl FitSession {
     pub fn step(&mut self) -> bool {
         let phase = std::mem::replace(&mut self.phase, Phase::Done);
         self.phase = match phase {
-            Phase::Start => self.step_start(),
-            Phase::Jacobian { columns } => self.step_jacobian(columns),
-            Phase::Trial {
-                jtj,
-                gradient,
-                trial,
-            } => self.step_trial(jtj, gradient, trial),
+            Phase::Search => self.step_search(),
             Phase::Covariance { inside, columns } => self.step_covariance(inside, columns),
             Phase::Done => Phase::Done,
         };
         !matches!(self.phase, Phase::Done)
     }
 
-    fn step_start(&mut self) -> Phase {
-        match self.evaluate(&self.u.clone(), false) {
-            Evaluation::Running => Phase::Start,
-            Evaluation::Failed => {
-                self.state =
-                    SessionState::Stopped("the starting model's prediction is not finite".into());
-                Phase::Done
-            }
-            Evaluation::Done(start) => {
-                self.history.push(fits_of(&start.r).mean());
-                self.current = Some(start);
-                if self.free.is_empty() {
-                    self.state = SessionState::Converged("nothing to fit".into());
-                    Phase::Done
-                } else {
-                    Phase::Jacobian {
-                        columns: Vec::new(),
-                    }
+    /// Advances the prediction the search asks for, and tells it when it is done.
+    fn step_search(&mut self) -> Phase {
+        let Request::Residuals { at, purpose } = self.search.request() else {
+            // No damped step could be solved for: the search gave up at the current point.
+            if self.search.gave_up() {
+                if let Some(fits) = self.fits() {
+                    self.history.push(fits.mean());
                 }
+            }
+            return self.after_search();
+        };
+        let evaluation = self.evaluate(&at, matches!(purpose, Purpose::Column(_)));
+        let evaluated = match evaluation {
+            Evaluation::Running => return Phase::Search,
+            Evaluation::Done(evaluated) => Some(evaluated),
+            Evaluation::Failed => None,
+        };
+        let residuals = evaluated.as_ref().map(|e| (e.r.clone(), None));
+        match self.search.tell(residuals) {
+            Progress::Started | Progress::Accepted => {
+                if let Some(evaluated) = evaluated {
+                    self.history.push(fits_of(&evaluated.r).mean());
+                    self.current = Some(evaluated);
+                }
+            }
+            Progress::Column | Progress::Rejected | Progress::Failed => {}
+        }
+        if self.search.gave_up() {
+            if let Some(fits) = self.fits() {
+                self.history.push(fits.mean());
             }
         }
-    }
-
-    fn step_jacobian(&mut self, mut columns: Vec<DVector<f64>>) -> Phase {
-        let mut shifted = self.u.clone();
-        shifted[columns.len()] += JACOBIAN_STEP_U;
-        let evaluation = self.evaluate(&shifted, true);
-        let Some(current) = &self.current else {
-            return Phase::Done;
-        };
-        match evaluation {
-            Evaluation::Running => Phase::Jacobian { columns },
-            Evaluation::Failed => {
-                self.state = SessionState::Stopped("the model cannot predict near here".into());
-                self.after_search()
-            }
-            Evaluation::Done(column) => {
-                columns.push((column.r - &current.r) / JACOBIAN_STEP_U);
-                if columns.len() < self.u.len() {
-                    return Phase::Jacobian { columns };
-                }
-                let jacobian = DMatrix::from_columns(&columns);
-                Phase::Trial {
-                    gradient: jacobian.transpose() * &current.r,
-                    jtj: jacobian.transpose() * jacobian,
-                    trial: None,
-                }
-            }
-        }
-    }
-
-    fn step_trial(
-        &mut self,
-        jtj: DMatrix<f64>,
-        gradient: DVector<f64>,
-        trial: Option<DVector<f64>>,
-    ) -> Phase {
-        let Some(cost) = self.current.as_ref().map(|c| c.r.norm_squared()) else {
-            return Phase::Done;
-        };
-        let trial_u = match trial {
-            Some(u) => u,
-            None => loop {
-                let mut damped = jtj.clone();
-                for i in 0..damped.nrows() {
-                    damped[(i, i)] += self.damping * jtj[(i, i)].max(1e-12);
-                }
-                if let Some(step) = damped.cholesky().map(|c| c.solve(&(-&gradient))) {
-                    break &self.u + step;
-                }
-                self.damping *= 4.0;
-                if self.give_up_if_stuck() {
-                    return self.after_search();
-                }
-            },
-        };
-        match self.evaluate(&trial_u, false) {
-            Evaluation::Running => Phase::Trial {
-                jtj,
-                gradient,
-                trial: Some(trial_u),
-            },
-            Evaluation::Done(trial) if trial.r.norm_squared() < cost => {
-                let small_cost = cost - trial.r.norm_squared() <= self.tolerance * cost;
-                let small_step =
-                    (&trial_u - &self.u).norm() <= self.tolerance * (self.u.norm() + 1.0);
-                self.accept(trial_u, trial);
-                if small_cost || small_step {
-                    self.state = SessionState::Converged("converged".into());
-                } else if self.iterations >= self.max_iterations {
-                    self.state = SessionState::Stopped(format!(
-                        "stopped after {} iterations before convergence",
-                        self.iterations
-                    ));
-                }
-                if self.is_running() {
-                    Phase::Jacobian {
-                        columns: Vec::new(),
-                    }
-                } else {
-                    self.after_search()
-                }
-            }
-            // A step that does not lower the cost (or cannot be predicted) is tried again,
-            // shorter, next time.
-            Evaluation::Done(_) | Evaluation::Failed => {
-                self.damping *= 4.0;
-                if self.give_up_if_stuck() {
-                    return self.after_search();
-                }
-                Phase::Trial {
-                    jtj,
-                    gradient,
-                    trial: None,
-                }
-            }
+        if self.search.is_running() {
+            Phase::Search
+        } else {
+            self.after_search()
         }
     }
 
@@ -619,8 +517,9 @@ impl FitSession {
     /// bounds (one at a bound has a flat logistic and no meaningful spread).
     fn after_search(&mut self) -> Phase {
         self.std_u = Some(vec![f64::NAN; self.free.len()]);
+        let u = self.search.point();
         let inside: Vec<usize> = (0..self.free.len())
-            .filter(|&i| !near_bound(&self.free[i], self.free[i].value_of(self.u[i])))
+            .filter(|&i| !near_bound(&self.free[i], self.free[i].value_of(u[i])))
             .collect();
         if self.current.is_none() || inside.is_empty() {
             Phase::Done
@@ -633,7 +532,7 @@ impl FitSession {
     }
 
     fn step_covariance(&mut self, inside: Vec<usize>, mut columns: Vec<DVector<f64>>) -> Phase {
-        let mut shifted = self.u.clone();
+        let mut shifted = self.search.point().clone();
         shifted[inside[columns.len()]] += JACOBIAN_STEP_U;
         let evaluation = self.evaluate(&shifted, true);
         let Some(current) = &self.current else {
@@ -671,28 +570,6 @@ impl FitSession {
             + correlation_time_samples(&r.as_slice()[n..]))
     }
 
-    fn accept(&mut self, u: DVector<f64>, evaluated: Evaluated) {
-        self.u = u;
-        self.damping = (self.damping / 3.0).max(1e-12);
-        self.iterations += 1;
-        self.history.push(fits_of(&evaluated.r).mean());
-        self.current = Some(evaluated);
-    }
-
-    /// Ends the search when no damping finds a lower cost: a (local) minimum at the resolution
-    /// of the finite differences.
-    fn give_up_if_stuck(&mut self) -> bool {
-        if self.damping <= MAX_DAMPING {
-            return false;
-        }
-        self.iterations += 1;
-        if let Some(fits) = self.fits() {
-            self.history.push(fits.mean());
-        }
-        self.state = SessionState::Converged("converged (no lower cost nearby)".into());
-        true
-    }
-
     /// Runs to the end.
     pub fn run(mut self) -> Result<FitResult, IdentifyError> {
         while self.step() {}
@@ -703,8 +580,8 @@ impl FitSession {
     /// [`FitSession::step`] has reported that no work remains.
     pub fn result(&self) -> Result<FitResult, IdentifyError> {
         let Some(current) = &self.current else {
-            let words = match &self.state {
-                SessionState::Stopped(words) => words.clone(),
+            let words = match self.search.state() {
+                SearchState::Stopped(words) => words.clone(),
                 _ => "the first prediction is not done".into(),
             };
             return Err(IdentifyError::NotConverged(words));
@@ -716,7 +593,7 @@ impl FitSession {
         let std_u = self.std_u.as_ref().unwrap_or(&no_spread);
         let fitted = free
             .iter()
-            .zip(self.u.iter())
+            .zip(self.search.point().iter())
             .zip(std_u.iter())
             .map(|((f, &u), &su)| {
                 let value = f.value_of(u);
@@ -732,10 +609,10 @@ impl FitSession {
                 }
             })
             .collect();
-        let (termination, converged) = match &self.state {
-            SessionState::Running => ("still running".to_string(), false),
-            SessionState::Converged(words) => (words.clone(), true),
-            SessionState::Stopped(words) => (words.clone(), false),
+        let (termination, converged) = match self.search.state() {
+            SearchState::Running => ("still running".to_string(), false),
+            SearchState::Converged(words) => (words.clone(), true),
+            SearchState::Stopped(words) => (words.clone(), false),
         };
         Ok(FitResult {
             params: self.current_params(),

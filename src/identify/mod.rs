@@ -16,6 +16,7 @@ pub mod arx;
 pub mod diagnose;
 pub mod fit;
 pub mod generate;
+pub mod least_squares;
 pub mod oe;
 pub mod predict;
 pub mod residuals;

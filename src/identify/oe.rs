@@ -10,9 +10,9 @@
 //! here is therefore the simulation restarted from the measured past every `horizon` samples
 //! (multiple shooting, the k-step restart of [`super::predict`]); with the horizon as long as
 //! the record it is the classic output-error criterion (Ljung section 7.3). It is minimized by
-//! Levenberg-Marquardt (the `levenberg-marquardt` crate, MINPACK's `lmder`) with the exact
-//! gradient ψ(t) = ∂ŷ(t)/∂θ, computed by the simulation's own recursion (Ljung eq. 10.54),
-//! started from the ARX estimate (F = A).
+//! Levenberg-Marquardt ([`super::least_squares`], the engine the gray-box fit uses) with the
+//! exact gradient ψ(t) = ∂ŷ(t)/∂θ, computed by the simulation's own recursion (Ljung eq.
+//! 10.54), started from the ARX estimate (F = A).
 //!
 //! The restarts take the measured past as the initial state, so noise on it biases the estimate
 //! (an errors-in-variables effect the white-box predictor avoids by estimating its restart
@@ -23,19 +23,22 @@
 //! Left out: Box-Jenkins models (a noise model beside the output error) and the stability
 //! projection of F that a free-run criterion needs.
 
-use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::storage::Owned;
-use nalgebra::{DMatrix, DVector, Dyn};
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::measurement::Record;
 
 use super::arx::{decimate, Arx};
+use super::least_squares::{
+    Evaluated, JacobianSource, LeastSquares, LeastSquaresOptions, SearchState,
+};
 use super::predict::fit_percent;
 use super::IdentifyError;
 
-/// Most evaluations of the residuals the search may make, per parameter (MINPACK's `patience`).
-const PATIENCE: usize = 100;
+/// Most iterations of the search.
+const MAX_ITERATIONS: usize = 100;
+/// Relative tolerance on the cost and the step: MINPACK's and SciPy's default, √ε.
+const TOLERANCE: f64 = 1.49012e-8;
 
 /// An output-error model of one output.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -126,60 +129,28 @@ fn first_predicted(nf: usize, nb: usize, nk: usize) -> usize {
     nf.max(nb + nk)
 }
 
-/// The least-squares problem the crate's Levenberg-Marquardt solves: residuals ŷ(t) - y(t)
-/// over the predicted samples and their Jacobian ψ, both computed when θ is set.
+/// The least-squares problem of a model's output: residuals ŷ(t) - y(t) over the predicted
+/// samples and their Jacobian ψ.
 struct OeProblem<'a> {
     u: &'a [f64],
     y: &'a [f64],
     nf: usize,
     nk: usize,
     horizon: usize,
-    theta: DVector<f64>,
-    residuals: Option<DVector<f64>>,
-    jacobian: Option<DMatrix<f64>>,
 }
 
 impl OeProblem<'_> {
-    fn evaluate(&mut self) {
-        let (f, b) = self.theta.as_slice().split_at(self.nf);
+    /// The residuals and the Jacobian at θ = (f, b), or `None` where the simulation diverges.
+    fn evaluate(&self, theta: &DVector<f64>) -> Option<Evaluated> {
+        let (f, b) = theta.as_slice().split_at(self.nf);
         let n = self.y.len().min(self.u.len());
         let start = first_predicted(self.nf, b.len(), self.nk);
-        let mut psi = DMatrix::zeros(n, self.theta.len());
+        let mut psi = DMatrix::zeros(n, theta.len());
         let predicted = simulate(f, b, self.nk, self.u, self.y, self.horizon, Some(&mut psi));
         let residuals =
             DVector::from_iterator(n - start, (start..n).map(|t| predicted[t] - self.y[t]));
         let finite = residuals.iter().all(|r| r.is_finite()) && psi.iter().all(|v| v.is_finite());
-        if finite {
-            self.jacobian = Some(psi.rows(start, n - start).into_owned());
-            self.residuals = Some(residuals);
-        } else {
-            // A diverging simulation: the crate then stops with a numerical error.
-            self.jacobian = None;
-            self.residuals = None;
-        }
-    }
-}
-
-impl LeastSquaresProblem<f64, Dyn, Dyn> for OeProblem<'_> {
-    type ResidualStorage = Owned<f64, Dyn>;
-    type JacobianStorage = Owned<f64, Dyn, Dyn>;
-    type ParameterStorage = Owned<f64, Dyn>;
-
-    fn set_params(&mut self, theta: &DVector<f64>) {
-        self.theta.copy_from(theta);
-        self.evaluate();
-    }
-
-    fn params(&self) -> DVector<f64> {
-        self.theta.clone()
-    }
-
-    fn residuals(&self) -> Option<DVector<f64>> {
-        self.residuals.clone()
-    }
-
-    fn jacobian(&self) -> Option<DMatrix<f64>> {
-        self.jacobian.clone()
+        finite.then(|| (residuals, Some(psi.rows(start, n - start).into_owned())))
     }
 }
 
@@ -208,40 +179,44 @@ impl Oe {
     ) -> Result<Self, IdentifyError> {
         let (nf, nb, nk, decimation) = (start.a.len(), start.b.len(), start.nk, start.decimation);
         let theta = DVector::from_iterator(nf + nb, start.a.iter().chain(&start.b).copied());
-        let mut problem = OeProblem {
+        let problem = OeProblem {
             u,
             y,
             nf,
             nk,
             horizon: horizon.max(1),
-            theta: theta.clone(),
-            residuals: None,
-            jacobian: None,
         };
-        problem.evaluate();
-        if problem.residuals.is_none() {
+        if problem.evaluate(&theta).is_none() {
             return Err(IdentifyError::NotConverged(
                 "output error: the ARX start already diverges over the horizon".into(),
             ));
         }
-        let (problem, report) = LevenbergMarquardt::new()
-            .with_patience(PATIENCE)
-            .minimize(problem);
-        let (f, b) = problem.theta.as_slice().split_at(nf);
-        if report.termination.was_usage_issue() || !report.objective_function.is_finite() {
+        let options = LeastSquaresOptions {
+            max_iterations: MAX_ITERATIONS,
+            tolerance: TOLERANCE,
+            jacobian: JacobianSource::Supplied,
+        };
+        let search = LeastSquares::new(theta, options).run(|theta| problem.evaluate(theta));
+        let converged = match search.state() {
+            SearchState::Converged(_) => true,
+            SearchState::Stopped(_) => false,
+            SearchState::Running => false,
+        };
+        if search.residuals().is_none() {
             return Err(IdentifyError::NotConverged(format!(
                 "output error: {:?}",
-                report.termination
+                search.state()
             )));
         }
+        let (f, b) = search.point().as_slice().split_at(nf);
         Ok(Self {
             f: f.to_vec(),
             b: b.to_vec(),
             nk,
             decimation,
             horizon_samples: horizon.max(1),
-            converged: report.termination.was_successful(),
-            evaluations: report.number_of_evaluations,
+            converged,
+            evaluations: search.evaluations(),
         })
     }
 
@@ -302,20 +277,28 @@ mod tests {
     fn the_gradient_is_the_derivative_of_the_restarted_simulation() {
         let u: Vec<f64> = (0..120).map(|t| ((t * 7919) % 13) as f64 - 6.0).collect();
         let y: Vec<f64> = (0..120).map(|t| (t as f64 * 0.3).sin()).collect();
-        let mut problem = OeProblem {
+        let problem = OeProblem {
             u: &u,
             y: &y,
             nf: 2,
             nk: 1,
             horizon: 9,
-            theta: DVector::from_vec(vec![-1.6, 0.7, 0.05, 0.02]),
-            residuals: None,
-            jacobian: None,
         };
-        problem.evaluate();
-        let numerical = levenberg_marquardt::differentiate_numerically(&mut problem)
-            .expect("finite differences");
-        let analytic = problem.jacobian.clone().expect("a Jacobian");
+        let theta = DVector::from_vec(vec![-1.6, 0.7, 0.05, 0.02]);
+        let (_, analytic) = problem.evaluate(&theta).expect("finite");
+        let analytic = analytic.expect("a Jacobian");
+        // Central differences of the residuals, column by column.
+        let step = 1e-6;
+        let mut numerical = DMatrix::zeros(analytic.nrows(), analytic.ncols());
+        for j in 0..theta.len() {
+            let mut plus = theta.clone();
+            let mut minus = theta.clone();
+            plus[j] += step;
+            minus[j] -= step;
+            let (r_plus, _) = problem.evaluate(&plus).expect("finite");
+            let (r_minus, _) = problem.evaluate(&minus).expect("finite");
+            numerical.set_column(j, &((r_plus - r_minus) / (2.0 * step)));
+        }
         let error = (&numerical - &analytic).abs().max();
         assert!(error < 1e-6 * analytic.abs().max(), "{error}");
     }

@@ -54,7 +54,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| frame(&ctx, &mut app, &mut time_secs, screen))
         });
         assert!(
-            app.state.simulation.status().is_running(),
+            app.state.simulation().status().is_running(),
             "the cart fell during the bench"
         );
     }

@@ -33,19 +33,19 @@ fn pause_step_and_reset_drive_the_simulation() {
     let mut harness = harness();
     harness.get_by_label("Pause").click();
     harness.run_steps(2);
-    assert!(!harness.state().state.playing);
-    let before = harness.state().state.simulation.time_secs();
+    assert!(!harness.state().state.is_playing());
+    let before = harness.state().state.simulation().time_secs();
     harness.get_by_label("Step").click();
     harness.run_steps(2);
-    let after = harness.state().state.simulation.time_secs();
+    let after = harness.state().state.simulation().time_secs();
     assert!(
         (after - before - 0.01).abs() < 1e-9,
         "one sample: {before} -> {after}"
     );
     harness.get_by_label("Reset").click();
     harness.run_steps(2);
-    assert_eq!(harness.state().state.simulation.time_secs(), 0.0);
-    assert!(harness.state().state.trace.is_empty());
+    assert_eq!(harness.state().state.simulation().time_secs(), 0.0);
+    assert!(harness.state().state.trace().is_empty());
 }
 
 #[test]
@@ -56,7 +56,7 @@ fn the_nudge_button_and_the_arrow_keys_kick_the_stick() {
     let still = harness
         .state()
         .state
-        .simulation
+        .simulation()
         .state()
         .angular_velocity_rad_per_s;
     harness.get_by_label("Nudge").click();
@@ -64,7 +64,7 @@ fn the_nudge_button_and_the_arrow_keys_kick_the_stick() {
     let kicked = harness
         .state()
         .state
-        .simulation
+        .simulation()
         .state()
         .angular_velocity_rad_per_s;
     assert!(kicked - still > 0.1, "{still} -> {kicked}");
@@ -73,7 +73,7 @@ fn the_nudge_button_and_the_arrow_keys_kick_the_stick() {
     let back = harness
         .state()
         .state
-        .simulation
+        .simulation()
         .state()
         .angular_velocity_rad_per_s;
     assert!(kicked - back > 0.1, "{kicked} -> {back}");
@@ -87,7 +87,7 @@ fn toggling_an_effect_changes_the_running_model() {
     harness.run_steps(2);
     assert!(harness.state().state.params().effects.tire_slip.enabled);
     assert!(
-        harness.state().state.simulation.time_secs() > 0.0,
+        harness.state().state.simulation().time_secs() > 0.0,
         "no reset on a change"
     );
 }
@@ -154,7 +154,7 @@ fn a_preset_loads_from_the_menu() {
     harness.get_by_label("brass-30cm").click();
     harness.run_steps(2);
     let state = &harness.state().state;
-    assert_eq!(state.preset.as_deref(), Some("brass-30cm"));
+    assert_eq!(state.preset(), Some("brass-30cm"));
     assert!((state.params().stick.length_m - 0.3).abs() < 1e-12);
 }
 
@@ -169,15 +169,15 @@ fn the_simulation_runs_while_playing_and_keeps_a_bounded_trace() {
     harness.run_steps(200);
     let state = &harness.state().state;
     assert!(
-        state.simulation.time_secs() > 0.5,
+        state.simulation().time_secs() > 0.5,
         "t = {}",
-        state.simulation.time_secs()
+        state.simulation().time_secs()
     );
-    assert!(state.trace.len() <= 6000);
+    assert!(state.trace().len() <= 6000);
     assert!(
-        state.simulation.status().is_running(),
+        state.simulation().status().is_running(),
         "{}",
-        state.simulation.status()
+        state.simulation().status()
     );
 }
 
@@ -190,7 +190,7 @@ fn lecture_mode_is_large_black_on_white_with_few_controls_and_shortcuts_on_quest
     );
     harness.key_press(egui::Key::L);
     harness.run_steps(3);
-    assert!(harness.state().lecture_mode);
+    assert!(harness.state().state.lecture_mode());
     assert!(
         harness.ctx.zoom_factor() > 1.5,
         "{}",
@@ -220,7 +220,7 @@ fn lecture_mode_is_large_black_on_white_with_few_controls_and_shortcuts_on_quest
 
     harness.key_press(egui::Key::L);
     harness.run_steps(3);
-    assert!(!harness.state().lecture_mode);
+    assert!(!harness.state().state.lecture_mode());
     assert!((harness.ctx.zoom_factor() - 1.0).abs() < 1e-6);
     assert_ne!(
         harness.ctx.global_style().visuals.panel_fill,
@@ -253,7 +253,7 @@ fn the_quantized_traces_are_drawn_as_lines_and_only_gapless_runs_as_bands() {
     let mut harness = harness();
     harness.state_mut().state.run_for(10.0);
     harness.run_steps(3);
-    let trace = &harness.state().state.trace;
+    let trace = &harness.state().state.trace();
     let levels: std::collections::BTreeSet<i64> = trace
         .iter()
         .map(|s| (s.measured_position_m * 1e6).round() as i64)
@@ -302,7 +302,7 @@ fn the_control_voltage_is_drawn_over_the_motor_current() {
     let mut harness = harness();
     harness.state_mut().state.run_for(10.0);
     harness.run_steps(3);
-    let trace = &harness.state().state.trace;
+    let trace = &harness.state().state.trace();
     let swing =
         |f: fn(&pendulab::sim::Sample) -> f64| trace.iter().map(|s| f(s).abs()).fold(0.0, f64::max);
     assert!(swing(|s| s.motor_current_a) > 2.0 * swing(|s| s.control_v));
@@ -389,7 +389,7 @@ fn repaint_delay_secs(harness: &Harness<'static, PendulabApp>) -> f64 {
 #[test]
 fn the_still_measurement_workspace_repaints_a_few_times_a_second_not_every_frame() {
     let mut harness = harness();
-    assert!(harness.state().state.playing);
+    assert!(harness.state().state.is_playing());
     harness.run_steps(2);
     assert_eq!(repaint_delay_secs(&harness), 0.0, "the simulator, running");
     harness.get_by_label("Model vs measurement").click();
@@ -401,14 +401,14 @@ fn the_still_measurement_workspace_repaints_a_few_times_a_second_not_every_frame
         "behind the workspace: {delay} s"
     );
     // The simulation keeps real time behind it: 2 s of such frames, 2 s simulated.
-    let before = harness.state().state.simulation.time_secs();
+    let before = harness.state().state.simulation().time_secs();
     let mut now_secs = harness.ctx.input(|i| i.time);
     for _ in 0..25 {
         now_secs += pendulab::app::BACKGROUND_FRAME_SECS;
         harness.input_mut().time = Some(now_secs);
         harness.step();
     }
-    let simulated = harness.state().state.simulation.time_secs() - before;
+    let simulated = harness.state().state.simulation().time_secs() - before;
     assert!(
         (simulated - 2.0).abs() < 0.02,
         "{simulated} s simulated in 2 s"
@@ -505,7 +505,12 @@ fn every_bundled_mystery_cart_is_solved_by_the_diagnosis() {
 #[test]
 fn the_workspace_diagnoses_over_frames() {
     let mut harness = harness();
-    harness.state_mut().workspace = pendulab::app::Workspace::Measurement;
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::SetWorkspace(
+            pendulab::app::Workspace::Measurement,
+        ));
     harness
         .state_mut()
         .measure
@@ -540,7 +545,7 @@ fn a_bad_file_is_refused_and_the_loaded_run_stays() {
         .push("good.csv".into(), Ok(good.into_bytes()));
     harness.run_steps(2);
     assert_eq!(
-        harness.state().workspace,
+        harness.state().state.workspace(),
         pendulab::app::Workspace::Measurement
     );
     assert_eq!(harness.state().measure.source, "good.csv");
@@ -616,7 +621,7 @@ fn placing_a_pole_on_the_locus_sets_the_gain_that_puts_it_there() {
         re: point.re,
         im: point.im,
     });
-    assert!(app.state.message.is_none(), "{:?}", app.state.message);
+    assert!(app.state.message().is_none(), "{:?}", app.state.message());
     let kp = LocusParam::Kp.current(app.state.params());
     assert!(
         (kp - value).abs() < 1e-6 * value.max(1.0),
@@ -624,7 +629,7 @@ fn placing_a_pole_on_the_locus_sets_the_gain_that_puts_it_there() {
     );
     // Far off the locus: refused, the gain stays.
     app.state.apply(AppCommand::PlacePole { re: 3.0, im: 40.0 });
-    assert!(app.state.message.is_some());
+    assert!(app.state.message().is_some());
     assert_eq!(LocusParam::Kp.current(app.state.params()), kp);
 }
 
@@ -652,7 +657,8 @@ fn the_response_panel_shows_the_closed_loop_step_and_impulse() {
         .iter()
         .chain(&step.position_m)
         .all(|v| v.is_finite()));
-    app.state.response_input = Input::Impulse;
+    app.state
+        .apply(pendulab::app::AppCommand::SetResponseInput(Input::Impulse));
     let impulse = app.state.response().clone().expect("an impulse response");
     assert_ne!(impulse.angle_rad, step.angle_rad);
 }
@@ -677,7 +683,7 @@ fn a_saved_configuration_loads_back_and_a_bad_one_changes_nothing() {
         Ok(b"{\"controller\": {\"pid\": 7}}".to_vec()),
     );
     harness.run_steps(2);
-    let message = harness.state().state.message.clone().unwrap_or_default();
+    let message = harness.state().state.message().unwrap_or_default();
     assert!(message.contains("broken.json"), "{message}");
     assert_eq!(
         harness.state().state.params().controller.pid.kp_v_per_rad,
@@ -690,7 +696,7 @@ fn the_share_link_carries_the_whole_configuration() {
     let mut params = Params::default();
     params.stick.length_m = 0.6;
     params.effects.backlash.enabled = true;
-    let query = pendulab::app::files::share_query(&params);
+    let query = pendulab::app::files::share_query(&params).expect("a link");
     let encoded = query.strip_prefix("?params=").expect("the query");
     assert!(!encoded.contains(['{', '"', ' ', '&', '#']), "{encoded}");
     let json = percent_encoding::percent_decode_str(encoded)
@@ -705,7 +711,7 @@ fn an_exported_trace_is_a_measurement_file() {
     for _ in 0..30 {
         app.state.advance(0.1); // frames are capped; 3 s in 0.1 s frames
     }
-    let trace: Vec<_> = app.state.trace.iter().cloned().collect();
+    let trace: Vec<_> = app.state.trace().iter().cloned().collect();
     assert!(trace.len() > 250, "{}", trace.len());
     let mut text = Vec::new();
     pendulab::measurement::trace_csv(&mut text, app.state.params(), &trace).expect("csv");
@@ -730,14 +736,14 @@ fn labs_check_their_goals_live() {
     app.state
         .apply(AppCommand::LoadParams(Box::new(Lab::ShortStick.setup())));
     run(&mut app, 31.0);
-    assert!(!check(Lab::ShortStick, &app.state).done);
+    assert!(!check(Lab::ShortStick, app.state.simulation(), app.state.trace()).done);
     let mut tuned = Lab::ShortStick.setup();
     tuned.controller = pendulab::presets::find("aluminium-30cm")
         .expect("preset")
         .controller;
     app.state.apply(AppCommand::LoadParams(Box::new(tuned)));
     run(&mut app, 31.0);
-    let progress = check(Lab::ShortStick, &app.state);
+    let progress = check(Lab::ShortStick, app.state.simulation(), app.state.trace());
     assert!(progress.done, "{}", progress.status);
 
     // PID alone with the zero error drifts off; with the position loop it does not.
@@ -745,19 +751,19 @@ fn labs_check_their_goals_live() {
     app.state
         .apply(AppCommand::LoadParams(Box::new(drift.clone())));
     run(&mut app, 20.0);
-    assert!(!check(Lab::PidDrift, &app.state).done);
+    assert!(!check(Lab::PidDrift, app.state.simulation(), app.state.trace()).done);
     drift.controller.mode = ControllerMode::Pid;
     drift.effects.angle_offset.offset_rad = 0.01;
     app.state.apply(AppCommand::LoadParams(Box::new(drift)));
     run(&mut app, 20.0);
-    let progress = check(Lab::PidDrift, &app.state);
+    let progress = check(Lab::PidDrift, app.state.simulation(), app.state.trace());
     assert!(progress.done, "{}", progress.status);
 
     // The worm's limit cycle is there in the set-up.
     app.state
         .apply(AppCommand::LoadParams(Box::new(Lab::LimitCycle.setup())));
     run(&mut app, 61.0);
-    let progress = check(Lab::LimitCycle, &app.state);
+    let progress = check(Lab::LimitCycle, app.state.simulation(), app.state.trace());
     assert!(
         !progress.done && progress.status.contains("limit cycle"),
         "{}",
@@ -773,7 +779,7 @@ fn a_lab_starts_from_its_button() {
     harness.get_by_label("Balance the 30 cm stick").click();
     harness.run_steps(2);
     assert_eq!(
-        harness.state().lab,
+        harness.state().state.lab(),
         Some(pendulab::app::labs::Lab::ShortStick)
     );
     assert!((harness.state().state.params().stick.length_m - 0.3).abs() < 1e-12);
@@ -805,7 +811,7 @@ fn dragging_the_cart_view_pushes_the_stick() {
     let still = harness
         .state()
         .state
-        .simulation
+        .simulation()
         .state()
         .angular_velocity_rad_per_s;
     drag(
@@ -817,7 +823,7 @@ fn dragging_the_cart_view_pushes_the_stick() {
     let pushed = harness
         .state()
         .state
-        .simulation
+        .simulation()
         .state()
         .angular_velocity_rad_per_s;
     assert!(pushed - still > 0.2, "{still} -> {pushed}");
@@ -958,7 +964,7 @@ fn in_lecture_mode_the_time_axis_is_numbered_once_and_each_trace_keeps_three_lev
     harness.key_press(egui::Key::L);
     harness.state_mut().state.run_for(5.0);
     harness.run_steps(3);
-    assert!(harness.state().lecture_mode);
+    assert!(harness.state().state.lecture_mode());
     let shown = trace_transforms(&harness);
     let last = shown.len() - 1;
     same_heights(&shown);
@@ -1007,7 +1013,13 @@ fn the_run_bar_keeps_every_label_on_the_screen_in_a_narrow_lecture() {
 #[test]
 fn hovering_a_paused_trace_reads_the_sample_with_its_time_and_unit() {
     let mut harness = paused_after(3.0);
-    let sample = harness.state().state.trace.back().expect("samples").clone();
+    let sample = harness
+        .state()
+        .state
+        .trace()
+        .back()
+        .expect("samples")
+        .clone();
     let angle = trace_transforms(&harness)[0];
     let at = angle.position_from_point(&egui_plot::PlotPoint::new(
         sample.time_secs,
@@ -1085,7 +1097,7 @@ fn the_lqr_poles_are_read_in_the_s_plane_or_the_z_plane() {
     };
     // The s-plane first (the locus panel's default): the same pole as s = ln(z) / T, with
     // the same damping.
-    assert!(!harness.state().state.locus_discrete);
+    assert!(!harness.state().state.locus_discrete());
     let s = s_of_z(z, sample_time_secs).expect("defined");
     let tip = tip_at(&mut harness, egui_plot::PlotPoint::new(s.re, s.im));
     assert!(tip.contains("\ns = "), "{tip}");
@@ -1227,7 +1239,7 @@ fn the_window_is_saved_as_png_when_its_screenshot_arrives() {
     shots.arrive(0, std::sync::Arc::new(image));
     harness.run_steps(2);
     let path = folder.join("pendulab-window.png");
-    let message = harness.state().state.message.clone().unwrap_or_default();
+    let message = harness.state().state.message().unwrap_or_default();
     assert!(message.contains("pendulab-window.png"), "{message}");
     let bytes = std::fs::read(&path).expect("the PNG was written");
     let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
@@ -1290,7 +1302,7 @@ fn the_configuration_is_kept_across_reloads_and_old_or_broken_saves_are_handled(
     let mut params = Params::default();
     params.stick.length_m = 0.5;
     params.controller.pid.kp_v_per_rad = 31.0;
-    save_params(&mut storage, &params);
+    save_params(&mut storage, &params).expect("the configuration serializes");
     assert_eq!(saved_params(&storage), Some(params));
     // An older save without the fields added since: they take their defaults.
     storage.0.insert(
@@ -1399,7 +1411,7 @@ fn a_run_that_left_the_track_says_so_over_the_cart_and_whole_in_the_run_bar() {
         ));
     harness.state_mut().state.run_for(20.0);
     harness.run_steps(2);
-    let status = harness.state().state.simulation.status().to_string();
+    let status = harness.state().state.simulation().status().to_string();
     assert!(status.starts_with("left the track at "), "{status}");
     let shown: Vec<_> = all_shapes(&harness.output().shapes)
         .into_iter()
@@ -1440,7 +1452,7 @@ fn cart_view_texts_equal(harness: &Harness<'static, PendulabApp>, text: &str) ->
 #[test]
 fn hovering_a_paused_trace_recalls_the_cart_as_it_was_then() {
     let mut harness = paused_after(3.0);
-    let then = harness.state().state.trace[100].clone();
+    let then = harness.state().state.trace()[100].clone();
     let angle = trace_transforms(&harness)[0];
     // At the top of the plot, away from the lines: the moment under the pointer.
     let at = egui::pos2(
@@ -1471,7 +1483,7 @@ fn the_recalled_cart_is_at_the_moment_the_data_tip_reads() {
     // samples from the pointer's time; the cart recalled must be that sample's.
     let mut harness = paused_after(3.0);
     let angle = trace_transforms(&harness)[0];
-    let trace = harness.state().state.trace.clone();
+    let trace = harness.state().state.trace().clone();
     let mut compared = 0;
     for index in (20..trace.len()).step_by(23) {
         let sample = &trace[index];

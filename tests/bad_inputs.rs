@@ -211,17 +211,12 @@ fn app_commands_refused_keep_what_was_loaded() {
     let mut bad = Params::default();
     bad.cart.mass_kg = -1.0;
     app.state.apply(AppCommand::SetParams(Box::new(bad)));
-    assert!(app.state.message.is_some());
+    assert!(app.state.message().is_some());
     assert_eq!(app.state.params(), &before);
     app.state.apply(AppCommand::SetSpeed(f64::NAN));
-    assert!(app.state.message.is_some());
+    assert!(app.state.message().is_some());
     app.state.apply(AppCommand::LoadPreset("thesis-2m".into()));
-    assert!(app
-        .state
-        .message
-        .as_deref()
-        .unwrap_or("")
-        .contains("thesis-2m"));
+    assert!(app.state.message().unwrap_or("").contains("thesis-2m"));
     assert_eq!(app.state.params(), &before);
 
     app.measure.apply(MeasureCommand::LoadMystery {

@@ -23,7 +23,7 @@ fn an_hour_of_lecture_stays_bounded_and_finite() {
     let mut simulated = 0.0;
     let mut events = 0;
     while simulated < 3600.0 {
-        let before = app.simulation.time_secs();
+        let before = app.simulation().time_secs();
         app.advance(0.1); // a frame: 1 s simulated at 10 times real time
         simulated += 1.0;
         match rng.random_range(0..40) {
@@ -48,16 +48,16 @@ fn an_hour_of_lecture_stays_bounded_and_finite() {
             }
             _ => {}
         }
-        if !app.simulation.status().is_running() {
+        if !app.simulation().status().is_running() {
             app.apply(AppCommand::Reset);
             events += 1;
         }
         assert!(
-            app.trace.len() <= keep + 1,
+            app.trace().len() <= keep + 1,
             "trace {} > {keep}",
-            app.trace.len()
+            app.trace().len()
         );
-        let s = app.simulation.state();
+        let s = app.simulation().state();
         for value in [
             s.cart_position_m,
             s.cart_velocity_m_per_s,
@@ -67,10 +67,10 @@ fn an_hour_of_lecture_stays_bounded_and_finite() {
         ] {
             assert!(value.is_finite(), "not finite at {simulated} s: {s:?}");
         }
-        assert!(app.simulation.time_secs() >= before || app.simulation.time_secs() == 0.0);
+        assert!(app.simulation().time_secs() >= before || app.simulation().time_secs() == 0.0);
     }
     assert!(app
-        .trace
+        .trace()
         .iter()
         .all(|s| s.control_v.is_finite() && s.measured_angle_rad.is_finite()));
     println!("an hour simulated, {events} restarts after a fall or the track's end");

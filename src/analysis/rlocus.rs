@@ -188,6 +188,26 @@ pub struct RootLocus {
     pub breakaway: Vec<Breakaway>,
 }
 
+impl RootLocus {
+    /// The crossings of the stability boundary with a complex pair's said once: the two
+    /// poles of a pair cross at one value, but their crossing values are interpolated
+    /// separately and differ in the sixth digit or so. Two crossings the same way within
+    /// 1e-4 relative (of the value, or absolute below 1) are one.
+    pub fn distinct_crossings(&self) -> Vec<&Crossing> {
+        let mut said: Vec<&Crossing> = Vec::new();
+        for crossing in &self.crossings {
+            let repeated = said.iter().any(|kept| {
+                kept.destabilizing == crossing.destabilizing
+                    && (kept.value - crossing.value).abs() <= 1e-4 * kept.value.abs().max(1.0)
+            });
+            if !repeated {
+                said.push(crossing);
+            }
+        }
+        said
+    }
+}
+
 /// The characteristic polynomial of the closed loop as a function of the parameter.
 pub struct LocusFamily {
     param: LocusParam,
@@ -547,4 +567,53 @@ pub(crate) fn match_to(previous: &[C64], roots: Vec<C64>) -> Vec<C64> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pairs_two_crossings_are_said_once_and_opposite_ones_both() {
+        let crossing = |value: f64, destabilizing| Crossing {
+            value,
+            point: [0.0, 1.0],
+            branch: 0,
+            destabilizing,
+        };
+        let locus = RootLocus {
+            param: LocusParam::Kp,
+            plane_is_z: false,
+            values: Vec::new(),
+            branches: Vec::new(),
+            open_loop_poles: Vec::new(),
+            open_loop_zeros: Vec::new(),
+            current_poles: Vec::new(),
+            current_value: 0.0,
+            crossings: vec![
+                crossing(12.000_001, true),
+                crossing(12.000_002, true),
+                crossing(12.000_001, false),
+                crossing(30.0, true),
+                crossing(0.2, false),
+                crossing(0.200_01, false),
+            ],
+            asymptotes: None,
+            breakaway: Vec::new(),
+        };
+        let said: Vec<(f64, bool)> = locus
+            .distinct_crossings()
+            .iter()
+            .map(|c| (c.value, c.destabilizing))
+            .collect();
+        assert_eq!(
+            said,
+            vec![
+                (12.000_001, true),
+                (12.000_001, false),
+                (30.0, true),
+                (0.2, false)
+            ]
+        );
+    }
 }

@@ -32,7 +32,7 @@ pub fn cart_ui(
     let response = response.on_hover_text("drag sideways to push the stick");
     let rect = response.rect;
     let params = state.params();
-    let plant = state.simulation.state();
+    let plant = state.simulation().state();
     let half_track_m = params.cart.track_half_length_m;
     let stick_m = params.stick.length_m;
     // Metres to points: the track and the tallest stick fit.
@@ -116,7 +116,7 @@ pub fn cart_ui(
         );
     }
     stick(x, plant.angle_rad, theme::STICK);
-    if let Some(sample) = state.trace.back() {
+    if let Some(sample) = state.trace().back() {
         painter.line_segment(
             [
                 to_screen(pivot),
@@ -146,7 +146,7 @@ pub fn cart_ui(
         format!(
             "angle {:+.4} rad (sensor {:+.4})",
             plant.angle_rad,
-            state.trace.back().map_or(0.0, |s| s.measured_angle_rad)
+            state.trace().back().map_or(0.0, |s| s.measured_angle_rad)
         ),
         format!("x {:+.3} m", x),
         figure.worm.label().to_owned(),
@@ -183,7 +183,7 @@ pub fn cart_ui(
     }
     // How a run ended, where a lecture looks: large, on a plate, between the drive inset and
     // the track.
-    let status = state.simulation.status();
+    let status = state.simulation().status();
     if !status.is_running() {
         let galley = painter.layout_no_wrap(
             status.to_string(),

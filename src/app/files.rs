@@ -95,9 +95,9 @@ pub fn open_file_dialog() -> Option<(String, Result<Vec<u8>, String>)> {
 }
 
 /// The query that opens the app with `params`: `?params=` and the URL-encoded JSON (the
-/// link the web build's start reads back).
-pub fn share_query(params: &Params) -> String {
-    let json = serde_json::to_string(params).unwrap_or_default();
+/// link the web build's start reads back). An error in words when they do not serialize.
+pub fn share_query(params: &Params) -> Result<String, String> {
+    let json = serde_json::to_string(params).map_err(|e| format!("no link made: {e}"))?;
     let encoded = percent_encoding::utf8_percent_encode(&json, percent_encoding::NON_ALPHANUMERIC);
-    format!("?params={encoded}")
+    Ok(format!("?params={encoded}"))
 }

@@ -7,7 +7,9 @@ use crate::metrics;
 use crate::params::{Params, StickMaterial, StickParams};
 use crate::presets;
 
-use super::state::AppState;
+use std::collections::VecDeque;
+
+use crate::sim::{Sample, Simulation};
 
 /// A lab exercise.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -77,12 +79,12 @@ pub struct Progress {
     pub status: String,
 }
 
-/// Checks `lab`'s goal against the app's run since its last reset.
-pub fn check(lab: Lab, app: &AppState) -> Progress {
-    let sim = &app.simulation;
+/// Checks `lab`'s goal against the app's run since its last reset: its simulation and the
+/// trace kept of it.
+pub fn check(lab: Lab, sim: &Simulation, trace: &VecDeque<Sample>) -> Progress {
     let params = sim.params();
     let t = sim.time_secs();
-    let trace: Vec<_> = app.trace.iter().cloned().collect();
+    let trace: Vec<_> = trace.iter().cloned().collect();
     let summary = metrics::summarize(&trace, sim.status(), params.interface.sample_time_secs);
     let running = sim.status().is_running();
     match lab {

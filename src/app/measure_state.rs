@@ -85,6 +85,8 @@ pub enum MeasureCommand {
     Guess(Option<EffectId>),
     /// Fit the black-box ARX and output-error models of chapter 5 for comparison.
     FitBlackBox,
+    /// Something to tell the user in the workspace (a file that did not arrive).
+    Report(String),
 }
 
 /// Orders (n_a or n_f, n_b, n_k) and resampling of the workspace's black boxes: fourth order
@@ -258,6 +260,7 @@ impl MeasureState {
                     }
                 });
             }
+            MeasureCommand::Report(message) => self.message = Some(message),
         }
     }
 

@@ -128,11 +128,11 @@ pub fn pick_file(inbox: &FileInbox, ctx: &egui::Context) {
 /// The workspace's controls (left panel): loading, the ledger, the jobs, the lab.
 pub fn controls_ui(
     ui: &mut egui::Ui,
-    state: &mut MeasureState,
+    state: &MeasureState,
     mapping_text: &mut String,
     inbox: &FileInbox,
     shots: &Shots,
-) {
+) -> Vec<MeasureCommand> {
     let mut commands = Vec::new();
     ui.heading("Measurement");
     if ui.button("Open a file…").clicked() {
@@ -170,8 +170,7 @@ pub fn controls_ui(
         ui.colored_label(theme::WARNING, message);
     }
     let Some(record) = &state.record else {
-        apply_all(state, commands);
-        return;
+        return commands;
     };
     ui.label(format!(
         "{} samples, {:.1} s at {:.0} ms, stick {:.2} m",
@@ -356,13 +355,7 @@ pub fn controls_ui(
             }
         }
     });
-    apply_all(state, commands);
-}
-
-fn apply_all(state: &mut MeasureState, commands: Vec<MeasureCommand>) {
-    for command in commands {
-        state.apply(command);
-    }
+    commands
 }
 
 /// The workspace's figures (central panel).

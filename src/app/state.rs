@@ -1,6 +1,7 @@
-//! The app's model: the running simulation, run control, the trace ring buffer and the root
-//! locus cache. No egui here: the widgets send [`AppCommand`]s, [`AppState::apply`] carries
-//! them out, and tests drive it without a window.
+//! The app's model: the running simulation, run control, the trace ring buffer, the view's
+//! settings (workspace, lecture mode, the lab in progress) and the analysis caches. No egui
+//! here: the panels read it and return [`AppCommand`]s, [`AppState::apply`] alone changes it,
+//! and tests drive it without a window.
 
 use std::collections::VecDeque;
 
@@ -14,6 +15,8 @@ use crate::params::Params;
 use crate::presets;
 use crate::sim::{Command, Sample, Simulation};
 
+use super::labs::Lab;
+
 /// How many seconds of trace are kept (a ring buffer: memory stays bounded).
 pub const TRACE_SECS: f64 = 60.0;
 
@@ -21,11 +24,18 @@ pub const TRACE_SECS: f64 = 60.0;
 /// tab) does not make the simulation jump.
 pub const MAX_FRAME_SECS: f64 = 0.1;
 
+/// The app's two workspaces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Workspace {
+    /// The simulated cart, its tuning, traces and root locus.
+    Simulator,
+    /// A measured run against the model.
+    Measurement,
+}
+
 /// Something a user asks of the app.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AppCommand {
-    Play,
-    Pause,
     TogglePlay,
     /// One controller sample while paused.
     Step,
@@ -51,6 +61,19 @@ pub enum AppCommand {
         param: LocusParam,
         discrete: bool,
     },
+    /// Which response the response panel shows.
+    SetResponseInput(Input),
+    SetWorkspace(Workspace),
+    SetLectureMode(bool),
+    ToggleLectureMode,
+    ToggleHelp,
+    /// Start a lab: its set-up is loaded and its goal checked from then on.
+    StartLab(Lab),
+    LeaveLab,
+    /// The time on a paused trace whose cart the cart view recalls (`None`: none).
+    Recall(Option<f64>),
+    /// Something to tell the user on the status line (a file saved or refused).
+    Report(String),
 }
 
 /// The sample of `trace` (in time order) nearest to `time_secs`, if there is one.
@@ -64,26 +87,32 @@ pub fn sample_near(trace: &VecDeque<Sample>, time_secs: f64) -> Option<&Sample> 
     }
 }
 
-/// Everything the app shows, without the widgets.
+/// Everything the app shows, without the widgets. Read through its accessors; changed only by
+/// [`AppState::apply`] (and the clock, [`AppState::advance`]).
 pub struct AppState {
-    pub simulation: Simulation,
-    pub seed: u64,
-    pub playing: bool,
-    pub speed: f64,
-    pub preset: Option<String>,
-    pub trace: VecDeque<Sample>,
+    simulation: Simulation,
+    seed: u64,
+    playing: bool,
+    speed: f64,
+    preset: Option<String>,
+    trace: VecDeque<Sample>,
     accumulator_secs: f64,
-    pub locus_param: LocusParam,
-    pub locus_discrete: bool,
+    locus_param: LocusParam,
+    locus_discrete: bool,
     locus: Memo<(Params, LocusParam, bool), Result<RootLocus, String>>,
     lqr_locus: Memo<Params, Result<LqrLocus, String>>,
     /// `lqr_locus` in the z-plane (true) or the s-plane.
     lqr_plane: Memo<(Params, bool), Result<LqrPlane, String>>,
     /// Which response the response panel shows.
-    pub response_input: Input,
+    response_input: Input,
     response: Memo<(Params, bool, Input), Result<Response, String>>,
-    /// The last error from a command, for the status line.
-    pub message: Option<String>,
+    /// The last error from a command (or a report), for the status line.
+    message: Option<String>,
+    workspace: Workspace,
+    lecture_mode: bool,
+    show_help: bool,
+    lab: Option<Lab>,
+    recalled_time_secs: Option<f64>,
 }
 
 impl AppState {
@@ -112,6 +141,11 @@ impl AppState {
             response_input: Input::Step,
             response: Memo::default(),
             message,
+            workspace: Workspace::Simulator,
+            lecture_mode: false,
+            show_help: false,
+            lab: None,
+            recalled_time_secs: None,
         }
     }
 
@@ -119,17 +153,82 @@ impl AppState {
         self.simulation.params()
     }
 
+    pub fn simulation(&self) -> &Simulation {
+        &self.simulation
+    }
+
+    /// The seed every run starts from.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    pub fn is_playing(&self) -> bool {
+        self.playing
+    }
+
+    /// Simulated seconds per second of wall time.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// The preset loaded, until the parameters are changed.
+    pub fn preset(&self) -> Option<&str> {
+        self.preset.as_deref()
+    }
+
+    /// The last [`TRACE_SECS`] of samples, oldest first.
+    pub fn trace(&self) -> &VecDeque<Sample> {
+        &self.trace
+    }
+
+    pub fn locus_param(&self) -> LocusParam {
+        self.locus_param
+    }
+
+    /// Whether the locus and the responses are in the z-plane (sampled).
+    pub fn locus_discrete(&self) -> bool {
+        self.locus_discrete
+    }
+
+    pub fn response_input(&self) -> Input {
+        self.response_input
+    }
+
+    /// The last refusal or report, for the status line.
+    pub fn message(&self) -> Option<&str> {
+        self.message.as_deref()
+    }
+
+    pub fn workspace(&self) -> Workspace {
+        self.workspace
+    }
+
+    pub fn lecture_mode(&self) -> bool {
+        self.lecture_mode
+    }
+
+    pub fn show_help(&self) -> bool {
+        self.show_help
+    }
+
+    pub fn lab(&self) -> Option<Lab> {
+        self.lab
+    }
+
+    /// The time on a paused trace that is pointed at, s.
+    pub fn recalled_time_secs(&self) -> Option<f64> {
+        self.recalled_time_secs
+    }
+
+    /// The trace's sample the cart view recalls, if a time on a paused trace is pointed at.
+    pub fn recalled(&self) -> Option<&Sample> {
+        self.recalled_time_secs
+            .and_then(|t| sample_near(&self.trace, t))
+    }
+
     /// Carries out a command. A refused command leaves everything as it was and says why.
     pub fn apply(&mut self, command: AppCommand) {
         let result: Result<(), String> = match command {
-            AppCommand::Play => {
-                self.playing = true;
-                Ok(())
-            }
-            AppCommand::Pause => {
-                self.playing = false;
-                Ok(())
-            }
             AppCommand::TogglePlay => {
                 self.playing = !self.playing;
                 Ok(())
@@ -203,6 +302,41 @@ impl AppState {
                 self.locus_discrete = discrete;
                 Ok(())
             }
+            AppCommand::SetResponseInput(input) => {
+                self.response_input = input;
+                Ok(())
+            }
+            // The view's settings leave the status line as it is.
+            AppCommand::SetWorkspace(workspace) => {
+                self.workspace = workspace;
+                return;
+            }
+            AppCommand::SetLectureMode(on) => {
+                self.lecture_mode = on;
+                return;
+            }
+            AppCommand::ToggleLectureMode => {
+                self.lecture_mode = !self.lecture_mode;
+                return;
+            }
+            AppCommand::ToggleHelp => {
+                self.show_help = !self.show_help;
+                return;
+            }
+            AppCommand::Recall(time_secs) => {
+                self.recalled_time_secs = time_secs;
+                return;
+            }
+            AppCommand::StartLab(lab) => {
+                self.lab = Some(lab);
+                self.apply(AppCommand::LoadParams(Box::new(lab.setup())));
+                return;
+            }
+            AppCommand::LeaveLab => {
+                self.lab = None;
+                return;
+            }
+            AppCommand::Report(message) => Err(message),
         };
         self.message = result.err();
     }
@@ -275,6 +409,33 @@ impl AppState {
             }
             self.step_once();
         }
+    }
+
+    /// Computes what the analysis panel shows for the current parameters, so that it can read
+    /// it from a shared state: the root locus, or under LQR the design's poles, and the
+    /// closed-loop response. Each is recomputed only when what it depends on changed.
+    pub fn prepare_analysis(&mut self) {
+        if self.params().controller.mode == ControllerMode::Lqr {
+            self.lqr_plane();
+        } else {
+            self.locus();
+        }
+        self.response();
+    }
+
+    /// The root locus [`Self::prepare_analysis`] (or [`Self::locus`]) computed last.
+    pub fn cached_locus(&self) -> Option<&Result<RootLocus, String>> {
+        self.locus.current()
+    }
+
+    /// The LQR poles [`Self::prepare_analysis`] computed last.
+    pub fn cached_lqr_plane(&self) -> Option<&Result<LqrPlane, String>> {
+        self.lqr_plane.current()
+    }
+
+    /// The closed-loop response [`Self::prepare_analysis`] computed last.
+    pub fn cached_response(&self) -> Option<&Result<Response, String>> {
+        self.response.current()
     }
 
     /// The root locus for the current parameters, recomputed only when they change.
@@ -354,6 +515,11 @@ impl<K, V> Default for Memo<K, V> {
 }
 
 impl<K: PartialEq, V> Memo<K, V> {
+    /// The value kept, whatever its key.
+    fn current(&self) -> Option<&V> {
+        self.entry.as_ref().map(|(_, value)| value)
+    }
+
     /// The value for `key`: the kept one if its key is equal, else `compute(&key)`, kept.
     fn get(&mut self, key: K, compute: impl FnOnce(&K) -> V) -> &V {
         let entry = match self.entry.take() {

@@ -45,7 +45,9 @@ mod web {
         } else if let Some(json) = query.get("params") {
             match pendulab::Params::from_json(&json) {
                 Ok(params) => *app = PendulabApp::with_params(params),
-                Err(error) => app.state.message = Some(format!("link refused: {error}")),
+                Err(error) => app.state.apply(pendulab::app::AppCommand::Report(format!(
+                    "link refused: {error}"
+                ))),
             }
         }
     }
@@ -108,17 +110,17 @@ mod web {
             let Some(app) = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>()) else {
                 return "null".into();
             };
-            let sim = &app.state.simulation;
+            let sim = app.state.simulation();
             serde_json::json!({
                 "time_secs": sim.time_secs(),
                 "angle_rad": sim.state().angle_rad,
                 "angular_velocity_rad_per_s": sim.state().angular_velocity_rad_per_s,
                 "status": sim.status().to_string(),
                 "stick_length_m": sim.params().stick.length_m,
-                "preset": app.state.preset,
-                "playing": app.state.playing,
-                "message": app.state.message,
-                "workspace": format!("{:?}", app.workspace),
+                "preset": app.state.preset(),
+                "playing": app.state.is_playing(),
+                "message": app.state.message(),
+                "workspace": format!("{:?}", app.state.workspace()),
                 "measure_source": app.measure.source,
                 "measure_busy": app.measure.is_busy(),
                 "measure_fits": app.measure.fits,
@@ -150,7 +152,9 @@ mod web {
             let runner = r.borrow();
             if let Some(mut app) = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>()) {
                 let seed = u64::from(seed);
-                app.workspace = pendulab::app::Workspace::Measurement;
+                app.state.apply(pendulab::app::AppCommand::SetWorkspace(
+                    pendulab::app::Workspace::Measurement,
+                ));
                 app.measure
                     .apply(pendulab::app::MeasureCommand::LoadMystery {
                         hidden: pendulab::identify::generate::mystery_hidden(seed),

@@ -1,0 +1,180 @@
+//! The tuning panel: the controller's gains by mode, the stick and cart, and every effect with
+//! its parameters as its specification gives them ([`crate::effects::spec`]).
+
+use crate::app::state::{AppCommand, AppState};
+use crate::control::ControllerMode;
+use crate::effects::{EffectId, SPECS};
+use crate::params::{StickMaterial, StickParams};
+
+use super::Action;
+
+/// The tuning panel: the labs, the controller's gains for its law, the stick and cart, the
+/// effects and their parameters. The sliders move a copy of the parameters; a change is one
+/// [`AppCommand::SetParams`].
+pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
+    let mut actions = super::labs::labs_ui(ui, state);
+    let mut params = state.params().clone();
+    let before = params.clone();
+    ui.heading("Controller");
+    egui::ComboBox::from_label("mode")
+        .selected_text(mode_label(params.controller.mode))
+        .show_ui(ui, |ui| {
+            for mode in [
+                ControllerMode::Pid,
+                ControllerMode::PidPosition,
+                ControllerMode::ZeroShift,
+                ControllerMode::Lqr,
+                ControllerMode::Off,
+            ] {
+                ui.selectable_value(&mut params.controller.mode, mode, mode_label(mode));
+            }
+        });
+    let c = &mut params.controller;
+    // Only the gains the chosen law uses (control::Controller::output).
+    if matches!(
+        c.mode,
+        ControllerMode::Pid | ControllerMode::PidPosition | ControllerMode::ZeroShift
+    ) {
+        ui.add(egui::Slider::new(&mut c.pid.kp_v_per_rad, 0.0..=80.0).text("kp (V/rad)"));
+        ui.add(egui::Slider::new(&mut c.pid.ki_v_per_rad_secs, 0.0..=20.0).text("ki (V/(rad s))"));
+        ui.add(egui::Slider::new(&mut c.pid.kd_v_secs_per_rad, 0.0..=8.0).text("kd (V s/rad)"));
+    }
+    match c.mode {
+        ControllerMode::PidPosition => {
+            ui.add(egui::Slider::new(&mut c.position.kx_v_per_m, 0.0..=6.0).text("kx (V/m)"));
+            ui.add(
+                egui::Slider::new(&mut c.position.kxd_v_secs_per_m, 0.0..=6.0).text("kxd (V s/m)"),
+            );
+        }
+        ControllerMode::ZeroShift => {
+            let z = &mut c.zero_shift;
+            ui.add(egui::Slider::new(&mut z.gain_rad_per_m, 0.0..=0.3).text("zero shift (rad/m)"));
+            ui.add(
+                egui::Slider::new(&mut z.velocity_gain_rad_secs_per_m, 0.0..=0.3)
+                    .text("zero shift by velocity (rad s/m)"),
+            );
+            ui.add(egui::Slider::new(&mut z.max_shift_rad, 0.0..=0.2).text("largest shift (rad)"));
+        }
+        ControllerMode::Lqr => {
+            // The cost weights span decades: logarithmic sliders.
+            let l = &mut c.lqr;
+            for (weight, range, text) in [
+                (
+                    &mut l.position_weight_per_m2,
+                    0.1..=1000.0,
+                    "position weight (1/m²)",
+                ),
+                (
+                    &mut l.angle_weight_per_rad2,
+                    1.0..=10_000.0,
+                    "angle weight (1/rad²)",
+                ),
+                (
+                    &mut l.voltage_weight_per_v2,
+                    0.01..=100.0,
+                    "voltage weight (1/V²)",
+                ),
+            ] {
+                let slider = egui::Slider::new(weight, range).logarithmic(true);
+                ui.add(slider.max_decimals(2).text(text));
+            }
+            // Zero by default, so linear.
+            ui.add(
+                egui::Slider::new(&mut l.velocity_weight, 0.0..=50.0)
+                    .text("velocity weight (s²/m²)"),
+            );
+            ui.add(
+                egui::Slider::new(&mut l.angular_velocity_weight, 0.0..=50.0)
+                    .text("angular velocity weight (s²/rad²)"),
+            );
+            ui.add(
+                egui::Slider::new(&mut l.velocity_filter_secs, 0.0..=0.2)
+                    .text("velocity filter (s)"),
+            );
+            if let Some(k) = state.simulation().controller().lqr_gain() {
+                ui.label(format!(
+                    "gain K of u = -K (x, v, φ, ω):\n{:.2} V/m, {:.2} V s/m, {:.1} V/rad, {:.2} V s/rad",
+                    k[0], k[1], k[2], k[3]
+                ));
+            }
+        }
+        ControllerMode::Off => {
+            ui.weak("no control: the voltage is the excitation alone");
+        }
+        ControllerMode::Pid => {}
+    }
+    ui.checkbox(
+        &mut c.dead_zone_compensation.enabled,
+        "dead-zone compensation",
+    );
+    ui.checkbox(&mut c.auto_zero.enabled, "automatic zero adjustment");
+
+    ui.separator();
+    ui.heading("Stick and cart");
+    let mut length_m = params.stick.length_m;
+    let per_m = params.stick.mass_kg / params.stick.length_m;
+    let mut material = if (per_m - StickMaterial::Brass.mass_per_length_kg_per_m()).abs() < 1e-9 {
+        StickMaterial::Brass
+    } else {
+        StickMaterial::Aluminium
+    };
+    let length_changed = ui
+        .add(egui::Slider::new(&mut length_m, 0.3..=1.5).text("stick length (m)"))
+        .changed();
+    let material_changed = ui
+        .horizontal(|ui| {
+            ui.radio_value(&mut material, StickMaterial::Aluminium, "aluminium")
+                .changed()
+                | ui.radio_value(&mut material, StickMaterial::Brass, "brass")
+                    .changed()
+        })
+        .inner;
+    if length_changed || material_changed {
+        let fall = params.stick.fall_angle_rad;
+        params.stick = StickParams::of(material, length_m);
+        params.stick.fall_angle_rad = fall;
+    }
+    ui.add(egui::Slider::new(&mut params.cart.mass_kg, 0.2..=1.5).text("cart mass (kg)"));
+
+    ui.separator();
+    ui.heading("Effects");
+    for effect in EffectId::ALL {
+        let mut enabled = params.effects.is_enabled(effect);
+        if ui
+            .checkbox(&mut enabled, effect.label())
+            .on_hover_text(effect.physics_with_id())
+            .changed()
+        {
+            params.effects.set_enabled(effect, enabled);
+        }
+    }
+    // Each effect's sliders as its specification gives them; a slider's write keeps the
+    // effect valid (the sliding friction at most the static, say).
+    let e = &mut params.effects;
+    egui::CollapsingHeader::new("effect parameters").show(ui, |ui| {
+        for slider in SPECS.iter().flat_map(|spec| spec.sliders) {
+            let mut value = (slider.param.read)(e);
+            if ui
+                .add(egui::Slider::new(&mut value, slider.range()).text(slider.label))
+                .changed()
+            {
+                (slider.param.write)(e, value);
+            }
+        }
+    });
+    if params != before {
+        actions.push(AppCommand::SetParams(Box::new(params)).into());
+    }
+    actions
+}
+
+/// A controller mode as the tuning panel names it.
+fn mode_label(mode: ControllerMode) -> &'static str {
+    match mode {
+        ControllerMode::Pid => "PID on the angle",
+        ControllerMode::PidPosition => "PID + position",
+        ControllerMode::ZeroShift => "angle-zero shifting",
+        ControllerMode::Lqr => "LQR",
+        ControllerMode::Off => "off",
+    }
+}

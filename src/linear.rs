@@ -45,44 +45,59 @@ pub fn linearize(params: &Params) -> Result<StateSpace, PlantError> {
     })
 }
 
+/// The cart and stick linearized around upright, the part eq. 4.5 and 4.15 share: m_c, m_p, l, g and the
+/// denominator d = 4 m_c + m_p.
+struct Upright {
+    m_c: f64,
+    m_p: f64,
+    l: f64,
+    g: f64,
+    d: f64,
+}
+
+impl Upright {
+    fn of(params: &Params) -> Self {
+        let (m_c, m_p) = (params.cart.mass_kg, params.stick.mass_kg);
+        Self {
+            m_c,
+            m_p,
+            l: params.stick.half_length_m(),
+            g: GRAVITY_M_PER_S2,
+            d: 4.0 * m_c + m_p,
+        }
+    }
+
+    /// The model ẋ = A x + B u of (x, ẋ, φ, φ̇) whose velocity rows are ẍ = v_damping ẋ +
+    /// gravity_x φ + b_x u and φ̈ = ω_damping ẋ + gravity_φ φ + b_φ u: the structure both
+    /// forms have.
+    fn model(&self, damping: [f64; 2], input: [f64; 2]) -> StateSpace {
+        let Self { m_c, m_p, l, g, d } = *self;
+        let gravity = [-3.0 * g * m_p / d, 3.0 * g * (m_c + m_p) / (l * d)];
+        StateSpace {
+            a: Matrix4::new(
+                0.0, 1.0, 0.0, 0.0, //
+                0.0, damping[0], gravity[0], 0.0, //
+                0.0, 0.0, 0.0, 1.0, //
+                0.0, damping[1], gravity[1], 0.0,
+            ),
+            b: Vector4::new(0.0, input[0], 0.0, input[1]),
+            sample_time_secs: None,
+        }
+    }
+}
+
 /// Eq. 4.5: the linearized cart and stick with the traction force F (N) as input.
 pub fn force_model_eq_4_5(params: &Params) -> StateSpace {
-    let m_c = params.cart.mass_kg;
-    let m_p = params.stick.mass_kg;
-    let l = params.stick.half_length_m();
-    let g = GRAVITY_M_PER_S2;
-    let d = 4.0 * m_c + m_p;
-    StateSpace {
-        a: Matrix4::new(
-            0.0,
-            1.0,
-            0.0,
-            0.0, //
-            0.0,
-            0.0,
-            -3.0 * g * m_p / d,
-            0.0, //
-            0.0,
-            0.0,
-            0.0,
-            1.0, //
-            0.0,
-            0.0,
-            3.0 * g * (m_c + m_p) / (l * d),
-            0.0,
-        ),
-        b: Vector4::new(0.0, 4.0 / d, 0.0, -3.0 / (l * d)),
-        sample_time_secs: None,
-    }
+    let upright = Upright::of(params);
+    let (l, d) = (upright.l, upright.d);
+    upright.model([0.0, 0.0], [4.0 / d, -3.0 / (l * d)])
 }
 
 /// Eq. 4.15: the linearized cart and stick driven by the control voltage through the motor of
 /// eq. 4.12 (J, f and L_m neglected, as the thesis does).
 pub fn voltage_model_eq_4_15(params: &Params) -> StateSpace {
-    let m_c = params.cart.mass_kg;
-    let m_p = params.stick.mass_kg;
-    let l = params.stick.half_length_m();
-    let g = GRAVITY_M_PER_S2;
+    let upright = Upright::of(params);
+    let (l, d) = (upright.l, upright.d);
     let motor = &params.motor;
     let (k_m, k_b, k_c, r_m) = (
         motor.torque_constant_nm_per_a,
@@ -91,29 +106,10 @@ pub fn voltage_model_eq_4_15(params: &Params) -> StateSpace {
         motor.armature_resistance_ohm,
     );
     let grw = motor.travel_per_motor_rad_m();
-    let d = 4.0 * m_c + m_p;
     let damping = k_m * k_b / (r_m * grw * grw);
     let gain = k_m * k_c / (r_m * grw);
-    StateSpace {
-        a: Matrix4::new(
-            0.0,
-            1.0,
-            0.0,
-            0.0, //
-            0.0,
-            -4.0 * damping / d,
-            -3.0 * g * m_p / d,
-            0.0, //
-            0.0,
-            0.0,
-            0.0,
-            1.0, //
-            0.0,
-            3.0 * damping / (l * d),
-            3.0 * g * (m_c + m_p) / (l * d),
-            0.0,
-        ),
-        b: Vector4::new(0.0, 4.0 * gain / d, 0.0, -3.0 * gain / (l * d)),
-        sample_time_secs: None,
-    }
+    upright.model(
+        [-4.0 * damping / d, 3.0 * damping / (l * d)],
+        [4.0 * gain / d, -3.0 * gain / (l * d)],
+    )
 }

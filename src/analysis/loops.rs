@@ -41,19 +41,24 @@ fn s() -> Poly {
     Poly::linear(1.0, 0.0)
 }
 
+/// The PID's (k_p V/rad, k_i V/(rad s), k_d V s/rad, derivative filter s).
+fn pid_terms(controller: &ControllerParams) -> (f64, f64, f64, f64) {
+    let pid = &controller.pid;
+    (
+        pid.kp_v_per_rad,
+        pid.ki_v_per_rad_secs,
+        pid.kd_v_secs_per_rad,
+        pid.derivative_filter_secs,
+    )
+}
+
 /// The controller's transfer functions for a continuous model (s) or a sampled one (z with
 /// the sample time `ts`).
 pub fn controllers(
     controller: &ControllerParams,
     sample_time_secs: Option<f64>,
 ) -> Result<LoopControllers, AnalysisError> {
-    let pid = &controller.pid;
-    let (kp, ki, kd, tau) = (
-        pid.kp_v_per_rad,
-        pid.ki_v_per_rad_secs,
-        pid.kd_v_secs_per_rad,
-        pid.derivative_filter_secs,
-    );
+    let (kp, ki, kd, tau) = pid_terms(controller);
     // Building blocks: the integral and the filtered derivative, continuous or as the
     // difference equations of `control::pid`.
     let (integral, derivative) = match sample_time_secs {
@@ -199,13 +204,7 @@ pub fn closed_loop_matrix(
     model: &LinearModel,
     controller: &ControllerParams,
 ) -> Result<DMatrix<f64>, AnalysisError> {
-    let pid = &controller.pid;
-    let (kp, ki, kd, tau) = (
-        pid.kp_v_per_rad,
-        pid.ki_v_per_rad_secs,
-        pid.kd_v_secs_per_rad,
-        pid.derivative_filter_secs,
-    );
+    let (kp, ki, kd, tau) = pid_terms(controller);
     let tau_v = controller.position.velocity_filter_secs;
     let (kx, kxd, kz, kzv) = match controller.mode {
         ControllerMode::Pid => (0.0, 0.0, 0.0, 0.0),

@@ -6,6 +6,7 @@
 //! Compute first, draw later (python-control's `root_locus_map` and `_RLSortRoots`): this
 //! module returns data only.
 
+use crate::check::by_name;
 use serde::Serialize;
 
 use super::loops::{self, LoopControllers};
@@ -56,13 +57,10 @@ impl LocusParam {
     }
 
     pub fn from_name(name: &str) -> Result<Self, AnalysisError> {
-        Self::ALL
-            .into_iter()
-            .find(|p| p.name() == name)
-            .ok_or_else(|| AnalysisError::UnknownParam {
-                name: name.into(),
-                valid: Self::ALL.iter().map(|p| p.name().to_string()).collect(),
-            })
+        by_name(&Self::ALL, Self::name, name).map_err(|valid| AnalysisError::UnknownParam {
+            name: name.into(),
+            valid,
+        })
     }
 
     /// The closed-loop characteristic polynomial is affine in this parameter.

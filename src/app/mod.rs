@@ -137,21 +137,17 @@ impl PendulabApp {
         self.act(&ctx, actions);
         if self.state.workspace() == Workspace::Measurement {
             let mut commands = Vec::new();
-            egui::Panel::left("measure_controls")
-                .frame(side)
-                .resizable(true)
-                .default_size(330.0)
-                .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        commands = measure_view::controls_ui(
-                            ui,
-                            &self.measure,
-                            &mut self.mapping_text,
-                            &self.inbox,
-                            &self.shots,
-                        );
-                    });
+            side_panel(egui::Panel::left("measure_controls"), side, 330.0).show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    commands = measure_view::controls_ui(
+                        ui,
+                        &self.measure,
+                        &mut self.mapping_text,
+                        &self.inbox,
+                        &self.shots,
+                    );
                 });
+            });
             for command in commands {
                 self.measure.apply(command);
             }
@@ -162,25 +158,17 @@ impl PendulabApp {
                 });
         } else if !self.state.lecture_mode() {
             let mut actions = Vec::new();
-            egui::Panel::left("tuning")
-                .frame(side)
-                .resizable(true)
-                .default_size(300.0)
-                .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        actions = panels::tuning::tuning_ui(ui, &self.state)
-                    });
+            side_panel(egui::Panel::left("tuning"), side, 300.0).show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    actions = panels::tuning::tuning_ui(ui, &self.state)
                 });
+            });
             self.act(&ctx, actions);
             self.state.prepare_analysis();
             let mut actions = Vec::new();
-            egui::Panel::right("analysis")
-                .frame(side)
-                .resizable(true)
-                .default_size(360.0)
-                .show(ui, |ui| {
-                    actions = panels::locus::analysis_ui(ui, &self.state, &self.shots)
-                });
+            side_panel(egui::Panel::right("analysis"), side, 360.0).show(ui, |ui| {
+                actions = panels::locus::analysis_ui(ui, &self.state, &self.shots)
+            });
             self.act(&ctx, actions);
         }
         if self.state.workspace() == Workspace::Simulator {
@@ -300,6 +288,14 @@ impl PendulabApp {
         self.state
             .apply(AppCommand::Report(outcome.unwrap_or_else(|e| e)));
     }
+}
+
+/// A resizable side panel of `default_size` points with the sides' frame.
+fn side_panel(panel: egui::Panel, frame: egui::Frame, default_size: f32) -> egui::Panel {
+    panel
+        .frame(frame)
+        .resizable(true)
+        .default_size(default_size)
 }
 
 /// The page's address without its query, in the browser.

@@ -12,6 +12,7 @@ use nalgebra::RowVector4;
 use serde::{Deserialize, Serialize};
 
 use crate::check::{check_finite, check_non_negative, check_positive};
+use crate::effects::DeadZone;
 use crate::error::ParamError;
 use crate::state_space::StateSpace;
 pub use lqr::LqrParams;
@@ -119,10 +120,12 @@ pub struct DeadZoneCompensation {
 }
 
 impl Default for DeadZoneCompensation {
+    /// Off, set to the `dead_zone` effect's default: what MACS would be told of the cart.
     fn default() -> Self {
+        let dead_zone = DeadZone::default();
         Self {
             enabled: false,
-            threshold_v: 0.1,
+            threshold_v: dead_zone.threshold_v,
         }
     }
 }

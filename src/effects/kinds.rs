@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::id::EffectId;
-use crate::check::{check_finite, check_non_negative, check_positive, check_range};
+use crate::check::{check_at_least, check_finite, check_non_negative, check_positive, check_range};
 use crate::error::ParamError;
 
 /// All effects with their parameters. The field names are the stable ids.
@@ -185,18 +185,6 @@ impl Effects {
             1.0,
         )?;
         Ok(())
-    }
-}
-
-fn check_at_least(path: &str, value: f64, other_path: &str, other: f64) -> Result<(), ParamError> {
-    if value.is_finite() && value >= other {
-        Ok(())
-    } else {
-        Err(ParamError::OutOfRange {
-            path: path.into(),
-            value,
-            reason: format!("must be finite and at least `{other_path}` ({other})"),
-        })
     }
 }
 

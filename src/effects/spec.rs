@@ -9,6 +9,7 @@ use std::ops::RangeInclusive;
 
 use super::id::EffectId;
 use super::kinds::Effects;
+use crate::check::by_name;
 use crate::error::ParamError;
 
 /// One parameter of an effect, as a slider or a fit moves it.
@@ -400,13 +401,10 @@ impl EffectId {
 
     /// Parses a stable id.
     pub fn from_id(id: &str) -> Result<Self, ParamError> {
-        Self::ALL
-            .into_iter()
-            .find(|effect| effect.id() == id)
-            .ok_or_else(|| ParamError::UnknownEffect {
-                id: id.into(),
-                valid: Self::ALL.iter().map(|e| e.id().to_string()).collect(),
-            })
+        by_name(&Self::ALL, Self::id, id).map_err(|valid| ParamError::UnknownEffect {
+            id: id.into(),
+            valid,
+        })
     }
 }
 

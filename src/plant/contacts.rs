@@ -280,27 +280,32 @@ impl Equations {
             }
             (Contact::Holding, None) => {}
         }
-        if let Some(friction) = &self.drive.friction {
-            match modes.drive {
-                Contact::Sliding { direction } => {
-                    m.set(Event::DriveSticks, y.motor_velocity_m_per_s * direction)
+        // A friction contact: sliding until its velocity reaches zero, holding until its
+        // force exceeds the stiction.
+        let mut friction =
+            |contact: Contact, velocity: f64, stiction: f64, id, [sticks, breaks]: [Event; 2]| {
+                match contact {
+                    Contact::Sliding { direction } => m.set(sticks, velocity * direction),
+                    Contact::Holding => m.set(breaks, stiction - forces.of(id).abs()),
                 }
-                Contact::Holding => m.set(
-                    Event::DriveBreaks,
-                    friction.static_force_n - forces.of(ContactId::Drive).abs(),
-                ),
-            }
+            };
+        if let Some(drive) = &self.drive.friction {
+            friction(
+                modes.drive,
+                y.motor_velocity_m_per_s,
+                drive.static_force_n,
+                ContactId::Drive,
+                [Event::DriveSticks, Event::DriveBreaks],
+            );
         }
-        if let Some(friction) = &self.pivot_friction {
-            match modes.pivot {
-                Contact::Sliding { direction } => {
-                    m.set(Event::PivotSticks, y.angular_velocity_rad_per_s * direction)
-                }
-                Contact::Holding => m.set(
-                    Event::PivotBreaks,
-                    friction.static_torque_nm - forces.of(ContactId::Pivot).abs(),
-                ),
-            }
+        if let Some(pivot) = &self.pivot_friction {
+            friction(
+                modes.pivot,
+                y.angular_velocity_rad_per_s,
+                pivot.static_torque_nm,
+                ContactId::Pivot,
+                [Event::PivotSticks, Event::PivotBreaks],
+            );
         }
         let transmission = &self.drive.transmission;
         match (modes.mesh, transmission.play_m) {

@@ -82,81 +82,27 @@ pub struct PlantState {
 }
 
 /// The continuous state by name, as the equations read it and the integrator steps it: the
-/// first nine fields of [`PlantState`], in SI units.
+/// first nine fields of [`PlantState`], with the same names, meanings and SI units (each is
+/// described there).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[allow(missing_docs)]
 pub struct Continuous {
-    /// x, m.
     pub cart_position_m: f64,
-    /// ẋ, m/s.
     pub cart_velocity_m_per_s: f64,
-    /// φ, rad.
     pub angle_rad: f64,
-    /// φ̇, rad/s.
     pub angular_velocity_rad_per_s: f64,
-    /// Travel of the driven wheels' surface, m.
     pub wheel_travel_m: f64,
-    /// v_w, m/s.
     pub wheel_velocity_m_per_s: f64,
-    /// v_m = ω_m G r_w, m/s.
     pub motor_velocity_m_per_s: f64,
-    /// The motor side's position within the play, m.
     pub mesh_gap_m: f64,
-    /// I_m, A.
     pub motor_current_a: f64,
 }
 
-impl Continuous {
-    /// The continuous part of a state.
-    pub fn of(state: &PlantState) -> Self {
-        Self {
-            cart_position_m: state.cart_position_m,
-            cart_velocity_m_per_s: state.cart_velocity_m_per_s,
-            angle_rad: state.angle_rad,
-            angular_velocity_rad_per_s: state.angular_velocity_rad_per_s,
-            wheel_travel_m: state.wheel_travel_m,
-            wheel_velocity_m_per_s: state.wheel_velocity_m_per_s,
-            motor_velocity_m_per_s: state.motor_velocity_m_per_s,
-            mesh_gap_m: state.mesh_gap_m,
-            motor_current_a: state.motor_current_a,
-        }
-    }
-
-    /// Writes this continuous part into `state`, refusing a non-finite one.
-    pub fn store(&self, state: &mut PlantState) -> Result<(), PlantError> {
-        state.cart_position_m = self.cart_position_m;
-        state.cart_velocity_m_per_s = self.cart_velocity_m_per_s;
-        state.angle_rad = self.angle_rad;
-        state.angular_velocity_rad_per_s = self.angular_velocity_rad_per_s;
-        state.wheel_travel_m = self.wheel_travel_m;
-        state.wheel_velocity_m_per_s = self.wheel_velocity_m_per_s;
-        state.motor_velocity_m_per_s = self.motor_velocity_m_per_s;
-        state.mesh_gap_m = self.mesh_gap_m;
-        state.motor_current_a = self.motor_current_a;
-        if self.to_array().iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(PlantError::NonFinite)
-        }
-    }
-
-    fn to_array(self) -> [f64; 9] {
-        [
-            self.cart_position_m,
-            self.cart_velocity_m_per_s,
-            self.angle_rad,
-            self.angular_velocity_rad_per_s,
-            self.wheel_travel_m,
-            self.wheel_velocity_m_per_s,
-            self.motor_velocity_m_per_s,
-            self.mesh_gap_m,
-            self.motor_current_a,
-        ]
-    }
-
-    fn from_array(y: [f64; 9]) -> Self {
-        let [cart_position_m, cart_velocity_m_per_s, angle_rad, angular_velocity_rad_per_s, wheel_travel_m, wheel_velocity_m_per_s, motor_velocity_m_per_s, mesh_gap_m, motor_current_a] =
-            y;
-        Self {
+/// The nine continuous fields, named once: `$then!` gets them in the order of
+/// [`Continuous`] (the order the integrator's arrays keep).
+macro_rules! continuous_fields {
+    ($then:ident) => {
+        $then! {
             cart_position_m,
             cart_velocity_m_per_s,
             angle_rad,
@@ -165,10 +111,43 @@ impl Continuous {
             wheel_velocity_m_per_s,
             motor_velocity_m_per_s,
             mesh_gap_m,
-            motor_current_a,
+            motor_current_a
         }
-    }
+    };
 }
+
+/// The conversions between [`Continuous`], [`PlantState`] and the integrator's array.
+macro_rules! continuous_conversions {
+    ($($field:ident),*) => {
+        impl Continuous {
+            /// The continuous part of a state.
+            pub fn of(state: &PlantState) -> Self {
+                Self { $($field: state.$field),* }
+            }
+
+            /// Writes this continuous part into `state`, refusing a non-finite one.
+            pub fn store(&self, state: &mut PlantState) -> Result<(), PlantError> {
+                $(state.$field = self.$field;)*
+                if self.to_array().iter().all(|v| v.is_finite()) {
+                    Ok(())
+                } else {
+                    Err(PlantError::NonFinite)
+                }
+            }
+
+            fn to_array(self) -> [f64; 9] {
+                [$(self.$field),*]
+            }
+
+            fn from_array(y: [f64; 9]) -> Self {
+                let [$($field),*] = y;
+                Self { $($field),* }
+            }
+        }
+    };
+}
+
+continuous_fields!(continuous_conversions);
 
 /// The integrator's arithmetic on the named state, through the same arithmetic on its array.
 impl Vector for Continuous {

@@ -157,17 +157,15 @@ mod tests {
     fn a_pole_tip_names_the_branch_points_value_and_else_the_current_one() {
         let branches = vec![vec![C64::new(-1.0, 0.0), C64::new(-2.0, 0.0)]];
         let values = [0.5, 1.0];
-        let tip = pole_tip(
-            None,
-            Swept {
-                name: "kp",
-                points: SweptPoints::Shared {
-                    values: &values,
-                    branches: &branches,
-                },
-                current: 0.75,
+        let kp_locus = || Swept {
+            name: "kp",
+            points: SweptPoints::Shared {
+                values: &values,
+                branches: &branches,
             },
-        );
+            current: 0.75,
+        };
+        let tip = pole_tip(None, kp_locus());
         let at = |name, re, im| egui_plot::HoverPosition::NearDataPoint {
             plot_name: name,
             position: egui_plot::PlotPoint::new(re, im),
@@ -184,17 +182,7 @@ mod tests {
         assert_eq!(tip(&at(UNIT_CIRCLE, 1.0, 0.0)), None);
 
         // In the z-plane: a pole at the origin is a sample of delay.
-        let z_tip = pole_tip(
-            Some(0.01),
-            Swept {
-                name: "kp",
-                points: SweptPoints::Shared {
-                    values: &values,
-                    branches: &branches,
-                },
-                current: 0.75,
-            },
-        );
+        let z_tip = pole_tip(Some(0.01), kp_locus());
         assert_eq!(
             z_tip(&at("closed-loop poles", 0.0, 0.0)).as_deref(),
             Some("closed-loop poles\nz = 0\na sample of delay\nkp = 0.7500")

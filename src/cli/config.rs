@@ -49,6 +49,8 @@ pub enum CliError {
     Identify(#[from] crate::identify::IdentifyError),
     #[error("could not write output: {0}")]
     Output(#[from] std::io::Error),
+    #[error("could not write JSON: {0}")]
+    Json(#[from] serde_json::Error),
 }
 
 impl ConfigArgs {

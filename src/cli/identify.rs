@@ -111,7 +111,7 @@ fn load(args: &RecordArgs) -> Result<(Record, Params, FitOptions), CliError> {
 }
 
 fn json_line(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
-    writeln!(out, "{}", serde_json::to_string(value).unwrap_or_default())?;
+    writeln!(out, "{}", serde_json::to_string(value)?)?;
     Ok(())
 }
 
@@ -292,7 +292,7 @@ pub fn generate_command(args: &GenerateArgs, out: &mut dyn Write) -> Result<(), 
     let (cart, record) = generate(hidden, args.seed, args.seconds)?;
     std::fs::write(&args.out, record.to_csv()).map_err(|e| io_error(&args.out, e))?;
     if let Some(path) = &args.answer {
-        let text = serde_json::to_string_pretty(&cart).unwrap_or_default();
+        let text = serde_json::to_string_pretty(&cart)?;
         std::fs::write(path, text).map_err(|e| io_error(path, e))?;
     }
     writeln!(

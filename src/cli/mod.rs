@@ -173,11 +173,7 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         write_trace_csv(path, &params, &trace)?;
     }
     if args.json {
-        writeln!(
-            out,
-            "{}",
-            serde_json::to_string(&summary).unwrap_or_default()
-        )?;
+        writeln!(out, "{}", serde_json::to_string(&summary)?)?;
     } else {
         writeln!(out, "status: {}", simulation.status())?;
         writeln!(out, "simulated: {:.2} s", summary.simulated_secs)?;

@@ -429,21 +429,25 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     harness.run_steps(2);
     run_until_idle(&mut harness, 20);
     let app = harness.state();
-    assert!(app.measure.record.is_some(), "{:?}", app.measure.message);
-    assert_eq!(app.measure.ledger.len(), 1);
-    let white_box = app.measure.ledger[0].fits.mean();
+    assert!(
+        app.measure.record().is_some(),
+        "{:?}",
+        app.measure.message()
+    );
+    assert_eq!(app.measure.ledger().len(), 1);
+    let white_box = app.measure.ledger()[0].fits.mean();
     // Fit by horizon: the prediction leaves the data as the horizon grows.
-    let by_horizon = &app.measure.by_horizon;
+    let by_horizon = &app.measure.by_horizon();
     assert_eq!(by_horizon.len(), 6);
     let (first, last) = (by_horizon[0].1, by_horizon[5].1);
     assert!(first.fit_phi > last.fit_phi, "{by_horizon:?}");
-    let hidden = app.measure.mystery.as_ref().and_then(|m| m.hidden);
+    let hidden = app.measure.mystery().and_then(|m| m.hidden);
 
     // Add the effect the cart hides (or none), fit, and the fit rises over the white box.
     if let Some(effect) = hidden {
         harness.get_by_label(effect.label()).click();
         harness.run_steps(2);
-        assert!(harness.state().measure.model.effects.is_enabled(effect));
+        assert!(harness.state().measure.model().effects.is_enabled(effect));
     }
     harness.get_by_label("Fit").click();
     harness.run_steps(2);
@@ -453,7 +457,7 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     );
     run_until_idle(&mut harness, 200);
     let app = harness.state();
-    let last = app.measure.ledger.last().expect("a ledger entry");
+    let last = app.measure.ledger().last().expect("a ledger entry");
     assert!(last.label.starts_with("fit"), "{}", last.label);
     assert!(
         last.fits.mean() >= white_box,
@@ -469,8 +473,8 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     let verdict = harness
         .state()
         .measure
-        .lab_verdict
-        .clone()
+        .lab_verdict()
+        .map(str::to_string)
         .expect("a verdict");
     assert!(verdict.starts_with("Right"), "{verdict}");
 }
@@ -526,8 +530,8 @@ fn the_workspace_diagnoses_over_frames() {
     let diagnosis = harness
         .state()
         .measure
-        .diagnosis
-        .clone()
+        .diagnosis()
+        .cloned()
         .expect("a diagnosis");
     assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
 }
@@ -548,8 +552,8 @@ fn a_bad_file_is_refused_and_the_loaded_run_stays() {
         harness.state().state.workspace(),
         pendulab::app::Workspace::Measurement
     );
-    assert_eq!(harness.state().measure.source, "good.csv");
-    let samples = harness.state().measure.record.as_ref().map(|r| r.len());
+    assert_eq!(harness.state().measure.source(), "good.csv");
+    let samples = harness.state().measure.record().map(|r| r.len());
     for (name, bytes) in [
         (
             "bad.csv",
@@ -560,10 +564,10 @@ fn a_bad_file_is_refused_and_the_loaded_run_stays() {
         harness.state().inbox.push(name.into(), Ok(bytes));
         harness.run_steps(2);
         let app = harness.state();
-        let message = app.measure.message.clone().unwrap_or_default();
+        let message = app.measure.message().map(str::to_string).unwrap_or_default();
         assert!(message.contains(name), "{message}");
-        assert_eq!(app.measure.source, "good.csv");
-        assert_eq!(app.measure.record.as_ref().map(|r| r.len()), samples);
+        assert_eq!(app.measure.source(), "good.csv");
+        assert_eq!(app.measure.record().map(|r| r.len()), samples);
     }
     // A column mapping that does not parse refuses the file (and says so only then).
     harness.state_mut().mapping_text = "phi".into();
@@ -571,22 +575,27 @@ fn a_bad_file_is_refused_and_the_loaded_run_stays() {
     assert!(!harness
         .state()
         .measure
-        .message
-        .clone()
+        .message()
+        .map(str::to_string)
         .unwrap_or_default()
         .contains("columns"));
-    let good_again = harness.state().measure.record.as_ref().map(|r| r.to_csv());
+    let good_again = harness.state().measure.record().map(|r| r.to_csv());
     harness.state().inbox.push(
         "mapped.csv".into(),
         Ok(good_again.unwrap_or_default().into_bytes()),
     );
     harness.run_steps(2);
-    let message = harness.state().measure.message.clone().unwrap_or_default();
+    let message = harness
+        .state()
+        .measure
+        .message()
+        .map(str::to_string)
+        .unwrap_or_default();
     assert!(
         message.contains("mapped.csv") && message.contains("columns"),
         "{message}"
     );
-    assert_eq!(harness.state().measure.source, "good.csv");
+    assert_eq!(harness.state().measure.source(), "good.csv");
     harness.state_mut().mapping_text.clear();
     harness
         .state()
@@ -596,8 +605,8 @@ fn a_bad_file_is_refused_and_the_loaded_run_stays() {
     assert!(harness
         .state()
         .measure
-        .message
-        .clone()
+        .message()
+        .map(str::to_string)
         .unwrap_or_default()
         .contains("permission"));
 }
@@ -1334,11 +1343,11 @@ fn the_workspace_compares_with_the_black_boxes() {
         .click();
     harness.run_steps(2);
     let app = harness.state();
-    let black = app.measure.black_box.as_ref().expect("black boxes fitted");
+    let black = app.measure.black_box().expect("black boxes fitted");
     // Output error is fitted for the horizon's criterion from the ARX start: never worse there.
     assert!(black.fit_x >= black.arx_fit_x - 1e-9, "{black:?}");
     assert!(black.fit_phi >= black.arx_fit_phi - 1e-9, "{black:?}");
-    assert_eq!(black.horizon_secs, app.measure.horizon_secs);
+    assert_eq!(black.horizon_secs, app.measure.horizon_secs());
 }
 
 /// Every character of the string literals in `src` (the labels, the diagnosis's words, the

@@ -223,7 +223,7 @@ fn app_commands_refused_keep_what_was_loaded() {
         hidden: None,
         seed: 3,
     });
-    let loaded = app.measure.record.as_ref().map(Record::len);
+    let loaded = app.measure.record().map(Record::len);
     assert!(loaded.is_some());
     for command in [
         MeasureCommand::SetHorizon(-1.0),
@@ -235,9 +235,9 @@ fn app_commands_refused_keep_what_was_loaded() {
             mapping: ColumnMapping::default(),
         },
     ] {
-        app.measure.message = None;
+        app.measure.apply(MeasureCommand::DismissMessage);
         app.measure.apply(command.clone());
-        assert!(app.measure.message.is_some(), "{command:?} said nothing");
-        assert_eq!(app.measure.record.as_ref().map(Record::len), loaded);
+        assert!(app.measure.message().is_some(), "{command:?} said nothing");
+        assert_eq!(app.measure.record().map(Record::len), loaded);
     }
 }

@@ -87,6 +87,8 @@ pub enum MeasureCommand {
     FitBlackBox,
     /// Something to tell the user in the workspace (a file that did not arrive).
     Report(String),
+    /// The user has read the message.
+    DismissMessage,
 }
 
 /// Orders (n_a or n_f, n_b, n_k) and resampling of the workspace's black boxes: fourth order
@@ -107,29 +109,30 @@ pub enum Job {
     Diagnose(Box<DiagnoseSession>),
 }
 
-/// The workspace.
+/// The workspace. Read through its accessors; changed only by [`MeasureState::apply`] (and
+/// the frame's work, [`MeasureState::tick`]).
 pub struct MeasureState {
-    pub record: Option<Record>,
-    pub source: String,
-    pub model: Params,
-    pub horizon_secs: f64,
-    pub prediction: Option<Prediction>,
-    pub analysis: Option<ResidualAnalysis>,
-    pub fits: Option<Fits>,
+    record: Option<Record>,
+    source: String,
+    model: Params,
+    horizon_secs: f64,
+    prediction: Option<Prediction>,
+    analysis: Option<ResidualAnalysis>,
+    fits: Option<Fits>,
     /// The fits at horizons of 0.05 to 2 s: how fast the model leaves the data. Filled a
     /// horizon at a time by [`MeasureState::tick`] after each change of the model.
-    pub by_horizon: Vec<(f64, Fits)>,
+    by_horizon: Vec<(f64, Fits)>,
     /// Horizons of `by_horizon` still to predict, s, the next last.
     curve_pending: Vec<f64>,
-    pub ledger: Vec<LedgerEntry>,
-    pub job: Option<Job>,
-    pub diagnosis: Option<Diagnosis>,
+    ledger: Vec<LedgerEntry>,
+    job: Option<Job>,
+    diagnosis: Option<Diagnosis>,
     /// The loaded mystery cart's secret, for the lab's check.
-    pub mystery: Option<MysteryCart>,
-    pub lab_verdict: Option<String>,
+    mystery: Option<MysteryCart>,
+    lab_verdict: Option<String>,
     /// The black-box comparison of the loaded record, once asked for, at its horizon.
-    pub black_box: Option<OeComparison>,
-    pub message: Option<String>,
+    black_box: Option<OeComparison>,
+    message: Option<String>,
 }
 
 impl Default for MeasureState {
@@ -156,6 +159,81 @@ impl Default for MeasureState {
 }
 
 impl MeasureState {
+    /// The loaded record.
+    pub fn record(&self) -> Option<&Record> {
+        self.record.as_ref()
+    }
+
+    /// Where the record came from (a file's name, a mystery cart).
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The model compared with the record: the white box and the effects added to it.
+    pub fn model(&self) -> &Params {
+        &self.model
+    }
+
+    /// The prediction horizon, s.
+    pub fn horizon_secs(&self) -> f64 {
+        self.horizon_secs
+    }
+
+    /// The model's prediction of the record at the horizon.
+    pub fn prediction(&self) -> Option<&Prediction> {
+        self.prediction.as_ref()
+    }
+
+    /// The residuals' analysis of that prediction.
+    pub fn analysis(&self) -> Option<&ResidualAnalysis> {
+        self.analysis.as_ref()
+    }
+
+    /// The prediction's fits.
+    pub fn fits(&self) -> Option<Fits> {
+        self.fits
+    }
+
+    /// The fits at horizons of 0.05 to 2 s, as far as they are computed.
+    pub fn by_horizon(&self) -> &[(f64, Fits)] {
+        &self.by_horizon
+    }
+
+    /// The effect ledger: what was done to the model and the fits after each step.
+    pub fn ledger(&self) -> &[LedgerEntry] {
+        &self.ledger
+    }
+
+    /// The fit or diagnosis under way.
+    pub fn job(&self) -> Option<&Job> {
+        self.job.as_ref()
+    }
+
+    /// The last diagnosis.
+    pub fn diagnosis(&self) -> Option<&Diagnosis> {
+        self.diagnosis.as_ref()
+    }
+
+    /// The loaded mystery cart's secret.
+    pub fn mystery(&self) -> Option<&MysteryCart> {
+        self.mystery.as_ref()
+    }
+
+    /// The mystery-cart lab's verdict on the last answer.
+    pub fn lab_verdict(&self) -> Option<&str> {
+        self.lab_verdict.as_deref()
+    }
+
+    /// The black-box comparison, once asked for.
+    pub fn black_box(&self) -> Option<&OeComparison> {
+        self.black_box.as_ref()
+    }
+
+    /// The last refusal or report.
+    pub fn message(&self) -> Option<&str> {
+        self.message.as_deref()
+    }
+
     fn options(&self) -> FitOptions {
         FitOptions {
             horizon_secs: self.horizon_secs,
@@ -261,6 +339,7 @@ impl MeasureState {
                 });
             }
             MeasureCommand::Report(message) => self.message = Some(message),
+            MeasureCommand::DismissMessage => self.message = None,
         }
     }
 

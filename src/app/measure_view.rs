@@ -138,8 +138,8 @@ pub fn controls_ui(
     if ui.button("Open a file…").clicked() {
         pick_file(inbox, ui.ctx());
     }
-    ui.label(if state.record.is_some() {
-        format!("loaded: {}", state.source)
+    ui.label(if state.record().is_some() {
+        format!("loaded: {}", state.source())
     } else {
         "Drop a CSV file (t,vc,x,phi) on the window, or open a mystery cart.".into()
     });
@@ -166,10 +166,15 @@ pub fn controls_ui(
              t=time:ms,vc=u,x=pos:mm,phi=angle:deg",
             );
     });
-    if let Some(message) = &state.message {
-        ui.colored_label(theme::WARNING, message);
+    if let Some(message) = state.message() {
+        ui.horizontal_wrapped(|ui| {
+            ui.colored_label(theme::WARNING, message);
+            if ui.small_button("×").on_hover_text("dismiss").clicked() {
+                commands.push(MeasureCommand::DismissMessage);
+            }
+        });
     }
-    let Some(record) = &state.record else {
+    let Some(record) = state.record() else {
         return commands;
     };
     ui.label(format!(
@@ -179,14 +184,14 @@ pub fn controls_ui(
         record.sample_time_secs * 1e3,
         record.stick_length_m
     ));
-    let mut horizon = state.horizon_secs;
+    let mut horizon = state.horizon_secs();
     if ui
         .add(egui::Slider::new(&mut horizon, 0.05..=2.0).text("horizon (s)"))
         .changed()
     {
         commands.push(MeasureCommand::SetHorizon(horizon));
     }
-    if !state.by_horizon.is_empty() {
+    if !state.by_horizon().is_empty() {
         let figure = theme::small_y_axis(Plot::new("fit_by_horizon"), "fit (%)")
             .height(90.0)
             .x_axis_label("horizon (s)")
@@ -195,7 +200,7 @@ pub fn controls_ui(
                 // Below -50 % (a free-running unstable stick) the curve is cut off.
                 let line = |f: fn(&crate::identify::predict::Fits) -> f64| -> Vec<[f64; 2]> {
                     state
-                        .by_horizon
+                        .by_horizon()
                         .iter()
                         .map(|(h, fits)| [*h, f(fits).max(-50.0)])
                         .collect()
@@ -209,7 +214,7 @@ pub fn controls_ui(
     ui.heading("Effect ledger");
     let busy = state.is_busy();
     for effect in CANDIDATES {
-        let mut enabled = state.model.effects.is_enabled(effect);
+        let mut enabled = state.model().effects.is_enabled(effect);
         ui.horizontal(|ui| {
             if ui
                 .add_enabled(!busy, egui::Checkbox::new(&mut enabled, effect.label()))
@@ -222,7 +227,7 @@ pub fn controls_ui(
                 if enabled {
                     ui.weak(format!(
                         "{:.3e} {}",
-                        strength.value(&state.model),
+                        strength.value(state.model()),
                         strength.unit
                     ));
                 }
@@ -270,7 +275,7 @@ pub fn controls_ui(
     }
     ui.label("History (mean fit after each step)");
     let bars: Vec<Bar> = state
-        .ledger
+        .ledger()
         .iter()
         .enumerate()
         .map(|(i, entry)| Bar::new(i as f64, entry.fits.mean()).name(&entry.label))
@@ -287,13 +292,13 @@ pub fn controls_ui(
         plot.bar_chart(BarChart::new("fit", bars).color(theme::CONTROL));
     });
     snapshot::offer_png(&figure.response, shots, "pendulab-ledger-waterfall.png");
-    for entry in state.ledger.iter().rev().take(6) {
+    for entry in state.ledger().iter().rev().take(6) {
         ui.weak(format!(
             "{}: x {:.1} %, φ {:.1} %",
             entry.label, entry.fits.fit_x, entry.fits.fit_phi
         ));
     }
-    if let Some(diagnosis) = &state.diagnosis {
+    if let Some(diagnosis) = state.diagnosis() {
         ui.separator();
         ui.heading("Diagnosis");
         ui.label(&diagnosis.summary);
@@ -315,7 +320,7 @@ pub fn controls_ui(
             );
         }
     }
-    if state.mystery.is_some() {
+    if state.mystery().is_some() {
         ui.separator();
         ui.heading("Mystery-cart lab");
         ui.label("Which effect does this cart have that the white box lacks?");
@@ -329,7 +334,7 @@ pub fn controls_ui(
                 }
             }
         });
-        if let Some(verdict) = &state.lab_verdict {
+        if let Some(verdict) = state.lab_verdict() {
             ui.strong(verdict);
         }
     }
@@ -342,12 +347,12 @@ pub fn controls_ui(
         if ui.button("Fit ARX and OE (4, 4, 1) at 20 ms").clicked() {
             commands.push(MeasureCommand::FitBlackBox);
         }
-        if let Some(black) = &state.black_box {
+        if let Some(black) = state.black_box() {
             ui.label(format!(
                 "{:.2} s ahead: ARX x {:.1} %, φ {:.1} %; OE x {:.1} %, φ {:.1} %",
                 black.horizon_secs, black.arx_fit_x, black.arx_fit_phi, black.fit_x, black.fit_phi
             ));
-            if let Some(fits) = state.fits {
+            if let Some(fits) = state.fits() {
                 ui.weak(format!(
                     "the physical model here: x {:.1} %, φ {:.1} %",
                     fits.fit_x, fits.fit_phi
@@ -360,16 +365,18 @@ pub fn controls_ui(
 
 /// The workspace's figures (central panel).
 pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
-    let (Some(record), Some(prediction)) = (&state.record, &state.prediction) else {
+    let (Some(record), Some(prediction)) = (state.record(), state.prediction()) else {
         ui.centered_and_justified(|ui| {
             ui.heading("Model vs measurement: drop a measured run here, or open a mystery cart.");
         });
         return;
     };
-    if let Some(fits) = state.fits {
+    if let Some(fits) = state.fits() {
         ui.heading(format!(
             "fit {:.2} s ahead:  x {:.1} %   φ {:.1} %",
-            state.horizon_secs, fits.fit_x, fits.fit_phi
+            state.horizon_secs(),
+            fits.fit_x,
+            fits.fit_phi
         ));
     }
     let t = &record.time_secs;
@@ -408,7 +415,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
             });
         snapshot::offer_png(&figure.response, shots, png);
     }
-    let Some(analysis) = &state.analysis else {
+    let Some(analysis) = state.analysis() else {
         return;
     };
     let figure = theme::stacked_trace(

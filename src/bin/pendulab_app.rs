@@ -121,12 +121,12 @@ mod web {
                 "playing": app.state.is_playing(),
                 "message": app.state.message(),
                 "workspace": format!("{:?}", app.state.workspace()),
-                "measure_source": app.measure.source,
+                "measure_source": app.measure.source(),
                 "measure_busy": app.measure.is_busy(),
-                "measure_fits": app.measure.fits,
+                "measure_fits": app.measure.fits(),
                 "update_ms": app.last_update_secs.map(|s| f64::from(s) * 1e3),
                 "longest_working_update_ms": f64::from(app.longest_working_update_secs) * 1e3,
-                "verdict": app.measure.diagnosis.as_ref().map(|d| d.verdict.map(|e| e.id())),
+                "verdict": app.measure.diagnosis().map(|d| d.verdict.map(|e| e.id())),
             })
             .to_string()
         })

@@ -8,10 +8,10 @@ use std::rc::Rc;
 
 use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, PlotTransform, Points, Span};
 
-use crate::identify::fit::effect_free;
 use crate::identify::generate::{mystery_hidden, MYSTERY_SEEDS};
 use crate::identify::CANDIDATES;
 
+use super::ledger_view;
 use super::lines;
 use super::measure_state::{MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
@@ -210,116 +210,7 @@ pub fn controls_ui(
             });
         snapshot::offer_png(&figure.response, shots, "pendulab-fit-by-horizon.png");
     }
-    ui.separator();
-    ui.heading("Effect ledger");
-    let busy = state.is_busy();
-    for effect in CANDIDATES {
-        let mut enabled = state.model().effects.is_enabled(effect);
-        ui.horizontal(|ui| {
-            if ui
-                .add_enabled(!busy, egui::Checkbox::new(&mut enabled, effect.label()))
-                .on_hover_text(effect.physics_with_id())
-                .changed()
-            {
-                commands.push(MeasureCommand::SetEffect(effect, enabled));
-            }
-            if let Some(strength) = effect_free(effect).ok().and_then(|f| f.into_iter().next()) {
-                if enabled {
-                    ui.weak(format!(
-                        "{:.3e} {}",
-                        strength.value(state.model()),
-                        strength.unit
-                    ));
-                }
-            }
-        });
-    }
-    ui.horizontal(|ui| {
-        if ui
-            .add_enabled(!busy, egui::Button::new("Fit"))
-            .on_hover_text("fit K_c, J, f and the strengths of the ticked effects")
-            .clicked()
-        {
-            commands.push(MeasureCommand::Fit);
-        }
-        if ui
-            .add_enabled(!busy, egui::Button::new("Diagnose"))
-            .on_hover_text("fit each missing effect in turn and rank them")
-            .clicked()
-        {
-            commands.push(MeasureCommand::Diagnose);
-        }
-        if ui.add_enabled(busy, egui::Button::new("Stop")).clicked() {
-            commands.push(MeasureCommand::Cancel);
-        }
-        if ui
-            .add_enabled(!busy, egui::Button::new("White box"))
-            .clicked()
-        {
-            commands.push(MeasureCommand::ResetModel);
-        }
-    });
-    if let Some((words, history)) = state.progress() {
-        ui.label(words);
-        let figure = theme::small_y_axis(Plot::new("fit_progress"), "mean fit (%)")
-            .height(110.0)
-            .show(ui, |plot| {
-                let points: Vec<[f64; 2]> = history
-                    .iter()
-                    .enumerate()
-                    .map(|(i, f)| [i as f64, *f])
-                    .collect();
-                plot.line(Line::new("fit", points).color(theme::TRUE));
-            });
-        snapshot::offer_png(&figure.response, shots, "pendulab-fit-progress.png");
-    }
-    ui.label("History (mean fit after each step)");
-    let bars: Vec<Bar> = state
-        .ledger()
-        .iter()
-        .enumerate()
-        .map(|(i, entry)| Bar::new(i as f64, entry.fits.mean()).name(&entry.label))
-        .collect();
-    // Room for a few bars from the start, so that the first is not the plot's whole width.
-    let last_step = bars.len().max(4) as f64 - 1.0;
-    let plot = theme::narrow_x_axis(Plot::new("ledger_waterfall"), "step")
-        .height(130.0)
-        .include_x(-0.6)
-        .include_x(last_step + 0.6)
-        .include_y(0.0)
-        .include_y(100.0);
-    let figure = theme::small_y_axis(plot, "fit (%)").show(ui, |plot| {
-        plot.bar_chart(BarChart::new("fit", bars).color(theme::CONTROL));
-    });
-    snapshot::offer_png(&figure.response, shots, "pendulab-ledger-waterfall.png");
-    for entry in state.ledger().iter().rev().take(6) {
-        ui.weak(format!(
-            "{}: x {:.1} %, φ {:.1} %",
-            entry.label, entry.fits.fit_x, entry.fits.fit_phi
-        ));
-    }
-    if let Some(diagnosis) = state.diagnosis() {
-        ui.separator();
-        ui.heading("Diagnosis");
-        ui.label(&diagnosis.summary);
-        for candidate in diagnosis.candidates.iter().take(4) {
-            ui.collapsing(
-                format!(
-                    "{}  (score {:.0})",
-                    candidate.effect.label(),
-                    candidate.score
-                ),
-                |ui| {
-                    ui.label(&candidate.physics);
-                    ui.label(format!("In this record: {}", candidate.signature));
-                    ui.label(format!(
-                        "fit with it: x {:.1} %, φ {:.1} %",
-                        candidate.fits.fit_x, candidate.fits.fit_phi
-                    ));
-                },
-            );
-        }
-    }
+    commands.extend(ledger_view::ledger_ui(ui, state, shots));
     if state.mystery().is_some() {
         ui.separator();
         ui.heading("Mystery-cart lab");

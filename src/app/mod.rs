@@ -7,6 +7,7 @@ pub mod cart_view;
 pub mod drive_view;
 pub mod files;
 pub mod labs;
+pub mod ledger_view;
 pub mod lines;
 pub mod measure_state;
 pub mod measure_view;

@@ -33,7 +33,7 @@ pub struct MysteryCart {
 
 /// Seeds of the mystery carts bundled with the app; the hidden effect follows from the seed
 /// ([`mystery_hidden`]). They are seeds whose secret the diagnosis names in the lab's 20 s
-/// record (`tests/app_ui.rs` checks each): tire slip and pivot friction are weak in 20 s and
+/// record (`tests/app_ui/measurement.rs` checks each): tire slip and pivot friction are weak in 20 s and
 /// missed on some seeds, and a lab cart the method cannot solve would mark a right method
 /// wrong. Pivot friction is left out; longer carts come from `pendulab generate --seconds 60`.
 pub const MYSTERY_SEEDS: [u64; 8] = [11, 12, 13, 15, 17, 18, 20, 22];

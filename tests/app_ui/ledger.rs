@@ -1,0 +1,92 @@
+//! The effect ledger: fitting over frames with its history, and the diagnosis.
+
+use super::support::*;
+
+#[test]
+fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
+    let mut harness = harness();
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("#12").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 20);
+    let app = harness.state();
+    assert!(
+        app.measure.record().is_some(),
+        "{:?}",
+        app.measure.message()
+    );
+    assert_eq!(app.measure.ledger().len(), 1);
+    let white_box = app.measure.ledger()[0].fits.mean();
+    // Fit by horizon: the prediction leaves the data as the horizon grows.
+    let by_horizon = &app.measure.by_horizon();
+    assert_eq!(by_horizon.len(), 6);
+    let (first, last) = (by_horizon[0].1, by_horizon[5].1);
+    assert!(first.fit_phi > last.fit_phi, "{by_horizon:?}");
+    let hidden = app.measure.mystery().and_then(|m| m.hidden);
+
+    // Add the effect the cart hides (or none), fit, and the fit rises over the white box.
+    if let Some(effect) = hidden {
+        harness.get_by_label(effect.label()).click();
+        harness.run_steps(2);
+        assert!(harness.state().measure.model().effects.is_enabled(effect));
+    }
+    harness.get_by_label("Fit").click();
+    harness.run_steps(2);
+    assert!(
+        harness.state().measure.is_busy(),
+        "the fit runs over frames"
+    );
+    run_until_idle(&mut harness, 200);
+    let app = harness.state();
+    let last = app.measure.ledger().last().expect("a ledger entry");
+    assert!(last.label.starts_with("fit"), "{}", last.label);
+    assert!(
+        last.fits.mean() >= white_box,
+        "{} -> {}",
+        white_box,
+        last.fits.mean()
+    );
+
+    // The lab checks an answer.
+    let answer = hidden.map_or("none", |e| e.label());
+    harness.get_by_label(&format!("answer: {answer}")).click();
+    harness.run_steps(2);
+    let verdict = harness
+        .state()
+        .measure
+        .lab_verdict()
+        .map(str::to_string)
+        .expect("a verdict");
+    assert!(verdict.starts_with("Right"), "{verdict}");
+}
+
+#[test]
+fn the_workspace_diagnoses_over_frames() {
+    let mut harness = harness();
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::SetWorkspace(
+            pendulab::app::Workspace::Measurement,
+        ));
+    harness
+        .state_mut()
+        .measure
+        .apply(pendulab::app::MeasureCommand::LoadMystery {
+            hidden: Some(EffectId::DeadZone),
+            seed: 1,
+        });
+    harness.run_steps(2);
+    harness.get_by_label("Diagnose").click();
+    harness.run_steps(3);
+    assert!(harness.state().measure.is_busy());
+    run_until_idle(&mut harness, 2000);
+    let diagnosis = harness
+        .state()
+        .measure
+        .diagnosis()
+        .cloned()
+        .expect("a diagnosis");
+    assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
+}

@@ -1,0 +1,84 @@
+//! The tuning panel: the controller's gains by mode and the effects' switches.
+
+use super::support::*;
+
+#[test]
+fn toggling_an_effect_changes_the_running_model() {
+    let mut harness = harness();
+    assert!(!harness.state().state.params().effects.tire_slip.enabled);
+    harness.get_by_label("tire slip").click();
+    harness.run_steps(2);
+    assert!(harness.state().state.params().effects.tire_slip.enabled);
+    assert!(
+        harness.state().state.simulation().time_secs() > 0.0,
+        "no reset on a change"
+    );
+}
+
+#[test]
+fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
+    let mut harness = harness();
+    // A slider and its value field both carry the slider's text.
+    let shown = |harness: &Harness<'static, PendulabApp>, label: &str| {
+        harness.query_all_by_label(label).next().is_some()
+    };
+    assert!(shown(&harness, "kp (V/rad)") && shown(&harness, "kx (V/m)"));
+    harness.get_by_label("mode").click();
+    harness.run_steps(2);
+    // The open list's entry (the label alone would also find the combo box).
+    harness
+        .get_all_by_label("LQR")
+        .last()
+        .expect("the entry")
+        .click();
+    harness.run_steps(3);
+    assert_eq!(
+        harness.state().state.params().controller.mode,
+        pendulab::control::ControllerMode::Lqr
+    );
+    assert!(
+        !shown(&harness, "kp (V/rad)"),
+        "PID gains do nothing under LQR"
+    );
+    assert!(shown(&harness, "angle weight (1/rad²)"));
+    assert!(
+        harness.query_by_label_contains("gain K of u").is_some(),
+        "the LQR gain"
+    );
+    // The analysis panel shows the design's poles instead of a locus in a PID gain.
+    assert!(harness.query_by_label("LQR design poles").is_some());
+    assert!(harness.query_by_label("Root locus").is_none());
+    assert!(harness.state_mut().state.lqr_locus().is_ok());
+    assert!(
+        harness.state_mut().state.response().is_ok(),
+        "the closed-loop response, sampled"
+    );
+
+    harness.get_by_label("mode").click();
+    harness.run_steps(2);
+    harness
+        .get_all_by_label("angle-zero shifting")
+        .last()
+        .expect("the entry")
+        .click();
+    harness.run_steps(3);
+    assert!(shown(&harness, "kp (V/rad)") && shown(&harness, "zero shift (rad/m)"));
+    assert!(
+        !shown(&harness, "kx (V/m)"),
+        "the position gain is not used here"
+    );
+}
+
+#[test]
+fn every_effect_is_switched_by_its_name_in_words() {
+    let harness = harness();
+    let mut labels: Vec<&str> = EffectId::ALL.iter().map(|e| e.label()).collect();
+    for (effect, label) in EffectId::ALL.iter().zip(&labels) {
+        assert!(harness.query_by_label(label).is_some(), "{label}");
+        // The id (files, the command line) is in the hover text, not on the switch.
+        assert!(effect.physics_with_id().ends_with(effect.id()));
+    }
+    labels.sort_unstable();
+    labels.dedup();
+    assert_eq!(labels.len(), EffectId::ALL.len(), "labels are distinct");
+}

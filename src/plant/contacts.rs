@@ -436,14 +436,17 @@ impl HybridSystem for Equations {
     type Report = StepReport;
     type Error = PlantError;
 
+    #[inline]
     fn continuous(&self, state: &PlantState) -> Continuous {
         Continuous::of(state)
     }
 
+    #[inline]
     fn store(&self, state: &mut PlantState, y: &Continuous) -> Result<(), PlantError> {
         y.store(state)
     }
 
+    #[inline]
     fn frame(&self, state: &PlantState, y: &Continuous, control_v: f64) -> Frame {
         Frame {
             modes: state.modes,
@@ -452,6 +455,7 @@ impl HybridSystem for Equations {
         }
     }
 
+    #[inline]
     fn derivative(
         &self,
         frame: &Frame,
@@ -461,10 +465,12 @@ impl HybridSystem for Equations {
         self.evaluate_with(y, &frame.modes, &frame.rows, control_v)
     }
 
+    #[inline]
     fn margins(&self, frame: &Frame, y: &Continuous, forces: ContactForces) -> Margins {
         Equations::margins(self, y, &frame.modes, forces, frame.reference)
     }
 
+    #[inline]
     fn observe(&self, frame: &Frame, forces: ContactForces, report: &mut StepReport) {
         report.peak_mesh_force_n = report
             .peak_mesh_force_n
@@ -490,10 +496,12 @@ impl HybridSystem for Equations {
         Ok(self.update_modes(state, control_v, None))
     }
 
+    #[inline]
     fn count_event(&self, report: &mut StepReport) {
         report.events += 1;
     }
 
+    #[inline]
     fn settle(
         &self,
         state: &mut PlantState,

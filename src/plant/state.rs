@@ -121,6 +121,7 @@ macro_rules! continuous_conversions {
     ($($field:ident),*) => {
         impl Continuous {
             /// The continuous part of a state.
+            #[inline]
             pub fn of(state: &PlantState) -> Self {
                 Self { $($field: state.$field),* }
             }
@@ -139,30 +140,34 @@ macro_rules! continuous_conversions {
                 [$(self.$field),*]
             }
 
-            fn from_array(y: [f64; 9]) -> Self {
-                let [$($field),*] = y;
-                Self { $($field),* }
-            }
         }
     };
 }
 
 continuous_fields!(continuous_conversions);
 
-/// The integrator's arithmetic on the named state, through the same arithmetic on its array.
-impl Vector for Continuous {
-    fn axpy(&self, h: f64, k: &Self) -> Self {
-        Self::from_array(self.to_array().axpy(h, &k.to_array()))
-    }
+/// The integrator's arithmetic on the named state, field by field as on an array.
+macro_rules! continuous_arithmetic {
+    ($($field:ident),*) => {
+        impl Vector for Continuous {
+            #[inline]
+            fn axpy(&self, h: f64, k: &Self) -> Self {
+                Self { $($field: self.$field + h * k.$field),* }
+            }
 
-    fn rk4_combination(&self, h: f64, k: [&Self; 4]) -> Self {
-        let k = k.map(|k| k.to_array());
-        Self::from_array(
-            self.to_array()
-                .rk4_combination(h, [&k[0], &k[1], &k[2], &k[3]]),
-        )
-    }
+            #[inline]
+            fn rk4_combination(&self, h: f64, k: [&Self; 4]) -> Self {
+                let [k1, k2, k3, k4] = k;
+                Self {
+                    $($field: self.$field
+                        + h / 6.0 * (k1.$field + 2.0 * k2.$field + 2.0 * k3.$field + k4.$field)),*
+                }
+            }
+        }
+    };
 }
+
+continuous_fields!(continuous_arithmetic);
 
 /// What one step of the plant reports besides its new state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

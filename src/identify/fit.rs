@@ -301,9 +301,9 @@ pub struct FitSession {
     weighting: Weighting,
     horizon: usize,
     search: LeastSquares,
-    /// The prediction at the search's current point and its residuals, once the first
-    /// prediction is done.
-    current: Option<Evaluated>,
+    /// The prediction at the search's current point, once the first prediction is done (its
+    /// residuals are the search's).
+    current: Option<Prediction>,
     /// The prediction under way, of the point the phase is at.
     in_flight: Option<PredictionRun>,
     /// Standard deviations in u, once the search has ended (NaN where undetermined).
@@ -406,7 +406,7 @@ impl FitSession {
         let reused = self
             .current
             .as_ref()
-            .and_then(|c| c.prediction.sensitivities.as_ref())
+            .and_then(|c| c.sensitivities.as_ref())
             .filter(|_| reuse);
         if !run.advance(&self.record, reused, STEP_SAMPLE_RUNS) {
             self.in_flight = Some(run);
@@ -429,12 +429,12 @@ impl FitSession {
 
     /// The fits at the current parameters, once the first prediction is done.
     pub fn fits(&self) -> Option<Fits> {
-        self.current.as_ref().map(|c| fits_of(&c.r))
+        self.search.residuals().map(fits_of)
     }
 
     /// The prediction at the current parameters, once the first is done.
     pub fn prediction(&self) -> Option<&Prediction> {
-        self.current.as_ref().map(|c| &c.prediction)
+        self.current.as_ref()
     }
 
     /// The model at the current parameters.
@@ -491,13 +491,16 @@ impl FitSession {
             Evaluation::Done(evaluated) => Some(evaluated),
             Evaluation::Failed => None,
         };
-        let residuals = evaluated.as_ref().map(|e| (e.r.clone(), None));
+        let (residuals, prediction) = match evaluated {
+            Some(Evaluated { r, prediction }) => (Some((r, None)), Some(prediction)),
+            None => (None, None),
+        };
         match self.search.tell(residuals) {
             Progress::Started | Progress::Accepted => {
-                if let Some(evaluated) = evaluated {
-                    self.history.push(fits_of(&evaluated.r).mean());
-                    self.current = Some(evaluated);
+                if let Some(fits) = self.fits() {
+                    self.history.push(fits.mean());
                 }
+                self.current = prediction;
             }
             Progress::Column | Progress::Rejected | Progress::Failed => {}
         }
@@ -535,10 +538,9 @@ impl FitSession {
         let mut shifted = self.search.point().clone();
         shifted[inside[columns.len()]] += JACOBIAN_STEP_U;
         let evaluation = self.evaluate(&shifted, true);
-        let Some(current) = &self.current else {
+        let Some(r0) = self.search.residuals() else {
             return Phase::Done;
         };
-        let r0 = &current.r;
         match evaluation {
             Evaluation::Running => Phase::Covariance { inside, columns },
             Evaluation::Failed => Phase::Done,
@@ -579,7 +581,7 @@ impl FitSession {
     /// The outcome at the current parameters; the standard deviations once
     /// [`FitSession::step`] has reported that no work remains.
     pub fn result(&self) -> Result<FitResult, IdentifyError> {
-        let Some(current) = &self.current else {
+        let (Some(_), Some(r)) = (&self.current, self.search.residuals()) else {
             let words = match self.search.state() {
                 SearchState::Stopped(words) => words.clone(),
                 _ => "the first prediction is not done".into(),
@@ -587,7 +589,6 @@ impl FitSession {
             return Err(IdentifyError::NotConverged(words));
         };
         let free = &self.free;
-        let r = &current.r;
         let tau = self.correlation_time_samples(r, self.record.len());
         let no_spread = vec![f64::NAN; free.len()];
         let std_u = self.std_u.as_ref().unwrap_or(&no_spread);

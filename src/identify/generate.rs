@@ -170,3 +170,29 @@ pub fn generate(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bundled_carts_secret_is_a_candidate_or_none_and_each_is_another() {
+        let secrets: Vec<Option<EffectId>> =
+            MYSTERY_SEEDS.iter().map(|&s| mystery_hidden(s)).collect();
+        for secret in secrets.iter().flatten() {
+            assert!(CANDIDATES.contains(secret), "{secret}");
+        }
+        let mut distinct = secrets.clone();
+        distinct.sort();
+        distinct.dedup();
+        assert_eq!(distinct.len(), secrets.len(), "{secrets:?}");
+        // The secret follows from the seed alone: the same seed, the same secret.
+        assert_eq!(mystery_hidden(11), mystery_hidden(11));
+        let spread: std::collections::BTreeSet<_> = (0..200).map(mystery_hidden).collect();
+        assert_eq!(
+            spread.len(),
+            CANDIDATES.len() + 1,
+            "every candidate and none occur"
+        );
+    }
+}

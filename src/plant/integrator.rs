@@ -184,15 +184,17 @@ pub fn step<S: HybridSystem>(
     while remaining_secs > 0.0 {
         let y0 = system.continuous(state);
         let frame = system.frame(state, &y0, input);
-        let (k0, f0, g0) = match cache.take() {
-            Some(known) => known,
+        // The evaluation at the start, read where it is kept (it is replaced at the end).
+        let (k0, f0, g0) = match cache {
+            Some(known) => &*known,
             None => {
                 let (k0, f0) = system.derivative(&frame, &y0, input)?;
-                (k0, f0, system.margins(&frame, &y0, f0))
+                &*cache.insert((k0, f0, system.margins(&frame, &y0, f0)))
             }
         };
+        let f0 = *f0;
         system.observe(&frame, f0, report);
-        let y1 = rk4(system, &frame, &y0, &k0, input, remaining_secs)?;
+        let y1 = rk4(system, &frame, &y0, k0, input, remaining_secs)?;
         let (k1, f1) = system.derivative(&frame, &y1, input)?;
         let g1 = system.margins(&frame, &y1, f1);
         let crossing = earliest_crossing(g0.as_ref(), g1.as_ref(), location.switch_tolerance);
@@ -213,7 +215,7 @@ pub fn step<S: HybridSystem>(
             if fraction <= 0.0 || fraction >= 1.0 {
                 break;
             }
-            let y_guess = rk4(system, &frame, &y0, &k0, input, fraction * remaining_secs)?;
+            let y_guess = rk4(system, &frame, &y0, k0, input, fraction * remaining_secs)?;
             let (_, f_guess) = system.derivative(&frame, &y_guess, input)?;
             let g_guess = system.margins(&frame, &y_guess, f_guess).as_ref()[which];
             if !g_guess.is_finite() {
@@ -234,7 +236,7 @@ pub fn step<S: HybridSystem>(
         }
         let event_secs = fraction * remaining_secs;
         if event_secs > 0.0 {
-            let y_event = rk4(system, &frame, &y0, &k0, input, event_secs)?;
+            let y_event = rk4(system, &frame, &y0, k0, input, event_secs)?;
             system.store(state, &y_event)?;
         }
         let (_, at_event) = system.derivative(&frame, &system.continuous(state), input)?;

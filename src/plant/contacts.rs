@@ -6,7 +6,7 @@
 //! holding one until its force exceeds what it can hold (it then slides), the free mesh until
 //! the play closes (the worm strikes), the engaged mesh until it is pulled apart, and the worm
 //! until the load starts or stops driving it back (section 3.6). Entering a holding mode
-//! applies the inelastic impulse that makes its constraint hold ([`Equations::project_velocities`]).
+//! applies the inelastic impulse that makes its constraint hold (`Equations::project_velocities`).
 
 use super::equations::{ContactForces, ContactId, Equations, Rows};
 use super::integrator::{self, EventLocation, HybridSystem};

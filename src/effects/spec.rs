@@ -91,6 +91,24 @@ macro_rules! param {
     };
 }
 
+/// effects.dead_zone.threshold_v, a strength and a slider alike.
+const DEAD_ZONE_THRESHOLD: ParamSpec = param!("effects.dead_zone.threshold_v", "V", |e| e
+    .dead_zone
+    .threshold_v);
+
+/// effects.backlash.play_m, a strength and a slider alike.
+const BACKLASH_PLAY: ParamSpec = param!("effects.backlash.play_m", "m", |e| e.backlash.play_m);
+
+/// effects.angle_offset.offset_rad, a strength and a slider alike.
+const ANGLE_OFFSET: ParamSpec = param!("effects.angle_offset.offset_rad", "rad", |e| e
+    .angle_offset
+    .offset_rad);
+
+/// effects.input_delay.delay_secs, a strength and a slider alike.
+const INPUT_DELAY: ParamSpec = param!("effects.input_delay.delay_secs", "s", |e| e
+    .input_delay
+    .delay_secs);
+
 /// Every effect, in the order of [`EffectId::ALL`].
 pub const SPECS: [EffectSpec; 11] = [
     EffectSpec {
@@ -99,9 +117,7 @@ pub const SPECS: [EffectSpec; 11] = [
         label: "dead zone",
         physics: "the motor does not move the cart below a control voltage (section 3.4)",
         strength: Some(Strength {
-            param: param!("effects.dead_zone.threshold_v", "V", |e| e
-                .dead_zone
-                .threshold_v),
+            param: DEAD_ZONE_THRESHOLD,
             typical: (0.06, 0.2),
             signed: false,
             fit_bounds: (0.005, 0.5),
@@ -109,9 +125,7 @@ pub const SPECS: [EffectSpec; 11] = [
         }),
         sliders: &[Slider {
             label: "dead zone (V)",
-            param: param!("effects.dead_zone.threshold_v", "V", |e| e
-                .dead_zone
-                .threshold_v),
+            param: DEAD_ZONE_THRESHOLD,
             range: (0.0, 0.5),
         }],
     },
@@ -122,7 +136,7 @@ pub const SPECS: [EffectSpec; 11] = [
         physics: "play between motor shaft and gear: the motor runs free on each reversal, then \
                   the worm strikes the gear with a torque peak (section 3.6, Figure 3.5)",
         strength: Some(Strength {
-            param: param!("effects.backlash.play_m", "m", |e| e.backlash.play_m),
+            param: BACKLASH_PLAY,
             typical: (0.8e-3, 2.5e-3),
             signed: false,
             fit_bounds: (5e-5, 5e-3),
@@ -130,7 +144,7 @@ pub const SPECS: [EffectSpec; 11] = [
         }),
         sliders: &[Slider {
             label: "backlash play (m)",
-            param: param!("effects.backlash.play_m", "m", |e| e.backlash.play_m),
+            param: BACKLASH_PLAY,
             range: (0.0, 3e-3),
         }],
     },
@@ -259,9 +273,7 @@ pub const SPECS: [EffectSpec; 11] = [
         physics: "the angle sensor's zero error, with optional slow drift, makes the cart wander \
                   (chapter 3, section 3.3)",
         strength: Some(Strength {
-            param: param!("effects.angle_offset.offset_rad", "rad", |e| e
-                .angle_offset
-                .offset_rad),
+            param: ANGLE_OFFSET,
             typical: (0.006, 0.02),
             signed: true,
             fit_bounds: (-0.06, 0.06),
@@ -269,9 +281,7 @@ pub const SPECS: [EffectSpec; 11] = [
         }),
         sliders: &[Slider {
             label: "angle zero error (rad)",
-            param: param!("effects.angle_offset.offset_rad", "rad", |e| e
-                .angle_offset
-                .offset_rad),
+            param: ANGLE_OFFSET,
             range: (-0.03, 0.03),
         }],
     },
@@ -321,9 +331,7 @@ pub const SPECS: [EffectSpec; 11] = [
         label: "input delay",
         physics: "computation and transport delay of the controller output (section 2.5)",
         strength: Some(Strength {
-            param: param!("effects.input_delay.delay_secs", "s", |e| e
-                .input_delay
-                .delay_secs),
+            param: INPUT_DELAY,
             typical: (4e-3, 12e-3),
             signed: false,
             fit_bounds: (2e-4, 3e-2),
@@ -331,9 +339,7 @@ pub const SPECS: [EffectSpec; 11] = [
         }),
         sliders: &[Slider {
             label: "output delay (s)",
-            param: param!("effects.input_delay.delay_secs", "s", |e| e
-                .input_delay
-                .delay_secs),
+            param: INPUT_DELAY,
             range: (0.0, 0.05),
         }],
     },

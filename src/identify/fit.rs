@@ -478,12 +478,7 @@ impl FitSession {
     fn step_search(&mut self) -> Phase {
         let Request::Residuals { at, purpose } = self.search.request() else {
             // No damped step could be solved for: the search gave up at the current point.
-            if self.search.gave_up() {
-                if let Some(fits) = self.fits() {
-                    self.history.push(fits.mean());
-                }
-            }
-            return self.after_search();
+            return self.end_search();
         };
         let evaluation = self.evaluate(&at, matches!(purpose, Purpose::Column(_)));
         let evaluated = match evaluation {
@@ -504,16 +499,22 @@ impl FitSession {
             }
             Progress::Column | Progress::Rejected | Progress::Failed => {}
         }
+        if self.search.is_running() {
+            Phase::Search
+        } else {
+            self.end_search()
+        }
+    }
+
+    /// The search has ended: a search that gave up (no lower cost nearby) counts its last
+    /// iteration in the history at the point where it stopped, then the covariance follows.
+    fn end_search(&mut self) -> Phase {
         if self.search.gave_up() {
             if let Some(fits) = self.fits() {
                 self.history.push(fits.mean());
             }
         }
-        if self.search.is_running() {
-            Phase::Search
-        } else {
-            self.after_search()
-        }
+        self.after_search()
     }
 
     /// The phase after the search: the Jacobian at the optimum over the parameters inside their

@@ -511,17 +511,12 @@ impl HybridSystem for Equations {
     ) -> Option<Evaluation> {
         let (derivative, forces, margins) = end;
         // The margins at the end hold for the next step if the worm's reference is the same.
-        let next_reference = self.worm_reference(&Continuous::of(state), control_v);
+        let y = Continuous::of(state);
+        let next_reference = self.worm_reference(&y, control_v);
         let margins = if next_reference == frame.reference {
             margins
         } else {
-            Equations::margins(
-                self,
-                &Continuous::of(state),
-                &frame.modes,
-                forces,
-                next_reference,
-            )
+            Equations::margins(self, &y, &frame.modes, forces, next_reference)
         };
         self.update_modes(state, control_v, Some((derivative, forces, margins)))
     }

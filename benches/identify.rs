@@ -9,6 +9,8 @@ use pendulab::identify::generate::generate;
 use pendulab::identify::oe::compare_oe;
 use pendulab::identify::predict::predict;
 use pendulab::identify::white_box_model;
+use pendulab::measurement::{ColumnMapping, Record};
+use pendulab::rig::Rig;
 
 fn identify(c: &mut Criterion) {
     let (_, record) = match generate(Some(EffectId::Backlash), 1, 20.0) {
@@ -28,7 +30,7 @@ fn identify(c: &mut Criterion) {
         Err(error) => panic!("the bench's record: {error}"),
     };
     let plain_model = white_box_model(&plain);
-    let free = white_box_free();
+    let free = white_box_free(&record.rig);
     group.bench_function("fit_white_box", |b| {
         b.iter(|| fit(&plain_model, &free, &plain, &FitOptions::default()).map(|r| r.cost))
     });
@@ -43,5 +45,43 @@ fn identify(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, identify);
+/// Ten minutes at 1 kHz (600,000 rows, about 24 MB) on the ENME403 rig: the goal is a
+/// load in under 1 s natively. The file is the real run's first 10 s repeated (times
+/// continued), so that the values are a real encoder's.
+fn load_a_long_record(c: &mut Criterion) {
+    let real = include_str!("../tests/data/ucant_pend_set1.csv");
+    let mut text: String = real
+        .lines()
+        .filter(|line| line.starts_with('#'))
+        .map(|line| format!("{line}\n"))
+        .collect();
+    text.push_str("t,vc,x,phi\n");
+    let rows: Vec<&str> = real
+        .lines()
+        .filter(|line| !line.starts_with('#') && !line.starts_with('t'))
+        .take(10_000)
+        .collect();
+    for k in 0..600_000_usize {
+        let cells: Vec<&str> = rows[k % rows.len()].split(',').collect();
+        text.push_str(&format!(
+            "{:.3},{},{},{}\n",
+            k as f64 * 1e-3,
+            cells[1],
+            cells[2],
+            cells[3]
+        ));
+    }
+    let rig = match Rig::built_in("enme403") {
+        Ok(rig) => rig,
+        Err(error) => panic!("the built-in rig: {error}"),
+    };
+    let mut group = c.benchmark_group("load");
+    group.sample_size(10);
+    group.bench_function("600k_rows_1kHz", |b| {
+        b.iter(|| Record::from_csv_on(&text, &ColumnMapping::default(), &rig).map(|r| r.len()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, identify, load_a_long_record);
 criterion_main!(benches);

@@ -5,6 +5,8 @@
 //! an ADC over ±0.349 rad; the position is the wheel encoder's count (the wheel's travel, not the
 //! cart's: they differ while the tires slip) over ±1 m; the control voltage leaves through a DAC
 //! over ±1.5 V. With `quantization` off the values pass exactly, still clamped to the ranges.
+//! A rig may state its own steps instead (an incremental encoder's count, a 16-bit DAC):
+//! `interface.*_step_*`, a zero step passing the signal exactly.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -23,6 +25,24 @@ pub fn quantize(value: f64, range: f64, bits: u32) -> f64 {
         .round()
         .clamp(-levels / 2.0, levels / 2.0 - 1.0);
     code * step
+}
+
+/// Rounds `value` to the nearest multiple of `step` (an encoder's count, a DAC's level); a
+/// zero step passes it exactly.
+pub fn quantize_step(value: f64, step: f64) -> f64 {
+    if step > 0.0 {
+        (value / step).round() * step
+    } else {
+        value
+    }
+}
+
+/// Quantizes a reading by the stated step, or else by `bits` over ±`range`.
+fn converter(value: f64, step: Option<f64>, range: f64, bits: u32) -> f64 {
+    match step {
+        Some(step) => quantize_step(value, step),
+        None => quantize(value, range, bits),
+    }
 }
 
 /// Converts the plant's state into the controller's measurement at time `time_secs`.
@@ -45,13 +65,15 @@ pub fn measure(
     }
     let mut position_m = state.wheel_travel_m;
     if effects.quantization.enabled {
-        angle_rad = quantize(
+        angle_rad = converter(
             angle_rad,
+            interface.angle_step_rad,
             interface.angle_range_rad,
             effects.quantization.angle_bits,
         );
-        position_m = quantize(
+        position_m = converter(
             position_m,
+            interface.position_step_m,
             interface.position_range_m,
             effects.quantization.position_bits,
         );
@@ -67,7 +89,14 @@ pub fn dac_v(params: &Params, requested_v: f64) -> f64 {
     let range_v = params.interface.control_range_v;
     let clamped_v = requested_v.clamp(-range_v, range_v);
     if params.effects.quantization.enabled {
-        quantize(clamped_v, range_v, params.effects.quantization.dac_bits)
+        let step = params.interface.control_step_v;
+        converter(
+            clamped_v,
+            step,
+            range_v,
+            params.effects.quantization.dac_bits,
+        )
+        .clamp(-range_v, range_v)
     } else {
         clamped_v
     }

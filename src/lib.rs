@@ -22,6 +22,7 @@ pub mod metrics;
 pub mod params;
 pub mod plant;
 pub mod presets;
+pub mod rig;
 pub mod sim;
 pub mod state_space;
 

@@ -14,6 +14,12 @@ pub use crate::state_space::{StateSpace, STATES};
 /// Linearizes the rigid plant (every effect off, inductance neglected) around upright at rest
 /// with V_c = 0, by central differences of [`Plant::rigid_derivative`].
 pub fn linearize(params: &Params) -> Result<StateSpace, PlantError> {
+    linearize_at(params, 0.0)
+}
+
+/// [`linearize`] around the pendulum at rest at `angle_rad` (0 upright, π hanging down), the
+/// state's angle measured from there.
+pub fn linearize_at(params: &Params, angle_rad: f64) -> Result<StateSpace, PlantError> {
     let mut rigid = params.clone();
     rigid.effects = Effects::none();
     rigid.motor.armature_inductance_h = 0.0;
@@ -22,10 +28,10 @@ pub fn linearize(params: &Params) -> Result<StateSpace, PlantError> {
     let mut b = Vector4::zeros();
     for j in 0..4 {
         let step = 1e-6;
-        let mut plus = [0.0; 4];
-        let mut minus = [0.0; 4];
-        plus[j] = step;
-        minus[j] = -step;
+        let mut plus = [0.0, 0.0, angle_rad, 0.0];
+        let mut minus = plus;
+        plus[j] += step;
+        minus[j] -= step;
         let f_plus = plant.rigid_derivative(plus, 0.0)?;
         let f_minus = plant.rigid_derivative(minus, 0.0)?;
         for i in 0..4 {
@@ -33,8 +39,9 @@ pub fn linearize(params: &Params) -> Result<StateSpace, PlantError> {
         }
     }
     let step_v = 1e-3;
-    let f_plus = plant.rigid_derivative([0.0; 4], step_v)?;
-    let f_minus = plant.rigid_derivative([0.0; 4], -step_v)?;
+    let rest = [0.0, 0.0, angle_rad, 0.0];
+    let f_plus = plant.rigid_derivative(rest, step_v)?;
+    let f_minus = plant.rigid_derivative(rest, -step_v)?;
     for i in 0..4 {
         b[i] = (f_plus[i] - f_minus[i]) / (2.0 * step_v);
     }
@@ -101,7 +108,7 @@ pub fn voltage_model_eq_4_15(params: &Params) -> StateSpace {
     let motor = &params.motor;
     let (k_m, k_b, k_c, r_m) = (
         motor.torque_constant_nm_per_a,
-        motor.torque_constant_nm_per_a,
+        motor.back_emf_constant_v_s_per_rad(),
         motor.driver_gain,
         motor.armature_resistance_ohm,
     );

@@ -1,11 +1,14 @@
 //! Measured runs: the CSV file format of a closed-loop identification experiment (Figure 5.2)
 //! and its import, with a column and unit mapping for files in other conventions.
 //!
-//! The file: `# key: value` comment lines with known facts (at least `stick_length_m` and
-//! `sample_time_s`), a header line, then one line per sample with the columns `t` (s), `vc`
-//! (V, what the computer sent), `x` (m, measured position) and `phi` (rad, measured angle).
-//! Further columns are ignored. A malformed file is refused with the line that is wrong; the
-//! caller's record stays as it was (parsing never touches it).
+//! The file: `# key: value` comment lines with the rig's facts in the vocabulary of
+//! [`crate::rig`] (at least `stick_length_m` and `sample_time_s`, unless a rig file given
+//! with the file states them), a header line, then one line per sample with the columns `t`
+//! (s), `vc` (V, what the computer sent), `x` (m, measured position) and `phi` (rad, measured
+//! angle). Further columns are ignored. The header's facts are laid over the rig the caller
+//! names (the thesis's cart by default), and the data must lie within that rig's ranges. A
+//! malformed file is refused with the line that is wrong; the caller's record stays as it was
+//! (parsing never touches it).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -13,22 +16,17 @@ use std::fmt::Write as _;
 use serde::{Deserialize, Serialize};
 
 use crate::params::Params;
+use crate::rig::{Origin, Rig, RigError};
 use crate::sim::Sample;
 
-/// Largest file accepted, bytes: 64 MiB, about two hours at 100 Hz.
+/// Largest file accepted, bytes: 64 MiB, ten minutes at 1 kHz with room to spare (600,000
+/// rows of about 40 bytes are 24 MB), about two hours at 100 Hz.
 pub const MAX_FILE_BYTES: usize = 64 << 20;
 /// Fewest samples a record may have: 2 s at 10 ms, shorter than any fit can use.
 pub const MIN_SAMPLES: usize = 200;
 /// Largest relative deviation of a time step from the median step before the record counts as
 /// irregularly sampled.
 pub const MAX_STEP_DEVIATION: f64 = 0.05;
-/// Largest |angle| a sensor reading may have, rad: the ADC range of section 2.4 (±0.349 rad)
-/// with room for one 8-bit step.
-pub const ANGLE_RANGE_RAD: f64 = 0.352;
-/// Largest |position|, m: the ±1 m track and the 8-bit count's range, with room for one step.
-pub const POSITION_RANGE_M: f64 = 1.008;
-/// Largest |control voltage|, V: the ±1.5 V DAC (section 2.4) with room for one step.
-pub const CONTROL_RANGE_V: f64 = 1.52;
 
 /// Why a measurement file was refused. Line numbers count from 1, comment lines included.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -43,8 +41,10 @@ pub enum MeasurementError {
     MissingColumn { column: String, found: String },
     #[error("the header names column `{column}` twice")]
     DuplicateColumn { column: String },
-    #[error("missing fact `# {key}: ...` before the header")]
+    #[error("missing fact `# {key}: ...` before the header (or in the rig file)")]
     MissingFact { key: String },
+    #[error("{0}")]
+    Rig(#[from] RigError),
     #[error("fact `{key}`: {message}")]
     BadFact { key: String, message: String },
     #[error("only {samples} samples; a fit needs at least {minimum}")]
@@ -53,6 +53,8 @@ pub enum MeasurementError {
     Irregular { message: String },
     #[error("bad column mapping: {0}")]
     Mapping(String),
+    #[error("span: {0}")]
+    Span(String),
 }
 
 fn line_error(line: usize, message: impl Into<String>) -> MeasurementError {
@@ -211,9 +213,11 @@ impl ColumnMapping {
     }
 }
 
-/// A measured closed-loop run, in SI units, uniformly sampled.
+/// A measured closed-loop run, in SI units, uniformly sampled, with the rig it ran on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Record {
+    /// The rig's facts: the rig the file was read with, the header's facts laid over it.
+    pub rig: Rig,
     /// Half-length is half of this: the whole stick, m (fact `stick_length_m`).
     pub stick_length_m: f64,
     /// T_s, s (fact `sample_time_s`).
@@ -252,13 +256,25 @@ impl Record {
         }
     }
 
-    /// Parses a file in the native format.
+    /// Parses a file in the native format, of the thesis's cart unless its header says
+    /// otherwise.
     pub fn from_csv(text: &str) -> Result<Self, MeasurementError> {
         Self::from_csv_mapped(text, &ColumnMapping::default())
     }
 
-    /// Parses a file whose columns and units `mapping` names.
+    /// Parses a file whose columns and units `mapping` names, of the thesis's cart unless its
+    /// header says otherwise.
     pub fn from_csv_mapped(text: &str, mapping: &ColumnMapping) -> Result<Self, MeasurementError> {
+        Self::from_csv_on(text, mapping, &Rig::thesis())
+    }
+
+    /// Parses a file recorded on `rig` (a built-in rig or a rig file), whose header's facts
+    /// override the rig's, with the columns and units `mapping` names.
+    pub fn from_csv_on(
+        text: &str,
+        mapping: &ColumnMapping,
+        rig: &Rig,
+    ) -> Result<Self, MeasurementError> {
         if text.len() > MAX_FILE_BYTES {
             return Err(MeasurementError::TooLarge {
                 bytes: text.len(),
@@ -270,12 +286,15 @@ impl Record {
         }
         // Facts: the `# key: value` comments before the first data-bearing line.
         let mut facts = BTreeMap::new();
+        let mut header_facts = Rig::default();
         let mut header_line = None;
-        for raw in text.lines() {
+        for (index, raw) in text.lines().enumerate() {
             let content = raw.trim();
             if let Some(comment) = content.strip_prefix('#') {
                 if let Some((key, value)) = comment.split_once(':') {
-                    facts.insert(key.trim().to_string(), value.trim().to_string());
+                    let (key, value) = (key.trim(), value.trim());
+                    header_facts.add(key, value, index + 1, Origin::Header)?;
+                    facts.insert(key.to_string(), value.to_string());
                 }
             } else if !content.is_empty() {
                 header_line = Some(content);
@@ -288,6 +307,15 @@ impl Record {
                 message: "no header line (only comments)".into(),
             });
         };
+        let mut rig = rig.clone();
+        rig.overlay(&header_facts);
+        for key in ["stick_length_m", "sample_time_s"] {
+            if rig.number(key).is_none() {
+                return Err(MeasurementError::MissingFact { key: key.into() });
+            }
+        }
+        let model = rig.model()?;
+        let ranges = Ranges::of(&rig, &model);
         let delimiter = [b',', b';', b'\t']
             .into_iter()
             .find(|d| header_line.as_bytes().contains(d))
@@ -360,43 +388,18 @@ impl Record {
                 columns[signal].push(value * scales[signal]);
             }
             let i = columns[0].len() - 1;
-            check_ranges(line, columns[1][i], columns[2][i], columns[3][i])?;
+            ranges.check(line, columns[1][i], columns[2][i], columns[3][i])?;
             if i > 0 && columns[0][i] <= columns[0][i - 1] {
                 return Err(line_error(line, "time does not increase"));
             }
         }
         let [time_secs, control_v, position_m, angle_rad] = columns;
-        let fact = |key: &str| -> Result<Option<f64>, MeasurementError> {
-            let Some(text) = facts.get(key) else {
-                return Ok(None);
-            };
-            let value: f64 = text.parse().map_err(|_| MeasurementError::BadFact {
-                key: key.into(),
-                message: format!("`{text}` is not a number"),
-            })?;
-            if !(value.is_finite() && value > 0.0) {
-                return Err(MeasurementError::BadFact {
-                    key: key.into(),
-                    message: format!("{value} must be positive"),
-                });
-            }
-            Ok(Some(value))
-        };
-        let required =
-            |key: &str| fact(key)?.ok_or_else(|| MeasurementError::MissingFact { key: key.into() });
-        let stick_length_m = required("stick_length_m")?;
-        if !(0.1..=3.0).contains(&stick_length_m) {
-            return Err(MeasurementError::BadFact {
-                key: "stick_length_m".into(),
-                message: format!("{stick_length_m} m is not a stick for this cart (0.1 to 3 m)"),
-            });
-        }
-        let sample_time_secs = required("sample_time_s")?;
         let record = Self {
-            stick_length_m,
-            sample_time_secs,
-            cart_mass_kg: fact("cart_mass_kg")?,
-            stick_mass_kg: fact("stick_mass_kg")?,
+            stick_length_m: model.stick.length_m,
+            sample_time_secs: model.interface.sample_time_secs,
+            cart_mass_kg: rig.number("cart_mass_kg"),
+            stick_mass_kg: rig.number("stick_mass_kg"),
+            rig,
             facts,
             time_secs,
             control_v,
@@ -405,6 +408,61 @@ impl Record {
         };
         record.check_sampling()?;
         Ok(record)
+    }
+
+    /// The stretch of the record from `from_secs` to `to_secs` after its first sample (the
+    /// sample at `from_secs` included, the one at `to_secs` not): a part to fit on and a part
+    /// to check the fit on.
+    pub fn span(&self, from_secs: f64, to_secs: f64) -> Result<Self, MeasurementError> {
+        let start = self.time_secs.first().copied().unwrap_or(0.0);
+        let half_step = 0.5 * self.sample_time_secs;
+        let keep: Vec<usize> = (0..self.len())
+            .filter(|&k| {
+                let t = self.time_secs[k] - start;
+                t >= from_secs - half_step && t < to_secs - half_step
+            })
+            .collect();
+        if !(from_secs.is_finite() && to_secs.is_finite() && from_secs < to_secs) {
+            return Err(MeasurementError::Span(format!(
+                "{from_secs} to {to_secs} s is not a stretch of time"
+            )));
+        }
+        if keep.len() < MIN_SAMPLES {
+            return Err(MeasurementError::Span(format!(
+                "{from_secs} to {to_secs} s holds {} samples of the record's {} ({:.3} s long); a fit needs at least {MIN_SAMPLES}",
+                keep.len(),
+                self.len(),
+                self.duration_secs()
+            )));
+        }
+        let pick = |values: &[f64]| keep.iter().map(|&k| values[k]).collect::<Vec<f64>>();
+        Ok(Self {
+            rig: self.rig.clone(),
+            stick_length_m: self.stick_length_m,
+            sample_time_secs: self.sample_time_secs,
+            cart_mass_kg: self.cart_mass_kg,
+            stick_mass_kg: self.stick_mass_kg,
+            facts: self.facts.clone(),
+            time_secs: pick(&self.time_secs),
+            control_v: pick(&self.control_v),
+            position_m: pick(&self.position_m),
+            angle_rad: pick(&self.angle_rad),
+        })
+    }
+
+    /// `base` with the facts `facts` (written as a file's header would) laid over it: the rig
+    /// of a record made in code (a simulated run).
+    pub fn rig_with_facts(
+        base: &Rig,
+        facts: &BTreeMap<String, String>,
+    ) -> Result<Rig, MeasurementError> {
+        let mut header = Rig::default();
+        for (key, value) in facts {
+            header.add(key, value, 0, Origin::Header)?;
+        }
+        let mut rig = base.clone();
+        rig.overlay(&header);
+        Ok(rig)
     }
 
     fn check_sampling(&self) -> Result<(), MeasurementError> {
@@ -456,26 +514,76 @@ fn csv_line(error: &csv::Error) -> usize {
     error.position().map_or(0, |p| p.line() as usize)
 }
 
-fn check_ranges(line: usize, vc: f64, x: f64, phi: f64) -> Result<(), MeasurementError> {
-    if vc.abs() > CONTROL_RANGE_V {
-        return Err(line_error(
-            line,
-            format!("control voltage {vc} V is outside the DAC's ±1.5 V"),
-        ));
+/// The rig's ranges of the three signals, each with room for one step of its converter, and
+/// the facts they came from, for the message.
+struct Ranges {
+    control_v: f64,
+    position_m: f64,
+    angle_rad: f64,
+    limits: [f64; 3],
+    origins: [String; 3],
+}
+
+impl Ranges {
+    fn of(rig: &Rig, model: &Params) -> Self {
+        let interface = &model.interface;
+        let steps = interface.steps(&model.effects.quantization);
+        let limits = [
+            interface.control_range_v,
+            interface.position_range_m,
+            interface.angle_range_rad,
+        ];
+        let origin = |key: &str| match rig.fact(key) {
+            Some(fact) => format!("`{key}` of the {}", fact.origin),
+            None => format!("`{key}`, the simulator's default"),
+        };
+        // Up to the next multiple of 1e-6: the written file's six decimals then never round a
+        // value that was accepted beyond the limit (`to_csv` must read back).
+        let edge = |value: f64| (value * 1e6).ceil() / 1e6;
+        Self {
+            control_v: edge(limits[0] + steps[0]),
+            position_m: edge(limits[1] + steps[1]),
+            angle_rad: edge(limits[2] + steps[2]),
+            limits,
+            origins: [
+                origin("control_limit_v"),
+                origin("position_range_m"),
+                origin("angle_range_rad"),
+            ],
+        }
     }
-    if x.abs() > POSITION_RANGE_M {
-        return Err(line_error(
-            line,
-            format!("position {x} m is outside the ±1 m track (is the unit mm or cm?)"),
-        ));
+
+    fn check(&self, line: usize, vc: f64, x: f64, phi: f64) -> Result<(), MeasurementError> {
+        let how = "state the rig's own with a `# key: value` line or a rig file (`--rig`)";
+        if vc.abs() > self.control_v {
+            return Err(line_error(
+                line,
+                format!(
+                    "control voltage {vc} V is outside the DAC's ±{} V ({}; {how})",
+                    self.limits[0], self.origins[0]
+                ),
+            ));
+        }
+        if x.abs() > self.position_m {
+            return Err(line_error(
+                line,
+                format!(
+                    "position {x} m is outside the ±{} m track (is the unit mm or cm? {}; {how})",
+                    self.limits[1], self.origins[1]
+                ),
+            ));
+        }
+        if phi.abs() > self.angle_rad {
+            return Err(line_error(
+                line,
+                format!(
+                    "angle {phi} rad is outside the sensor's ±{} rad (is the unit degrees? {}; {how})",
+                    self.limits[2], self.origins[2]
+                ),
+            ));
+        }
+        Ok(())
     }
-    if phi.abs() > ANGLE_RANGE_RAD {
-        return Err(line_error(
-            line,
-            format!("angle {phi} rad is outside the sensor's ±0.349 rad (is the unit degrees?)"),
-        ));
-    }
-    Ok(())
 }
 
 /// The trace's CSV columns, after the `# key: value` lines of the measurement-file format.

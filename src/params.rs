@@ -91,7 +91,8 @@ impl StickMaterial {
     }
 }
 
-/// The stick, a uniform rod of length 2l on a pivot (Figure 4.1).
+/// The stick (the pendulum) on its pivot: the thesis's uniform rod of length 2l (Figure 4.1),
+/// or any rigid pendulum when its centre of mass and inertia are given (a rod with a weight).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct StickParams {
@@ -99,6 +100,11 @@ pub struct StickParams {
     pub length_m: f64,
     /// Mass m_p, kg. Default 0.0764 kg: 1 m of the aluminium tube (see [`StickMaterial`]).
     pub mass_kg: f64,
+    /// Distance from the pivot to the centre of mass l_c, m; `None` for a uniform rod (half
+    /// the length).
+    pub com_m: Option<f64>,
+    /// Inertia about the centre of mass J_c, kg m²; `None` for a uniform rod (m_p L²/12).
+    pub inertia_com_kg_m2: Option<f64>,
     /// Tilt beyond which the stick counts as fallen, rad. Default 0.349 rad (±20°, chapter 1).
     pub fall_angle_rad: f64,
 }
@@ -115,6 +121,8 @@ impl StickParams {
         Self {
             length_m,
             mass_kg: material.mass_per_length_kg_per_m() * length_m,
+            com_m: None,
+            inertia_com_kg_m2: None,
             fall_angle_rad: 0.349,
         }
     }
@@ -122,6 +130,58 @@ impl StickParams {
     /// Half-length l, m (the thesis's l, Figure 4.1).
     pub fn half_length_m(&self) -> f64 {
         0.5 * self.length_m
+    }
+
+    /// Whether the stick is the thesis's uniform rod (no centre of mass or inertia given).
+    pub fn is_uniform_rod(&self) -> bool {
+        self.com_m.is_none() && self.inertia_com_kg_m2.is_none()
+    }
+
+    /// Pivot to centre of mass l_c, m.
+    pub fn com_from_pivot_m(&self) -> f64 {
+        self.com_m.unwrap_or_else(|| self.half_length_m())
+    }
+
+    /// Inertia about the centre of mass J_c, kg m².
+    pub fn inertia_about_com_kg_m2(&self) -> f64 {
+        self.inertia_com_kg_m2
+            .unwrap_or_else(|| self.mass_kg * self.length_m * self.length_m / 12.0)
+    }
+
+    /// The equivalent simple pendulum's length J_p / (m_p l_c), m: a point mass at this
+    /// distance swings like the stick (for the uniform rod, (2/3) of its length).
+    pub fn equivalent_length_m(&self) -> f64 {
+        let com = self.com_from_pivot_m();
+        (self.inertia_about_com_kg_m2() + self.mass_kg * com * com) / (self.mass_kg * com)
+    }
+}
+
+/// How the motor moves the cart.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DriveKind {
+    /// The thesis's worm wheel and rubber tyres on the floor: slip, self-locking, backlash
+    /// (sections 2.3, 3.5, 3.6).
+    #[default]
+    WormTyre,
+    /// A gearbox and a pinion on a rack, or a belt: back-drivable, no slip.
+    Gear,
+}
+
+impl DriveKind {
+    /// The name used in rig files and the configuration.
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::WormTyre => "worm_tyre",
+            Self::Gear => "gear",
+        }
+    }
+
+    /// Whether the drive has the effect at all: the tyres' slip and the worm's self-locking
+    /// are the worm-and-tyre drive's; a gear drive ignores them (`plant::gear`).
+    pub fn has(self, effect: crate::effects::EffectId) -> bool {
+        use crate::effects::EffectId;
+        !(self == Self::Gear && matches!(effect, EffectId::TireSlip | EffectId::WormSelfLocking))
     }
 }
 
@@ -141,9 +201,11 @@ pub struct MotorParams {
     /// Armature inductance L_m, H. Default 0 (neglected, as in eq. 4.12 and 4.19). When set, the
     /// current becomes a state and the step is shortened to resolve L_m/R_m.
     pub armature_inductance_h: f64,
-    /// Torque constant K_m = back-EMF constant K_b, N m/A = V s/rad. Default 6.57e-3
-    /// (eq. 4.23: 0.88 N cm at 1.34 A; eq. 4.24: K_m ≈ K_b).
+    /// Torque constant K_m, N m/A. Default 6.57e-3 (eq. 4.23: 0.88 N cm at 1.34 A).
     pub torque_constant_nm_per_a: f64,
+    /// Back-EMF constant K_b, V s/rad; `None` for K_b = K_m (eq. 4.24, and in SI units for any
+    /// ideal DC motor: the power balance K_m I ω = K_b ω I). A rig's datasheet may state both.
+    pub back_emf_v_s_per_rad: Option<f64>,
     /// Rotor inertia J, kg m². Default 1.3e-6, estimated: the RS-385SH armature (about 20 g of
     /// iron and copper within a 10 mm radius) gives about 1e-6; we take the value that makes the
     /// motor-based position model's time constant τ_f about 0.1 s (section 4.4, from the thesis's reference 11) with
@@ -165,6 +227,9 @@ pub struct MotorParams {
     /// Whether the driver is connected. When false the motor terminals are open: no torque and
     /// no back-EMF braking (used for the energy-conservation law).
     pub connected: bool,
+    /// The kind of transmission between the motor and the cart. Default the thesis's worm
+    /// wheel and tyres.
+    pub drive: DriveKind,
 }
 
 impl Default for MotorParams {
@@ -181,6 +246,8 @@ impl Default for MotorParams {
             wheel_radius_m: 0.13 / (2.0 * std::f64::consts::PI),
             wheel_inertia_kg_m2: 4e-6,
             connected: true,
+            back_emf_v_s_per_rad: None,
+            drive: DriveKind::WormTyre,
         }
     }
 }
@@ -189,6 +256,12 @@ impl MotorParams {
     /// Wheel travel per motor-shaft radian, m/rad: G r_w of eq. 4.11.
     pub fn travel_per_motor_rad_m(&self) -> f64 {
         self.gear_ratio * self.wheel_radius_m
+    }
+
+    /// K_b, V s/rad: the stated one, else K_m.
+    pub fn back_emf_constant_v_s_per_rad(&self) -> f64 {
+        self.back_emf_v_s_per_rad
+            .unwrap_or(self.torque_constant_nm_per_a)
     }
 }
 
@@ -205,6 +278,15 @@ pub struct InterfaceParams {
     pub angle_range_rad: f64,
     /// Position counter range ±, m. Default 1.0 m (section 2.4).
     pub position_range_m: f64,
+    /// The DAC's step, V, when the `quantization` effect is on; `None` for the thesis's
+    /// converter of `effects.quantization.dac_bits` over the range (11.7 mV, section 2.4).
+    pub control_step_v: Option<f64>,
+    /// The position sensor's step (an encoder's count), m; `None` for the thesis's counter of
+    /// `effects.quantization.position_bits` over the range (7.8 mm, section 2.2.2).
+    pub position_step_m: Option<f64>,
+    /// The angle sensor's step, rad; `None` for the thesis's ADC of
+    /// `effects.quantization.angle_bits` over the range (2.7 mrad, section 2.4).
+    pub angle_step_rad: Option<f64>,
 }
 
 impl Default for InterfaceParams {
@@ -214,7 +296,27 @@ impl Default for InterfaceParams {
             control_range_v: 1.5,
             angle_range_rad: 0.349,
             position_range_m: 1.0,
+            control_step_v: None,
+            position_step_m: None,
+            angle_step_rad: None,
         }
+    }
+}
+
+impl InterfaceParams {
+    /// The steps of the DAC, the position sensor and the angle sensor (V, m, rad) with
+    /// quantization on: the stated ones, else the converters' bits over the ranges (two's
+    /// complement, 2 range / 2^bits). Zero means the signal passes exactly.
+    pub fn steps(&self, quantization: &crate::effects::Quantization) -> [f64; 3] {
+        let of_bits = |range: f64, bits: u32| 2.0 * range / f64::from(2_u32.pow(bits.min(30)));
+        [
+            self.control_step_v
+                .unwrap_or_else(|| of_bits(self.control_range_v, quantization.dac_bits)),
+            self.position_step_m
+                .unwrap_or_else(|| of_bits(self.position_range_m, quantization.position_bits)),
+            self.angle_step_rad
+                .unwrap_or_else(|| of_bits(self.angle_range_rad, quantization.angle_bits)),
+        ]
     }
 }
 
@@ -311,6 +413,44 @@ impl Params {
         ];
         for (path, value) in non_negative {
             check_non_negative(path, value)?;
+        }
+        let stated = [
+            ("stick.com_m", self.stick.com_m, false),
+            (
+                "stick.inertia_com_kg_m2",
+                self.stick.inertia_com_kg_m2,
+                true,
+            ),
+            (
+                "motor.back_emf_v_s_per_rad",
+                self.motor.back_emf_v_s_per_rad,
+                false,
+            ),
+            (
+                "interface.control_step_v",
+                self.interface.control_step_v,
+                true,
+            ),
+            (
+                "interface.position_step_m",
+                self.interface.position_step_m,
+                true,
+            ),
+            (
+                "interface.angle_step_rad",
+                self.interface.angle_step_rad,
+                true,
+            ),
+        ];
+        for (path, value, zero_allowed) in stated {
+            match value {
+                Some(value) if zero_allowed => check_non_negative(path, value)?,
+                Some(value) => check_positive(path, value)?,
+                None => {}
+            }
+        }
+        if let Some(com_m) = self.stick.com_m {
+            check_range("stick.com_m", com_m, 0.0, self.stick.length_m)?;
         }
         check_range(
             "cart.driven_axle_load_fraction",

@@ -362,7 +362,13 @@ fn generate_then_compare_fit_and_diagnose_speak_json() {
     assert_eq!(secret["hidden"], "dead_zone");
 
     let compare = stdout_json(&["compare", path, "--horizon-secs", "0.5", "--json"]);
-    for key in ["fit_x", "fit_phi", "horizon_secs"] {
+    for key in [
+        "fit_x",
+        "fit_phi",
+        "segment_fit_x",
+        "segment_fit_phi",
+        "horizon_secs",
+    ] {
         assert!(
             compare[key].as_f64().is_some_and(f64::is_finite),
             "{key}: {compare}"
@@ -384,7 +390,11 @@ fn generate_then_compare_fit_and_diagnose_speak_json() {
         })
         .expect("the dead zone's threshold");
     assert!(threshold["value"].as_f64().is_some_and(|v| v > 0.0));
-    assert!(fit["fit_x"].as_f64().expect("fit_x") > compare["fit_x"].as_f64().expect("fit_x"));
+    // The fit minimises the segment fit: it beats the white box's segment fit.
+    assert!(
+        fit["fit_x"].as_f64().expect("fit_x")
+            > compare["segment_fit_x"].as_f64().expect("segment_fit_x")
+    );
 
     let diagnosis = stdout_json(&["diagnose", path, "--json"]);
     assert_eq!(diagnosis["verdict"], "dead_zone", "{diagnosis}");
@@ -427,5 +437,105 @@ fn identification_commands_refuse_bad_files_clearly() {
     let output = pendulab(&["generate", "--hidden", "gremlins", "--out", "x.csv"]);
     assert!(!output.status.success());
     assert!(String::from_utf8_lossy(&output.stderr).contains("gremlins"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_real_run_compares_on_its_rig_and_bad_rigs_are_refused() {
+    let real = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/ucant_pend_set1.csv"
+    );
+    let compare = stdout_json(&["compare", real, "--rig", "enme403", "--json"]);
+    for key in ["fit_x", "fit_phi", "segment_fit_x", "segment_fit_phi"] {
+        assert!(
+            compare[key].as_f64().is_some_and(f64::is_finite),
+            "{key}: {compare}"
+        );
+    }
+    assert!(compare["hold_last_value"]["fit_x"].as_f64().is_some());
+    assert_eq!(compare["arx"]["sample_time_secs"], 0.002);
+    let arx = &compare["arx_two_outputs"];
+    assert!(arx["fit_phi"].as_f64().is_some_and(f64::is_finite), "{arx}");
+    assert!(
+        arx["fitted_on"]
+            .as_str()
+            .is_some_and(|s| s.contains("in-sample")),
+        "{arx}"
+    );
+
+    let output = pendulab(&["compare", real]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("control_limit_v") && stderr.contains("--rig"),
+        "{stderr}"
+    );
+
+    let output = pendulab(&["compare", real, "--rig", "quanser"]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("thesis, enme403"), "{stderr}");
+
+    let dir = std::env::temp_dir().join(format!("pendulab-cli-rig-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let rig = dir.join("bad.rig");
+    std::fs::write(&rig, "drive: gear\ngear_ratio: 0.2\n").expect("write");
+    let output = pendulab(&["compare", real, "--rig", rig.to_str().expect("path")]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("line 2: `gear_ratio`"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn fit_saves_a_model_that_compare_loads_for_the_rest_of_the_run() {
+    let dir = std::env::temp_dir().join(format!("pendulab-cli-save-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("cart.csv");
+    let path = file.to_str().expect("utf-8 path");
+    let output = pendulab(&["generate", "--hidden", "none", "--seed", "3", "--out", path]);
+    assert!(output.status.success());
+    let model = dir.join("model.json");
+    let model_path = model.to_str().expect("utf-8 path");
+    let fit = stdout_json(&[
+        "fit", path, "--span", "0:10", "--save", model_path, "--json",
+    ]);
+    assert!(fit["fit_x"].as_f64().is_some());
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).expect("saved")).expect("JSON");
+    assert_eq!(saved["format"], "pendulab-model-1");
+    assert_eq!(saved["fitted_on"]["span_secs"][1], 10.0);
+    let compare = stdout_json(&[
+        "compare", path, "--span", "10:20", "--model", model_path, "--json",
+    ]);
+    assert!(
+        compare["fit_x"].as_f64().is_some_and(f64::is_finite),
+        "{compare}"
+    );
+    let diagnosed = dir.join("diagnosed.json");
+    let output = pendulab(&[
+        "diagnose",
+        path,
+        "--span",
+        "0:10",
+        "--save",
+        diagnosed.to_str().expect("utf-8 path"),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(std::fs::read_to_string(&diagnosed)
+        .expect("saved")
+        .contains("pendulab-model-1"));
+    for (span, words) in [("12", "FROM:TO"), ("5:2", "below TO"), ("0:0.5", "samples")] {
+        let output = pendulab(&["compare", path, "--span", span]);
+        assert!(!output.status.success());
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(words), "{span}: {stderr}");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -8,10 +8,9 @@ use pendulab::effects::EffectId;
 use pendulab::identify::diagnose::{diagnose, DiagnoseSession};
 use pendulab::identify::fit::{FitOptions, STEP_SAMPLE_RUNS};
 use pendulab::identify::generate::generate;
-use pendulab::identify::predict::{
-    fit_percent, horizon_samples, predict, predict_reusing, PredictionRun,
-};
+use pendulab::identify::predict::{fit_percent, horizon_samples, predict};
 use pendulab::identify::residuals::{autocorrelation, correlation_time_samples};
+use pendulab::identify::segment::{segment_predict, segment_predict_reusing, SegmentRun};
 use pendulab::identify::white_box_model;
 
 /// Effects the diagnosis names on 20 s mystery carts, and the relative error within which it
@@ -290,8 +289,8 @@ fn output_error_predicts_the_cart_at_least_as_well_as_arx() {
     assert!(oe.fit_phi > oe.arx_fit_phi + 20.0, "{oe:?}");
 }
 
-/// A prediction spread over many calls (as the app spreads a fit over frames) is the same
-/// prediction, to the bit, as one made at once: with linear restart sensitivities, with
+/// A segment fit spread over many calls (as the app spreads a fit over frames) is the same
+/// segment fit, to the bit, as one made at once: with linear restart sensitivities, with
 /// numerical ones (tire slip), and reusing them.
 #[test]
 fn a_prediction_spread_over_calls_is_the_prediction_made_at_once() {
@@ -300,7 +299,7 @@ fn a_prediction_spread_over_calls_is_the_prediction_made_at_once() {
     let mut slipping = white.clone();
     slipping.effects.set_enabled(EffectId::TireSlip, true);
     let horizon = 50;
-    let at_once = predict(&slipping, &record, horizon).expect("prediction");
+    let at_once = segment_predict(&slipping, &record, horizon).expect("prediction");
     let sensitivities = at_once
         .sensitivities
         .clone()
@@ -310,9 +309,9 @@ fn a_prediction_spread_over_calls_is_the_prediction_made_at_once() {
         (&slipping, None),
         (&slipping, Some(&sensitivities)),
     ] {
-        let whole = predict_reusing(model, &record, horizon, reuse).expect("prediction");
+        let whole = segment_predict_reusing(model, &record, horizon, reuse).expect("prediction");
         for budget in [1, 137, record.len()] {
-            let mut run = PredictionRun::new(model, &record, horizon).expect("set up");
+            let mut run = SegmentRun::new(model, &record, horizon).expect("set up");
             let mut calls = 1;
             while !run.advance(&record, reuse, budget) {
                 calls += 1;

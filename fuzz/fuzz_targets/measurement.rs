@@ -8,9 +8,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use pendulab::measurement::{
-    ColumnMapping, Record, ANGLE_RANGE_RAD, CONTROL_RANGE_V, POSITION_RANGE_M,
-};
+use pendulab::measurement::{ColumnMapping, Record};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -31,15 +29,17 @@ fuzz_target!(|data: &[u8]| {
     };
     assert!(record.len() >= pendulab::measurement::MIN_SAMPLES);
     assert!(record.time_secs.windows(2).all(|w| w[1] > w[0]));
-    assert!(record
-        .position_m
-        .iter()
-        .all(|x| x.abs() <= POSITION_RANGE_M));
-    assert!(record
-        .angle_rad
-        .iter()
-        .all(|phi| phi.abs() <= ANGLE_RANGE_RAD));
-    assert!(record.control_v.iter().all(|v| v.abs() <= CONTROL_RANGE_V));
+    // Within the rig's ranges (the thesis cart's, or the header's), with one converter step
+    // and the file's six decimals of room.
+    let model = record.rig.model().expect("a parsed record's rig makes a cart");
+    let interface = &model.interface;
+    let steps = interface.steps(&model.effects.quantization);
+    let within = |values: &[f64], range: f64, step: f64| {
+        values.iter().all(|v| v.abs() <= range + step + 1e-6)
+    };
+    assert!(within(&record.control_v, interface.control_range_v, steps[0]));
+    assert!(within(&record.position_m, interface.position_range_m, steps[1]));
+    assert!(within(&record.angle_rad, interface.angle_range_rad, steps[2]));
     let again = Record::from_csv(&record.to_csv()).expect("a parsed record reads back");
     assert_eq!(again.len(), record.len());
 });

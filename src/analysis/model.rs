@@ -156,7 +156,8 @@ pub(crate) fn to_dmatrix(a: &Matrix4<f64>) -> DMatrix<f64> {
 pub fn motor_position_models(params: &Params) -> (TransferFunction, TransferFunction, f64, f64) {
     let motor = &params.motor;
     let travel_m = motor.travel_per_motor_rad_m();
-    let damping_n_s_per_m = (motor.torque_constant_nm_per_a.powi(2)
+    let damping_n_s_per_m = (motor.torque_constant_nm_per_a
+        * motor.back_emf_constant_v_s_per_rad()
         / motor.armature_resistance_ohm
         + motor.viscous_friction_nm_s_per_rad)
         / travel_m.powi(2);

@@ -78,7 +78,7 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
             });
         snapshot::offer_png(&figure.response, shots, "pendulab-fit-progress.png");
     }
-    ui.label("History (mean fit after each step)");
+    ui.label("History (mean segment fit after each step)");
     let bars: Vec<Bar> = state
         .ledger()
         .iter()

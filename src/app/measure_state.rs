@@ -5,13 +5,14 @@
 
 use crate::effects::EffectId;
 use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
-use crate::identify::fit::{effect_free, white_box_free, FitOptions, FitSession};
+use crate::identify::fit::{effect_free_on, white_box_free, FitOptions, FitSession};
 use crate::identify::generate::{generate, MysteryCart};
 use crate::identify::oe::{compare_oe, OeComparison};
 use crate::identify::predict::{
     fit_by_horizon, horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS,
 };
 use crate::identify::residuals::{analyse, ResidualAnalysis};
+use crate::identify::segment::segment_predict;
 use crate::identify::{white_box_model, CANDIDATES};
 use crate::measurement::{ColumnMapping, Record};
 use crate::params::Params;
@@ -96,7 +97,8 @@ pub enum MeasureCommand {
 pub const BLACK_BOX_ORDERS: (usize, usize, usize) = (4, 4, 1);
 pub const BLACK_BOX_DECIMATION: usize = 2;
 
-/// One line of the ledger's history: what was done and the fits after it.
+/// One line of the ledger's history: what was done and the segment fits after it (what the
+/// fit and the diagnosis minimise, so the error visibly falls as effects are added).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LedgerEntry {
     pub label: String,
@@ -119,6 +121,8 @@ pub struct MeasureState {
     prediction: Option<Prediction>,
     analysis: Option<ResidualAnalysis>,
     fits: Option<Fits>,
+    /// The segment fit of the current model (each segment's start fitted to its own data).
+    segment_fits: Option<Fits>,
     /// The fits at horizons of 0.05 to 2 s: how fast the model leaves the data. Filled a
     /// horizon at a time by [`MeasureState::tick`] after each change of the model.
     by_horizon: Vec<(f64, Fits)>,
@@ -145,6 +149,7 @@ impl Default for MeasureState {
             prediction: None,
             analysis: None,
             fits: None,
+            segment_fits: None,
             by_horizon: Vec::new(),
             curve_pending: Vec::new(),
             ledger: Vec::new(),
@@ -189,9 +194,14 @@ impl MeasureState {
         self.analysis.as_ref()
     }
 
-    /// The prediction's fits.
+    /// The true prediction's fits (the state at each restart from the data before it).
     pub fn fits(&self) -> Option<Fits> {
         self.fits
+    }
+
+    /// The segment fit's fits (each segment's start fitted to its own data; not a prediction).
+    pub fn segment_fits(&self) -> Option<Fits> {
+        self.segment_fits
     }
 
     /// The fits at horizons of 0.05 to 2 s, as far as they are computed.
@@ -358,7 +368,7 @@ impl MeasureState {
     }
 
     fn push_ledger(&mut self, label: String) {
-        if let Some(fits) = self.fits {
+        if let Some(fits) = self.segment_fits {
             self.ledger.push(LedgerEntry { label, fits });
         }
     }
@@ -371,12 +381,12 @@ impl MeasureState {
         let mut free = Vec::new();
         for effect in CANDIDATES {
             if self.model.effects.is_enabled(effect) {
-                if let Ok(strength) = effect_free(effect) {
+                if let Ok(strength) = effect_free_on(effect, &self.model) {
                     free.extend(strength);
                 }
             }
         }
-        free.extend(white_box_free());
+        free.extend(white_box_free(&record.rig));
         match FitSession::new(&self.model, &free, record, &self.options()) {
             Ok(session) => self.job = Some(Job::Fit(Box::new(session))),
             Err(error) => self.message = Some(format!("cannot fit: {error}")),
@@ -388,11 +398,11 @@ impl MeasureState {
         let Some(record) = &self.record else {
             return;
         };
-        match predict(
-            &self.model,
-            record,
-            horizon_samples(record, self.horizon_secs),
-        ) {
+        let horizon = horizon_samples(record, self.horizon_secs);
+        self.segment_fits = segment_predict(&self.model, record, horizon)
+            .ok()
+            .map(|segments| segments.fits(record));
+        match predict(&self.model, record, horizon) {
             Ok(prediction) => {
                 self.fits = Some(prediction.fits(record));
                 self.analysis = Some(analyse(record, &prediction));
@@ -437,13 +447,11 @@ impl MeasureState {
                 break;
             }
         }
-        // The model's traces follow a running fit: its prediction at the current parameters.
+        // The segment fit follows a running fit at its current parameters; the prediction
+        // is recomputed when the fit ends.
         if let (Some(Job::Fit(session)), Some(record)) = (&self.job, &self.record) {
-            if let Some(prediction) = session.prediction() {
-                if self.prediction.as_ref() != Some(prediction) {
-                    self.fits = Some(prediction.fits(record));
-                    self.prediction = Some(prediction.clone());
-                }
+            if let Some(segments) = session.prediction() {
+                self.segment_fits = Some(segments.fits(record));
             }
         }
     }

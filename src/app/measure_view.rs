@@ -264,11 +264,25 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     };
     if let Some(fits) = state.fits() {
         ui.heading(format!(
-            "fit {:.2} s ahead:  x {:.1} %   φ {:.1} %",
+            "prediction up to {:.2} s ahead:  x {:.1} %   φ {:.1} %",
             state.horizon_secs(),
             fits.fit_x,
             fits.fit_phi
-        ));
+        ))
+        .on_hover_text(
+            "each restart starts from the model's estimate with the data before it, as a real prediction",
+        );
+    }
+    if let Some(fits) = state.segment_fits() {
+        ui.label(format!(
+            "segment fit over {:.2} s:  x {:.1} %   φ {:.1} %",
+            state.horizon_secs(),
+            fits.fit_x,
+            fits.fit_phi
+        ))
+        .on_hover_text(
+            "each segment's start fitted to its own data: how well the dynamics follow the data, not a prediction; what Fit and Diagnose minimise",
+        );
     }
     let t = &record.time_secs;
     let height = (ui.available_height() / 4.2).max(70.0);

@@ -7,16 +7,19 @@ use clap::Args;
 use serde_json::json;
 
 use crate::effects::EffectId;
-use crate::identify::arx::compare_arx;
+use crate::identify::arx::{best_arx, compare_arx};
 use crate::identify::diagnose::diagnose;
-use crate::identify::fit::{effect_free, fit, white_box_free, FitOptions};
+use crate::identify::fit::{effect_free_on, fit, white_box_free, FitOptions};
 use crate::identify::generate::generate;
 use crate::identify::oe::compare_oe;
-use crate::identify::predict::{fit_by_horizon, horizon_samples, predict, CURVE_HORIZONS_SECS};
+use crate::identify::predict::{hold_last_value, horizon_samples, Predictor, CURVE_HORIZONS_SECS};
 use crate::identify::residuals::analyse;
+use crate::identify::saved::SavedModel;
+use crate::identify::segment::segment_predict;
 use crate::identify::white_box_model;
 use crate::measurement::{ColumnMapping, Record, MAX_FILE_BYTES};
 use crate::params::Params;
+use crate::rig::{Origin, Rig};
 
 use super::config::{params_from_config_text, CliError};
 
@@ -28,10 +31,24 @@ pub struct RecordArgs {
     /// Column and unit mapping for other files: `t=time:ms,vc=u,x=pos:mm,phi=angle:deg`.
     #[arg(long)]
     pub columns: Option<String>,
-    /// The model to compare (a configuration JSON). Default: the white-box model of chapter 4
-    /// (rigid body, motor and gear with viscous friction, the 8-bit interface, sensor noise).
+    /// The rig the run was recorded on: a built-in rig (`thesis`, the default, or `enme403`)
+    /// or a rig file of `key: value` lines. The file's `# key: value` header overrides it.
+    #[arg(long)]
+    pub rig: Option<String>,
+    /// The model to compare: a model saved by `fit --save` or `diagnose --save` (of the same
+    /// rig), or a configuration JSON. Default: the white-box model of the rig (chapter 4: rigid
+    /// body, motor and gear with viscous friction, the rig's interface and sensor noise).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Use only this stretch of the record, s from its first sample: `0:12.3` (fit on one
+    /// part, compare on another).
+    #[arg(long, value_parser = parse_span)]
+    pub span: Option<(f64, f64)>,
+    /// `compare`: fit the black boxes on this stretch of the file instead of the record they
+    /// are compared on (`--span 12.3:24.6 --black-box-span 0:12.3`: both models fitted on the
+    /// first half, both judged on the second).
+    #[arg(long, value_parser = parse_span)]
+    pub black_box_span: Option<(f64, f64)>,
     /// Prediction horizon, s.
     #[arg(long, default_value_t = 0.5)]
     pub horizon_secs: f64,
@@ -46,6 +63,35 @@ pub struct FitArgs {
     /// Effects to add to the model and fit with the white-box parameters, comma separated.
     #[arg(long, value_delimiter = ',')]
     pub effects: Vec<String>,
+    /// Save the fitted model here (JSON, for `compare --model` on another run).
+    #[arg(long)]
+    pub save: Option<PathBuf>,
+}
+
+#[derive(Debug, Args, Clone)]
+pub struct DiagnoseArgs {
+    #[command(flatten)]
+    pub record: RecordArgs,
+    /// Save the model with the effect found (the baseline when none) here (JSON).
+    #[arg(long)]
+    pub save: Option<PathBuf>,
+}
+
+/// `FROM:TO` in seconds.
+fn parse_span(text: &str) -> Result<(f64, f64), String> {
+    let (from, to) = text
+        .split_once(':')
+        .ok_or_else(|| format!("`{text}` is not FROM:TO (seconds)"))?;
+    let number = |part: &str| {
+        part.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{part}` in `{text}` is not a number of seconds"))
+    };
+    let (from, to) = (number(from)?, number(to)?);
+    if !(from >= 0.0 && to > from && to.is_finite()) {
+        return Err(format!("`{text}`: FROM must be at least 0 and below TO"));
+    }
+    Ok((from, to))
 }
 
 #[derive(Debug, Args, Clone)]
@@ -73,7 +119,37 @@ fn io_error(path: &Path, error: impl std::fmt::Display) -> CliError {
     }
 }
 
+/// The rig `--rig` names: a built-in rig by name, else a rig file.
+pub(crate) fn rig_of(name_or_path: Option<&str>) -> Result<Rig, CliError> {
+    let Some(name) = name_or_path else {
+        return Ok(Rig::thesis());
+    };
+    if Rig::built_in_names().contains(&name) {
+        return Rig::built_in(name).map_err(|e| io_error(Path::new(name), e));
+    }
+    let path = Path::new(name);
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        io_error(
+            path,
+            format!(
+                "{e} (not a built-in rig either: {})",
+                Rig::built_in_names().join(", ")
+            ),
+        )
+    })?;
+    Rig::parse(&text, Origin::RigFile).map_err(|e| io_error(path, e))
+}
+
 fn load(args: &RecordArgs) -> Result<(Record, Params, FitOptions), CliError> {
+    let (record, _, model, options) = load_with_black_box_record(args)?;
+    Ok((record, model, options))
+}
+
+/// [`load`], and the record the black boxes are fitted on (`--black-box-span`, else the
+/// compared record itself).
+fn load_with_black_box_record(
+    args: &RecordArgs,
+) -> Result<(Record, Record, Params, FitOptions), CliError> {
     let mapping = match &args.columns {
         Some(text) => ColumnMapping::parse(text).map_err(|e| io_error(&args.file, e))?,
         None => ColumnMapping::default(),
@@ -89,14 +165,33 @@ fn load(args: &RecordArgs) -> Result<(Record, Params, FitOptions), CliError> {
     }
     let bytes = std::fs::read(&args.file).map_err(|e| io_error(&args.file, e))?;
     let text = String::from_utf8(bytes).map_err(|_| io_error(&args.file, "not UTF-8 text"))?;
-    let record = Record::from_csv_mapped(&text, &mapping).map_err(|e| io_error(&args.file, e))?;
+    let rig = rig_of(args.rig.as_deref())?;
+    let record = Record::from_csv_on(&text, &mapping, &rig).map_err(|e| io_error(&args.file, e))?;
+    for warning in record.rig.warnings() {
+        eprintln!("warning: {}: {warning}", args.file.display());
+    }
+    let black_box_record = match args.black_box_span {
+        Some((from, to)) => Some(record.span(from, to).map_err(|e| io_error(&args.file, e))?),
+        None => None,
+    };
+    let record = match args.span {
+        Some((from, to)) => record.span(from, to).map_err(|e| io_error(&args.file, e))?,
+        None => record,
+    };
+    let black_box_record = black_box_record.unwrap_or_else(|| record.clone());
     let model = match &args.model {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| io_error(path, e))?;
-            let mut params = params_from_config_text(&text)?;
-            params.interface.sample_time_secs = record.sample_time_secs;
-            params.validate()?;
-            params
+            if SavedModel::is_saved_model(&text) {
+                SavedModel::from_json(&text)
+                    .and_then(|saved| saved.model_for(&record))
+                    .map_err(|e| io_error(path, e))?
+            } else {
+                let mut params = params_from_config_text(&text)?;
+                params.interface.sample_time_secs = record.sample_time_secs;
+                params.validate()?;
+                params
+            }
         }
         None => white_box_model(&record),
     };
@@ -107,7 +202,7 @@ fn load(args: &RecordArgs) -> Result<(Record, Params, FitOptions), CliError> {
         horizon_secs: args.horizon_secs,
         ..FitOptions::default()
     };
-    Ok((record, model, options))
+    Ok((record, black_box_record, model, options))
 }
 
 fn json_line(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
@@ -117,21 +212,42 @@ fn json_line(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliEr
 
 /// `pendulab compare`.
 pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let (record, model, options) = load(args)?;
+    let (record, black_box_record, model, options) = load_with_black_box_record(args)?;
     let horizon = horizon_samples(&record, options.horizon_secs);
-    let prediction = predict(&model, &record, horizon)?;
+    let arx2 = best_arx(&black_box_record, 6, options.horizon_secs).ok();
+    let arx2_fits = arx2.as_ref().map(|m| m.fits(&record, options.horizon_secs));
+    let black_box_fitted_on = match args.black_box_span {
+        Some((from, to)) => format!("{from} to {to} s of the file"),
+        None => "the compared record itself (in-sample)".to_string(),
+    };
+    // One observer run along the record serves every horizon.
+    let predictor = Predictor::new(&model, &record)?;
+    let prediction = predictor.predict(&record, horizon);
     let fits = prediction.fits(&record);
-    let free_run = predict(&model, &record, record.len())?.fits(&record);
-    let by_horizon = fit_by_horizon(&model, &record, &CURVE_HORIZONS_SECS)?;
+    let free_run = predictor.predict(&record, record.len()).fits(&record);
+    let by_horizon = predictor.fits_by_horizon(&record, &CURVE_HORIZONS_SECS);
+    let segment = segment_predict(&model, &record, horizon)?.fits(&record);
+    let hold = hold_last_value(&record, horizon).fits(&record);
     let residuals = analyse(&record, &prediction);
     let arx = compare_arx(&record, (4, 4, 1), 2, options.horizon_secs).ok();
     let oe = compare_oe(&record, (4, 4, 1), 2, options.horizon_secs).ok();
+    let black_box_rate_ms = 2.0 * record.sample_time_secs * 1e3;
     if args.json {
         return json_line(
             out,
             &json!({
                 "fit_x": fits.fit_x,
                 "fit_phi": fits.fit_phi,
+                "segment_fit_x": segment.fit_x,
+                "segment_fit_phi": segment.fit_phi,
+                "hold_last_value": hold,
+                "arx_two_outputs": arx2.as_ref().zip(arx2_fits).map(|(m, f)| json!({
+                    "orders": [m.na, m.nb, m.nk],
+                    "sample_time_secs": m.sample_time_secs,
+                    "fitted_on": black_box_fitted_on,
+                    "fit_x": f.fit_x,
+                    "fit_phi": f.fit_phi,
+                })),
                 "horizon_secs": options.horizon_secs,
                 "free_run": free_run,
                 "by_horizon": by_horizon.iter().map(|(h, f)| json!({"horizon_secs": h, "fit_x": f.fit_x, "fit_phi": f.fit_phi})).collect::<Vec<_>>(),
@@ -139,15 +255,25 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 "independence_failures": {"x": residuals.x.independence_failures, "phi": residuals.phi.independence_failures},
                 "failing_segments": {"x": residuals.x.failing.len(), "phi": residuals.phi.failing.len()},
                 "signatures": residuals.signatures,
-                "arx": arx.map(|a| json!({"orders": [4, 4, 1], "decimation": 2, "fit_x": a.fit_x, "fit_phi": a.fit_phi})),
-                "oe": oe.as_ref().map(|o| json!({"orders": [4, 4, 1], "decimation": 2, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": o.position.converged && o.angle.converged})),
+                "arx": arx.map(|a| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": a.fit_x, "fit_phi": a.fit_phi})),
+                "oe": oe.as_ref().map(|o| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": o.position.converged && o.angle.converged})),
             }),
         );
     }
     writeln!(
         out,
-        "fit at {:.2} s ahead: x {:.1} %, phi {:.1} %",
+        "prediction up to {:.2} s ahead (the state from the data before each restart): x {:.1} %, phi {:.1} %",
         options.horizon_secs, fits.fit_x, fits.fit_phi
+    )?;
+    writeln!(
+        out,
+        "segment fit over {:.2} s (each segment's start fitted to its own data, not a prediction): x {:.1} %, phi {:.1} %",
+        options.horizon_secs, segment.fit_x, segment.fit_phi
+    )?;
+    writeln!(
+        out,
+        "holding the last measured value over {:.2} s: x {:.1} %, phi {:.1} %",
+        options.horizon_secs, hold.fit_x, hold.fit_phi
     )?;
     writeln!(
         out,
@@ -167,17 +293,29 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
         100.0 * residuals.x.whiteness_failures,
         100.0 * residuals.phi.whiteness_failures
     )?;
+    if let (Some(m), Some(f)) = (&arx2, arx2_fits) {
+        writeln!(
+            out,
+            "black box ARX of x and phi from x, phi, vc ({}, {}, {}) at {} ms, orders chosen on held-out data, fitted on {black_box_fitted_on}: x {:.1} %, phi {:.1} %",
+            m.na,
+            m.nb,
+            m.nk,
+            m.sample_time_secs * 1e3,
+            f.fit_x,
+            f.fit_phi
+        )?;
+    }
     if let Some(a) = arx {
         writeln!(
             out,
-            "black box ARX(4,4,1) at 20 ms: x {:.1} %, phi {:.1} %",
+            "black box ARX(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted on the compared record: x {:.1} %, phi {:.1} %",
             a.fit_x, a.fit_phi
         )?;
     }
     if let Some(o) = oe {
         writeln!(
             out,
-            "black box OE(4,4,1) at 20 ms, fitted {:.2} s ahead: x {:.1} %, phi {:.1} %",
+            "black box OE(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted {:.2} s ahead on the compared record: x {:.1} %, phi {:.1} %",
             options.horizon_secs, o.fit_x, o.fit_phi
         )?;
     }
@@ -191,10 +329,19 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
     for id in args.effects.iter().filter(|s| !s.trim().is_empty()) {
         let effect = EffectId::from_id(id.trim())?;
         model.effects.set_enabled(effect, true);
-        free.extend(effect_free(effect)?);
+        free.extend(effect_free_on(effect, &model)?);
     }
-    free.extend(white_box_free());
+    free.extend(white_box_free(&record.rig));
     let result = fit(&model, &free, &record, &options)?;
+    if let Some(path) = &args.save {
+        save_model(
+            path,
+            &result.params,
+            &result.fitted,
+            &record,
+            args.record.span,
+        )?;
+    }
     if args.record.json {
         return json_line(
             out,
@@ -218,22 +365,46 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
         let std = p
             .std
             .map_or("undetermined".to_string(), |s| format!("{s:.3e}"));
+        let bound = if !p.at_bound {
+            String::new()
+        } else if (p.value - p.lo).abs() < (p.value - p.hi).abs() {
+            format!(" (at its lower bound {:.4e}: the data want less)", p.lo)
+        } else {
+            format!(" (at its upper bound {:.4e}: the data want more)", p.hi)
+        };
         writeln!(
             out,
-            "  {} = {:.4e} ± {std} {}{}",
-            p.path,
-            p.value,
-            p.unit,
-            if p.at_bound { " (at a bound)" } else { "" }
+            "  {} = {:.4e} ± {std} {}{bound}",
+            p.path, p.value, p.unit
         )?;
     }
     Ok(())
 }
 
+/// Writes a saved model; a failure to write is an error the user sees.
+fn save_model(
+    path: &Path,
+    params: &Params,
+    fitted: &[crate::identify::fit::FittedParam],
+    record: &Record,
+    span: Option<(f64, f64)>,
+) -> Result<(), CliError> {
+    let text = SavedModel::new(params, fitted, record, span)
+        .to_json()
+        .map_err(|e| io_error(path, e))?;
+    std::fs::write(path, text + "\n").map_err(|e| io_error(path, e))
+}
+
 /// `pendulab diagnose`.
-pub fn diagnose_command(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
+pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let save = &args.save;
+    let args = &args.record;
     let (record, model, options) = load(args)?;
     let diagnosis = diagnose(&model, &record, &options)?;
+    if let Some(path) = save {
+        let (params, fitted) = diagnosis.model_with_verdict(&model, &record)?;
+        save_model(path, &params, &fitted, &record, args.span)?;
+    }
     if args.json {
         return json_line(
             out,

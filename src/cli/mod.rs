@@ -50,7 +50,7 @@ pub enum Command {
     /// Fit the model's physical parameters (and chosen effects) to a measured run.
     Fit(identify::FitArgs),
     /// Find the physical effect the model lacks, ranked by BIC.
-    Diagnose(identify::RecordArgs),
+    Diagnose(identify::DiagnoseArgs),
     /// Write a mystery cart's measurement file, with one hidden effect (or `none`).
     Generate(identify::GenerateArgs),
     /// Print every parameter value with its unit.

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::measurement::Record;
 
-use super::predict::fit_percent;
+use super::predict::{fit_percent, Fits};
 use super::IdentifyError;
 
 /// An ARX model of one output.
@@ -139,4 +139,276 @@ pub fn compare_arx(
         angle,
         horizon_secs,
     })
+}
+
+/// A two-output ARX model of the cart and pendulum (Ljung section 4.2, the multivariable
+/// ARX): each output regressed on the past `na` samples of both outputs and `nb` samples of
+/// the input from delay `nk`,
+/// y_i(t) = -Σ_k a_ik,x x(t-k) - Σ_k a_ik,φ φ(t-k) + Σ_j b_ij u(t-nk-j) + e_i(t),
+/// on the record resampled by `decimation` (block means). The coupling through the other
+/// output is what a single-input, single-output ARX misses: the pendulum's angle drives the
+/// cart's motion in a balancing loop, and the other way round.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArxTwoOutputs {
+    pub na: usize,
+    pub nb: usize,
+    pub nk: usize,
+    pub decimation: usize,
+    /// The sample time of the model, s (the record's times the decimation).
+    pub sample_time_secs: f64,
+    /// Per output (x, φ): the coefficients, [x lags (na), φ lags (na), input lags (nb)].
+    pub theta: [Vec<f64>; 2],
+}
+
+/// The three signals of a record resampled by block means.
+fn resampled(record: &Record, decimation: usize) -> [Vec<f64>; 3] {
+    [
+        decimate(&record.position_m, decimation),
+        decimate(&record.angle_rad, decimation),
+        decimate(&record.control_v, decimation),
+    ]
+}
+
+impl ArxTwoOutputs {
+    fn start(&self) -> usize {
+        self.na.max(self.nb + self.nk).max(1)
+    }
+
+    /// The regressors at time `t`: the outputs' lags as `past(output, lag)` gives them (0 x,
+    /// 1 φ; measured, or predicted inside a prediction's window) and the input `u`'s.
+    fn regressors(
+        &self,
+        past: impl Fn(usize, usize) -> f64,
+        u: &[f64],
+        t: usize,
+        out: &mut Vec<f64>,
+    ) {
+        out.clear();
+        for output in 0..2 {
+            out.extend((1..=self.na).map(|k| -past(output, t - k)));
+        }
+        out.extend((0..self.nb).map(|j| u[t - self.nk - j]));
+    }
+
+    /// Fits the model to `record` by linear least squares (nalgebra's SVD).
+    pub fn fit(
+        record: &Record,
+        na: usize,
+        nb: usize,
+        nk: usize,
+        decimation: usize,
+    ) -> Result<Self, IdentifyError> {
+        let [x, phi, u] = resampled(record, decimation);
+        let mut model = Self {
+            na,
+            nb,
+            nk,
+            decimation: decimation.max(1),
+            sample_time_secs: record.sample_time_secs * decimation.max(1) as f64,
+            theta: [Vec::new(), Vec::new()],
+        };
+        let start = model.start();
+        let columns = 2 * na + nb;
+        let n = x.len();
+        if n <= start + 2 * columns {
+            return Err(IdentifyError::HorizonTooLong {
+                horizon_samples: start,
+            });
+        }
+        let rows = n - start;
+        let mut matrix = DMatrix::zeros(rows, columns);
+        let mut row_values = Vec::with_capacity(columns);
+        for (row, t) in (start..n).enumerate() {
+            model.regressors(|output, i| [&x, &phi][output][i], &u, t, &mut row_values);
+            for (column, value) in row_values.iter().enumerate() {
+                matrix[(row, column)] = *value;
+            }
+        }
+        let svd = matrix.svd(true, true);
+        for (output, signal) in [&x, &phi].into_iter().enumerate() {
+            let target = DVector::from_iterator(rows, signal[start..].iter().copied());
+            let theta = svd
+                .solve(&target, 1e-12)
+                .map_err(|e| IdentifyError::NotConverged(format!("ARX least squares: {e}")))?;
+            model.theta[output] = theta.iter().copied().collect();
+        }
+        Ok(model)
+    }
+
+    /// The prediction of `record` (resampled as the model is) up to `horizon` samples ahead,
+    /// restarted every `horizon` samples from the measured past: each window uses the data
+    /// before it and its own predictions only. Returns the resampled measured (x, φ) and the
+    /// predictions.
+    pub fn predict(&self, record: &Record, horizon: usize) -> ([Vec<f64>; 2], [Vec<f64>; 2]) {
+        let [x, phi, u] = resampled(record, self.decimation);
+        let n = x.len();
+        let mut predicted = [x.clone(), phi.clone()];
+        let start = self.start();
+        let horizon = horizon.max(1);
+        let mut row = Vec::new();
+        let mut window_start = start;
+        for t in start..n {
+            if (t - start) % horizon == 0 {
+                window_start = t;
+            }
+            // Inside a window the outputs before its start are measured, after it predicted.
+            let past = |output: usize, i: usize| {
+                if i < window_start {
+                    [&x, &phi][output][i]
+                } else {
+                    predicted[output][i]
+                }
+            };
+            self.regressors(past, &u, t, &mut row);
+            let values: [f64; 2] = std::array::from_fn(|output| {
+                row.iter()
+                    .zip(&self.theta[output])
+                    .map(|(r, c)| r * c)
+                    .sum()
+            });
+            predicted[0][t] = values[0];
+            predicted[1][t] = values[1];
+        }
+        ([x, phi], predicted)
+    }
+
+    /// The fits of the prediction of `record` up to `horizon_secs` ahead, percent.
+    pub fn fits(&self, record: &Record, horizon_secs: f64) -> Fits {
+        let horizon = ((horizon_secs / self.sample_time_secs).round() as usize).max(1);
+        let (measured, predicted) = self.predict(record, horizon);
+        Fits {
+            fit_x: fit_percent(&measured[0], &predicted[0]),
+            fit_phi: fit_percent(&measured[1], &predicted[1]),
+        }
+    }
+}
+
+/// The rates a black box is tried at: decimations giving model sample times of about 2, 5, 10
+/// and 20 ms (and the record's own rate), none finer than the record.
+pub fn candidate_decimations(sample_time_secs: f64) -> Vec<usize> {
+    let mut out: Vec<usize> = [0.0, 0.002, 0.005, 0.01, 0.02]
+        .iter()
+        .map(|secs| ((secs / sample_time_secs).round() as usize).max(1))
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// The best two-output ARX for predicting `horizon_secs` ahead, with orders `na`, `nb` from 1
+/// to `max_order` (delay 1) and the decimations of [`candidate_decimations`], chosen on data it
+/// was not fitted on: each candidate is fitted on the first two thirds of `train` and scored
+/// (mean of the two fits) on its last third; the winner is refitted on all of `train`.
+pub fn best_arx(
+    train: &Record,
+    max_order: usize,
+    horizon_secs: f64,
+) -> Result<ArxTwoOutputs, IdentifyError> {
+    let duration = train.duration_secs();
+    let split = 2.0 * duration / 3.0;
+    let estimation = train
+        .span(0.0, split)
+        .map_err(|e| IdentifyError::Simulation(e.to_string()))?;
+    let validation = train
+        .span(split, duration + train.sample_time_secs)
+        .map_err(|e| IdentifyError::Simulation(e.to_string()))?;
+    let mut best: Option<(f64, (usize, usize, usize))> = None;
+    for decimation in candidate_decimations(train.sample_time_secs) {
+        for na in 1..=max_order {
+            for nb in 1..=max_order {
+                let Ok(model) = ArxTwoOutputs::fit(&estimation, na, nb, 1, decimation) else {
+                    continue;
+                };
+                let score = model.fits(&validation, horizon_secs).mean();
+                if score.is_finite() && best.is_none_or(|(b, _)| score > b) {
+                    best = Some((score, (na, nb, decimation)));
+                }
+            }
+        }
+    }
+    let Some((_, (na, nb, decimation))) = best else {
+        return Err(IdentifyError::NotConverged(
+            "no ARX model could be fitted to the record".into(),
+        ));
+    };
+    ArxTwoOutputs::fit(train, na, nb, 1, decimation)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A record whose outputs follow a known two-output ARX(1, 1, 1) exactly, driven by a
+    /// deterministic pseudo-random input.
+    fn known_system(n: usize) -> (Record, [[f64; 3]; 2]) {
+        // x(t) = 0.9 x(t-1) + 0.05 φ(t-1) + 0.2 u(t-1); φ(t) = -0.1 x(t-1) + 0.8 φ(t-1) - 0.3 u(t-1)
+        // as θ = [a_x, a_φ, b] with the regressors' signs (-x, -φ, u).
+        let theta = [[-0.9, -0.05, 0.2], [0.1, -0.8, -0.3]];
+        let mut seed = 12345_u64;
+        let mut u = Vec::with_capacity(n);
+        for _ in 0..n {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            u.push(((seed >> 33) as f64 / (1u64 << 31) as f64) - 0.5);
+        }
+        let (mut x, mut phi) = (vec![0.0; n], vec![0.0; n]);
+        for t in 1..n {
+            x[t] = -theta[0][0] * x[t - 1] - theta[0][1] * phi[t - 1] + theta[0][2] * u[t - 1];
+            phi[t] = -theta[1][0] * x[t - 1] - theta[1][1] * phi[t - 1] + theta[1][2] * u[t - 1];
+        }
+        let record = Record {
+            rig: Default::default(),
+            stick_length_m: 1.0,
+            sample_time_secs: 0.01,
+            cart_mass_kg: None,
+            stick_mass_kg: None,
+            facts: Default::default(),
+            time_secs: (0..n).map(|k| k as f64 * 0.01).collect(),
+            control_v: u,
+            position_m: x,
+            angle_rad: phi,
+        };
+        (record, theta)
+    }
+
+    #[test]
+    fn a_two_output_arx_recovers_a_known_system_and_predicts_from_the_past_only() {
+        let (record, theta) = known_system(600);
+        let model = ArxTwoOutputs::fit(&record, 1, 1, 1, 1).expect("a fit");
+        for (fitted, truth) in model.theta.iter().zip(theta) {
+            for (value, expected) in fitted.iter().zip(truth) {
+                assert!((value - expected).abs() < 1e-9, "{:?}", model.theta);
+            }
+        }
+        // Exact, so every horizon predicts exactly.
+        let fits = model.fits(&record, 0.5);
+        assert!(fits.fit_x > 99.999 && fits.fit_phi > 99.999, "{fits:?}");
+        // Changing the data from a window's start on leaves every earlier window's prediction.
+        let horizon = 10;
+        let (_, before) = model.predict(&record, horizon);
+        let mut changed = record.clone();
+        let from = 1 + 20 * horizon;
+        for k in from..changed.len() {
+            changed.position_m[k] += 1.0;
+        }
+        let (_, after) = model.predict(&changed, horizon);
+        for k in 0..from + 1 {
+            assert_eq!(before[0][k], after[0][k], "sample {k}");
+        }
+        assert_ne!(before[0][from + horizon + 1], after[0][from + horizon + 1]);
+    }
+
+    #[test]
+    fn the_best_arx_is_chosen_on_held_out_data() {
+        let (record, _) = known_system(900);
+        let model = best_arx(&record, 3, 0.1).expect("a model");
+        assert_eq!(
+            model.decimation, 1,
+            "the exact system is at the record's rate"
+        );
+        assert!(model.fits(&record, 0.1).mean() > 99.9);
+        assert_eq!(candidate_decimations(0.001), vec![1, 2, 5, 10, 20]);
+        assert_eq!(candidate_decimations(0.01), vec![1, 2]);
+    }
 }

@@ -12,7 +12,9 @@
 //! Each candidate starts from the baseline's fit with its strength parameter at the best of a
 //! coarse grid over its bounds (the cost of a hybrid effect is not convex in its strength: a
 //! dead zone smaller than the excitation's step changes nothing), then Levenberg-Marquardt
-//! moves the strength and the white-box parameters together.
+//! moves the strength and the white-box parameters together; it does so again from the model
+//! as given with the same strength, and the better of the two fits stands (the strength trades
+//! against the white-box parameters, and the cost has more than one valley).
 
 use serde::{Deserialize, Serialize};
 
@@ -21,11 +23,12 @@ use crate::measurement::Record;
 use crate::params::Params;
 
 use super::fit::{
-    effect_free, white_box_free, FitOptions, FitResult, FitSession, FittedParam, Weighting,
-    STEP_SAMPLE_RUNS,
+    effect_free_on, white_box_free, FitOptions, FitResult, FitSession, FittedParam, FreeParam,
+    Weighting, STEP_SAMPLE_RUNS,
 };
-use super::predict::{horizon_samples, Fits, PredictionRun};
+use super::predict::{horizon_samples, Fits};
 use super::residuals::{analyse, Signatures};
+use super::segment::SegmentRun;
 use super::{IdentifyError, CANDIDATES};
 
 /// Score over which a candidate is named: a BIC difference of 10.
@@ -64,6 +67,37 @@ pub struct Diagnosis {
     pub horizon_secs: f64,
     /// The verdict in a sentence.
     pub summary: String,
+}
+
+impl Diagnosis {
+    /// The model the diagnosis ends with: `model` with the verdict's effect and its fitted
+    /// values (the baseline's fit when there is no verdict), and those values.
+    pub fn model_with_verdict(
+        &self,
+        model: &Params,
+        record: &Record,
+    ) -> Result<(Params, Vec<FittedParam>), IdentifyError> {
+        let mut params = model.clone();
+        let mut free = white_box_free(&record.rig);
+        let fitted = match self
+            .verdict
+            .and_then(|v| self.candidates.iter().find(|c| c.effect == v))
+        {
+            Some(best) => {
+                params.effects.set_enabled(best.effect, true);
+                free.extend(effect_free_on(best.effect, model)?);
+                best.params.clone()
+            }
+            None => self.baseline_params.clone(),
+        };
+        for value in &fitted {
+            if let Some(param) = free.iter().find(|p| p.path == value.path) {
+                param.set(&mut params, value.value);
+            }
+        }
+        params.validate()?;
+        Ok((params, fitted))
+    }
 }
 
 /// BIC with `n_eff` effective samples of `count` residuals whose squares sum to `cost`.
@@ -126,6 +160,11 @@ pub fn diagnose(
 /// A diagnosis in progress, a small piece of work per [`DiagnoseSession::step`]:
 /// [`STEP_SAMPLE_RUNS`] of a grid point's prediction or of a fit's.
 pub struct DiagnoseSession {
+    /// The model as given, before the baseline's fit: each candidate's second start.
+    model: Params,
+    /// The white-box parameters every fit estimates (the record's rig's, see
+    /// [`white_box_free`]).
+    free: Vec<FreeParam>,
     record: Record,
     options: FitOptions,
     weighting: Weighting,
@@ -153,12 +192,16 @@ enum Stage {
         effect: EffectId,
         start: Box<Params>,
         point: usize,
-        run: Option<Box<PredictionRun>>,
+        run: Option<Box<SegmentRun>>,
         best: (f64, f64),
     },
+    /// Fitting `effect` from the baseline's fit (`first` still `None`), then from the model
+    /// as given (`second_start` taken, `first` the first start's result).
     Fitting {
         effect: EffectId,
         session: Box<FitSession>,
+        second_start: Option<Box<Params>>,
+        first: Option<Box<FitResult>>,
     },
     Done,
 }
@@ -169,8 +212,11 @@ impl DiagnoseSession {
         record: &Record,
         options: &FitOptions,
     ) -> Result<Self, IdentifyError> {
-        let baseline = FitSession::new(model, &white_box_free(), record, options)?;
+        let free = white_box_free(&record.rig);
+        let baseline = FitSession::new(model, &free, record, options)?;
         Ok(Self {
+            model: model.clone(),
+            free,
             record: record.clone(),
             options: options.clone(),
             weighting: Weighting::new(record),
@@ -178,7 +224,7 @@ impl DiagnoseSession {
             baseline: None,
             pending: CANDIDATES
                 .into_iter()
-                .filter(|e| !model.effects.is_enabled(*e))
+                .filter(|e| !model.effects.is_enabled(*e) && model.motor.drive.has(*e))
                 .rev()
                 .collect(),
             candidates: Vec::new(),
@@ -195,8 +241,21 @@ impl DiagnoseSession {
                 session.fits().map(|f| f.mean()),
             ),
             Stage::Grid { effect, .. } => (format!("trying strengths of {}", effect.label()), None),
-            Stage::Fitting { effect, session } => (
-                format!("fitting with {}", effect.label()),
+            Stage::Fitting {
+                effect,
+                session,
+                first,
+                ..
+            } => (
+                format!(
+                    "fitting with {}{}",
+                    effect.label(),
+                    if first.is_some() {
+                        " (second start)"
+                    } else {
+                        ""
+                    }
+                ),
                 session.fits().map(|f| f.mean()),
             ),
             Stage::Done => ("done".into(), None),
@@ -241,12 +300,7 @@ impl DiagnoseSession {
                     let result = session.result()?;
                     let n_eff =
                         (self.record.len() as f64 / result.correlation_time_samples).max(2.0);
-                    let bic = bic(
-                        result.cost,
-                        result.residual_count,
-                        n_eff,
-                        white_box_free().len(),
-                    );
+                    let bic = bic(result.cost, result.residual_count, n_eff, self.free.len());
                     // The session's own prediction at the fitted parameters, same horizon.
                     let prediction = match session.prediction() {
                         Some(prediction) => prediction,
@@ -269,7 +323,7 @@ impl DiagnoseSession {
                 run,
                 mut best,
             } => {
-                let strength = effect_free(effect)?;
+                let strength = effect_free_on(effect, &self.model)?;
                 let main = strength[0];
                 let value = main.at_fraction((point as f64 + 0.5) / GRID_POINTS as f64);
                 let run = match run {
@@ -278,7 +332,7 @@ impl DiagnoseSession {
                         let mut trial = (*start).clone();
                         main.set(&mut trial, value);
                         let horizon = horizon_samples(&self.record, self.options.horizon_secs);
-                        PredictionRun::new(&trial, &self.record, horizon)
+                        SegmentRun::new(&trial, &self.record, horizon)
                             .ok()
                             .map(Box::new)
                     }
@@ -313,24 +367,64 @@ impl DiagnoseSession {
                     }
                 } else {
                     main.set(&mut start, best.1);
+                    let mut second_start = self.model.clone();
+                    second_start.effects.set_enabled(effect, true);
+                    main.set(&mut second_start, best.1);
                     let mut free = strength;
-                    free.extend(white_box_free());
+                    free.extend(self.free.iter().copied());
                     let session = FitSession::new(&start, &free, &self.record, &self.options)?;
                     Stage::Fitting {
                         effect,
                         session: Box::new(session),
+                        second_start: Some(Box::new(second_start)),
+                        first: None,
                     }
                 }
             }
             Stage::Fitting {
                 effect,
                 mut session,
+                second_start,
+                first,
             } => {
                 if session.step() {
-                    Stage::Fitting { effect, session }
+                    Stage::Fitting {
+                        effect,
+                        session,
+                        second_start,
+                        first,
+                    }
                 } else {
                     self.sample_runs += session.sample_runs();
-                    self.add_candidate(effect, &session.result()?)?;
+                    let result = session.result()?;
+                    // The strength and the white-box parameters trade against each other
+                    // (Coulomb against viscous friction, say), and the cost has more than one
+                    // valley: the candidate is fitted from the baseline's fit and from the
+                    // model as given, and keeps the better.
+                    match second_start {
+                        Some(start) => {
+                            let free = effect_free_on(effect, &self.model)?
+                                .into_iter()
+                                .chain(self.free.iter().copied())
+                                .collect::<Vec<_>>();
+                            let session =
+                                FitSession::new(&start, &free, &self.record, &self.options)?;
+                            self.stage = Stage::Fitting {
+                                effect,
+                                session: Box::new(session),
+                                second_start: None,
+                                first: Some(Box::new(result)),
+                            };
+                            return Ok(true);
+                        }
+                        None => {
+                            let better = match first {
+                                Some(first) if first.cost <= result.cost => *first,
+                                _ => result,
+                            };
+                            self.add_candidate(effect, &better)?;
+                        }
+                    }
                     self.next_candidate()?
                 }
             }
@@ -345,7 +439,7 @@ impl DiagnoseSession {
         };
         match self.pending.pop() {
             Some(effect) => {
-                let strength = effect_free(effect)?;
+                let strength = effect_free_on(effect, &self.model)?;
                 let mut start = baseline.result.params.clone();
                 start.effects.set_enabled(effect, true);
                 let value = strength[0].value(&start);
@@ -368,7 +462,7 @@ impl DiagnoseSession {
         let Some(baseline) = &self.baseline else {
             return Ok(());
         };
-        let k = white_box_free().len() + effect_free(effect)?.len();
+        let k = self.free.len() + effect_free_on(effect, &self.model)?.len();
         let score = baseline.bic - bic(fitted.cost, fitted.residual_count, baseline.n_eff, k);
         self.candidates.push(Candidate {
             effect,

@@ -2,7 +2,8 @@
 //! record by Levenberg-Marquardt ([`super::least_squares`]), a piece of a prediction at a time
 //! ([`FitSession`]).
 //!
-//! The residual is the k-step prediction error of both outputs, each divided by the spread of
+//! The residual is the segment fit's error ([`super::segment`]: each segment restarted from a
+//! state fitted to its own data) of both outputs, each divided by the spread of
 //! its measured signal, so that the cost is ||r_x||² + ||r_φ||² with ||r_y|| = 1 - fit_y / 100.
 //! Bounds hold by a change of variable: p = lo + (hi - lo) σ(u) (or the same in log p for
 //! parameters spanning decades), σ the logistic function, so the search over u is unbounded.
@@ -12,169 +13,24 @@
 //!
 //! Standard deviations: the Gauss-Newton covariance s² (JᵀJ)⁻¹ at the optimum (s² the residual
 //! variance), inflated by the residuals' correlation time τ = n / n_eff (Bartlett's effective
-//! sample size), since k-step prediction errors are not white. Left out: the bias of the
+//! sample size), since the segments' errors are not white. Left out: the bias of the
 //! covariance near a bound, and correlation between the two outputs' errors.
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use crate::effects::{EffectId, ParamSpec, Strength};
 use crate::measurement::Record;
 use crate::params::Params;
 
 use super::least_squares::{
     JacobianSource, LeastSquares, LeastSquaresOptions, Progress, Purpose, Request, SearchState,
 };
-use super::predict::{horizon_samples, Fits, Prediction, PredictionRun};
+use super::predict::{horizon_samples, Fits, Prediction};
 use super::residuals::correlation_time_samples;
+use super::segment::SegmentRun;
 use super::IdentifyError;
 
-/// One parameter a fit may move: where it lives, its bounds, and its scale.
-#[derive(Clone, Copy)]
-pub struct FreeParam {
-    /// Dotted path of the parameter (see [`Params::get`]); a tied partner follows it.
-    pub path: &'static str,
-    pub unit: &'static str,
-    pub lo: f64,
-    pub hi: f64,
-    /// Search in log p (parameters spanning decades); otherwise in p.
-    pub log: bool,
-    access: Access,
-}
-
-/// Where a free parameter is read and written: in the parameters, or an effect's strength
-/// (with its partners) as its specification says.
-#[derive(Clone, Copy)]
-enum Access {
-    Params(fn(&Params) -> f64, fn(&mut Params, f64)),
-    Effect(ParamSpec),
-}
-
-impl std::fmt::Debug for FreeParam {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} [{}, {}] {}", self.path, self.lo, self.hi, self.unit)
-    }
-}
-
-impl FreeParam {
-    /// An effect's strength as its specification states it: the parameter, its unit and
-    /// the bounds a fit searches.
-    pub fn of_strength(strength: &Strength) -> Self {
-        let (lo, hi) = strength.fit_bounds;
-        FreeParam {
-            path: strength.param.path,
-            unit: strength.param.unit,
-            lo,
-            hi,
-            log: strength.fit_log,
-            access: Access::Effect(strength.param),
-        }
-    }
-
-    pub fn value(&self, params: &Params) -> f64 {
-        match self.access {
-            Access::Params(read, _) => read(params),
-            Access::Effect(param) => (param.read)(&params.effects),
-        }
-    }
-
-    pub fn set(&self, params: &mut Params, value: f64) {
-        let value = value.clamp(self.lo, self.hi);
-        match self.access {
-            Access::Params(_, write) => write(params, value),
-            Access::Effect(param) => (param.write)(&mut params.effects, value),
-        }
-    }
-
-    fn search_of(&self, value: f64) -> f64 {
-        let fraction = if self.log {
-            (value.max(self.lo).ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
-        } else {
-            (value - self.lo) / (self.hi - self.lo)
-        };
-        let fraction = fraction.clamp(1e-3, 1.0 - 1e-3);
-        (fraction / (1.0 - fraction)).ln()
-    }
-
-    fn value_of(&self, u: f64) -> f64 {
-        self.at_fraction(1.0 / (1.0 + (-u).exp()))
-    }
-
-    /// The value `fraction` (0 to 1) of the way from `lo` to `hi`, in log p or in p.
-    pub fn at_fraction(&self, fraction: f64) -> f64 {
-        if self.log {
-            (self.lo.ln() + (self.hi.ln() - self.lo.ln()) * fraction).exp()
-        } else {
-            self.lo + (self.hi - self.lo) * fraction
-        }
-    }
-
-    /// dp/du at u.
-    fn slope(&self, u: f64) -> f64 {
-        let fraction = 1.0 / (1.0 + (-u).exp());
-        let dfraction = fraction * (1.0 - fraction);
-        if self.log {
-            self.value_of(u) * (self.hi.ln() - self.lo.ln()) * dfraction
-        } else {
-            (self.hi - self.lo) * dfraction
-        }
-    }
-}
-
-macro_rules! free {
-    ($path:literal, $unit:literal, $lo:expr, $hi:expr, $log:expr, |$p:ident| $field:expr) => {
-        FreeParam {
-            path: $path,
-            unit: $unit,
-            lo: $lo,
-            hi: $hi,
-            log: $log,
-            access: Access::Params(
-                |$p: &Params| $field,
-                |$p: &mut Params, value: f64| $field = value,
-            ),
-        }
-    };
-}
-
-/// The white-box parameters a record leaves unknown (section 4.4 took them from the
-/// literature or estimated them): the driver gain K_c, the rotor inertia J and the motor's
-/// viscous friction f. Together they set the position model's K_f and τ_f (eq. 4.20, 4.22).
-/// Bounds: a factor of four or more around the defaults' estimates.
-pub fn white_box_free() -> Vec<FreeParam> {
-    vec![
-        free!("motor.driver_gain", "V/V", 2.0, 30.0, true, |p| p
-            .motor
-            .driver_gain),
-        free!(
-            "motor.rotor_inertia_kg_m2",
-            "kg m²",
-            2e-7,
-            1e-5,
-            true,
-            |p| p.motor.rotor_inertia_kg_m2
-        ),
-        free!(
-            "motor.viscous_friction_nm_s_per_rad",
-            "N m s/rad",
-            1e-8,
-            1e-4,
-            true,
-            |p| p.motor.viscous_friction_nm_s_per_rad
-        ),
-    ]
-}
-
-/// The parameter that sets an effect's strength, with the bounds its specification gives
-/// (wide around what the thesis reports; [`crate::effects::spec`]). Partners move with it at
-/// the default ratio (static 1.5 times sliding Coulomb friction, pivot stiction twice its
-/// Coulomb torque, sliding tire friction 0.75 of static).
-pub fn effect_free(effect: EffectId) -> Result<Vec<FreeParam>, IdentifyError> {
-    match &effect.spec().strength {
-        Some(strength) => Ok(vec![FreeParam::of_strength(strength)]),
-        None => Err(IdentifyError::NotACandidate(effect.id().into())),
-    }
-}
+pub use super::free::{effect_free, effect_free_on, white_box_free, FreeParam};
 
 /// How a fit runs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -278,7 +134,7 @@ fn fits_of(r: &DVector<f64>) -> Fits {
 }
 
 /// Work of one [`FitSession::step`] (and of a diagnosis's), sample-runs (see
-/// [`PredictionRun::sample_runs`]): a quarter of a plain 20 s prediction at 100 Hz, about
+/// [`SegmentRun::sample_runs`]): a quarter of a plain 20 s prediction at 100 Hz, about
 /// 0.5 ms natively and 1 to 3 ms in the browser, so that a frame's budget can be kept to a few
 /// milliseconds whatever the model (a step finishes its last segment, up to 5 x horizon more).
 pub const STEP_SAMPLE_RUNS: usize = 500;
@@ -305,10 +161,10 @@ pub struct FitSession {
     /// residuals are the search's).
     current: Option<Prediction>,
     /// The prediction under way, of the point the phase is at.
-    in_flight: Option<PredictionRun>,
+    in_flight: Option<SegmentRun>,
     /// Standard deviations in u, once the search has ended (NaN where undetermined).
     std_u: Option<Vec<f64>>,
-    /// Work of the predictions finished so far, sample-runs (see [`PredictionRun::sample_runs`]).
+    /// Work of the predictions finished so far, sample-runs (see [`SegmentRun::sample_runs`]).
     sample_runs: usize,
     history: Vec<f64>,
     phase: Phase,
@@ -359,7 +215,7 @@ impl FitSession {
             free.len(),
             free.iter().map(|f| f.search_of(f.value(params))),
         );
-        let start = PredictionRun::new(&apply(params, free, &u), record, horizon)?;
+        let start = SegmentRun::new(&apply(params, free, &u), record, horizon)?;
         let search = LeastSquares::new(
             u,
             LeastSquaresOptions {
@@ -393,7 +249,7 @@ impl FitSession {
         let mut run = match self.in_flight.take() {
             Some(run) => run,
             None => {
-                match PredictionRun::new(
+                match SegmentRun::new(
                     &apply(&self.base, &self.free, u),
                     &self.record,
                     self.horizon,
@@ -445,11 +301,7 @@ impl FitSession {
     /// Work done so far, sample-runs: samples integrated by the predictions, each run of the
     /// numerical sensitivities counted (one plain prediction of the record is its length).
     pub fn sample_runs(&self) -> usize {
-        self.sample_runs
-            + self
-                .in_flight
-                .as_ref()
-                .map_or(0, PredictionRun::sample_runs)
+        self.sample_runs + self.in_flight.as_ref().map_or(0, SegmentRun::sample_runs)
     }
 
     /// Iterations done.

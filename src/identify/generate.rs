@@ -136,7 +136,10 @@ pub fn record_run(
     fact("cart_mass_kg", format!("{:.4}", params.cart.mass_kg));
     fact("stick_mass_kg", format!("{:.4}", params.stick.mass_kg));
     fact("source", "pendulab generate (a mystery cart)".into());
+    let rig = Record::rig_with_facts(&crate::rig::Rig::thesis(), &facts)
+        .map_err(|e| IdentifyError::Simulation(e.to_string()))?;
     Ok(Record {
+        rig,
         stick_length_m: params.stick.length_m,
         sample_time_secs: params.interface.sample_time_secs,
         cart_mass_kg: Some((params.cart.mass_kg * 1e4).round() / 1e4),

@@ -2,12 +2,16 @@
 //! where it fails, fit its physical parameters (gray box), fit black-box ARX and output-error
 //! models for comparison, and diagnose which physical effect the model lacks.
 //!
-//! - [`predict`]: states estimated from the data, k-step-ahead prediction, free run, fit;
+//! - [`observer`]: the model's state at each sample from the data up to it (a Kalman filter);
+//! - [`predict`]: the true k-step-ahead prediction from the observer's states, free run, fit;
+//! - [`segment`]: the segment fit, each segment restarted from a state fitted to its own data;
 //! - [`residuals`]: residuals, whiteness and independence tests, failing segments, signatures;
 //! - [`fit`]: the gray-box fit (Levenberg-Marquardt) of chosen physical parameters;
+//! - [`free`]: what a fit may move: the rig's unknowns and the effects' strengths, with bounds;
 //! - [`diagnose`]: the baseline and one candidate per missing effect, ranked by BIC;
 //! - [`arx`]: black-box ARX models of chapter 5 by least squares, with resampling;
 //! - [`oe`]: black-box output-error models of chapter 5, by Levenberg-Marquardt from the ARX;
+//! - [`saved`]: a fitted model saved as JSON, loaded for another run of the same rig;
 //! - [`generate`]: mystery carts, measurement files with a hidden effect.
 //!
 //! No egui here: the app's workspace drives these and draws their results.
@@ -15,13 +19,16 @@
 pub mod arx;
 pub mod diagnose;
 pub mod fit;
+pub mod free;
 pub mod generate;
 pub mod least_squares;
+pub mod observer;
 pub mod oe;
 pub mod predict;
 pub mod residuals;
+pub mod saved;
+pub mod segment;
 
-use crate::effects::{EffectId, Effects};
 use crate::error::ParamError;
 use crate::measurement::Record;
 use crate::params::Params;
@@ -39,20 +46,24 @@ pub enum IdentifyError {
     HorizonTooLong { horizon_samples: usize },
     #[error("simulation: {0}")]
     Simulation(String),
+    #[error("saved model: {0}")]
+    Model(String),
 }
 
 pub use crate::effects::CANDIDATES;
 
-/// The white-box model of chapter 4 for a record: rigid body (eq. 4.1, 4.2), DC motor and gear
-/// with viscous friction (eq. 4.8 to 4.12), the known 8-bit interface and sensor noise, and no
-/// other effect (section 4.4 leaves the effects of section 3.6 out of the models). The stick
-/// length, the sample time and the masses the file states replace the defaults; the stick's
-/// mass defaults to an aluminium tube of that length.
+/// The white-box model of chapter 4 for a record: rigid body (eq. 4.1, 4.2, the general
+/// pendulum where the rig gives its centre of mass and inertia), the rig's drive (the DC motor
+/// and gear with viscous friction, eq. 4.8 to 4.12), the rig's interface and sensor noise, and
+/// no other effect (section 4.4 leaves the effects of section 3.6 out of the models): the
+/// record's rig, [`crate::rig::Rig::model`]. A record parsed from a file always has a rig that
+/// makes a cart (the parse checks it); for one built in code whose rig does not, the thesis's
+/// cart with the record's stick length, masses and sample time.
 pub fn white_box_model(record: &Record) -> Params {
-    let mut params = Params::default();
-    params.effects = Effects::none();
-    params.effects.set_enabled(EffectId::Quantization, true);
-    params.effects.set_enabled(EffectId::SensorNoise, true);
+    if let Ok(params) = record.rig.model() {
+        return params;
+    }
+    let mut params = crate::rig::Rig::thesis().model().unwrap_or_default();
     params.stick = crate::params::StickParams::of(
         crate::params::StickMaterial::Aluminium,
         record.stick_length_m,
@@ -64,6 +75,5 @@ pub fn white_box_model(record: &Record) -> Params {
         params.cart.mass_kg = mass;
     }
     params.interface.sample_time_secs = record.sample_time_secs;
-    params.excitation = Default::default();
     params
 }

@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::measurement::Record;
 
-use super::predict::{Prediction, ANGLE_HALF_WINDOW, POSITION_HALF_WINDOW};
+use super::predict::Prediction;
+use super::segment::{half_window, ANGLE_HALF_WINDOW_SECS, POSITION_HALF_WINDOW_SECS};
 
 /// Two-sided 99 % point of the standard normal distribution.
 pub const Z_99: f64 = 2.576;
@@ -252,6 +253,7 @@ pub fn analyse(record: &Record, prediction: &Prediction) -> ResidualAnalysis {
     );
     let vc = &record.control_v;
     let n = x.residual.len();
+    let reversal_window = half_window(record, 0.05);
     let mut since_reversal = vec![usize::MAX; n];
     let mut last = None;
     for k in 1..n {
@@ -266,10 +268,9 @@ pub fn analyse(record: &Record, prediction: &Prediction) -> ResidualAnalysis {
     sorted.sort_by(f64::total_cmp);
     let top = sorted.get(n * 9 / 10).copied().unwrap_or(f64::INFINITY);
     let ts = record.sample_time_secs;
+    let angle_half = half_window(record, ANGLE_HALF_WINDOW_SECS);
     let phi_dot: Vec<f64> = (0..n)
-        .map(|k| {
-            super::predict::local_value_and_slope(&record.angle_rad, k, ANGLE_HALF_WINDOW, ts).1
-        })
+        .map(|k| super::segment::local_value_and_slope(&record.angle_rad, k, angle_half, ts).1)
         .collect();
     let dvc: Vec<f64> = (0..n)
         .map(|k| if k == 0 { 0.0 } else { vc[k] - vc[k - 1] })
@@ -281,7 +282,8 @@ pub fn analyse(record: &Record, prediction: &Prediction) -> ResidualAnalysis {
         .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
         .unwrap_or((5, &0.0));
     let signatures = Signatures {
-        x_at_reversal_ratio: rms_ratio(&x.residual, |k| since_reversal[k] <= 5),
+        // Within 0.05 s of a reversal of V_c (5 samples at 10 ms).
+        x_at_reversal_ratio: rms_ratio(&x.residual, |k| since_reversal[k] <= reversal_window),
         x_small_input_ratio: rms_ratio(&x.residual, |k| vc[k].abs() < 0.15),
         x_large_input_ratio: rms_ratio(&x.residual, |k| vc[k].abs() >= top),
         phi_slow_pivot_ratio: rms_ratio(&phi.residual, |k| phi_dot[k].abs() < 0.05),
@@ -294,10 +296,10 @@ pub fn analyse(record: &Record, prediction: &Prediction) -> ResidualAnalysis {
     ResidualAnalysis {
         cart_velocity_m_per_s: (0..n)
             .map(|k| {
-                super::predict::local_value_and_slope(
+                super::segment::local_value_and_slope(
                     &record.position_m,
                     k,
-                    POSITION_HALF_WINDOW,
+                    half_window(record, POSITION_HALF_WINDOW_SECS),
                     ts,
                 )
                 .1

@@ -77,3 +77,30 @@ pub struct DriveModel {
     /// Coulomb friction with stiction in the drive, on the motor body.
     pub friction: Option<CoulombFriction>,
 }
+
+impl DriveModel {
+    /// What every drive of a DC motor has: the driver and motor (eq. 4.8 to 4.12), the rotor's
+    /// and the driven wheel's (or pinion's) inertia and the motor's viscous friction (eq. 4.18),
+    /// all at the wheel surface, from validated parameters; the drive gives its transmission,
+    /// grip and friction.
+    pub fn of_motor(
+        params: &Params,
+        transmission: Transmission,
+        grip: Option<Grip>,
+        friction: Option<CoulombFriction>,
+    ) -> Self {
+        let motor = &params.motor;
+        let travel_m = motor.travel_per_motor_rad_m();
+        Self {
+            driver: Driver::new(motor, &params.effects),
+            motor_mass_kg: motor.rotor_inertia_kg_m2 / (travel_m * travel_m),
+            inverse_motor_mass_per_kg: (travel_m * travel_m) / motor.rotor_inertia_kg_m2,
+            motor_damping_n_s_per_m: motor.viscous_friction_nm_s_per_rad / (travel_m * travel_m),
+            wheel_mass_kg: motor.wheel_inertia_kg_m2 / motor.wheel_radius_m.powi(2),
+            inverse_wheel_mass_per_kg: motor.wheel_radius_m.powi(2) / motor.wheel_inertia_kg_m2,
+            transmission,
+            grip,
+            friction,
+        }
+    }
+}

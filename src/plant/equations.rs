@@ -10,7 +10,7 @@
 //! worm locked against back-driving, w differs from g: only a share of the load's push
 //! reaches the motor.
 
-use super::cart_stick::{self, CartStickMass};
+use super::cart_stick::{self, CartStickMass, Pendulum};
 use super::drive::DriveModel;
 use super::state::{Contact, Continuous, Mesh, Modes, PlantError, PlantState, Worm};
 use crate::effects::PivotFriction;
@@ -69,8 +69,7 @@ impl ContactForces {
 #[derive(Clone, Debug)]
 pub struct Equations {
     pub(super) cart_mass_kg: f64,
-    pub(super) stick_mass_kg: f64,
-    pub(super) half_length_m: f64,
+    pub(super) pendulum: Pendulum,
     pub(super) gravity_m_per_s2: f64,
     pub(super) drive: DriveModel,
     pub(super) pivot_friction: Option<PivotFriction>,
@@ -78,12 +77,7 @@ pub struct Equations {
 
 impl Equations {
     pub(super) fn cart_stick_mass(&self, angle_rad: f64) -> CartStickMass {
-        CartStickMass::new(
-            self.cart_mass_kg,
-            self.stick_mass_kg,
-            self.half_length_m,
-            angle_rad,
-        )
+        CartStickMass::new(self.cart_mass_kg, &self.pendulum, angle_rad)
     }
 
     /// The armature current, A: the state's with inductance, else the quasi-static one.
@@ -191,8 +185,7 @@ impl Equations {
     /// Generalized forces other than the contacts' holding forces.
     fn applied_forces(&self, y: &Continuous, sin: f64, modes: &Modes, control_v: f64) -> [f64; 4] {
         let bias = cart_stick::bias_forces(
-            self.stick_mass_kg,
-            self.half_length_m,
+            &self.pendulum,
             self.gravity_m_per_s2,
             sin,
             y.angular_velocity_rad_per_s,
@@ -247,12 +240,7 @@ impl Equations {
     ) -> Result<(Continuous, ContactForces), PlantError> {
         let (sin, cos) = y.angle_rad.sin_cos();
         let force = self.applied_forces(y, sin, modes, control_v);
-        let mass = CartStickMass::with_cos(
-            self.cart_mass_kg,
-            self.stick_mass_kg,
-            self.half_length_m,
-            cos,
-        );
+        let mass = CartStickMass::with_cos(self.cart_mass_kg, &self.pendulum, cos);
         let free = self.inverse_mass(&mass, force);
         let (forces, accel) = self.solve_contacts(&mass, rows, free, [0.0; 4])?;
         let derivative = Continuous {

@@ -38,15 +38,18 @@ pub mod cart_stick;
 pub mod contacts;
 pub mod drive;
 pub mod equations;
+pub mod gear;
 pub mod integrator;
 pub mod motor;
 pub mod state;
 pub mod worm_tyre;
 
-use crate::params::{Params, GRAVITY_M_PER_S2};
+use crate::params::{DriveKind, Params, GRAVITY_M_PER_S2};
+use cart_stick::Pendulum;
 use contacts::Evaluation;
 use drive::Drive;
 use equations::Equations;
+use gear::GearAndRack;
 use motor::Driver;
 pub use state::{Contact, Continuous, Mesh, Modes, PlantError, PlantState, StepReport, Worm};
 use worm_tyre::WormAndTyre;
@@ -58,9 +61,13 @@ pub struct Plant {
 }
 
 impl Plant {
-    /// Builds the plant with the thesis's drive from validated parameters.
+    /// Builds the plant with the drive the parameters name (`motor.drive`) from validated
+    /// parameters.
     pub fn new(params: &Params) -> Self {
-        Self::with_drive(params, &WormAndTyre)
+        match params.motor.drive {
+            DriveKind::WormTyre => Self::with_drive(params, &WormAndTyre),
+            DriveKind::Gear => Self::with_drive(params, &GearAndRack),
+        }
     }
 
     /// Builds the plant with a given kind of drive from validated parameters.
@@ -68,8 +75,7 @@ impl Plant {
         let effects = &params.effects;
         let equations = Equations {
             cart_mass_kg: params.cart.mass_kg,
-            stick_mass_kg: params.stick.mass_kg,
-            half_length_m: params.stick.half_length_m(),
+            pendulum: pendulum_of(&params.stick),
             gravity_m_per_s2: GRAVITY_M_PER_S2,
             drive: drive.model(params),
             pivot_friction: effects
@@ -161,8 +167,7 @@ impl Plant {
         ]) + 0.5 * self.equations.drive.motor_mass_kg * state.motor_velocity_m_per_s.powi(2)
             + 0.5 * self.equations.drive.wheel_mass_kg * state.wheel_velocity_m_per_s.powi(2)
             + cart_stick::potential_energy_j(
-                self.equations.stick_mass_kg,
-                self.equations.half_length_m,
+                &self.equations.pendulum,
                 self.equations.gravity_m_per_s2,
                 state.angle_rad,
             )
@@ -268,5 +273,19 @@ impl Plant {
             dy.angle_rad,
             dy.angular_velocity_rad_per_s,
         ])
+    }
+}
+
+/// The stick as the equations see it: the thesis's uniform rod exactly as eq. 4.1 and 4.2
+/// print it when no centre of mass or inertia is given, else the general pendulum.
+pub fn pendulum_of(stick: &crate::params::StickParams) -> Pendulum {
+    if stick.is_uniform_rod() {
+        Pendulum::uniform_rod(stick.mass_kg, stick.half_length_m())
+    } else {
+        Pendulum::general(
+            stick.mass_kg,
+            stick.com_from_pivot_m(),
+            stick.inertia_about_com_kg_m2(),
+        )
     }
 }

@@ -47,7 +47,7 @@ impl Driver {
             resistance_ohm: motor.armature_resistance_ohm,
             conductance_s: 1.0 / motor.armature_resistance_ohm,
             inductance_h: motor.armature_inductance_h,
-            back_emf_v_per_m_per_s: motor.torque_constant_nm_per_a / travel_m,
+            back_emf_v_per_m_per_s: motor.back_emf_constant_v_s_per_rad() / travel_m,
             force_per_current_n_per_a: motor.torque_constant_nm_per_a / travel_m,
             dead_zone_v: effects
                 .dead_zone

@@ -4,7 +4,6 @@
 //! of those is an effect of [`crate::effects`]: with all of them off the drive is rigid.
 
 use super::drive::{Drive, DriveModel, Grip, Transmission};
-use super::motor::Driver;
 use crate::params::{Params, GRAVITY_M_PER_S2};
 
 /// The worm-and-tyre drive of the thesis's cart.
@@ -17,17 +16,10 @@ impl Drive for WormAndTyre {
     }
 
     fn model(&self, params: &Params) -> DriveModel {
-        let motor = &params.motor;
-        let travel_m = motor.travel_per_motor_rad_m();
         let effects = &params.effects;
-        DriveModel {
-            driver: Driver::new(motor, effects),
-            motor_mass_kg: motor.rotor_inertia_kg_m2 / (travel_m * travel_m),
-            inverse_motor_mass_per_kg: (travel_m * travel_m) / motor.rotor_inertia_kg_m2,
-            motor_damping_n_s_per_m: motor.viscous_friction_nm_s_per_rad / (travel_m * travel_m),
-            wheel_mass_kg: motor.wheel_inertia_kg_m2 / motor.wheel_radius_m.powi(2),
-            inverse_wheel_mass_per_kg: motor.wheel_radius_m.powi(2) / motor.wheel_inertia_kg_m2,
-            transmission: Transmission {
+        DriveModel::of_motor(
+            params,
+            Transmission {
                 play_m: (effects.backlash.enabled && effects.backlash.play_m > 0.0)
                     .then_some(effects.backlash.play_m),
                 back_drive_efficiency: effects
@@ -36,16 +28,16 @@ impl Drive for WormAndTyre {
                     .then_some(effects.worm_self_locking.back_drive_efficiency),
             },
             // The driven axle carries its share of the cart's and the stick's weight.
-            grip: effects.tire_slip.enabled.then(|| Grip {
+            effects.tire_slip.enabled.then(|| Grip {
                 slip: effects.tire_slip.clone(),
                 normal_force_n: params.cart.driven_axle_load_fraction
                     * (params.cart.mass_kg + params.stick.mass_kg)
                     * GRAVITY_M_PER_S2,
             }),
-            friction: effects
+            effects
                 .coulomb_friction
                 .enabled
                 .then(|| effects.coulomb_friction.clone()),
-        }
+        )
     }
 }

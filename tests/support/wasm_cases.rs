@@ -22,8 +22,11 @@ fn wasm_results_match_the_native_reference() {
 
 #[wasm_bindgen_test]
 fn a_bad_file_is_an_error_in_wasm_too() {
-    let error = pendulab::measurement::Record::from_csv("t,vc,x\n0,0,0\n")
-        .expect_err("a missing column is an error");
+    // The rig's facts are read first (a file without them is refused for that), then the
+    // columns.
+    let text = "# stick_length_m: 1\n# sample_time_s: 0.01\nt,vc,x\n0,0,0\n";
+    let error =
+        pendulab::measurement::Record::from_csv(text).expect_err("a missing column is an error");
     assert!(error.to_string().contains("phi"), "{error}");
 }
 

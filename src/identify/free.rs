@@ -1,0 +1,291 @@
+//! What a gray-box fit may move ([`super::fit`]): a free parameter with its bounds and scale
+//! ([`FreeParam`]), the white-box parameters a rig leaves to estimate ([`white_box_free`]: its
+//! uncertain facts within their ranges, the motor's unknowns within a factor of their
+//! estimates), and each effect's strength with the bounds of its specification, widened for a
+//! rig bigger than the thesis's cart ([`effect_free_on`]).
+
+use crate::effects::{EffectId, ParamSpec, Strength};
+use crate::params::Params;
+use crate::rig::Rig;
+
+use super::IdentifyError;
+
+/// One parameter a fit may move: where it lives, its bounds, and its scale.
+#[derive(Clone, Copy)]
+pub struct FreeParam {
+    /// Dotted path of the parameter (see [`Params::get`]); a tied partner follows it.
+    pub path: &'static str,
+    pub unit: &'static str,
+    pub lo: f64,
+    pub hi: f64,
+    /// Search in log p (parameters spanning decades); otherwise in p.
+    pub log: bool,
+    access: Access,
+}
+
+/// Where a free parameter is read and written: in the parameters, or an effect's strength
+/// (with its partners) as its specification says.
+#[derive(Clone, Copy)]
+enum Access {
+    Params(fn(&Params) -> f64, fn(&mut Params, f64)),
+    Effect(ParamSpec),
+}
+
+impl std::fmt::Debug for FreeParam {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} [{}, {}] {}", self.path, self.lo, self.hi, self.unit)
+    }
+}
+
+impl FreeParam {
+    /// An effect's strength as its specification states it: the parameter, its unit and
+    /// the bounds a fit searches.
+    pub fn of_strength(strength: &Strength) -> Self {
+        let (lo, hi) = strength.fit_bounds;
+        FreeParam {
+            path: strength.param.path,
+            unit: strength.param.unit,
+            lo,
+            hi,
+            log: strength.fit_log,
+            access: Access::Effect(strength.param),
+        }
+    }
+
+    pub fn value(&self, params: &Params) -> f64 {
+        match self.access {
+            Access::Params(read, _) => read(params),
+            Access::Effect(param) => (param.read)(&params.effects),
+        }
+    }
+
+    pub fn set(&self, params: &mut Params, value: f64) {
+        let value = value.clamp(self.lo, self.hi);
+        match self.access {
+            Access::Params(_, write) => write(params, value),
+            Access::Effect(param) => (param.write)(&mut params.effects, value),
+        }
+    }
+
+    pub(super) fn search_of(&self, value: f64) -> f64 {
+        let fraction = if self.log {
+            (value.max(self.lo).ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
+        } else {
+            (value - self.lo) / (self.hi - self.lo)
+        };
+        let fraction = fraction.clamp(1e-3, 1.0 - 1e-3);
+        (fraction / (1.0 - fraction)).ln()
+    }
+
+    pub(super) fn value_of(&self, u: f64) -> f64 {
+        self.at_fraction(1.0 / (1.0 + (-u).exp()))
+    }
+
+    /// The value `fraction` (0 to 1) of the way from `lo` to `hi`, in log p or in p.
+    pub fn at_fraction(&self, fraction: f64) -> f64 {
+        if self.log {
+            (self.lo.ln() + (self.hi.ln() - self.lo.ln()) * fraction).exp()
+        } else {
+            self.lo + (self.hi - self.lo) * fraction
+        }
+    }
+
+    /// dp/du at u.
+    pub(super) fn slope(&self, u: f64) -> f64 {
+        let fraction = 1.0 / (1.0 + (-u).exp());
+        let dfraction = fraction * (1.0 - fraction);
+        if self.log {
+            self.value_of(u) * (self.hi.ln() - self.lo.ln()) * dfraction
+        } else {
+            (self.hi - self.lo) * dfraction
+        }
+    }
+}
+
+macro_rules! free {
+    ($path:literal, $unit:literal, $lo:expr, $hi:expr, $log:expr, |$p:ident| $field:expr) => {
+        FreeParam {
+            path: $path,
+            unit: $unit,
+            lo: $lo,
+            hi: $hi,
+            log: $log,
+            access: Access::Params(
+                |$p: &Params| $field,
+                |$p: &mut Params, value: f64| $field = value,
+            ),
+        }
+    };
+}
+
+/// A rig fact the gray-box fit may estimate: its key, where it lives in the parameters, its
+/// unit, and whether it is searched in log p.
+struct FittableFact {
+    key: &'static str,
+    param: FreeParam,
+}
+
+/// The rig facts a fit may estimate, with their places in the parameters (the facts that
+/// set the dynamics; sample time, quanta and ranges are the interface's and known).
+fn fittable_facts() -> Vec<FittableFact> {
+    let fact = |key: &'static str, param: FreeParam| FittableFact { key, param };
+    vec![
+        fact(
+            "cart_mass_kg",
+            free!("cart.mass_kg", "kg", 0.0, 0.0, false, |p| p.cart.mass_kg),
+        ),
+        fact(
+            "stick_mass_kg",
+            free!("stick.mass_kg", "kg", 0.0, 0.0, false, |p| p.stick.mass_kg),
+        ),
+        fact(
+            "motor_resistance_ohm",
+            free!(
+                "motor.armature_resistance_ohm",
+                "Ω",
+                0.0,
+                0.0,
+                false,
+                |p| p.motor.armature_resistance_ohm
+            ),
+        ),
+        fact(
+            "motor_torque_constant_nm_per_a",
+            free!(
+                "motor.torque_constant_nm_per_a",
+                "N m/A",
+                0.0,
+                0.0,
+                false,
+                |p| p.motor.torque_constant_nm_per_a
+            ),
+        ),
+        fact(
+            "motor_back_emf_v_s_per_rad",
+            FreeParam {
+                path: "motor.back_emf_v_s_per_rad",
+                unit: "V s/rad",
+                lo: 0.0,
+                hi: 0.0,
+                log: false,
+                access: Access::Params(
+                    |p| p.motor.back_emf_constant_v_s_per_rad(),
+                    |p, value| p.motor.back_emf_v_s_per_rad = Some(value),
+                ),
+            },
+        ),
+        fact(
+            "motor_inertia_kg_m2",
+            free!("motor.rotor_inertia_kg_m2", "kg m²", 0.0, 0.0, true, |p| p
+                .motor
+                .rotor_inertia_kg_m2),
+        ),
+        fact(
+            "wheel_radius_m",
+            free!("motor.wheel_radius_m", "m", 0.0, 0.0, false, |p| p
+                .motor
+                .wheel_radius_m),
+        ),
+        fact(
+            "driver_gain",
+            free!("motor.driver_gain", "V/V", 0.0, 0.0, true, |p| p
+                .motor
+                .driver_gain),
+        ),
+    ]
+}
+
+/// Factors within which the white-box parameters no rig states are searched, around the
+/// simulator's estimates (section 4.4 took them from the literature or estimated them):
+/// the driver gain K_c within a factor of 4 (the thesis's K_f of about 4/3 m/(V s) is itself
+/// a rough figure), the rotor inertia J within 8 (a small motor's armature is 1e-7 to 1e-5
+/// kg m²), the motor's viscous friction f within 100 (bearings and brushes vary by decades).
+const UNSTATED_DRIVER_GAIN_FACTOR: f64 = 4.0;
+const UNSTATED_INERTIA_FACTOR: f64 = 8.0;
+const VISCOUS_FRICTION_FACTOR: f64 = 100.0;
+
+/// The white-box parameters a fit estimates for a record of `rig`: every fact the rig states
+/// with an uncertainty, within it; the driver gain and the rotor inertia when the rig does not
+/// state them, within the factors above; and always the motor's viscous friction f (no rig
+/// states it). Together they set the position model's K_f and τ_f (eq. 4.20, 4.22). A fact
+/// stated without an uncertainty is known and stays. The bounds are around the rig's own
+/// values ([`Rig::model`]), not the thesis cart's.
+pub fn white_box_free(rig: &Rig) -> Vec<FreeParam> {
+    let model = rig.model().unwrap_or_default();
+    let mut free = Vec::new();
+    for FittableFact { key, mut param } in fittable_facts() {
+        let value = param.value(&model);
+        let bounds = match rig.fact(key) {
+            Some(fact) => fact
+                .uncertainty
+                .map(|uncertainty| uncertainty.bounds(value)),
+            None => match key {
+                "driver_gain" => Some((
+                    value / UNSTATED_DRIVER_GAIN_FACTOR,
+                    value * UNSTATED_DRIVER_GAIN_FACTOR,
+                )),
+                "motor_inertia_kg_m2" => Some((
+                    value / UNSTATED_INERTIA_FACTOR,
+                    value * UNSTATED_INERTIA_FACTOR,
+                )),
+                _ => None,
+            },
+        };
+        let Some((lo, hi)) = bounds else {
+            continue;
+        };
+        // A physical parameter stays positive: at least a thousandth of its value.
+        param.lo = lo.max(1e-3 * value);
+        param.hi = hi.max(param.lo * (1.0 + 1e-9));
+        param.log = param.log || param.hi > 10.0 * param.lo;
+        free.push(param);
+    }
+    let viscous = model.motor.viscous_friction_nm_s_per_rad.max(1e-9);
+    free.push(free!(
+        "motor.viscous_friction_nm_s_per_rad",
+        "N m s/rad",
+        viscous / VISCOUS_FRICTION_FACTOR,
+        viscous * VISCOUS_FRICTION_FACTOR,
+        true,
+        |p| p.motor.viscous_friction_nm_s_per_rad
+    ));
+    free
+}
+
+/// The parameter that sets an effect's strength, with the bounds its specification gives
+/// (wide around what the thesis reports; [`crate::effects::spec`]). Partners move with it at
+/// the default ratio (static 1.5 times sliding Coulomb friction, pivot stiction twice its
+/// Coulomb torque, sliding tire friction 0.75 of static).
+pub fn effect_free(effect: EffectId) -> Result<Vec<FreeParam>, IdentifyError> {
+    match &effect.spec().strength {
+        Some(strength) => Ok(vec![FreeParam::of_strength(strength)]),
+        None => Err(IdentifyError::NotACandidate(effect.id().into())),
+    }
+}
+
+/// The largest friction coefficient a drive's friction force is searched up to on a rig
+/// heavier than the thesis's cart: a dry contact of steel or plastic parts (0.1 to 0.5;
+/// any engineering handbook's table of friction coefficients).
+const FRICTION_COEFFICIENT_BOUND: f64 = 0.5;
+
+/// [`effect_free`] for a model of a given rig: the specification's bounds, which suit the
+/// thesis's cart, widened where the rig is bigger: a friction force (N) up to a friction
+/// coefficient of 0.5 times the rig's weight (m_c + m_p) g, a voltage (V) in proportion to
+/// the command's limit over the thesis's 1.5 V, and a delay (s) up to three samples. A rig
+/// the size of the thesis's keeps the specification's bounds; the pivot's torques and the
+/// ratios stay.
+pub fn effect_free_on(effect: EffectId, model: &Params) -> Result<Vec<FreeParam>, IdentifyError> {
+    let mut free = effect_free(effect)?;
+    let weight_n = (model.cart.mass_kg + model.stick.mass_kg) * crate::params::GRAVITY_M_PER_S2;
+    let thesis_limit_v = crate::params::InterfaceParams::default().control_range_v;
+    for param in &mut free {
+        let widened_hi = match param.unit {
+            "N" => FRICTION_COEFFICIENT_BOUND * weight_n,
+            "V" => param.hi * model.interface.control_range_v / thesis_limit_v,
+            "s" => 3.0 * model.interface.sample_time_secs,
+            _ => param.hi,
+        };
+        param.hi = param.hi.max(widened_hi);
+    }
+    Ok(free)
+}

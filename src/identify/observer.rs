@@ -1,0 +1,299 @@
+//! The model's state at each sample of a record from the record up to that sample only: what
+//! a true k-step-ahead prediction starts from (the System Identification Toolbox's `predict`,
+//! Ljung, *System Identification*, 2nd ed., section 3.3: the predictor uses past outputs and
+//! inputs only).
+//!
+//! A Kalman filter with a constant gain (an extended filter whose gain is the steady-state
+//! one of the model linearized at rest, Simon, *Optimal State Estimation*, sections 7.3 and
+//! 13.2): the time update runs the full nonlinear hybrid plant one sample on the measured V_c
+//! (zero-order hold, the model's input delay), so its contacts, slip and stiction are those of
+//! the model; the measurement update corrects (x, ẋ, φ, φ̇) by K (y - ŷ). The gain is taken
+//! at upright or hanging (φ = π) as the estimate's angle is nearer, so swings and swing-ups
+//! are followed too.
+//!
+//! Noise levels (stated, not tuned on the data):
+//! - measurement: each sensor's quantum as a uniform error (step / √12) and the angle sensor's
+//!   noise, from the model's interface (the rig's facts);
+//! - process: a white force on the cart of 0.1 times the cart's and pendulum's weight (about
+//!   the Coulomb friction of a cart on a rail or of a small gear train, which the white-box
+//!   model leaves out, section 3.6) and a white torque at the pivot of 1 % of the pendulum's
+//!   gravity torque at one radian, each held over a sample. Left out: correlation between the
+//!   disturbances and the measurement noise.
+
+use nalgebra::{Matrix2, Matrix4, Matrix4x2, RowVector4, Vector2, Vector4};
+
+use crate::effects::EffectId;
+use crate::measurement::Record;
+use crate::params::{Params, GRAVITY_M_PER_S2};
+use crate::plant::{Plant, PlantState};
+use crate::sim::DelaySplit;
+
+use super::IdentifyError;
+
+/// Smallest measurement noise the filter assumes, m or rad: a sensor without steps or noise
+/// is still read as a floating-point number.
+const NOISE_FLOOR: f64 = 1e-7;
+/// The unmodelled force on the cart as a share of the weight (see the module's text).
+const FORCE_NOISE_PER_WEIGHT: f64 = 0.1;
+/// The unmodelled pivot torque as a share of the gravity torque at one radian.
+const TORQUE_NOISE_PER_GRAVITY_TORQUE: f64 = 0.01;
+
+/// The measurement noise of the model's sensors, standard deviations (m, rad): each sensor's
+/// quantum as a uniform error and the angle sensor's white noise, from the interface the model
+/// (the rig) states.
+pub fn sensor_noise(params: &Params) -> (f64, f64) {
+    let effects = &params.effects;
+    let [_, position_step, angle_step] = if effects.is_enabled(EffectId::Quantization) {
+        params.interface.steps(&effects.quantization)
+    } else {
+        [0.0; 3]
+    };
+    let angle_noise = if effects.is_enabled(EffectId::SensorNoise) {
+        effects.sensor_noise.angle_std_rad
+    } else {
+        0.0
+    };
+    let uniform = |step: f64| step / 12_f64.sqrt();
+    (
+        uniform(position_step).max(NOISE_FLOOR),
+        uniform(angle_step).hypot(angle_noise).max(NOISE_FLOOR),
+    )
+}
+
+/// The model's sensor offset at `time_secs`, rad (zero without `angle_offset`).
+pub(crate) fn angle_offset_rad(params: &Params, time_secs: f64) -> f64 {
+    let offset = &params.effects.angle_offset;
+    if params.effects.is_enabled(EffectId::AngleOffset) {
+        offset.offset_rad + offset.drift_rad_per_s * time_secs
+    } else {
+        0.0
+    }
+}
+
+/// One sample of the plant on the record's V_c: what the filter and the prediction both run.
+pub(crate) struct Stepper<'a> {
+    pub plant: &'a Plant,
+    pub record: &'a Record,
+    pub split: DelaySplit,
+    pub steps: u32,
+}
+
+impl<'a> Stepper<'a> {
+    pub fn new(plant: &'a Plant, params: &Params, record: &'a Record) -> Self {
+        let ts = record.sample_time_secs;
+        let steps = params.integration.steps_per_sample;
+        let delay_secs = if params.effects.is_enabled(EffectId::InputDelay) {
+            params.effects.input_delay.delay_secs
+        } else {
+            0.0
+        };
+        Self {
+            plant,
+            record,
+            split: DelaySplit::new(delay_secs, ts, steps),
+            steps,
+        }
+    }
+
+    /// Advances `state` from sample `k` to `k + 1` with the V_c the record sent (the one of
+    /// `whole + 1` samples ago for the early part of the sample when the delay is fractional).
+    pub fn advance(&self, state: &mut PlantState, k: usize) -> Result<(), String> {
+        let (plant, record, split) = (self.plant, self.record, self.split);
+        let ts = record.sample_time_secs;
+        let sent = |age: usize| k.checked_sub(age).map_or(0.0, |i| record.control_v[i]);
+        if split.early_steps > 0 {
+            plant
+                .advance(
+                    state,
+                    sent(split.whole + 1),
+                    split.early_secs,
+                    split.early_steps,
+                )
+                .map_err(|e| e.to_string())?;
+        }
+        let late_steps = self.steps.saturating_sub(split.early_steps).max(1);
+        plant
+            .advance(state, sent(split.whole), ts - split.early_secs, late_steps)
+            .map_err(|e| e.to_string())?;
+        Ok(())
+    }
+}
+
+/// The filter's constant gains, at upright and hanging.
+#[derive(Clone, Debug)]
+pub struct Observer {
+    upright: Matrix4x2<f64>,
+    hanging: Matrix4x2<f64>,
+}
+
+impl Observer {
+    /// The gains for `params` at the record's sample time.
+    pub fn new(params: &Params, sample_time_secs: f64) -> Result<Self, IdentifyError> {
+        let (sigma_x, sigma_phi) = sensor_noise(params);
+        let r = Matrix2::new(sigma_x * sigma_x, 0.0, 0.0, sigma_phi * sigma_phi);
+        let gain_at = |angle_rad: f64| -> Result<Matrix4x2<f64>, IdentifyError> {
+            let continuous = crate::linear::linearize_at(params, angle_rad)
+                .map_err(|e| IdentifyError::Simulation(e.to_string()))?;
+            let discrete = continuous.discretize(sample_time_secs);
+            let q = process_noise(params, angle_rad, sample_time_secs)?;
+            Ok(steady_state_gain(&discrete.a, &q, &r))
+        };
+        Ok(Self {
+            upright: gain_at(0.0)?,
+            hanging: gain_at(std::f64::consts::PI)?,
+        })
+    }
+
+    /// The filtered state at every sample of `record`: entry k uses the record's samples
+    /// 0 ..= k only. The first is the first measurement at rest.
+    pub fn filter(
+        &self,
+        params: &Params,
+        plant: &Plant,
+        record: &Record,
+    ) -> Result<Vec<PlantState>, IdentifyError> {
+        let stepper = Stepper::new(plant, params, record);
+        let n = record.len();
+        let mut states = Vec::with_capacity(n);
+        if n == 0 {
+            return Ok(states);
+        }
+        let first_angle = record.angle_rad[0] - angle_offset_rad(params, record.time_secs[0]);
+        let mut state = plant.initial_state(record.position_m[0], first_angle);
+        states.push(state.clone());
+        for k in 0..n - 1 {
+            if stepper.advance(&mut state, k).is_err() || !state_is_finite(&state) {
+                // The model could not follow the record (a singular contact solve, a blow-up):
+                // restart from the measurement, which is what the data alone say.
+                let angle =
+                    record.angle_rad[k + 1] - angle_offset_rad(params, record.time_secs[k + 1]);
+                state = plant.initial_state(record.position_m[k + 1], angle);
+            }
+            let innovation = Vector2::new(
+                record.position_m[k + 1] - state.wheel_travel_m,
+                record.angle_rad[k + 1]
+                    - (state.angle_rad + angle_offset_rad(params, record.time_secs[k + 1])),
+            );
+            let gain = if state.angle_rad.cos() >= 0.0 {
+                &self.upright
+            } else {
+                &self.hanging
+            };
+            correct(plant, &mut state, &(gain * innovation));
+            states.push(state.clone());
+        }
+        Ok(states)
+    }
+}
+
+fn state_is_finite(state: &PlantState) -> bool {
+    [
+        state.cart_position_m,
+        state.cart_velocity_m_per_s,
+        state.angle_rad,
+        state.angular_velocity_rad_per_s,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
+}
+
+/// Adds the correction δ (x, ẋ, φ, φ̇) to a plant state: the drive's positions and velocities
+/// move with the cart's (slip and play as they were), and the contacts are made consistent
+/// again (a stuck pivot or drive takes the corrected velocity as an impulse it absorbs).
+fn correct(plant: &Plant, state: &mut PlantState, delta: &Vector4<f64>) {
+    state.cart_position_m += delta[0];
+    state.wheel_travel_m += delta[0];
+    state.cart_velocity_m_per_s += delta[1];
+    state.wheel_velocity_m_per_s += delta[1];
+    state.motor_velocity_m_per_s += delta[1];
+    state.angle_rad += delta[2];
+    state.angular_velocity_rad_per_s += delta[3];
+    plant.reconcile(state);
+}
+
+/// The process noise over one sample at rest at `angle_rad`: a white force on the cart and a
+/// white torque at the pivot, each held over the sample, through the inverse mass matrix of
+/// eq. 4.1 and 4.2 into velocity increments (positions neglected: they are a sample's
+/// integral of these, T_s/2 smaller).
+fn process_noise(params: &Params, angle_rad: f64, ts: f64) -> Result<Matrix4<f64>, IdentifyError> {
+    let pendulum = crate::plant::pendulum_of(&params.stick);
+    let total_mass = params.cart.mass_kg + pendulum.mass_kg;
+    let force_std_n = FORCE_NOISE_PER_WEIGHT * total_mass * GRAVITY_M_PER_S2;
+    let torque_std_nm =
+        TORQUE_NOISE_PER_GRAVITY_TORQUE * pendulum.first_moment_kg_m() * GRAVITY_M_PER_S2;
+    let mass = crate::plant::cart_stick::CartStickMass::new(
+        params.cart.mass_kg
+            + params.motor.rotor_inertia_kg_m2 / params.motor.travel_per_motor_rad_m().powi(2),
+        &pendulum,
+        angle_rad,
+    );
+    let by_force = mass.solve([1.0, 0.0]);
+    let by_torque = mass.solve([0.0, 1.0]);
+    let column = |a: [f64; 2], std: f64| Vector4::new(0.0, a[0] * std * ts, 0.0, a[1] * std * ts);
+    let f = column(by_force, force_std_n);
+    let t = column(by_torque, torque_std_nm);
+    let q = f * f.transpose() + t * t.transpose();
+    if q.iter().all(|v| v.is_finite()) {
+        Ok(q)
+    } else {
+        Err(IdentifyError::Simulation(
+            "the model's process noise is not finite".into(),
+        ))
+    }
+}
+
+/// The steady-state Kalman gain of x⁺ = A x + w, y = C x + v (C picks x and φ), cov w = Q,
+/// cov v = R: the filter Riccati equation iterated to its fixed point from P = Q (Anderson and
+/// Moore, *Optimal Filtering*, section 4.4). Written here, not taken from a crate: nalgebra
+/// has no Riccati solver and the Rust control crates we know solve the continuous case only;
+/// the iteration is a few lines on 4 x 4 matrices and converges for the detectable (A, C)
+/// of a cart whose position and angle are both measured.
+fn steady_state_gain(a: &Matrix4<f64>, q: &Matrix4<f64>, r: &Matrix2<f64>) -> Matrix4x2<f64> {
+    let c = nalgebra::Matrix2x4::from_rows(&[
+        RowVector4::new(1.0, 0.0, 0.0, 0.0),
+        RowVector4::new(0.0, 0.0, 1.0, 0.0),
+    ]);
+    // P is the prior covariance; K = P Cᵀ (C P Cᵀ + R)⁻¹ is the filtered (a posteriori) gain.
+    let mut p = *q;
+    let mut gain = Matrix4x2::zeros();
+    for iteration in 0..100_000 {
+        let s = c * p * c.transpose() + r;
+        let Some(s_inverse) = s.try_inverse() else {
+            break;
+        };
+        let next_gain = p * c.transpose() * s_inverse;
+        let posterior = (Matrix4::identity() - next_gain * c) * p;
+        let next_p = a * posterior * a.transpose() + q;
+        let change = (next_p - p).abs().max() / next_p.abs().max().max(f64::MIN_POSITIVE);
+        gain = next_gain;
+        p = 0.5 * (next_p + next_p.transpose());
+        // The first steps carry the process noise from the velocities to the measured
+        // positions; the fixed point is reached when the covariance stops changing.
+        if iteration > 4 && change < 1e-13 {
+            break;
+        }
+    }
+    gain
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gain_of_a_measured_random_walk_is_the_textbook_one() {
+        // A scalar random walk x⁺ = x + w measured as y = x + v with q = r: the steady-state
+        // posterior gain is (√5 - 1)/2 (the golden ratio's inverse). Embedded in the 4-state
+        // form on the position channel, the others decoupled.
+        let a = Matrix4::identity();
+        let mut q = Matrix4::zeros();
+        q[(0, 0)] = 1.0;
+        q[(2, 2)] = 1.0;
+        let r = Matrix2::identity();
+        let gain = steady_state_gain(&a, &q, &r);
+        let golden = (5_f64.sqrt() - 1.0) / 2.0;
+        assert!((gain[(0, 0)] - golden).abs() < 1e-9, "{gain}");
+        assert!((gain[(2, 1)] - golden).abs() < 1e-9, "{gain}");
+        assert!(gain[(0, 1)].abs() < 1e-12);
+    }
+}

@@ -1,0 +1,320 @@
+//! Real rigs: the shared ENME403 run on its rig, the rig vocabulary in measurement files, the
+//! prediction that uses no data after its restart, the gear-and-rack drive's laws and the
+//! general pendulum's.
+
+#![cfg(not(target_arch = "wasm32"))]
+
+use pendulab::effects::EffectId;
+use pendulab::identify::predict::predict;
+use pendulab::identify::segment::segment_predict;
+use pendulab::identify::white_box_model;
+use pendulab::measurement::{ColumnMapping, Record};
+use pendulab::params::{DriveKind, Params, GRAVITY_M_PER_S2};
+use pendulab::plant::{pendulum_of, Plant};
+use pendulab::rig::Rig;
+
+const REAL_RUN: &str = include_str!("data/ucant_pend_set1.csv");
+
+fn load_on(text: &str, rig: &str) -> Result<Record, String> {
+    let rig = Rig::built_in(rig).map_err(|e| e.to_string())?;
+    Record::from_csv_on(text, &ColumnMapping::default(), &rig).map_err(|e| e.to_string())
+}
+
+#[test]
+fn the_shared_real_run_loads_on_its_rig_and_the_thesis_cart_refuses_it_by_name() {
+    let record = load_on(REAL_RUN, "enme403").expect("the ENME403 run on its rig");
+    assert_eq!(record.len(), 24_589);
+    assert_eq!(record.sample_time_secs, 0.001);
+    let model = white_box_model(&record);
+    assert_eq!(model.motor.drive, DriveKind::Gear);
+    // The stated mass and inertia make a pendulum equivalent to 0.419 m (the README).
+    assert!((model.stick.equivalent_length_m() - 0.419).abs() < 1e-3);
+    // The file's own `# stick_length_m` header fact is the header's, over the rig's.
+    let fact = record.rig.fact("stick_length_m").expect("stated");
+    assert_eq!(fact.origin, pendulab::rig::Origin::Header);
+
+    let error = Record::from_csv(REAL_RUN).expect_err("outside the thesis cart's DAC");
+    let message = error.to_string();
+    assert!(message.contains("control_limit_v"), "{message}");
+    assert!(message.contains("`thesis`"), "{message}");
+}
+
+/// A short record of a cart balancing, as a file with these header lines.
+fn generated_with_header(header: &str) -> String {
+    let (_, record) = pendulab::identify::generate::generate(None, 2, 3.0).expect("a run");
+    let csv = record.to_csv();
+    let body = csv
+        .lines()
+        .filter(|line| !line.starts_with('#'))
+        .collect::<Vec<_>>()
+        .join("\n");
+    format!("{header}{body}\n")
+}
+
+#[test]
+fn a_header_overrides_the_rig_and_an_unknown_key_warns_with_the_nearest() {
+    let text = generated_with_header(
+        "# stick_length_m: 1\n# sample_time_s: 0.01\n# drive: gear\n# cart_mas_kg: 1\n",
+    );
+    let record = load_on(&text, "thesis").expect("loads with a warning");
+    assert_eq!(white_box_model(&record).motor.drive, DriveKind::Gear);
+    let warnings: Vec<String> = record
+        .rig
+        .warnings()
+        .iter()
+        .map(|w| w.to_string())
+        .collect();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].contains("`cart_mass_kg`"), "{warnings:?}");
+    assert!(warnings[0].contains("line 4"), "{warnings:?}");
+}
+
+#[test]
+fn bad_rig_facts_in_a_file_are_refused_with_their_line() {
+    for (header, words) in [
+        (
+            "# stick_length_m: 1\n# sample_time_s: 0.01\n# cart_mass_kg: -1\n",
+            "line 3: `cart_mass_kg`: -1 must be positive",
+        ),
+        (
+            "# stick_length_m: 1\n# sample_time_s: 0.1\n",
+            "line 2: `sample_time_s`: 0.1 s is not a sample time",
+        ),
+        (
+            "# stick_length_m: 1\n# sample_time_s: 0.0001\n",
+            "is not a sample time",
+        ),
+        (
+            "# stick_length_m: 1\n# sample_time_s: 0.01\n# drive: belt_and_braces\n",
+            "line 3: `drive`: no drive `belt_and_braces`",
+        ),
+    ] {
+        let error = load_on(&generated_with_header(header), "thesis").expect_err(header);
+        assert!(error.contains(words), "`{error}` lacks `{words}`");
+    }
+    // Data beyond the rig's range: the message names the fact and where it came from.
+    let text = generated_with_header(
+        "# stick_length_m: 1\n# sample_time_s: 0.01\n# position_range_m: 0.01\n",
+    );
+    let error = load_on(&text, "thesis").expect_err("the cart leaves ±1 cm");
+    assert!(
+        error.contains("`position_range_m` of the measurement's header"),
+        "{error}"
+    );
+}
+
+/// The honesty of the prediction: changing the data from sample `s` on changes no predicted
+/// sample before the segment that starts at `s` ends, and the segment fit (which looks at
+/// its segment's data) does change there, so the check can fail.
+#[test]
+fn a_prediction_uses_no_data_after_its_restart() {
+    let (_, record) =
+        pendulab::identify::generate::generate(Some(EffectId::DeadZone), 3, 6.0).expect("run");
+    let model = white_box_model(&record);
+    let horizon = 20;
+    let s = 5 * horizon;
+    let mut changed = record.clone();
+    for k in s..changed.len() {
+        changed.position_m[k] += 0.05;
+        changed.angle_rad[k] -= 0.01;
+    }
+    let before = predict(&model, &record, horizon).expect("prediction");
+    let after = predict(&model, &changed, horizon).expect("prediction");
+    for k in 0..s + horizon {
+        assert_eq!(before.position_m[k], after.position_m[k], "x at sample {k}");
+        assert_eq!(before.angle_rad[k], after.angle_rad[k], "phi at sample {k}");
+    }
+    assert_ne!(
+        before.position_m[s + horizon],
+        after.position_m[s + horizon],
+        "the next segment starts from the changed data"
+    );
+    let segments_before = segment_predict(&model, &record, horizon).expect("segments");
+    let segments_after = segment_predict(&model, &changed, horizon).expect("segments");
+    assert!(
+        (s..s + horizon).any(|k| segments_before.position_m[k] != segments_after.position_m[k]),
+        "the segment fit looks at its own segment's data"
+    );
+}
+
+/// The ENME403 cart's model with every effect off and the driver as given.
+fn gear_cart(connected: bool) -> Params {
+    let mut params = Rig::built_in("enme403")
+        .expect("built in")
+        .model()
+        .expect("a cart");
+    params.effects = pendulab::effects::Effects::none();
+    params.motor.connected = connected;
+    params
+}
+
+#[test]
+fn a_gear_drive_is_back_driven_and_has_no_tyre_or_worm() {
+    // Pushed (the cart given 0.3 m/s) with the motor's terminals open, the gear cart coasts
+    // (only the motor's viscous friction slows it) and turns the motor with it.
+    let run = |params: &Params| {
+        let plant = Plant::new(params);
+        let mut state = plant.initial_state(0.0, std::f64::consts::PI);
+        state.cart_velocity_m_per_s = 0.3;
+        state.wheel_velocity_m_per_s = 0.3;
+        state.motor_velocity_m_per_s = 0.3;
+        plant.reconcile(&mut state);
+        plant.advance(&mut state, 0.0, 0.2, 200).expect("steps");
+        state
+    };
+    let gear = gear_cart(false);
+    let state = run(&gear);
+    assert!(
+        state.cart_velocity_m_per_s > 0.29,
+        "{}",
+        state.cart_velocity_m_per_s
+    );
+    assert!((state.motor_velocity_m_per_s - state.cart_velocity_m_per_s).abs() < 1e-9);
+    // The worm's self-locking and the tyres' slip are the thesis drive's: on a gear drive
+    // they do not exist, and switching them on changes nothing.
+    let mut with_worm_and_tyres = gear.clone();
+    with_worm_and_tyres
+        .effects
+        .set_enabled(EffectId::WormSelfLocking, true);
+    with_worm_and_tyres
+        .effects
+        .set_enabled(EffectId::TireSlip, true);
+    assert_eq!(run(&with_worm_and_tyres), state);
+}
+
+#[test]
+fn a_gear_drive_balances_its_energy_with_the_motors_losses() {
+    // At a constant command the electrical power V_m I goes into the copper (I² R), the
+    // motor's viscous friction (f ω²) and the mechanical energy of cart, pendulum, rotor and
+    // pinion: integrated over 0.3 s from rest, the balance closes to 0.1 %.
+    let mut params = gear_cart(true);
+    params.motor.viscous_friction_nm_s_per_rad = 2e-4;
+    let plant = Plant::new(&params);
+    let motor = params.motor.clone();
+    let travel_m = motor.travel_per_motor_rad_m();
+    let control_v = 3.0;
+    let mut state = plant.initial_state(0.0, std::f64::consts::PI - 0.2);
+    let energy_start = plant.energy_j(&state);
+    let (mut electrical_j, mut copper_j, mut viscous_j) = (0.0, 0.0, 0.0);
+    let dt = 1e-4;
+    let power = |v_m: f64| {
+        let current = plant.driver().quasi_static_current_a(control_v, v_m);
+        let omega = v_m / travel_m;
+        let voltage =
+            current * motor.armature_resistance_ohm + motor.back_emf_constant_v_s_per_rad() * omega;
+        (
+            voltage * current,
+            current * current * motor.armature_resistance_ohm,
+            motor.viscous_friction_nm_s_per_rad * omega * omega,
+        )
+    };
+    for _ in 0..3000 {
+        let before = power(state.motor_velocity_m_per_s);
+        plant.advance(&mut state, control_v, dt, 1).expect("a step");
+        let after = power(state.motor_velocity_m_per_s);
+        electrical_j += 0.5 * (before.0 + after.0) * dt;
+        copper_j += 0.5 * (before.1 + after.1) * dt;
+        viscous_j += 0.5 * (before.2 + after.2) * dt;
+    }
+    let mechanical_j = plant.energy_j(&state) - energy_start;
+    assert!(mechanical_j > 0.05, "the cart moves: {mechanical_j} J");
+    let imbalance = electrical_j - copper_j - viscous_j - mechanical_j;
+    assert!(
+        imbalance.abs() < 1e-3 * electrical_j,
+        "in {electrical_j} J, copper {copper_j} J, viscous {viscous_j} J, mechanical {mechanical_j} J"
+    );
+}
+
+#[test]
+fn a_weighted_rod_swings_with_the_physical_pendulums_period() {
+    // A 0.3 kg pendulum whose centre of mass is 0.5 m below the pivot, 1e-3 kg m² about it,
+    // on a cart so heavy that the pivot stays put: T = 2π √(J_p / (m g l_c)).
+    let mut params = gear_cart(false);
+    params.cart.mass_kg = 1e5;
+    params.stick.length_m = 0.6;
+    params.stick.mass_kg = 0.3;
+    params.stick.com_m = Some(0.5);
+    params.stick.inertia_com_kg_m2 = Some(1e-3);
+    params.validate().expect("a cart");
+    let pendulum = pendulum_of(&params.stick);
+    let expected = pendulum.small_swing_period_secs(GRAVITY_M_PER_S2);
+    let uniform = 2.0 * std::f64::consts::PI * (2.0 * 0.6 / (3.0 * GRAVITY_M_PER_S2)).sqrt();
+    assert!((expected - uniform).abs() > 0.1, "not the uniform rod's");
+    let plant = Plant::new(&params);
+    let mut state = plant.initial_state(0.0, std::f64::consts::PI + 0.01);
+    let dt = 1e-3;
+    let mut crossings = Vec::new();
+    let mut previous = state.angle_rad - std::f64::consts::PI;
+    for k in 1..=10_000 {
+        plant.advance(&mut state, 0.0, dt, 1).expect("a step");
+        let now = state.angle_rad - std::f64::consts::PI;
+        if previous < 0.0 && now >= 0.0 {
+            // The crossing time by linear interpolation within the step.
+            crossings.push((k as f64 - now / (now - previous)) * dt);
+        }
+        previous = now;
+    }
+    let periods: Vec<f64> = crossings.windows(2).map(|w| w[1] - w[0]).collect();
+    assert!(periods.len() >= 5, "{crossings:?}");
+    let mean = periods.iter().sum::<f64>() / periods.len() as f64;
+    assert!(
+        (mean - expected).abs() < 1e-3 * expected,
+        "{mean} s against {expected} s"
+    );
+}
+
+#[test]
+fn a_saved_model_reloads_for_its_rig_and_is_refused_for_another() {
+    use pendulab::identify::fit::{fit, white_box_free, FitOptions};
+    use pendulab::identify::saved::SavedModel;
+    let (_, record) = pendulab::identify::generate::generate(None, 2, 4.0).expect("a run");
+    let first_half = record.span(0.0, 2.0).expect("two seconds");
+    assert_eq!(first_half.len(), 200);
+    let options = FitOptions {
+        max_iterations: 3,
+        ..FitOptions::default()
+    };
+    let model = white_box_model(&first_half);
+    let result = fit(
+        &model,
+        &white_box_free(&first_half.rig),
+        &first_half,
+        &options,
+    )
+    .expect("a fit");
+    let saved = SavedModel::new(
+        &result.params,
+        &result.fitted,
+        &first_half,
+        Some((0.0, 2.0)),
+    );
+    let text = saved.to_json().expect("JSON");
+    let loaded = SavedModel::from_json(&text).expect("reads back");
+    assert_eq!(loaded, saved);
+    let second_half = record.span(2.0, 4.0).expect("two seconds");
+    assert_eq!(
+        loaded.model_for(&second_half).expect("the same rig"),
+        result.params
+    );
+
+    // The ENME403 run is another rig: a gear drive, another pendulum.
+    let real = load_on(REAL_RUN, "enme403").expect("the real run");
+    let error = loaded.model_for(&real).expect_err("another rig");
+    assert!(error.to_string().contains("drive"), "{error}");
+    let mut same_drive = loaded.clone();
+    same_drive.params.motor.drive = DriveKind::Gear;
+    let error = same_drive.model_for(&real).expect_err("another pendulum");
+    assert!(error.to_string().contains("stick_length_m"), "{error}");
+
+    for bad in [
+        text.replace("pendulab-model-1", "pendulab-model-0"),
+        text.replace("\"length_m\": 1.0", "\"length_m\": -1.0"),
+        "{}".to_string(),
+    ] {
+        assert!(SavedModel::from_json(&bad).is_err(), "{bad:.80}");
+    }
+    for (from, to) in [(3.5, 4.0), (2.0, 1.0), (0.0, f64::NAN)] {
+        let error = record.span(from, to).expect_err("not a usable stretch");
+        assert!(error.to_string().starts_with("span:"), "{error}");
+    }
+}

@@ -37,6 +37,8 @@ pub struct Params {
     pub initial: InitialParams,
     /// Numerical integration settings.
     pub integration: IntegrationParams,
+    /// The noise the model's state observer assumes (`identify::observer`).
+    pub estimation: EstimationParams,
 }
 
 /// The cart body.
@@ -355,6 +357,19 @@ pub struct IntegrationParams {
     pub steps_per_sample: u32,
 }
 
+/// The disturbances a state observer of the model assumes, beyond the sensors' own noise: a
+/// white force on the cart and a white torque at the pivot, each held over a sample. `None`
+/// takes the stated defaults of `identify::observer`, scaled by the rig; a fit on a record
+/// sets them (`identify::observer::fit_noise`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimationParams {
+    /// Standard deviation of the force on the cart, N.
+    pub cart_force_noise_n: Option<f64>,
+    /// Standard deviation of the torque at the pivot, N m.
+    pub pivot_torque_noise_nm: Option<f64>,
+}
+
 impl Default for IntegrationParams {
     fn default() -> Self {
         Self {
@@ -482,6 +497,20 @@ impl Params {
                 value: self.interface.sample_time_secs,
                 reason: "must be at most 1 s".into(),
             });
+        }
+        for (path, value) in [
+            (
+                "estimation.cart_force_noise_n",
+                self.estimation.cart_force_noise_n,
+            ),
+            (
+                "estimation.pivot_torque_noise_nm",
+                self.estimation.pivot_torque_noise_nm,
+            ),
+        ] {
+            if let Some(value) = value {
+                check_positive(path, value)?;
+            }
         }
         if self.integration.steps_per_sample == 0 || self.integration.steps_per_sample > 10_000 {
             return Err(ParamError::OutOfRange {

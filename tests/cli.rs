@@ -169,7 +169,8 @@ fn lists_name_every_preset_and_effect() {
             "battery_sag",
             "quantization",
             "sensor_noise",
-            "input_delay"
+            "input_delay",
+            "constant_force"
         ]
     );
     let slip = &effects[3]["parameters"];
@@ -400,7 +401,8 @@ fn generate_then_compare_fit_and_diagnose_speak_json() {
     assert_eq!(diagnosis["verdict"], "dead_zone", "{diagnosis}");
     assert!(diagnosis["baseline"]["fit_x"].as_f64().is_some());
     let candidates = diagnosis["candidates"].as_array().expect("candidates");
-    assert_eq!(candidates.len(), 9);
+    // Every candidate on the thesis's drive, which has the worm and the tyres.
+    assert_eq!(candidates.len(), pendulab::effects::CANDIDATES.len());
     let scores: Vec<f64> = candidates
         .iter()
         .filter_map(|c| c["score"].as_f64())

@@ -21,9 +21,11 @@ use pendulab::identify::white_box_model;
 /// trades with the fitted driver gain), pivot friction's torque at 30 to 40 % (the stick's
 /// stiction and the fitted motor parameters trade). The worm's back-drive efficiency is not
 /// identifiable: once the worm locks, how strongly it would resist does not show in the data,
-/// so only the verdict is checked. Tire slip needs longer records: see
+/// so only the verdict is checked. A constant force on the cart comes out 24 to 57 % too
+/// strong (it trades with the fitted driver gain: a force is a voltage offset times the force
+/// per volt). Tire slip needs longer records: see
 /// [`tire_slip_is_named_on_a_minute_of_data`].
-const IDENTIFIED: [(EffectId, f64); 8] = [
+const IDENTIFIED: [(EffectId, f64); 9] = [
     (EffectId::DeadZone, 0.10),
     (EffectId::Backlash, 0.15),
     (EffectId::WormSelfLocking, f64::INFINITY),
@@ -32,6 +34,7 @@ const IDENTIFIED: [(EffectId, f64); 8] = [
     (EffectId::InputDelay, 0.20),
     (EffectId::BatterySag, 0.70),
     (EffectId::PivotFriction, 0.75),
+    (EffectId::ConstantForce, 0.70),
 ];
 
 #[test]

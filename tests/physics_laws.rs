@@ -88,6 +88,9 @@ fn upright_at_rest_is_an_equilibrium_with_every_deterministic_effect() {
     }
     params.effects.set_enabled(EffectId::SensorNoise, false);
     params.effects.set_enabled(EffectId::AngleOffset, false);
+    // A constant force on the cart is a push, not a friction: the cart at rest under it moves
+    // (tests/rigs.rs checks where it goes).
+    params.effects.set_enabled(EffectId::ConstantForce, false);
     params.initial.angle_rad = 0.0;
     let mut simulation = Simulation::new(params, 1).expect("valid");
     let trace = simulation.run(10.0);

@@ -226,6 +226,46 @@ fn a_gear_drive_balances_its_energy_with_the_motors_losses() {
 }
 
 #[test]
+fn a_constant_force_drives_a_braked_gear_cart_at_its_terminal_velocity() {
+    // At zero command the motor's back-EMF through the armature brakes the gear cart with
+    // c = (K_t K_e / R + f) / (r/G)² N s/m at the rack (eq. 4.8 to 4.12, 4.18); a constant
+    // push F on it settles at F / c. The pendulum hangs (φ = π) and swings a little from the
+    // start; averaged over the last 4 s the velocity is F / c within 1 %.
+    let mut params = gear_cart(true);
+    params.effects.set_enabled(EffectId::ConstantForce, true);
+    params.effects.constant_force.force_n = 3.0;
+    let motor = params.motor.clone();
+    let damping_n_s_per_m = (motor.torque_constant_nm_per_a
+        * motor.back_emf_constant_v_s_per_rad()
+        / motor.armature_resistance_ohm
+        + motor.viscous_friction_nm_s_per_rad)
+        / motor.travel_per_motor_rad_m().powi(2);
+    let plant = Plant::new(&params);
+    let mut state = plant.initial_state(0.0, std::f64::consts::PI);
+    plant.advance(&mut state, 0.0, 1.0, 1000).expect("steps");
+    let start_m = state.cart_position_m;
+    plant.advance(&mut state, 0.0, 4.0, 4000).expect("steps");
+    let mean_velocity = (state.cart_position_m - start_m) / 4.0;
+    let terminal = 3.0 / damping_n_s_per_m;
+    assert!(
+        (mean_velocity - terminal).abs() < 0.01 * terminal,
+        "{mean_velocity} m/s against F / c = {terminal} m/s"
+    );
+    // Within the drive's stiction the same push holds the cart where it stands.
+    params.effects.set_enabled(EffectId::CoulombFriction, true);
+    params.effects.coulomb_friction.sliding_force_n = 3.0;
+    params.effects.coulomb_friction.static_force_n = 4.0;
+    let plant = Plant::new(&params);
+    let mut state = plant.initial_state(0.0, std::f64::consts::PI);
+    plant.advance(&mut state, 0.0, 1.0, 1000).expect("steps");
+    assert!(
+        state.cart_position_m.abs() < 1e-12,
+        "{}",
+        state.cart_position_m
+    );
+}
+
+#[test]
 fn a_weighted_rod_swings_with_the_physical_pendulums_period() {
     // A 0.3 kg pendulum whose centre of mass is 0.5 m below the pivot, 1e-3 kg m² about it,
     // on a cart so heavy that the pivot stays put: T = 2π √(J_p / (m g l_c)).
@@ -317,4 +357,79 @@ fn a_saved_model_reloads_for_its_rig_and_is_refused_for_another() {
         let error = record.span(from, to).expect_err("not a usable stretch");
         assert!(error.to_string().starts_with("span:"), "{error}");
     }
+}
+
+#[test]
+fn an_unstated_rotor_inertia_is_searched_over_the_rigs_own_masses() {
+    // The ENME403 rig states no rotor inertia: its range is the rotor's mass at the pinion,
+    // J (G / r)², from a thousandth to a hundred times the cart and pendulum, not a factor
+    // around the thesis's small motor. The thesis's rig file states its own range (×8).
+    use pendulab::identify::free::white_box_free;
+    let inertia_bounds = |rig: &Rig| {
+        let param = white_box_free(rig)
+            .into_iter()
+            .find(|p| p.path == "motor.rotor_inertia_kg_m2")
+            .expect("the rotor inertia is free");
+        (param.lo, param.hi)
+    };
+    let rig = Rig::built_in("enme403").expect("built in");
+    let model = rig.model().expect("a cart");
+    let per_reflected_kg = model.motor.travel_per_motor_rad_m().powi(2);
+    let moving_kg = model.cart.mass_kg + model.stick.mass_kg;
+    let (lo, hi) = inertia_bounds(&rig);
+    assert!(
+        (hi / per_reflected_kg / moving_kg - 100.0).abs() < 1e-9,
+        "{hi}"
+    );
+    assert!(
+        (lo / per_reflected_kg / moving_kg - 1e-3).abs() < 1e-12,
+        "{lo}"
+    );
+    let thesis = Rig::built_in("thesis").expect("built in");
+    let stated = thesis.model().expect("a cart").motor.rotor_inertia_kg_m2;
+    let (lo, hi) = inertia_bounds(&thesis);
+    assert!((hi / stated - 8.0).abs() < 1e-9 && (stated / lo - 8.0).abs() < 1e-9);
+}
+
+#[test]
+fn the_observers_noise_fitted_on_a_record_predicts_it_no_worse_and_is_saved() {
+    // The process noise is fitted on a grid that holds the stated levels: the fitted filter
+    // predicts its own record at the fit's horizon at least as well, and a saved model brings
+    // the levels back for the next record.
+    use pendulab::identify::observer::process_noise_levels;
+    use pendulab::identify::predict::{fit_noise, horizon_samples, NOISE_FIT_HORIZON_SECS};
+    use pendulab::identify::saved::SavedModel;
+    let record = load_on(REAL_RUN, "enme403")
+        .expect("loads")
+        .span(0.0, 3.0)
+        .expect("a span");
+    let model = white_box_model(&record);
+    let fitted = fit_noise(&model, &record).expect("fits");
+    let horizon = horizon_samples(&record, NOISE_FIT_HORIZON_SECS);
+    let mean_fit = |params: &Params| {
+        predict(params, &record, horizon)
+            .expect("predicts")
+            .fits(&record)
+            .mean()
+    };
+    let (stated, tuned) = (mean_fit(&model), mean_fit(&fitted));
+    assert!(
+        tuned >= stated,
+        "fitted {tuned} % against stated {stated} %"
+    );
+    let levels = process_noise_levels(&fitted);
+    assert!(levels.0 > 0.0 && levels.1 > 0.0, "{levels:?}");
+    let text = SavedModel::new(&fitted, &[], &record, None)
+        .to_json()
+        .expect("serializes");
+    let reloaded = SavedModel::from_json(&text)
+        .expect("reads")
+        .model_for(&record)
+        .expect("the same rig");
+    assert_eq!(process_noise_levels(&reloaded), levels);
+    // An impossible level is refused by name.
+    let mut bad = fitted.clone();
+    bad.estimation.cart_force_noise_n = Some(-1.0);
+    let error = bad.validate().expect_err("refused").to_string();
+    assert!(error.contains("estimation.cart_force_noise_n"), "{error}");
 }

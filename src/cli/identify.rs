@@ -333,15 +333,16 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
     }
     free.extend(white_box_free(&record.rig));
     let result = fit(&model, &free, &record, &options)?;
-    if let Some(path) = &args.save {
-        save_model(
+    let noise = match &args.save {
+        Some(path) => Some(save_model(
             path,
             &result.params,
             &result.fitted,
             &record,
             args.record.span,
-        )?;
-    }
+        )?),
+        None => None,
+    };
     if args.record.json {
         return json_line(
             out,
@@ -353,6 +354,10 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
                 "converged": result.converged,
                 "termination": result.termination,
                 "history": result.history,
+                "observer_noise": noise.map(|(force_n, torque_nm)| json!({
+                    "cart_force_n": force_n,
+                    "pivot_torque_nm": torque_nm,
+                })),
             }),
         );
     }
@@ -378,21 +383,32 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
             p.path, p.value, p.unit
         )?;
     }
+    if let Some((force_n, torque_nm)) = noise {
+        writeln!(
+            out,
+            "observer noise, fitted on the same record {:.2} s ahead: {force_n:.3e} N on the cart, {torque_nm:.3e} N m at the pivot",
+            crate::identify::predict::NOISE_FIT_HORIZON_SECS
+        )?;
+    }
     Ok(())
 }
 
-/// Writes a saved model; a failure to write is an error the user sees.
+/// Writes a saved model, with its observer's noise fitted on the same record
+/// ([`crate::identify::predict::fit_noise`]); a failure to write is an error the user sees.
+/// Returns the noise levels fitted (N on the cart, N m at the pivot).
 fn save_model(
     path: &Path,
     params: &Params,
     fitted: &[crate::identify::fit::FittedParam],
     record: &Record,
     span: Option<(f64, f64)>,
-) -> Result<(), CliError> {
-    let text = SavedModel::new(params, fitted, record, span)
+) -> Result<(f64, f64), CliError> {
+    let params = crate::identify::predict::fit_noise(params, record)?;
+    let text = SavedModel::new(&params, fitted, record, span)
         .to_json()
         .map_err(|e| io_error(path, e))?;
-    std::fs::write(path, text + "\n").map_err(|e| io_error(path, e))
+    std::fs::write(path, text + "\n").map_err(|e| io_error(path, e))?;
+    Ok(crate::identify::observer::process_noise_levels(&params))
 }
 
 /// `pendulab diagnose`.

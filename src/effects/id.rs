@@ -17,11 +17,12 @@ pub enum EffectId {
     Quantization,
     SensorNoise,
     InputDelay,
+    ConstantForce,
 }
 
 impl EffectId {
     /// Every effect, in the order the thesis meets them.
-    pub const ALL: [EffectId; 11] = [
+    pub const ALL: [EffectId; 12] = [
         EffectId::DeadZone,
         EffectId::Backlash,
         EffectId::WormSelfLocking,
@@ -33,5 +34,6 @@ impl EffectId {
         EffectId::Quantization,
         EffectId::SensorNoise,
         EffectId::InputDelay,
+        EffectId::ConstantForce,
     ];
 }

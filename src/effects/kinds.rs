@@ -33,6 +33,8 @@ pub struct Effects {
     pub sensor_noise: SensorNoise,
     /// See [`InputDelay`].
     pub input_delay: InputDelay,
+    /// See [`ConstantForce`].
+    pub constant_force: ConstantForce,
 }
 
 impl Effects {
@@ -50,6 +52,7 @@ impl Effects {
             EffectId::Quantization => self.quantization.enabled,
             EffectId::SensorNoise => self.sensor_noise.enabled,
             EffectId::InputDelay => self.input_delay.enabled,
+            EffectId::ConstantForce => self.constant_force.enabled,
         }
     }
 
@@ -67,6 +70,7 @@ impl Effects {
             EffectId::Quantization => &mut self.quantization.enabled,
             EffectId::SensorNoise => &mut self.sensor_noise.enabled,
             EffectId::InputDelay => &mut self.input_delay.enabled,
+            EffectId::ConstantForce => &mut self.constant_force.enabled,
         };
         *flag = enabled;
     }
@@ -183,6 +187,10 @@ impl Effects {
             self.input_delay.delay_secs,
             0.0,
             1.0,
+        )?;
+        check_finite(
+            "effects.constant_force.force_n",
+            self.constant_force.force_n,
         )?;
         Ok(())
     }
@@ -449,6 +457,31 @@ impl Default for InputDelay {
         Self {
             enabled: false,
             delay_secs: 2e-3,
+        }
+    }
+}
+
+/// `constant_force`: a constant force on the cart along the rail, N, positive toward +x: a
+/// rail that is not level (m g sin θ for a tilt θ), a cable's pull, or an offset in the
+/// motor's driver (its offset voltage times the force per volt): a load disturbance in the
+/// sense of Åström and Hägglund's *Advanced PID Control*. The thesis does not report one (its
+/// cart runs on the floor); lab carts on a rail often show it as a command that is not zero on
+/// average while the cart stands.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ConstantForce {
+    /// Whether the effect is on. Default off.
+    pub enabled: bool,
+    /// The force, N. Default 0.1 N, an estimate: the thesis's 0.5 kg cart and stick on a
+    /// floor 1.2 degrees off level (0.5 kg x 9.81 m/s² x sin 1.2°).
+    pub force_n: f64,
+}
+
+impl Default for ConstantForce {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            force_n: 0.1,
         }
     }
 }

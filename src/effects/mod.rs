@@ -14,4 +14,4 @@ pub use kinds::{
     AngleOffset, Backlash, BatterySag, CoulombFriction, DeadZone, Effects, InputDelay,
     PivotFriction, Quantization, SensorNoise, TireSlip, WormSelfLocking,
 };
-pub use spec::{EffectSpec, ParamSpec, Slider, Strength, CANDIDATES, SPECS};
+pub use spec::{EffectSpec, ParamSpec, Slider, Strength, CANDIDATES, MYSTERY_SECRETS, SPECS};

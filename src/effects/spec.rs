@@ -46,6 +46,8 @@ pub struct Strength {
     pub fit_bounds: (f64, f64),
     /// Search in log p (a strength spanning decades); otherwise in p.
     pub fit_log: bool,
+    /// Whether a bundled mystery cart, a cart of the thesis's kind, may hide it.
+    pub mystery: bool,
 }
 
 /// A parameter the app offers as a slider.
@@ -109,8 +111,13 @@ const INPUT_DELAY: ParamSpec = param!("effects.input_delay.delay_secs", "s", |e|
     .input_delay
     .delay_secs);
 
+/// effects.constant_force.force_n, a strength and a slider alike.
+const CONSTANT_FORCE: ParamSpec = param!("effects.constant_force.force_n", "N", |e| e
+    .constant_force
+    .force_n);
+
 /// Every effect, in the order of [`EffectId::ALL`].
-pub const SPECS: [EffectSpec; 11] = [
+pub const SPECS: [EffectSpec; 12] = [
     EffectSpec {
         effect: EffectId::DeadZone,
         id: "dead_zone",
@@ -122,6 +129,7 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: false,
             fit_bounds: (0.005, 0.5),
             fit_log: true,
+            mystery: true,
         }),
         sliders: &[Slider {
             label: "dead zone (V)",
@@ -141,6 +149,7 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: false,
             fit_bounds: (5e-5, 5e-3),
             fit_log: true,
+            mystery: true,
         }),
         sliders: &[Slider {
             label: "backlash play (m)",
@@ -162,6 +171,7 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: false,
             fit_bounds: (-0.95, -0.02),
             fit_log: false,
+            mystery: true,
         }),
         sliders: &[],
     },
@@ -187,6 +197,7 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: false,
             fit_bounds: (0.05, 1.5),
             fit_log: true,
+            mystery: true,
         }),
         sliders: &[Slider {
             label: "tire μ static",
@@ -225,6 +236,7 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: false,
             fit_bounds: (0.01, 4.0),
             fit_log: true,
+            mystery: true,
         }),
         sliders: &[],
     },
@@ -249,6 +261,7 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: false,
             fit_bounds: (1e-5, 3e-2),
             fit_log: true,
+            mystery: true,
         }),
         sliders: &[Slider {
             label: "pivot stiction (N m)",
@@ -278,6 +291,7 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: true,
             fit_bounds: (-0.06, 0.06),
             fit_log: false,
+            mystery: true,
         }),
         sliders: &[Slider {
             label: "angle zero error (rad)",
@@ -299,6 +313,7 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: false,
             fit_bounds: (0.05, 10.0),
             fit_log: true,
+            mystery: true,
         }),
         sliders: &[],
     },
@@ -336,11 +351,33 @@ pub const SPECS: [EffectSpec; 11] = [
             signed: false,
             fit_bounds: (2e-4, 3e-2),
             fit_log: true,
+            mystery: true,
         }),
         sliders: &[Slider {
             label: "output delay (s)",
             param: INPUT_DELAY,
             range: (0.0, 0.05),
+        }],
+    },
+    EffectSpec {
+        effect: EffectId::ConstantForce,
+        id: "constant_force",
+        label: "constant force",
+        physics: "a constant push on the cart along the rail: a rail not level, a cable's pull or \
+                  the driver's offset voltage (a rig's effect; the thesis's cart has none)",
+        strength: Some(Strength {
+            param: CONSTANT_FORCE,
+            // The thesis's cart a degree or two off level: 0.5 kg g sin(0.6° to 2.3°).
+            typical: (0.05, 0.2),
+            signed: true,
+            fit_bounds: (-1.0, 1.0),
+            fit_log: false,
+            mystery: false,
+        }),
+        sliders: &[Slider {
+            label: "constant force (N)",
+            param: CONSTANT_FORCE,
+            range: (-1.0, 1.0),
         }],
     },
 ];
@@ -356,6 +393,38 @@ const CANDIDATE_COUNT: usize = {
         k += 1;
     }
     count
+};
+
+/// How many candidates a mystery cart may hide.
+const MYSTERY_COUNT: usize = {
+    let mut count = 0;
+    let mut k = 0;
+    while k < SPECS.len() {
+        if let Some(strength) = &SPECS[k].strength {
+            if strength.mystery {
+                count += 1;
+            }
+        }
+        k += 1;
+    }
+    count
+};
+
+/// The effects a bundled mystery cart may hide: the candidates of a cart of the thesis's kind,
+/// in the order of [`SPECS`].
+pub const MYSTERY_SECRETS: [EffectId; MYSTERY_COUNT] = {
+    let mut out = [EffectId::DeadZone; MYSTERY_COUNT];
+    let (mut k, mut n) = (0, 0);
+    while k < SPECS.len() {
+        if let Some(strength) = &SPECS[k].strength {
+            if strength.mystery {
+                out[n] = SPECS[k].effect;
+                n += 1;
+            }
+        }
+        k += 1;
+    }
+    out
 };
 
 /// The effects a diagnosis tries: those with a strength, in the order of [`SPECS`].
@@ -475,8 +544,17 @@ mod tests {
 
     #[test]
     fn the_candidates_are_the_effects_with_a_strength() {
-        assert_eq!(CANDIDATES.len(), 9);
+        assert_eq!(CANDIDATES.len(), 10);
         assert!(!CANDIDATES.contains(&EffectId::Quantization));
         assert!(!CANDIDATES.contains(&EffectId::SensorNoise));
+    }
+
+    #[test]
+    fn a_mystery_cart_hides_a_candidate_of_the_thesis_cart() {
+        // Every candidate but the constant force, a rig's effect: the bundled carts keep the
+        // secrets they had before it was added.
+        assert_eq!(MYSTERY_SECRETS.len(), CANDIDATES.len() - 1);
+        assert!(MYSTERY_SECRETS.iter().all(|e| CANDIDATES.contains(e)));
+        assert!(!MYSTERY_SECRETS.contains(&EffectId::ConstantForce));
     }
 }

@@ -138,6 +138,11 @@ fn signature_words(effect: EffectId, s: &Signatures) -> String {
              delay shifts the response behind the input)",
             s.x_input_lag_samples
         ),
+        EffectId::ConstantForce => format!(
+            "the command has a mean of {:.2} of its RMS (a cart pushed along the rail needs a \
+             command that is not zero on average to stand)",
+            s.vc_bias
+        ),
         EffectId::Quantization | EffectId::SensorNoise => String::new(),
     }
 }

@@ -198,15 +198,23 @@ fn fittable_facts() -> Vec<FittableFact> {
 /// Factors within which the white-box parameters no rig states are searched, around the
 /// simulator's estimates (section 4.4 took them from the literature or estimated them):
 /// the driver gain K_c within a factor of 4 (the thesis's K_f of about 4/3 m/(V s) is itself
-/// a rough figure), the rotor inertia J within 8 (a small motor's armature is 1e-7 to 1e-5
-/// kg m²), the motor's viscous friction f within 100 (bearings and brushes vary by decades).
+/// a rough figure), the motor's viscous friction f within 100 (bearings and brushes vary by
+/// decades).
 const UNSTATED_DRIVER_GAIN_FACTOR: f64 = 4.0;
-const UNSTATED_INERTIA_FACTOR: f64 = 8.0;
 const VISCOUS_FRICTION_FACTOR: f64 = 100.0;
+
+/// The range of a rotor inertia no rig states, as the mass it puts at the wheel or pinion,
+/// J (G / r)², over the rig's moving mass (cart and pendulum): from a thousandth to a hundred
+/// times. Small motors' armatures are 1e-7 to 1e-5 kg m² and a 100 W motor's 1e-4 (makers'
+/// catalogues), and a gearbox multiplies them by G² at the motor side (its own gears add more):
+/// the thesis's worm puts its 1.3e-6 kg m² rotor at about 1.1 kg, twice its cart, and a
+/// 3.7:1 gearbox on an 18 mm pinion puts 1e-4 kg m² at 4 kg. A range set by the rig's own
+/// masses, not by the thesis's motor.
+const UNSTATED_REFLECTED_MASS_RATIO: (f64, f64) = (1e-3, 100.0);
 
 /// The white-box parameters a fit estimates for a record of `rig`: every fact the rig states
 /// with an uncertainty, within it; the driver gain and the rotor inertia when the rig does not
-/// state them, within the factors above; and always the motor's viscous friction f (no rig
+/// state them, within the ranges above; and always the motor's viscous friction f (no rig
 /// states it). Together they set the position model's K_f and τ_f (eq. 4.20, 4.22). A fact
 /// stated without an uncertainty is known and stays. The bounds are around the rig's own
 /// values ([`Rig::model`]), not the thesis cart's.
@@ -224,10 +232,15 @@ pub fn white_box_free(rig: &Rig) -> Vec<FreeParam> {
                     value / UNSTATED_DRIVER_GAIN_FACTOR,
                     value * UNSTATED_DRIVER_GAIN_FACTOR,
                 )),
-                "motor_inertia_kg_m2" => Some((
-                    value / UNSTATED_INERTIA_FACTOR,
-                    value * UNSTATED_INERTIA_FACTOR,
-                )),
+                "motor_inertia_kg_m2" => {
+                    let moving_kg = model.cart.mass_kg + model.stick.mass_kg;
+                    let per_reflected_kg = model.motor.travel_per_motor_rad_m().powi(2);
+                    let (lo, hi) = UNSTATED_REFLECTED_MASS_RATIO;
+                    Some((
+                        (lo * moving_kg * per_reflected_kg).min(value),
+                        (hi * moving_kg * per_reflected_kg).max(value),
+                    ))
+                }
                 _ => None,
             },
         };
@@ -266,7 +279,7 @@ pub fn effect_free(effect: EffectId) -> Result<Vec<FreeParam>, IdentifyError> {
 /// The largest friction coefficient a drive's friction force is searched up to on a rig
 /// heavier than the thesis's cart: a dry contact of steel or plastic parts (0.1 to 0.5;
 /// any engineering handbook's table of friction coefficients).
-const FRICTION_COEFFICIENT_BOUND: f64 = 0.5;
+const FRICTION_COEFFICIENT_BOUND: f64 = 1.0;
 
 /// [`effect_free`] for a model of a given rig: the specification's bounds, which suit the
 /// thesis's cart, widened where the rig is bigger: a friction force (N) up to a friction
@@ -286,6 +299,10 @@ pub fn effect_free_on(effect: EffectId, model: &Params) -> Result<Vec<FreeParam>
             _ => param.hi,
         };
         param.hi = param.hi.max(widened_hi);
+        // A signed strength (a constant force, a zero error) is searched both ways alike.
+        if param.lo < 0.0 {
+            param.lo = param.lo.min(-param.hi);
+        }
     }
     Ok(free)
 }

@@ -18,7 +18,8 @@ use crate::measurement::Record;
 use crate::params::Params;
 use crate::sim::Simulation;
 
-use super::{IdentifyError, CANDIDATES};
+use super::IdentifyError;
+use crate::effects::MYSTERY_SECRETS;
 
 /// What a mystery cart really is, for checking an answer.
 #[derive(Clone, Debug, Serialize)]
@@ -38,11 +39,11 @@ pub struct MysteryCart {
 /// wrong. Pivot friction is left out; longer carts come from `pendulab generate --seconds 60`.
 pub const MYSTERY_SEEDS: [u64; 8] = [11, 12, 13, 15, 17, 18, 20, 22];
 
-/// The hidden effect of bundled mystery cart `seed`: one of the candidates or none.
+/// The hidden effect of bundled mystery cart `seed`: one of [`MYSTERY_SECRETS`] or none.
 pub fn mystery_hidden(seed: u64) -> Option<EffectId> {
-    let choices = CANDIDATES.len() as u64 + 1;
+    let choices = MYSTERY_SECRETS.len() as u64 + 1;
     let pick = (seed.wrapping_mul(2654435761) >> 7) % choices;
-    CANDIDATES.get(pick as usize).copied()
+    MYSTERY_SECRETS.get(pick as usize).copied()
 }
 
 /// Draws the cart for `hidden` and `seed`.
@@ -183,7 +184,7 @@ mod tests {
         let secrets: Vec<Option<EffectId>> =
             MYSTERY_SEEDS.iter().map(|&s| mystery_hidden(s)).collect();
         for secret in secrets.iter().flatten() {
-            assert!(CANDIDATES.contains(secret), "{secret}");
+            assert!(MYSTERY_SECRETS.contains(secret), "{secret}");
         }
         let mut distinct = secrets.clone();
         distinct.sort();
@@ -194,8 +195,8 @@ mod tests {
         let spread: std::collections::BTreeSet<_> = (0..200).map(mystery_hidden).collect();
         assert_eq!(
             spread.len(),
-            CANDIDATES.len() + 1,
-            "every candidate and none occur"
+            MYSTERY_SECRETS.len() + 1,
+            "every secret and none occur"
         );
     }
 }

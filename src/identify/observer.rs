@@ -11,14 +11,17 @@
 //! at upright or hanging (φ = π) as the estimate's angle is nearer, so swings and swing-ups
 //! are followed too.
 //!
-//! Noise levels (stated, not tuned on the data):
+//! Noise levels:
 //! - measurement: each sensor's quantum as a uniform error (step / √12) and the angle sensor's
 //!   noise, from the model's interface (the rig's facts);
-//! - process: a white force on the cart of 0.1 times the cart's and pendulum's weight (about
+//! - process: a white force on the cart and a white torque at the pivot, each held over a
+//!   sample. Stated by default: the force 0.1 times the cart's and pendulum's weight (about
 //!   the Coulomb friction of a cart on a rail or of a small gear train, which the white-box
-//!   model leaves out, section 3.6) and a white torque at the pivot of 1 % of the pendulum's
-//!   gravity torque at one radian, each held over a sample. Left out: correlation between the
-//!   disturbances and the measurement noise.
+//!   model leaves out, section 3.6), the torque 1 % of the pendulum's gravity torque at one
+//!   radian. A model fitted to a record has them fitted too ([`super::predict::fit_noise`]): the steady-state
+//!   gain is then the one that predicts that record best, as the innovations form of a
+//!   prediction-error model estimates its K (Ljung, section 4.3), and a held-out record
+//!   judges it. Left out: correlation between the disturbances and the measurement noise.
 
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, RowVector4, Vector2, Vector4};
 
@@ -211,16 +214,30 @@ fn correct(plant: &Plant, state: &mut PlantState, delta: &Vector4<f64>) {
     plant.reconcile(state);
 }
 
+/// The process noise's levels of `params`: the force on the cart, N, and the torque at the
+/// pivot, N m, as the model states them or by default (see the module's text).
+pub fn process_noise_levels(params: &Params) -> (f64, f64) {
+    let pendulum = crate::plant::pendulum_of(&params.stick);
+    let weight_n = (params.cart.mass_kg + pendulum.mass_kg) * GRAVITY_M_PER_S2;
+    let gravity_torque_nm = pendulum.first_moment_kg_m() * GRAVITY_M_PER_S2;
+    let estimation = &params.estimation;
+    (
+        estimation
+            .cart_force_noise_n
+            .unwrap_or(FORCE_NOISE_PER_WEIGHT * weight_n),
+        estimation
+            .pivot_torque_noise_nm
+            .unwrap_or(TORQUE_NOISE_PER_GRAVITY_TORQUE * gravity_torque_nm),
+    )
+}
+
 /// The process noise over one sample at rest at `angle_rad`: a white force on the cart and a
 /// white torque at the pivot, each held over the sample, through the inverse mass matrix of
 /// eq. 4.1 and 4.2 into velocity increments (positions neglected: they are a sample's
 /// integral of these, T_s/2 smaller).
 fn process_noise(params: &Params, angle_rad: f64, ts: f64) -> Result<Matrix4<f64>, IdentifyError> {
     let pendulum = crate::plant::pendulum_of(&params.stick);
-    let total_mass = params.cart.mass_kg + pendulum.mass_kg;
-    let force_std_n = FORCE_NOISE_PER_WEIGHT * total_mass * GRAVITY_M_PER_S2;
-    let torque_std_nm =
-        TORQUE_NOISE_PER_GRAVITY_TORQUE * pendulum.first_moment_kg_m() * GRAVITY_M_PER_S2;
+    let (force_std_n, torque_std_nm) = process_noise_levels(params);
     let mass = crate::plant::cart_stick::CartStickMass::new(
         params.cart.mass_kg
             + params.motor.rotor_inertia_kg_m2 / params.motor.travel_per_motor_rad_m().powi(2),

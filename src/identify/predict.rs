@@ -239,3 +239,48 @@ pub fn fit_by_horizon(
 ) -> Result<Vec<(f64, Fits)>, IdentifyError> {
     Ok(Predictor::new(params, record)?.fits_by_horizon(record, horizons_secs))
 }
+
+/// The horizon over which [`fit_noise`] judges a filter, s: long enough that the velocity
+/// estimate decides the angle's prediction (an upright pendulum's unstable pole of 5 rad/s
+/// doubles an error in 0.14 s), short enough to stay before the free stick has left the data.
+pub const NOISE_FIT_HORIZON_SECS: f64 = 0.2;
+
+/// Multiples of the stated process noise [`fit_noise`] tries, a factor √10 apart.
+const NOISE_FACTORS: [f64; 7] = [0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0];
+
+/// `params` with the process noise levels that predict `record` best
+/// [`NOISE_FIT_HORIZON_SECS`] ahead (the mean of the x and φ fits): the force's factor over
+/// [`NOISE_FACTORS`] with the stated torque, then the torque's with that force, each the best
+/// of seven. Fitted with the model on the same record; a held-out record judges the result.
+pub fn fit_noise(params: &Params, record: &Record) -> Result<Params, IdentifyError> {
+    let (force_n, torque_nm) = super::observer::process_noise_levels(params);
+    let horizon = horizon_samples(record, NOISE_FIT_HORIZON_SECS);
+    let score = |force: f64, torque: f64| -> Result<f64, IdentifyError> {
+        let mut trial = params.clone();
+        trial.estimation.cart_force_noise_n = Some(force);
+        trial.estimation.pivot_torque_noise_nm = Some(torque);
+        let fits = predict(&trial, record, horizon)?.fits(record);
+        let mean = fits.mean();
+        Ok(if mean.is_finite() {
+            mean
+        } else {
+            f64::NEG_INFINITY
+        })
+    };
+    let best_of = |candidates: &mut dyn Iterator<Item = (f64, f64)>| {
+        let mut best: Option<((f64, f64), f64)> = None;
+        for (force, torque) in candidates {
+            let value = score(force, torque)?;
+            if best.is_none_or(|(_, b)| value > b) {
+                best = Some(((force, torque), value));
+            }
+        }
+        Ok::<_, IdentifyError>(best.map_or((force_n, torque_nm), |(levels, _)| levels))
+    };
+    let (force, _) = best_of(&mut NOISE_FACTORS.iter().map(|f| (f * force_n, torque_nm)))?;
+    let (force, torque) = best_of(&mut NOISE_FACTORS.iter().map(|f| (force, f * torque_nm)))?;
+    let mut fitted = params.clone();
+    fitted.estimation.cart_force_noise_n = Some(force);
+    fitted.estimation.pivot_torque_noise_nm = Some(torque);
+    Ok(fitted)
+}

@@ -130,6 +130,10 @@ pub struct Signatures {
     pub phi_slow_pivot_ratio: f64,
     /// Mean of the angle residual over its RMS: a constant bias points to a sensor zero error.
     pub phi_bias: f64,
+    /// Mean of V_c over its RMS: a balanced cart that something pushes along the rail needs a
+    /// command that is not zero on average (a constant force).
+    #[serde(default)]
+    pub vc_bias: f64,
     /// Lag (samples) of the largest correlation of the position residual with the input's
     /// increments: an unmodelled delay shows at lag 0 or 1.
     pub x_input_lag_samples: i64,
@@ -290,6 +294,10 @@ pub fn analyse(record: &Record, prediction: &Prediction) -> ResidualAnalysis {
         phi_bias: {
             let mean = phi.residual.iter().sum::<f64>() / n.max(1) as f64;
             mean / rms(&phi.residual).max(1e-12)
+        },
+        vc_bias: {
+            let mean = vc.iter().sum::<f64>() / vc.len().max(1) as f64;
+            mean / rms(vc).max(1e-12)
         },
         x_input_lag_samples: best_lag as i64 - 5,
     };

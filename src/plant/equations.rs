@@ -73,6 +73,8 @@ pub struct Equations {
     pub(super) gravity_m_per_s2: f64,
     pub(super) drive: DriveModel,
     pub(super) pivot_friction: Option<PivotFriction>,
+    /// The `constant_force` on the cart, N (0 without it).
+    pub(super) constant_force_n: f64,
 }
 
 impl Equations {
@@ -210,6 +212,7 @@ impl Equations {
         {
             force[MOTOR] -= friction.sliding_force_n * direction;
         }
+        force[CART] += self.constant_force_n;
         if let Some(friction) = &self.pivot_friction {
             let omega = y.angular_velocity_rad_per_s;
             force[STICK] -= friction.viscous_nm_s_per_rad * omega;

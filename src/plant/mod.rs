@@ -26,7 +26,9 @@
 //! step integrated. Entering a holding mode applies the inelastic impulse that makes the
 //! constraint hold (the worm striking the gear after the play, Figure 3.5). Holding contacts
 //! are released only when their force exceeds the limit, so stick-slip does not chatter.
-//! Impulses are inelastic and sliding forces oppose sliding, so the plant never gains energy.
+//! Impulses are inelastic and sliding forces oppose sliding, so the plant never gains energy
+//! beyond the work of the motor and of the `constant_force` on the cart (a rail not level, a
+//! cable's pull: a known force F on the cart's row of the equations, doing work F Δx).
 //!
 //! The parts, one file each: the state ([`state`]), the equations of motion in given modes
 //! ([`equations`], with the cart and stick of eq. 4.1 and 4.2 in [`cart_stick`]), the drive
@@ -82,6 +84,11 @@ impl Plant {
                 .pivot_friction
                 .enabled
                 .then(|| effects.pivot_friction.clone()),
+            constant_force_n: if effects.constant_force.enabled {
+                effects.constant_force.force_n
+            } else {
+                0.0
+            },
         };
         Self { equations }
     }

@@ -360,7 +360,7 @@ pub struct IntegrationParams {
 /// The disturbances a state observer of the model assumes, beyond the sensors' own noise: a
 /// white force on the cart and a white torque at the pivot, each held over a sample. `None`
 /// takes the stated defaults of `identify::observer`, scaled by the rig; a fit on a record
-/// sets them (`identify::observer::fit_noise`).
+/// sets them (`identify::predict::fit_noise`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EstimationParams {

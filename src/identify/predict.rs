@@ -249,9 +249,10 @@ pub const NOISE_FIT_HORIZON_SECS: f64 = 0.2;
 const NOISE_FACTORS: [f64; 7] = [0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0];
 
 /// `params` with the process noise levels that predict `record` best
-/// [`NOISE_FIT_HORIZON_SECS`] ahead (the mean of the x and φ fits): the force's factor over
-/// [`NOISE_FACTORS`] with the stated torque, then the torque's with that force, each the best
-/// of seven. Fitted with the model on the same record; a held-out record judges the result.
+/// [`NOISE_FIT_HORIZON_SECS`] ahead (the mean of the x and φ fits): the force's factor, of
+/// seven a √10 apart from 0.03 to 30 times the stated level, with the stated torque, then the
+/// torque's with that force. Fitted with the model on the same record; a held-out record
+/// judges the result.
 pub fn fit_noise(params: &Params, record: &Record) -> Result<Params, IdentifyError> {
     let (force_n, torque_nm) = super::observer::process_noise_levels(params);
     let horizon = horizon_samples(record, NOISE_FIT_HORIZON_SECS);

@@ -15,6 +15,10 @@ use crate::error::ParamError;
 /// Standard gravity, m/s².
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
 
+/// The largest `stick.fall_angle_rad`, rad: a hundred turns, beyond any swing-up a run records
+/// (the angle is unwrapped: it counts the turns).
+pub const MAX_FALL_ANGLE_RAD: f64 = 200.0 * std::f64::consts::PI;
+
 /// The whole configuration of a run: plant, interface, effects, controller, excitation, start.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -108,6 +112,8 @@ pub struct StickParams {
     /// Inertia about the centre of mass J_c, kg m²; `None` for a uniform rod (m_p L²/12).
     pub inertia_com_kg_m2: Option<f64>,
     /// Tilt beyond which the stick counts as fallen, rad. Default 0.349 rad (±20°, chapter 1).
+    /// An experiment that is not meant to stay upright (the pendulum hanging down, a
+    /// swing-up) sets it beyond the angles it reaches, up to [`MAX_FALL_ANGLE_RAD`].
     pub fall_angle_rad: f64,
 }
 
@@ -477,7 +483,7 @@ impl Params {
             "stick.fall_angle_rad",
             self.stick.fall_angle_rad,
             0.0,
-            std::f64::consts::FRAC_PI_2,
+            MAX_FALL_ANGLE_RAD,
         )?;
         check_range(
             "initial.angle_rad",

@@ -433,3 +433,83 @@ fn the_observers_noise_fitted_on_a_record_predicts_it_no_worse_and_is_saved() {
     let error = bad.validate().expect_err("refused").to_string();
     assert!(error.contains("estimation.cart_force_noise_n"), "{error}");
 }
+
+#[test]
+fn a_model_fitted_hanging_down_predicts_the_cart_upright_and_the_other_way_round() {
+    // A lab identifies its cart with the pendulum hanging (safe, open loop) and controls it
+    // upright. On a cart of our generator: a 20 s balanced run, and the same cart hanging
+    // under a random binary command (the cart runs to and fro, the pendulum swings), its angle
+    // sensor turning through every angle. The white-box parameters fitted on either run
+    // predict the other 0.5 s ahead with less error than the white box, with the full nonlinear
+    // equations at every angle (no "fallen" cut-off in a run that hangs): less error left.
+    use pendulab::control::ControllerMode;
+    use pendulab::excitation::ExcitationKind;
+    use pendulab::identify::fit::{fit, white_box_free, FitOptions};
+    use pendulab::identify::generate::{generate, record_run};
+    use pendulab::identify::predict::horizon_samples;
+    use std::f64::consts::PI;
+    let (cart, upright) = generate(None, 4, 20.0).expect("a balanced run");
+    let mut hanging_cart = cart.clone();
+    let params = &mut hanging_cart.params;
+    params.controller.mode = ControllerMode::Off;
+    params.initial.angle_rad = PI;
+    params.stick.fall_angle_rad = 20.0;
+    params.interface.angle_range_rad = 20.0;
+    params.interface.angle_step_rad = Some(2.7e-3);
+    params.excitation.kind = ExcitationKind::RandomBinary;
+    params.excitation.amplitude_v = 0.3;
+    params.excitation.start_secs = 0.0;
+    params.excitation.hold_secs = 0.2;
+    let hanging = record_run(&hanging_cart, 4, 20.0).expect("a run on the track");
+    // Read back from its file, as a user would load it: the header carries the sensor.
+    let hanging = Record::from_csv(&hanging.to_csv()).expect("loads");
+    let swing = hanging
+        .angle_rad
+        .iter()
+        .map(|a| (a - PI).abs())
+        .fold(0.0, f64::max);
+    // It swings far from hanging (beyond a right angle on this cart), never over the top.
+    assert!(
+        swing > 0.5 && swing < PI,
+        "the pendulum swings about hanging: {swing}"
+    );
+    let free = white_box_free(&upright.rig);
+    let fitted_on = |record: &Record| {
+        fit(
+            &white_box_model(record),
+            &free,
+            record,
+            &FitOptions::default(),
+        )
+        .expect("fits")
+        .params
+    };
+    // The fitted physical values in the model of the other record (its own interface).
+    let carried = |from: &Params, to: &Record| {
+        let mut model = white_box_model(to);
+        for param in &free {
+            param.set(&mut model, param.value(from));
+        }
+        model
+    };
+    let mean_fit = |params: &Params, record: &Record| {
+        predict(params, record, horizon_samples(record, 0.5))
+            .expect("predicts")
+            .fits(record)
+            .mean()
+    };
+    for (from, to, name) in [
+        (&hanging, &upright, "upright"),
+        (&upright, &hanging, "hanging"),
+    ] {
+        let white = mean_fit(&white_box_model(to), to);
+        let cross = mean_fit(&carried(&fitted_on(from), to), to);
+        println!("{name}: white box {white:.2} %, fitted on the other run {cross:.2} %");
+        // The error left (100 - fit) falls by at least 5 %: the hanging run is predicted to
+        // within a percent by either, and measured: 19.2 → 17.6 upright, 0.77 → 0.53 hanging.
+        assert!(
+            100.0 - cross < 0.95 * (100.0 - white),
+            "{name}: fitted on the other run {cross} % against the white box's {white} %"
+        );
+    }
+}

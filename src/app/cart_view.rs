@@ -106,14 +106,17 @@ pub fn cart_ui(
         painter.line_segment([centre, tip], Stroke::new(2.0, colour));
     }
 
-    // The stick from the pivot on top of the cart, and the ±20° limits.
+    // The stick from the pivot on top of the cart, and the ±20° limits (none for a run that
+    // may swing through hanging: it does not fall).
     let pivot = DVec2::new(x, deck_top_m);
     let fall = params.stick.fall_angle_rad;
-    for limit in [-fall, fall] {
-        painter.line_segment(
-            [to_screen(pivot), to_screen(pivot + along(limit) * 0.4)],
-            Stroke::new(1.0, theme::GRID),
-        );
+    if fall < std::f64::consts::PI {
+        for limit in [-fall, fall] {
+            painter.line_segment(
+                [to_screen(pivot), to_screen(pivot + along(limit) * 0.4)],
+                Stroke::new(1.0, theme::GRID),
+            );
+        }
     }
     stick(x, plant.angle_rad, theme::STICK);
     if let Some(sample) = state.trace().back() {

@@ -137,6 +137,40 @@ pub fn record_run(
     fact("cart_mass_kg", format!("{:.4}", params.cart.mass_kg));
     fact("stick_mass_kg", format!("{:.4}", params.stick.mass_kg));
     fact("source", "pendulab generate (a mystery cart)".into());
+    // The interface where it is not the thesis's (a run with the pendulum hanging needs an
+    // angle sensor that turns): a rig reading the file must know its ranges and steps.
+    let thesis = crate::params::InterfaceParams::default();
+    let interface = &params.interface;
+    for (key, value, thesis_value) in [
+        (
+            "angle_range_rad",
+            interface.angle_range_rad,
+            thesis.angle_range_rad,
+        ),
+        (
+            "position_range_m",
+            interface.position_range_m,
+            thesis.position_range_m,
+        ),
+        (
+            "control_limit_v",
+            interface.control_range_v,
+            thesis.control_range_v,
+        ),
+    ] {
+        if value != thesis_value {
+            fact(key, format!("{value}"));
+        }
+    }
+    for (key, step) in [
+        ("control_step_v", interface.control_step_v),
+        ("position_step_m", interface.position_step_m),
+        ("angle_step_rad", interface.angle_step_rad),
+    ] {
+        if let Some(step) = step {
+            fact(key, format!("{step}"));
+        }
+    }
     let rig = Record::rig_with_facts(&crate::rig::Rig::thesis(), &facts)
         .map_err(|e| IdentifyError::Simulation(e.to_string()))?;
     Ok(Record {

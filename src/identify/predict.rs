@@ -20,7 +20,15 @@ use super::IdentifyError;
 
 /// A predicted angle beyond this (rad) has fallen, in a run meant to stay upright: the rest of
 /// its segment holds the value.
-const FALLEN_ANGLE_RAD: f64 = 1.5;
+pub(crate) const FALLEN_ANGLE_RAD: f64 = 1.5;
+
+/// Whether `record` is a run meant to stay upright (every measured |φ| below
+/// [`FALLEN_ANGLE_RAD`]): only there does a prediction that falls over stop. A record that
+/// hangs down, swings or swings up is followed through every angle with the full nonlinear
+/// equations.
+pub(crate) fn stays_upright(record: &Record) -> bool {
+    record.angle_rad.iter().all(|a| a.abs() < FALLEN_ANGLE_RAD)
+}
 
 /// The model's outputs along a record.
 #[derive(Clone, Debug, PartialEq)]
@@ -152,7 +160,7 @@ impl Predictor {
         let n = record.len().min(filtered.len());
         let horizon = horizon_samples.clamp(1, n.max(1));
         let stepper = Stepper::new(plant, params, record);
-        let upright_run = record.angle_rad.iter().all(|a| a.abs() < FALLEN_ANGLE_RAD);
+        let upright_run = stays_upright(record);
         let mut position_m = Vec::with_capacity(n);
         let mut angle_rad = Vec::with_capacity(n);
         let mut failed_segments = 0;

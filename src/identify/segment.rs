@@ -21,7 +21,7 @@ use crate::params::Params;
 use crate::plant::{Contact, Mesh, Plant, PlantState};
 
 use super::observer::{angle_offset_rad, sensor_noise, Stepper};
-use super::predict::{Prediction, Sensitivities};
+use super::predict::{stays_upright, Prediction, Sensitivities, FALLEN_ANGLE_RAD};
 use super::IdentifyError;
 
 /// Half-width of the local fit for the position's value and slope, s: ±0.15 s (15 samples
@@ -39,8 +39,6 @@ pub(crate) fn half_window(record: &Record, secs: f64) -> usize {
 /// Prior uncertainty of the smoothed state (x, ẋ, φ, φ̇) the estimate corrects: about the
 /// smoothing's own error at these windows, SI units.
 const STATE_PRIOR_STD: [f64; 4] = [3e-3, 2e-2, 1.5e-3, 2e-2];
-/// A predicted angle beyond this (rad) has fallen: the rest of its segment holds the last value.
-const FALLEN_ANGLE_RAD: f64 = 1.5;
 
 /// Value and slope at sample `k` of the least-squares parabola through `y` over
 /// `k - half ..= k + half` (clipped to the record), per second.
@@ -227,6 +225,7 @@ impl SegmentRun {
         let segment = Segment {
             params: &self.params,
             stepper: Stepper::new(&self.plant, &self.params, record),
+            upright_run: stays_upright(record),
         };
         let mut numeric_sensitivity: Sensitivities = Vec::new();
         let (mut xs, mut phis) = (Vec::new(), Vec::new());
@@ -314,6 +313,8 @@ struct Segment<'a> {
     params: &'a Params,
     /// The plant and the record it runs on.
     stepper: Stepper<'a>,
+    /// Whether the record is meant to stay upright: only then does a segment that falls stop.
+    upright_run: bool,
 }
 
 impl Segment<'_> {
@@ -337,9 +338,13 @@ impl Segment<'_> {
                 continue;
             }
             let result = self.stepper.advance(&mut state, k);
-            if result.is_err() || state.angle_rad.abs() > FALLEN_ANGLE_RAD {
+            let fell = self.upright_run && state.angle_rad.abs() > FALLEN_ANGLE_RAD;
+            if result.is_err() || fell || !state.angle_rad.is_finite() {
                 failed = true;
                 state.angle_rad = state.angle_rad.clamp(-FALLEN_ANGLE_RAD, FALLEN_ANGLE_RAD);
+                if !state.angle_rad.is_finite() {
+                    state.angle_rad = record.angle_rad[start];
+                }
             }
         }
         failed

@@ -52,6 +52,19 @@ fn diagnose_names_the_hidden_effect_and_recovers_its_strength() {
                 "seed {seed}: {}",
                 diagnosis.summary
             );
+            // A plausible strength is found inside its search, and the verdict names it
+            // plainly; the worm's, which the data do not determine, ends on a bound, and the
+            // verdict says so.
+            assert_eq!(
+                diagnosis.verdict_on_bound,
+                !tolerance.is_finite(),
+                "seed {seed}: {}",
+                diagnosis.summary
+            );
+            assert_eq!(
+                diagnosis.summary.contains("bound of its search"),
+                diagnosis.verdict_on_bound
+            );
             let best = &diagnosis.candidates[0];
             // The fits are bounded by the 8-bit interface's noise (the angle moves over a few
             // ADC codes), so a missing effect's share of the error is small: the rise is

@@ -65,6 +65,10 @@ pub struct Diagnosis {
     /// Effective number of independent residuals the scores use.
     pub effective_samples: f64,
     pub horizon_secs: f64,
+    /// Whether the verdict's strength ended on the bound of its search: the data want more (or
+    /// less) than the search allows, and the verdict says so.
+    #[serde(default)]
+    pub verdict_on_bound: bool,
     /// The verdict in a sentence.
     pub summary: String,
 }
@@ -98,6 +102,23 @@ impl Diagnosis {
         params.validate()?;
         Ok((params, fitted))
     }
+}
+
+/// What a verdict adds when its strength ended on the bound of its search.
+fn on_bound_note(strength: &FittedParam) -> String {
+    let (side, bound) =
+        if (strength.value - strength.lo).abs() < (strength.value - strength.hi).abs() {
+            ("lower", strength.lo)
+        } else {
+            ("upper", strength.hi)
+        };
+    format!(
+        "; but its strength ends on the {side} bound of its search ({} = {bound:.4e} {}): the \
+         data do not fix it inside the range a plausible rig has, so the effect may stand in \
+         for another one, the data may not determine its strength, or the rig's facts may be \
+         wrong",
+        strength.path, strength.unit
+    )
 }
 
 /// BIC with `n_eff` effective samples of `count` residuals whose squares sum to `cost`.
@@ -492,7 +513,13 @@ impl DiagnoseSession {
             .filter(|c| c.score > VERDICT_SCORE)
             .map(|c| c.effect);
         let base = baseline.result.fits;
-        let summary = match (verdict, candidates.first()) {
+        // The strength is the candidate's first fitted parameter.
+        let on_bound = verdict
+            .and(candidates.first())
+            .and_then(|best| best.params.first())
+            .filter(|strength| strength.at_bound)
+            .cloned();
+        let mut summary = match (verdict, candidates.first()) {
             (Some(effect), Some(best)) => format!(
                 "missing: {} ({effect}): adding it raises the fit from {:.1} % to {:.1} % (x) \
                  and from {:.1} % to {:.1} % (φ), BIC score {:.0}",
@@ -513,6 +540,9 @@ impl DiagnoseSession {
             ),
             (None, None) | (Some(_), None) => "the model already has every candidate effect".into(),
         };
+        if let Some(strength) = &on_bound {
+            summary.push_str(&on_bound_note(strength));
+        }
         self.diagnosis = Some(Diagnosis {
             baseline: base,
             baseline_params: baseline.result.fitted.clone(),
@@ -520,7 +550,36 @@ impl DiagnoseSession {
             verdict,
             effective_samples: baseline.n_eff,
             horizon_secs: self.options.horizon_secs,
+            verdict_on_bound: on_bound.is_some(),
             summary,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_strength_on_its_bound_is_named_with_the_side_and_the_bound() {
+        let strength = |value: f64| FittedParam {
+            path: "effects.coulomb_friction.sliding_force_n".into(),
+            value,
+            std: None,
+            unit: "N".into(),
+            lo: 0.01,
+            hi: 17.9,
+            at_bound: true,
+        };
+        let upper = on_bound_note(&strength(17.9));
+        assert!(
+            upper.contains("upper bound") && upper.contains("1.7900e1 N"),
+            "{upper}"
+        );
+        let lower = on_bound_note(&strength(0.01));
+        assert!(
+            lower.contains("lower bound") && lower.contains("1.0000e-2 N"),
+            "{lower}"
+        );
     }
 }

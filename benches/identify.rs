@@ -83,5 +83,26 @@ fn load_a_long_record(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, identify, load_a_long_record);
+/// The shared real run, 24.6 s at 1 kHz on the ENME403 rig, diagnosed with every candidate
+/// its gear drive has (fitted at 10 ms, `diagnose::fit_decimation`): the goal is 3 s.
+fn diagnose_a_real_run(c: &mut Criterion) {
+    let rig = match Rig::built_in("enme403") {
+        Ok(rig) => rig,
+        Err(error) => panic!("the built-in rig: {error}"),
+    };
+    let text = include_str!("../tests/data/ucant_pend_set1.csv");
+    let record = match Record::from_csv_on(text, &ColumnMapping::default(), &rig) {
+        Ok(record) => record,
+        Err(error) => panic!("the real run: {error}"),
+    };
+    let model = white_box_model(&record);
+    let mut group = c.benchmark_group("real_run_1kHz");
+    group.sample_size(10);
+    group.bench_function("diagnose_24.6s", |b| {
+        b.iter(|| diagnose(&model, &record, &FitOptions::default()).map(|d| d.verdict))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, identify, load_a_long_record, diagnose_a_real_run);
 criterion_main!(benches);

@@ -410,6 +410,52 @@ impl Record {
         Ok(record)
     }
 
+    /// Every `factor`-th sample of the record, for fitting at a lower rate where the dynamics
+    /// allow: x and φ as sampled, the command averaged over the `factor` samples it held for
+    /// (the coarse zero-order hold that gives the cart the same impulse), the rig's
+    /// `sample_time_s` the coarse one. A last block shorter than `factor` is dropped.
+    pub fn decimated(&self, factor: usize) -> Result<Self, MeasurementError> {
+        let factor = factor.max(1);
+        let blocks = self.len() / factor;
+        if blocks < MIN_SAMPLES {
+            return Err(MeasurementError::TooFewSamples {
+                samples: blocks,
+                minimum: MIN_SAMPLES,
+            });
+        }
+        let every = |values: &[f64]| (0..blocks).map(|b| values[b * factor]).collect::<Vec<_>>();
+        let control_v = (0..blocks)
+            .map(|b| {
+                self.control_v[b * factor..(b + 1) * factor]
+                    .iter()
+                    .sum::<f64>()
+                    / factor as f64
+            })
+            .collect();
+        let sample_time_secs = self.sample_time_secs * factor as f64;
+        let mut facts = self.facts.clone();
+        facts.insert("sample_time_s".into(), format!("{sample_time_secs}"));
+        let mut rig = self.rig.clone();
+        rig.add(
+            "sample_time_s",
+            &format!("{sample_time_secs}"),
+            0,
+            Origin::Header,
+        )?;
+        Ok(Self {
+            rig,
+            stick_length_m: self.stick_length_m,
+            sample_time_secs,
+            cart_mass_kg: self.cart_mass_kg,
+            stick_mass_kg: self.stick_mass_kg,
+            facts,
+            time_secs: every(&self.time_secs),
+            control_v,
+            position_m: every(&self.position_m),
+            angle_rad: every(&self.angle_rad),
+        })
+    }
+
     /// The stretch of the record from `from_secs` to `to_secs` after its first sample (the
     /// sample at `from_secs` included, the one at `to_secs` not): a part to fit on and a part
     /// to check the fit on.

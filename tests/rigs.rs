@@ -513,3 +513,33 @@ fn a_model_fitted_hanging_down_predicts_the_cart_upright_and_the_other_way_round
         );
     }
 }
+
+#[test]
+fn a_fast_record_is_diagnosed_at_ten_milliseconds_with_the_commands_impulse_kept() {
+    use pendulab::identify::diagnose::{diagnose, fit_decimation};
+    use pendulab::identify::fit::FitOptions;
+    let record = load_on(REAL_RUN, "enme403").expect("loads");
+    assert_eq!(fit_decimation(&record), 10);
+    let coarse = record.decimated(10).expect("decimates");
+    assert_eq!(coarse.len(), record.len() / 10);
+    assert!((coarse.sample_time_secs - 0.01).abs() < 1e-15);
+    assert_eq!(
+        coarse.rig.number("sample_time_s"),
+        Some(coarse.sample_time_secs)
+    );
+    // x and φ as sampled; the command's impulse over each block as the fine record's.
+    assert_eq!(coarse.position_m[7], record.position_m[70]);
+    assert_eq!(coarse.angle_rad[7], record.angle_rad[70]);
+    let fine_impulse: f64 = record.control_v[..coarse.len() * 10].iter().sum::<f64>() * 1e-3;
+    let coarse_impulse: f64 = coarse.control_v.iter().sum::<f64>() * 1e-2;
+    assert!((fine_impulse - coarse_impulse).abs() < 1e-9 * fine_impulse.abs().max(1.0));
+    // A thesis-rate record is fitted as it is.
+    let (_, thesis_run) =
+        pendulab::identify::generate::generate(None, 1, 5.0).expect("a balanced run");
+    assert_eq!(fit_decimation(&thesis_run), 1);
+    // The diagnosis says at which rate it fitted.
+    let short = record.span(0.0, 3.0).expect("a span");
+    let diagnosis =
+        diagnose(&white_box_model(&short), &short, &FitOptions::default()).expect("a diagnosis");
+    assert!((diagnosis.fit_sample_time_secs - 0.01).abs() < 1e-12);
+}

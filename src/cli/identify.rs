@@ -439,11 +439,20 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
                 })).collect::<Vec<_>>(),
                 "verdict": diagnosis.verdict.map(|e| e.id()),
                 "verdict_on_bound": diagnosis.verdict_on_bound,
+                "fit_sample_time_secs": diagnosis.fit_sample_time_secs,
                 "effective_samples": diagnosis.effective_samples,
                 "horizon_secs": diagnosis.horizon_secs,
                 "summary": diagnosis.summary,
             }),
         );
+    }
+    if diagnosis.fit_sample_time_secs > 1.5 * record.sample_time_secs {
+        writeln!(
+            out,
+            "fitted at {} ms, every {}th sample of the record (segment fits at that rate; `compare` judges a saved model at the full rate)",
+            diagnosis.fit_sample_time_secs * 1e3,
+            (diagnosis.fit_sample_time_secs / record.sample_time_secs).round()
+        )?;
     }
     writeln!(
         out,

@@ -65,6 +65,10 @@ pub struct Diagnosis {
     /// Effective number of independent residuals the scores use.
     pub effective_samples: f64,
     pub horizon_secs: f64,
+    /// The sample time the fits ran at, s: the record's, or a multiple of it
+    /// ([`fit_decimation`]).
+    #[serde(default)]
+    pub fit_sample_time_secs: f64,
     /// Whether the verdict's strength ended on the bound of its search: the data want more (or
     /// less) than the search allows, and the verdict says so.
     #[serde(default)]
@@ -119,6 +123,22 @@ fn on_bound_note(strength: &FittedParam) -> String {
          wrong",
         strength.path, strength.unit
     )
+}
+
+/// The slowest rate a diagnosis fits at, s: the thesis's 10 ms, at which every candidate is
+/// tested on our generator's carts (`tests/identify.rs`), with RK4 steps of 3.3 ms inside a
+/// sample; an upright pendulum's unstable pole (4 to 5 rad/s) and a drive's time constants
+/// (25 ms and longer) span many samples there.
+pub const FIT_SAMPLE_TIME_SECS: f64 = 0.01;
+
+/// The decimation a diagnosis of `record` fits at: the largest whole factor whose coarse
+/// sample time is at most [`FIT_SAMPLE_TIME_SECS`] (10 for a 1 kHz record, 1 at 10 ms and
+/// slower). The fits and scores are those of the coarse record; `compare` judges the
+/// resulting model at the full rate.
+pub fn fit_decimation(record: &Record) -> usize {
+    ((FIT_SAMPLE_TIME_SECS / record.sample_time_secs) + 1e-9)
+        .floor()
+        .max(1.0) as usize
 }
 
 /// BIC with `n_eff` effective samples of `count` residuals whose squares sum to `cost`.
@@ -233,11 +253,27 @@ enum Stage {
 }
 
 impl DiagnoseSession {
+    /// A diagnosis of `record`, fitted at the rate [`fit_decimation`] allows (every sample of
+    /// a record at 10 ms or slower).
     pub fn new(
         model: &Params,
         record: &Record,
         options: &FitOptions,
     ) -> Result<Self, IdentifyError> {
+        let factor = fit_decimation(record);
+        let (model, record) = if factor > 1 {
+            let coarse = record
+                .decimated(factor)
+                .map_err(|e| IdentifyError::Model(format!("the record at a lower rate: {e}")))?;
+            let mut coarse_model = model.clone();
+            coarse_model.interface.sample_time_secs = coarse.sample_time_secs;
+            coarse_model.integration.steps_per_sample =
+                crate::rig::integration_steps(coarse.sample_time_secs);
+            (coarse_model, coarse)
+        } else {
+            (model.clone(), record.clone())
+        };
+        let (model, record) = (&model, &record);
         let free = white_box_free(&record.rig);
         let baseline = FitSession::new(model, &free, record, options)?;
         Ok(Self {
@@ -551,6 +587,7 @@ impl DiagnoseSession {
             effective_samples: baseline.n_eff,
             horizon_secs: self.options.horizon_secs,
             verdict_on_bound: on_bound.is_some(),
+            fit_sample_time_secs: self.record.sample_time_secs,
             summary,
         });
     }

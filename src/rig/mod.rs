@@ -32,6 +32,13 @@ pub use keys::{key_spec, nearest_key, KeyKind, KeySpec, KEYS};
 /// measured to follow the effects' switching within 7e-6 m (`IntegrationParams`).
 const MAX_INTEGRATION_STEP_SECS: f64 = 0.01 / 3.0;
 
+/// RK4 steps per sample at `sample_time_secs`: steps of at most [`MAX_INTEGRATION_STEP_SECS`].
+pub fn integration_steps(sample_time_secs: f64) -> u32 {
+    (sample_time_secs / MAX_INTEGRATION_STEP_SECS - 1e-9)
+        .ceil()
+        .clamp(1.0, 10_000.0) as u32
+}
+
 /// The built-in rigs by name, as rig files.
 pub const BUILT_IN: &[(&str, &str)] = &[
     ("thesis", include_str!("../../assets/rigs/thesis.rig")),
@@ -354,8 +361,7 @@ impl Rig {
             interface.sample_time_secs = seconds;
             // RK4 steps of at most the thesis cart's 10/3 ms (3 a sample at 10 ms, see
             // `IntegrationParams`): one a sample at 1 kHz, six at 20 ms.
-            let steps = (seconds / MAX_INTEGRATION_STEP_SECS - 1e-9).ceil().max(1.0);
-            params.integration.steps_per_sample = steps as u32;
+            params.integration.steps_per_sample = integration_steps(seconds);
         }
         if let Some(limit_v) = number("control_limit_v") {
             interface.control_range_v = limit_v;

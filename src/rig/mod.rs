@@ -32,7 +32,7 @@ pub use keys::{key_spec, nearest_key, KeyKind, KeySpec, KEYS};
 /// measured to follow the effects' switching within 7e-6 m (`IntegrationParams`).
 const MAX_INTEGRATION_STEP_SECS: f64 = 0.01 / 3.0;
 
-/// RK4 steps per sample at `sample_time_secs`: steps of at most [`MAX_INTEGRATION_STEP_SECS`].
+/// RK4 steps per sample at `sample_time_secs`: steps of at most the thesis cart's 10/3 ms.
 pub fn integration_steps(sample_time_secs: f64) -> u32 {
     (sample_time_secs / MAX_INTEGRATION_STEP_SECS - 1e-9)
         .ceil()

@@ -254,13 +254,15 @@ pub fn fit_by_horizon(
 pub const NOISE_FIT_HORIZON_SECS: f64 = 0.2;
 
 /// Multiples of the stated process noise [`fit_noise`] tries, a factor √10 apart.
-const NOISE_FACTORS: [f64; 7] = [0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0];
+const NOISE_FACTORS: [f64; 13] = [
+    1e-3, 3e-3, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0,
+];
 
 /// `params` with the process noise levels that predict `record` best
 /// [`NOISE_FIT_HORIZON_SECS`] ahead (the mean of the x and φ fits): the force's factor, of
-/// seven a √10 apart from 0.03 to 30 times the stated level, with the stated torque, then the
-/// torque's with that force. Fitted with the model on the same record; a held-out record
-/// judges the result.
+/// thirteen a √10 apart from 0.001 to 1000 times the stated level, with the stated torque,
+/// then the torque's with that force, then the force's again with that torque. Fitted with
+/// the model on the same record; a held-out record judges the result.
 pub fn fit_noise(params: &Params, record: &Record) -> Result<Params, IdentifyError> {
     let (force_n, torque_nm) = super::observer::process_noise_levels(params);
     let horizon = horizon_samples(record, NOISE_FIT_HORIZON_SECS);
@@ -287,7 +289,8 @@ pub fn fit_noise(params: &Params, record: &Record) -> Result<Params, IdentifyErr
         Ok::<_, IdentifyError>(best.map_or((force_n, torque_nm), |(levels, _)| levels))
     };
     let (force, _) = best_of(&mut NOISE_FACTORS.iter().map(|f| (f * force_n, torque_nm)))?;
-    let (force, torque) = best_of(&mut NOISE_FACTORS.iter().map(|f| (force, f * torque_nm)))?;
+    let (_, torque) = best_of(&mut NOISE_FACTORS.iter().map(|f| (force, f * torque_nm)))?;
+    let (force, torque) = best_of(&mut NOISE_FACTORS.iter().map(|f| (f * force_n, torque)))?;
     let mut fitted = params.clone();
     fitted.estimation.cart_force_noise_n = Some(force);
     fitted.estimation.pivot_torque_noise_nm = Some(torque);

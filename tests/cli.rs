@@ -546,20 +546,8 @@ fn fit_saves_a_model_that_compare_loads_for_the_rest_of_the_run() {
 fn a_run_with_the_pendulum_hanging_compares_through_every_angle() {
     // A cart of our generator hanging down, open loop under a random binary command, written
     // as a file: `compare` predicts it with the nonlinear equations at every angle.
-    use pendulab::control::ControllerMode;
-    use pendulab::excitation::ExcitationKind;
-    use pendulab::identify::generate::{mystery_params, record_run};
-    let mut cart = mystery_params(None, 4).expect("a cart");
-    let params = &mut cart.params;
-    params.controller.mode = ControllerMode::Off;
-    params.initial.angle_rad = std::f64::consts::PI;
-    params.stick.fall_angle_rad = 20.0;
-    params.interface.angle_range_rad = 20.0;
-    params.interface.angle_step_rad = Some(2.7e-3);
-    params.excitation.kind = ExcitationKind::RandomBinary;
-    params.excitation.amplitude_v = 0.3;
-    params.excitation.start_secs = 0.0;
-    params.excitation.hold_secs = 0.2;
+    use pendulab::identify::generate::{hanging_experiment, mystery_params, record_run};
+    let cart = hanging_experiment(&mystery_params(None, 4).expect("a cart"));
     let record = record_run(&cart, 4, 10.0).expect("a run on the track");
     let dir = std::env::temp_dir().join(format!("pendulab-cli-hanging-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");

@@ -442,25 +442,12 @@ fn a_model_fitted_hanging_down_predicts_the_cart_upright_and_the_other_way_round
     // sensor turning through every angle. The white-box parameters fitted on either run
     // predict the other 0.5 s ahead with less error than the white box, with the full nonlinear
     // equations at every angle (no "fallen" cut-off in a run that hangs): less error left.
-    use pendulab::control::ControllerMode;
-    use pendulab::excitation::ExcitationKind;
     use pendulab::identify::fit::{fit, white_box_free, FitOptions};
-    use pendulab::identify::generate::{generate, record_run};
+    use pendulab::identify::generate::{generate, hanging_experiment, record_run};
     use pendulab::identify::predict::horizon_samples;
     use std::f64::consts::PI;
     let (cart, upright) = generate(None, 4, 20.0).expect("a balanced run");
-    let mut hanging_cart = cart.clone();
-    let params = &mut hanging_cart.params;
-    params.controller.mode = ControllerMode::Off;
-    params.initial.angle_rad = PI;
-    params.stick.fall_angle_rad = 20.0;
-    params.interface.angle_range_rad = 20.0;
-    params.interface.angle_step_rad = Some(2.7e-3);
-    params.excitation.kind = ExcitationKind::RandomBinary;
-    params.excitation.amplitude_v = 0.3;
-    params.excitation.start_secs = 0.0;
-    params.excitation.hold_secs = 0.2;
-    let hanging = record_run(&hanging_cart, 4, 20.0).expect("a run on the track");
+    let hanging = record_run(&hanging_experiment(&cart), 4, 20.0).expect("a run on the track");
     // Read back from its file, as a user would load it: the header carries the sensor.
     let hanging = Record::from_csv(&hanging.to_csv()).expect("loads");
     let swing = hanging

@@ -109,6 +109,25 @@ pub fn mystery_params(hidden: Option<EffectId>, seed: u64) -> Result<MysteryCart
     })
 }
 
+/// `cart` in the experiment labs identify their rig with: the pendulum hanging at rest
+/// (φ = π), no controller, a random binary command of ±0.3 V redrawn every 0.2 s from the
+/// start (the cart runs to and fro, the pendulum swings), and an angle sensor that turns
+/// (±20 rad, the thesis ADC's 2.7 mrad step) with a fall angle beyond it.
+pub fn hanging_experiment(cart: &MysteryCart) -> MysteryCart {
+    let mut hanging = cart.clone();
+    let params = &mut hanging.params;
+    params.controller.mode = crate::control::ControllerMode::Off;
+    params.initial.angle_rad = std::f64::consts::PI;
+    params.stick.fall_angle_rad = 20.0;
+    params.interface.angle_range_rad = 20.0;
+    params.interface.angle_step_rad = Some(2.7e-3);
+    params.excitation.kind = crate::excitation::ExcitationKind::RandomBinary;
+    params.excitation.amplitude_v = 0.3;
+    params.excitation.start_secs = 0.0;
+    params.excitation.hold_secs = 0.2;
+    hanging
+}
+
 /// Simulates `cart` for `duration_secs` and writes what its interface recorded.
 pub fn record_run(
     cart: &MysteryCart,

@@ -382,65 +382,49 @@ pub const SPECS: [EffectSpec; 12] = [
     },
 ];
 
-/// How many effects have a strength: the diagnosis's candidates.
-const CANDIDATE_COUNT: usize = {
+/// Whether `spec` is a diagnosis candidate (it has a strength) and, with `mystery_only`,
+/// one a bundled mystery cart may hide.
+const fn selected(spec: &EffectSpec, mystery_only: bool) -> bool {
+    match &spec.strength {
+        Some(strength) => !mystery_only || strength.mystery,
+        None => false,
+    }
+}
+
+/// How many effects of [`SPECS`] are [`selected`].
+const fn count_selected(mystery_only: bool) -> usize {
     let mut count = 0;
     let mut k = 0;
     while k < SPECS.len() {
-        if SPECS[k].strength.is_some() {
+        if selected(&SPECS[k], mystery_only) {
             count += 1;
         }
         k += 1;
     }
     count
-};
+}
 
-/// How many candidates a mystery cart may hide.
-const MYSTERY_COUNT: usize = {
-    let mut count = 0;
-    let mut k = 0;
-    while k < SPECS.len() {
-        if let Some(strength) = &SPECS[k].strength {
-            if strength.mystery {
-                count += 1;
-            }
-        }
-        k += 1;
-    }
-    count
-};
-
-/// The effects a bundled mystery cart may hide: the candidates of a cart of the thesis's kind,
-/// in the order of [`SPECS`].
-pub const MYSTERY_SECRETS: [EffectId; MYSTERY_COUNT] = {
-    let mut out = [EffectId::DeadZone; MYSTERY_COUNT];
+/// The effects of [`SPECS`] that are [`selected`], in its order; `N` is their count.
+const fn select<const N: usize>(mystery_only: bool) -> [EffectId; N] {
+    let mut out = [EffectId::DeadZone; N];
     let (mut k, mut n) = (0, 0);
     while k < SPECS.len() {
-        if let Some(strength) = &SPECS[k].strength {
-            if strength.mystery {
-                out[n] = SPECS[k].effect;
-                n += 1;
-            }
-        }
-        k += 1;
-    }
-    out
-};
-
-/// The effects a diagnosis tries: those with a strength, in the order of [`SPECS`].
-/// Quantization and sensor noise are known properties of the interface, always in the model.
-pub const CANDIDATES: [EffectId; CANDIDATE_COUNT] = {
-    let mut out = [EffectId::DeadZone; CANDIDATE_COUNT];
-    let (mut k, mut n) = (0, 0);
-    while k < SPECS.len() {
-        if SPECS[k].strength.is_some() {
+        if selected(&SPECS[k], mystery_only) {
             out[n] = SPECS[k].effect;
             n += 1;
         }
         k += 1;
     }
     out
-};
+}
+
+/// The effects a bundled mystery cart may hide: the candidates of a cart of the thesis's kind,
+/// in the order of [`SPECS`].
+pub const MYSTERY_SECRETS: [EffectId; count_selected(true)] = select(true);
+
+/// The effects a diagnosis tries: those with a strength, in the order of [`SPECS`].
+/// Quantization and sensor noise are known properties of the interface, always in the model.
+pub const CANDIDATES: [EffectId; count_selected(false)] = select(false);
 
 impl EffectId {
     /// The effect's specification.

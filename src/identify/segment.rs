@@ -151,6 +151,8 @@ pub struct SegmentRun {
     start: usize,
     /// The sensors' noise (m, rad) the restart's correction weighs the data by.
     noise: (f64, f64),
+    /// Whether the record is meant to stay upright: only then does a segment that falls stop.
+    upright_run: bool,
     position_m: Vec<f64>,
     angle_rad: Vec<f64>,
     failed_segments: usize,
@@ -202,6 +204,7 @@ impl SegmentRun {
             linear,
             start: 0,
             noise,
+            upright_run: stays_upright(record),
             position_m: Vec::with_capacity(n),
             angle_rad: Vec::with_capacity(n),
             failed_segments: 0,
@@ -225,7 +228,7 @@ impl SegmentRun {
         let segment = Segment {
             params: &self.params,
             stepper: Stepper::new(&self.plant, &self.params, record),
-            upright_run: stays_upright(record),
+            upright_run: self.upright_run,
         };
         let mut numeric_sensitivity: Sensitivities = Vec::new();
         let (mut xs, mut phis) = (Vec::new(), Vec::new());

@@ -12,7 +12,7 @@
 //! grip (the pinion cannot slip on the rack) and a back-drivable spur-gear mesh.
 
 use super::motor::Driver;
-use crate::effects::{CoulombFriction, TireSlip};
+use crate::effects::{CoulombFriction, Effects, TireSlip};
 use crate::params::Params;
 
 /// A kind of drive: it turns the configuration into the plant's view of the drive.
@@ -32,6 +32,26 @@ pub struct Transmission {
     /// For a self-locking mesh, the share of the load's push that reaches the motor when the
     /// load drives (<= 0: the mesh brakes, section 3.6); `None` for a back-drivable one.
     pub back_drive_efficiency: Option<f64>,
+}
+
+impl Transmission {
+    /// The play of the `backlash` effect, when it is on and not zero, with the drive's own
+    /// back-drive efficiency (`None` for a back-drivable mesh).
+    pub fn with_backlash(effects: &Effects, back_drive_efficiency: Option<f64>) -> Self {
+        let backlash = &effects.backlash;
+        Self {
+            play_m: (backlash.enabled && backlash.play_m > 0.0).then_some(backlash.play_m),
+            back_drive_efficiency,
+        }
+    }
+}
+
+/// The `coulomb_friction` effect's friction in the drive, when it is on.
+pub fn drive_friction(effects: &Effects) -> Option<CoulombFriction> {
+    effects
+        .coulomb_friction
+        .enabled
+        .then(|| effects.coulomb_friction.clone())
 }
 
 /// The driven wheel's grip on what it drives: a tyre that can slip on the floor

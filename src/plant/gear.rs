@@ -13,7 +13,7 @@
 //! not exist on this drive and are ignored. Left out: the gears' own losses beyond the
 //! viscous and Coulomb terms, the belt's stretch, and the rack's tooth ripple.
 
-use super::drive::{Drive, DriveModel, Transmission};
+use super::drive::{drive_friction, Drive, DriveModel, Transmission};
 use crate::params::Params;
 
 /// A gearbox and pinion on a rack (or a belt): back-drivable, no slip.
@@ -29,16 +29,9 @@ impl Drive for GearAndRack {
         let effects = &params.effects;
         DriveModel::of_motor(
             params,
-            Transmission {
-                play_m: (effects.backlash.enabled && effects.backlash.play_m > 0.0)
-                    .then_some(effects.backlash.play_m),
-                back_drive_efficiency: None,
-            },
+            Transmission::with_backlash(effects, None),
             None,
-            effects
-                .coulomb_friction
-                .enabled
-                .then(|| effects.coulomb_friction.clone()),
+            drive_friction(effects),
         )
     }
 }

@@ -3,7 +3,7 @@
 //! self-locking; the tyres can slip (eq. 3.3, 3.4); the drive can have Coulomb friction. Each
 //! of those is an effect of [`crate::effects`]: with all of them off the drive is rigid.
 
-use super::drive::{Drive, DriveModel, Grip, Transmission};
+use super::drive::{drive_friction, Drive, DriveModel, Grip, Transmission};
 use crate::params::{Params, GRAVITY_M_PER_S2};
 
 /// The worm-and-tyre drive of the thesis's cart.
@@ -19,14 +19,13 @@ impl Drive for WormAndTyre {
         let effects = &params.effects;
         DriveModel::of_motor(
             params,
-            Transmission {
-                play_m: (effects.backlash.enabled && effects.backlash.play_m > 0.0)
-                    .then_some(effects.backlash.play_m),
-                back_drive_efficiency: effects
+            Transmission::with_backlash(
+                effects,
+                effects
                     .worm_self_locking
                     .enabled
                     .then_some(effects.worm_self_locking.back_drive_efficiency),
-            },
+            ),
             // The driven axle carries its share of the cart's and the stick's weight.
             effects.tire_slip.enabled.then(|| Grip {
                 slip: effects.tire_slip.clone(),
@@ -34,10 +33,7 @@ impl Drive for WormAndTyre {
                     * (params.cart.mass_kg + params.stick.mass_kg)
                     * GRAVITY_M_PER_S2,
             }),
-            effects
-                .coulomb_friction
-                .enabled
-                .then(|| effects.coulomb_friction.clone()),
+            drive_friction(effects),
         )
     }
 }

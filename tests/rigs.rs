@@ -186,9 +186,12 @@ fn a_gear_drive_is_back_driven_and_has_no_tyre_or_worm() {
 fn a_gear_drive_balances_its_energy_with_the_motors_losses() {
     // At a constant command the electrical power V_m I goes into the copper (I² R), the
     // motor's viscous friction (f ω²) and the mechanical energy of cart, pendulum, rotor and
-    // pinion: integrated over 0.3 s from rest, the balance closes to 0.1 %.
+    // pinion: integrated over 0.3 s from rest, the balance closes to 0.1 %. The armature is
+    // quasi-static here (the rig's estimated inductance set to zero): the balance below has no
+    // term for the magnetic energy ½ L I².
     let mut params = gear_cart(true);
     params.motor.viscous_friction_nm_s_per_rad = 2e-4;
+    params.motor.armature_inductance_h = 0.0;
     let plant = Plant::new(&params);
     let motor = params.motor.clone();
     let travel_m = motor.travel_per_motor_rad_m();
@@ -223,6 +226,36 @@ fn a_gear_drive_balances_its_energy_with_the_motors_losses() {
         imbalance.abs() < 1e-3 * electrical_j,
         "in {electrical_j} J, copper {copper_j} J, viscous {viscous_j} J, mechanical {mechanical_j} J"
     );
+}
+
+#[test]
+fn an_inductive_armatures_current_rises_with_its_time_constant_over_samples_ten_times_longer() {
+    // A locked rotor (a cart of a thousand tonnes, no back-EMF to speak of) is an R-L circuit:
+    // I(t) = V/R (1 - e^{-t R/L}) (eq. 4.9). With L/R = 0.1 ms and samples of 1.5 and 10
+    // time constants each asked in one step, RK4 over the whole sample would diverge
+    // (its growth factor at λh = -10 is 291); the plant resolves the current.
+    let mut params = gear_cart(true);
+    params.cart.mass_kg = 1e6;
+    let resistance_ohm = params.motor.armature_resistance_ohm;
+    let tau_secs = 1e-4;
+    params.motor.armature_inductance_h = tau_secs * resistance_ohm;
+    let plant = Plant::new(&params);
+    let volts = 1.0;
+    for sample_secs in [1.5 * tau_secs, 10.0 * tau_secs] {
+        let mut state = plant.initial_state(0.0, std::f64::consts::PI);
+        for k in 1..=4 {
+            let report = plant
+                .advance(&mut state, volts, sample_secs, 1)
+                .expect("steps");
+            let t = f64::from(k) * sample_secs;
+            let expected_a = volts / resistance_ohm * (1.0 - (-t / tau_secs).exp());
+            assert!(
+                (report.motor_current_a.abs() - expected_a).abs() < 0.01 * expected_a,
+                "{} A at {t} s against {expected_a} A",
+                report.motor_current_a
+            );
+        }
+    }
 }
 
 #[test]

@@ -9,7 +9,9 @@ use serde_json::json;
 use crate::effects::EffectId;
 use crate::identify::arx::{best_arx, compare_arx};
 use crate::identify::diagnose::diagnose;
-use crate::identify::fit::{effect_free_on, fit, white_box_free, FitOptions};
+use crate::identify::fit::{
+    effect_free_on, fit, fit_for_prediction, white_box_free, Criterion, FitOptions,
+};
 use crate::identify::generate::generate;
 use crate::identify::oe::compare_oe;
 use crate::identify::predict::{hold_last_value, horizon_samples, Predictor, CURVE_HORIZONS_SECS};
@@ -66,6 +68,22 @@ pub struct FitArgs {
     /// Save the fitted model here (JSON, for `compare --model` on another run).
     #[arg(long)]
     pub save: Option<PathBuf>,
+    /// The error the fit minimizes: `segment_fit` (each segment from a start fitted to its own
+    /// data) or `prediction` (that fit first, then the true prediction from the model's
+    /// observer 0.1 s ahead, with the observer's noise levels fitted too: the model for
+    /// predicting another run).
+    #[arg(long, default_value = "segment_fit", value_parser = parse_criterion)]
+    pub criterion: Criterion,
+}
+
+fn parse_criterion(text: &str) -> Result<Criterion, String> {
+    match text {
+        "segment_fit" => Ok(Criterion::SegmentFit),
+        "prediction" => Ok(Criterion::Prediction),
+        _ => Err(format!(
+            "`{text}` is not a criterion: segment_fit or prediction"
+        )),
+    }
 }
 
 #[derive(Debug, Args, Clone)]
@@ -332,7 +350,10 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
         free.extend(effect_free_on(effect, &model)?);
     }
     free.extend(white_box_free(&record.rig));
-    let result = fit(&model, &free, &record, &options)?;
+    let result = match args.criterion {
+        Criterion::SegmentFit => fit(&model, &free, &record, &options)?,
+        Criterion::Prediction => fit_for_prediction(&model, &free, &record, &options)?,
+    };
     let noise = match &args.save {
         Some(path) => Some(save_model(
             path,
@@ -340,6 +361,7 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
             &result.fitted,
             &record,
             args.record.span,
+            args.criterion == Criterion::SegmentFit,
         )?),
         None => None,
     };
@@ -402,8 +424,13 @@ fn save_model(
     fitted: &[crate::identify::fit::FittedParam],
     record: &Record,
     span: Option<(f64, f64)>,
+    fit_noise: bool,
 ) -> Result<(f64, f64), CliError> {
-    let params = crate::identify::predict::fit_noise(params, record)?;
+    let params = if fit_noise {
+        crate::identify::predict::fit_noise(params, record)?
+    } else {
+        params.clone()
+    };
     let text = SavedModel::new(&params, fitted, record, span)
         .to_json()
         .map_err(|e| io_error(path, e))?;
@@ -419,7 +446,7 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
     let diagnosis = diagnose(&model, &record, &options)?;
     if let Some(path) = save {
         let (params, fitted) = diagnosis.model_with_verdict(&model, &record)?;
-        save_model(path, &params, &fitted, &record, args.span)?;
+        save_model(path, &params, &fitted, &record, args.span, true)?;
     }
     if args.json {
         return json_line(

@@ -2,9 +2,11 @@
 //! record by Levenberg-Marquardt ([`super::least_squares`]), a piece of a prediction at a time
 //! ([`FitSession`]).
 //!
-//! The residual is the segment fit's error ([`super::segment`]: each segment restarted from a
-//! state fitted to its own data) of both outputs, each divided by the spread of
-//! its measured signal, so that the cost is ||r_x||² + ||r_φ||² with ||r_y|| = 1 - fit_y / 100.
+//! The residual is, by default, the segment fit's error ([`super::segment`]: each segment
+//! restarted from a state fitted to its own data) of both outputs, each divided by the spread of
+//! its measured signal, so that the cost is ||r_x||² + ||r_φ||² with ||r_y|| = 1 - fit_y / 100;
+//! or the true prediction's ([`Criterion::Prediction`], the prediction-error method), which
+//! [`fit_for_prediction`] runs after a segment fit.
 //! Bounds hold by a change of variable: p = lo + (hi - lo) σ(u) (or the same in log p for
 //! parameters spanning decades), σ the logistic function, so the search over u is unbounded.
 //! The Jacobian is by forward differences in u: the hybrid plant's events make the prediction
@@ -30,7 +32,9 @@ use super::residuals::correlation_time_samples;
 use super::segment::SegmentRun;
 use super::IdentifyError;
 
-pub use super::free::{effect_free, effect_free_on, white_box_free, FreeParam};
+pub use super::free::{
+    effect_free, effect_free_on, observer_noise_free, white_box_free, FreeParam,
+};
 
 /// How a fit runs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,6 +47,25 @@ pub struct FitOptions {
     pub max_iterations: usize,
     /// Relative tolerance on the cost and the step. Default 1e-4 (the fits to 0.01 %).
     pub tolerance: f64,
+    /// The error the fit minimizes. Default the segment fit.
+    pub criterion: Criterion,
+}
+
+/// The error a fit minimizes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Criterion {
+    /// The segment fit's ([`super::segment`]: each segment restarted from a state fitted to
+    /// its own data, multiple shooting): smooth in the parameters and robust from a poor start,
+    /// but it judges the dynamics only, not how well the model's observer knows the state.
+    #[default]
+    SegmentFit,
+    /// The true prediction's ([`super::predict`]: each segment from the model's observer on the
+    /// data before it), the prediction-error method (Ljung, *System Identification*, 2nd ed.,
+    /// section 7.2): the physical parameters and the observer's noise levels (so its gain, as
+    /// the innovations form estimates K, section 4.3) fitted for what a user of the model
+    /// asks of it. One whole prediction per evaluation, in one step.
+    Prediction,
 }
 
 impl Default for FitOptions {
@@ -51,6 +74,7 @@ impl Default for FitOptions {
             horizon_secs: 0.5,
             max_iterations: 20,
             tolerance: 1e-4,
+            criterion: Criterion::SegmentFit,
         }
     }
 }
@@ -156,6 +180,7 @@ pub struct FitSession {
     record: Record,
     weighting: Weighting,
     horizon: usize,
+    criterion: Criterion,
     search: LeastSquares,
     /// The prediction at the search's current point, once the first prediction is done (its
     /// residuals are the search's).
@@ -215,7 +240,17 @@ impl FitSession {
             free.len(),
             free.iter().map(|f| f.search_of(f.value(params))),
         );
-        let start = SegmentRun::new(&apply(params, free, &u), record, horizon)?;
+        let start = match options.criterion {
+            Criterion::SegmentFit => {
+                Some(SegmentRun::new(&apply(params, free, &u), record, horizon)?)
+            }
+            Criterion::Prediction => {
+                let mut start = apply(params, free, &u);
+                start.interface.sample_time_secs = record.sample_time_secs;
+                start.validate()?;
+                None
+            }
+        };
         let search = LeastSquares::new(
             u,
             LeastSquaresOptions {
@@ -232,9 +267,10 @@ impl FitSession {
             record: record.clone(),
             weighting: Weighting::new(record),
             horizon,
+            criterion: options.criterion,
             search,
             current: None,
-            in_flight: Some(start),
+            in_flight: start,
             std_u: None,
             sample_runs: 0,
             history: Vec::new(),
@@ -246,6 +282,9 @@ impl FitSession {
     /// [`STEP_SAMPLE_RUNS`] of work, reusing the current point's numerical sensitivities if
     /// `reuse` (the Jacobian's columns, see [`predict_reusing`](super::predict::predict_reusing)).
     fn evaluate(&mut self, u: &DVector<f64>, reuse: bool) -> Evaluation {
+        if self.criterion == Criterion::Prediction {
+            return self.evaluate_prediction(u);
+        }
         let mut run = match self.in_flight.take() {
             Some(run) => run,
             None => {
@@ -270,6 +309,24 @@ impl FitSession {
         }
         self.sample_runs += run.sample_runs();
         let prediction = run.finish();
+        let r = self.weighting.residuals_of(&prediction, &self.record);
+        if r.iter().all(|v| v.is_finite()) {
+            Evaluation::Done(Evaluated { r, prediction })
+        } else {
+            Evaluation::Failed
+        }
+    }
+
+    /// The true prediction at `u` and its residuals, in one go.
+    fn evaluate_prediction(&mut self, u: &DVector<f64>) -> Evaluation {
+        let Ok(prediction) = super::predict::predict(
+            &apply(&self.base, &self.free, u),
+            &self.record,
+            self.horizon,
+        ) else {
+            return Evaluation::Failed;
+        };
+        self.sample_runs += self.record.len();
         let r = self.weighting.residuals_of(&prediction, &self.record);
         if r.iter().all(|v| v.is_finite()) {
             Evaluation::Done(Evaluated { r, prediction })
@@ -499,6 +556,41 @@ fn near_bound(free: &FreeParam, value: f64) -> bool {
         (free.lo, free.hi, value)
     };
     (v - a).abs() < 0.01 * (b - a) || (b - v).abs() < 0.01 * (b - a)
+}
+
+/// The horizon of the prediction-error fit in [`fit_for_prediction`], s: half the doubling
+/// time of an upright pendulum's unstable pole at 5 rad/s (0.14 s), so that a start state's
+/// error is not yet amplified past the model's own and the fit weighs the dynamics and the
+/// observer together. On the shared real run (`BENCHMARKS.md`) the model fitted 0.1 s ahead
+/// predicts the held-out half 0.2 and 0.5 s ahead better than the one fitted 0.2 or 0.5 s ahead.
+pub const PREDICTION_FIT_HORIZON_SECS: f64 = 0.1;
+
+/// The fit for a model's predictions: the segment fit of `free` over `options`'s horizon (robust
+/// from the white box's start), then the observer's noise levels by
+/// [`super::predict::fit_noise`]'s grid, then the prediction-error fit
+/// ([`Criterion::Prediction`], [`PREDICTION_FIT_HORIZON_SECS`] ahead) of `free` and the noise
+/// levels together from there. The result is the last fit's (its history and standard
+/// deviations).
+pub fn fit_for_prediction(
+    params: &Params,
+    free: &[FreeParam],
+    record: &Record,
+    options: &FitOptions,
+) -> Result<FitResult, IdentifyError> {
+    let segment_options = FitOptions {
+        criterion: Criterion::SegmentFit,
+        ..options.clone()
+    };
+    let segment_fitted = fit(params, free, record, &segment_options)?;
+    let start = super::predict::fit_noise(&segment_fitted.params, record)?;
+    let mut all = free.to_vec();
+    all.extend(super::free::observer_noise_free(params));
+    let prediction_options = FitOptions {
+        criterion: Criterion::Prediction,
+        horizon_secs: PREDICTION_FIT_HORIZON_SECS,
+        ..options.clone()
+    };
+    fit(&start, &all, record, &prediction_options)
 }
 
 /// Fits `free` of `params` to `record`, starting from the values in `params`.

@@ -181,6 +181,12 @@ fn fittable_facts() -> Vec<FittableFact> {
                 .rotor_inertia_kg_m2),
         ),
         fact(
+            "motor_inductance_h",
+            free!("motor.armature_inductance_h", "H", 0.0, 0.0, true, |p| p
+                .motor
+                .armature_inductance_h),
+        ),
+        fact(
             "wheel_radius_m",
             free!("motor.wheel_radius_m", "m", 0.0, 0.0, false, |p| p
                 .motor
@@ -305,4 +311,46 @@ pub fn effect_free_on(effect: EffectId, model: &Params) -> Result<Vec<FreeParam>
         }
     }
     Ok(free)
+}
+
+/// How far the observer's noise levels are searched either side of their stated defaults (see
+/// [`super::observer`]): three decades, as [`super::predict::fit_noise`]'s grid.
+const OBSERVER_NOISE_FACTOR: f64 = 1e3;
+
+/// The observer's two process noise levels (the force on the cart, N, and the torque at the
+/// pivot, N m) as free parameters, searched in log within a factor of 1000 of the
+/// defaults the model's masses give: what a prediction-error fit moves besides the physics,
+/// since they set the observer's gain.
+pub fn observer_noise_free(model: &Params) -> [FreeParam; 2] {
+    let mut stated = model.clone();
+    stated.estimation = Default::default();
+    let (force_n, torque_nm) = super::observer::process_noise_levels(&stated);
+    let level = |path, unit, default: f64, access| FreeParam {
+        path,
+        unit,
+        lo: default / OBSERVER_NOISE_FACTOR,
+        hi: default * OBSERVER_NOISE_FACTOR,
+        log: true,
+        access,
+    };
+    [
+        level(
+            "estimation.cart_force_noise_n",
+            "N",
+            force_n,
+            Access::Params(
+                |p| super::observer::process_noise_levels(p).0,
+                |p, value| p.estimation.cart_force_noise_n = Some(value),
+            ),
+        ),
+        level(
+            "estimation.pivot_torque_noise_nm",
+            "N m",
+            torque_nm,
+            Access::Params(
+                |p| super::observer::process_noise_levels(p).1,
+                |p, value| p.estimation.pivot_torque_noise_nm = Some(value),
+            ),
+        ),
+    ]
 }

@@ -189,7 +189,10 @@ impl Plant {
         duration_secs: f64,
         steps: u32,
     ) -> Result<StepReport, PlantError> {
-        let steps = steps.max(1);
+        // RK4 resolves the armature current only with steps below its time constant L/R.
+        let steps = steps
+            .max(self.equations.drive.driver.steps_to_resolve(duration_secs))
+            .max(1);
         let step_secs = duration_secs / f64::from(steps);
         let mut report = StepReport::default();
         // The modes were decided for the previous control voltage: a new one can at once ask

@@ -71,6 +71,21 @@ impl Driver {
         self.inductance_h / self.resistance_ohm
     }
 
+    /// RK4 steps needed over `duration_secs` for steps no longer than the electrical time
+    /// constant (RK4 is stable up to 2.8 time constants a step, and accurate to a few percent
+    /// of the current's response at one); 1 without inductance. At most 10 000.
+    pub fn steps_to_resolve(&self, duration_secs: f64) -> u32 {
+        if !self.has_inductance() {
+            return 1;
+        }
+        let tau = self.electrical_time_constant_secs();
+        if tau > 0.0 && tau.is_finite() {
+            (duration_secs / tau).ceil().clamp(1.0, 10_000.0) as u32
+        } else {
+            1
+        }
+    }
+
     /// Force at the wheel surface per ampere, N/A: K_m / (G r_w).
     pub fn force_per_current_n_per_a(&self) -> f64 {
         self.force_per_current_n_per_a

@@ -128,6 +128,11 @@ pub const KEYS: &[KeySpec] = &[
         meaning: "the motor's back-EMF per rad/s (the torque constant when not given)",
     },
     KeySpec {
+        key: "motor_inductance_h",
+        kind: non_negative(1.0, "H", "armature inductance"),
+        meaning: "the motor's armature inductance (0 or not given: neglected, as the thesis's eq. 4.12 does)",
+    },
+    KeySpec {
         key: "motor_inertia_kg_m2",
         kind: positive(1.0, "kg m^2", "rotor inertia"),
         meaning: "the rotor's inertia",

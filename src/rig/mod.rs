@@ -336,8 +336,9 @@ impl Rig {
         }
         let motor = &mut params.motor;
         motor.drive = self.drive();
-        let motor_facts: [(&str, &mut f64); 6] = [
+        let motor_facts: [(&str, &mut f64); 7] = [
             ("motor_resistance_ohm", &mut motor.armature_resistance_ohm),
+            ("motor_inductance_h", &mut motor.armature_inductance_h),
             (
                 "motor_torque_constant_nm_per_a",
                 &mut motor.torque_constant_nm_per_a,

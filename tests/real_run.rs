@@ -1,0 +1,105 @@
+//! Cross-validation on the shared real run (`data/ucant_pend_set1.csv`, the ENME403 lab cart
+//! at 1 kHz): the physical model fitted on the first half predicts the second half, which
+//! the fit did not see, against the best ARX fitted on the same first half, holding the last
+//! value, and the rig's stated facts alone.
+
+#![cfg(not(target_arch = "wasm32"))]
+
+use pendulab::effects::EffectId;
+use pendulab::identify::arx::best_arx;
+use pendulab::identify::fit::{
+    effect_free_on, fit, fit_for_prediction, observer_noise_free, white_box_free, Criterion,
+    FitOptions,
+};
+use pendulab::identify::predict::{hold_last_value, horizon_samples, predict, Fits};
+use pendulab::identify::white_box_model;
+use pendulab::measurement::{ColumnMapping, Record};
+use pendulab::rig::Rig;
+
+const REAL_RUN: &str = include_str!("data/ucant_pend_set1.csv");
+
+/// The horizon the ordering is judged at, s.
+const HORIZON_SECS: f64 = 0.2;
+
+fn halves() -> (Record, Record) {
+    let rig = Rig::built_in("enme403").expect("built in");
+    let record = Record::from_csv_on(REAL_RUN, &ColumnMapping::default(), &rig).expect("loads");
+    let end = record.duration_secs() + record.sample_time_secs;
+    (
+        record.span(0.0, 12.3).expect("first half"),
+        record.span(12.3, end).expect("second half"),
+    )
+}
+
+#[test]
+fn the_model_fitted_on_one_half_predicts_the_other_no_worse_than_the_best_arx() {
+    let (first, second) = halves();
+    // The gray-box fit as `pendulab fit --effects coulomb_friction,constant_force
+    // --criterion prediction` does it, on the first half only.
+    let mut model = white_box_model(&first);
+    let mut free = Vec::new();
+    for effect in [EffectId::CoulombFriction, EffectId::ConstantForce] {
+        model.effects.set_enabled(effect, true);
+        free.extend(effect_free_on(effect, &model).expect("a candidate"));
+    }
+    free.extend(white_box_free(&first.rig));
+    let fitted = fit_for_prediction(&model, &free, &first, &FitOptions::default()).expect("fits");
+
+    let horizon = horizon_samples(&second, HORIZON_SECS);
+    let judged = |params| {
+        predict(params, &second, horizon)
+            .expect("predicts")
+            .fits(&second)
+    };
+    let physical = judged(&fitted.params);
+    let stated = judged(&white_box_model(&second));
+    let hold = hold_last_value(&second, horizon).fits(&second);
+    let arx: Fits = best_arx(&first, 6, HORIZON_SECS)
+        .expect("an ARX")
+        .fits(&second, HORIZON_SECS);
+    let table =
+        format!("physical {physical:?}, ARX {arx:?}, hold {hold:?}, stated facts {stated:?}");
+    println!("{HORIZON_SECS} s ahead on the held-out half: {table}");
+    assert!(physical.fit_x >= arx.fit_x, "{table}");
+    assert!(physical.fit_phi >= arx.fit_phi, "{table}");
+    for other in [hold, stated] {
+        assert!(physical.fit_x > other.fit_x + 5.0, "{table}");
+        assert!(physical.fit_phi > other.fit_phi + 20.0, "{table}");
+    }
+}
+
+#[test]
+fn the_prediction_error_fit_moves_the_observers_noise_and_loses_nothing_on_its_record() {
+    // Started from the white box of the first half, the prediction-error fit ends at a
+    // prediction of that half no worse than where it started (the search takes no step that
+    // raises the cost), with the observer's noise among the fitted values.
+    let (first, _) = halves();
+    let first = first.span(0.0, 3.0).expect("three seconds");
+    let model = white_box_model(&first);
+    let mut free = white_box_free(&first.rig);
+    free.extend(observer_noise_free(&model));
+    let options = FitOptions {
+        criterion: Criterion::Prediction,
+        horizon_secs: 0.1,
+        max_iterations: 5,
+        ..FitOptions::default()
+    };
+    let horizon = horizon_samples(&first, 0.1);
+    let before = predict(&model, &first, horizon)
+        .expect("predicts")
+        .fits(&first);
+    let fitted = fit(&model, &free, &first, &options).expect("fits");
+    let after = predict(&fitted.params, &first, horizon)
+        .expect("predicts")
+        .fits(&first);
+    assert!(
+        after.mean() >= before.mean() - 1e-9,
+        "{before:?} -> {after:?}"
+    );
+    assert!((after.mean() - fitted.fits.mean()).abs() < 1e-6);
+    assert!(fitted
+        .fitted
+        .iter()
+        .any(|p| p.path == "estimation.cart_force_noise_n"));
+    assert!(fitted.params.estimation.pivot_torque_noise_nm.is_some());
+}

@@ -565,13 +565,56 @@ fn near_bound(free: &FreeParam, value: f64) -> bool {
 /// predicts the held-out half 0.2 and 0.5 s ahead better than the one fitted 0.2 or 0.5 s ahead.
 pub const PREDICTION_FIT_HORIZON_SECS: f64 = 0.1;
 
-/// The fit for a model's predictions: the segment fit of `free` over `options`'s horizon (robust
-/// from the white box's start), then the observer's noise levels by
+/// Where in their search ranges [`fit_for_prediction`] starts the white-box parameters besides
+/// the given start: every one of them at the same fraction of its range (in log p for those
+/// searched in log), a quarter, half and three quarters of the way up.
+const SPREAD_START_FRACTIONS: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// The fit for a model's predictions, from several starts: from `params` as given and from the
+/// white-box parameters of `free` (every one but the effects' strengths) moved to
+/// a quarter, half and three quarters of their ranges, the segment fit of `free` over `options`'s
+/// horizon (robust from a poor start), then the observer's noise levels by
 /// [`super::predict::fit_noise`]'s grid, then the prediction-error fit
 /// ([`Criterion::Prediction`], [`PREDICTION_FIT_HORIZON_SECS`] ahead) of `free` and the noise
-/// levels together from there. The result is the last fit's (its history and standard
-/// deviations).
+/// levels together. The result is the one whose prediction-error cost on `record` is the
+/// lowest (the record's own error decides, never another's), with that last fit's history
+/// and standard deviations. The hybrid plant's friction and contacts give the cost local
+/// minima: on the shared real run one start of four ends at almost twice the others' cost.
 pub fn fit_for_prediction(
+    params: &Params,
+    free: &[FreeParam],
+    record: &Record,
+    options: &FitOptions,
+) -> Result<FitResult, IdentifyError> {
+    let mut starts = vec![params.clone()];
+    for fraction in SPREAD_START_FRACTIONS {
+        let mut start = params.clone();
+        for f in free.iter().filter(|f| !f.is_effect_strength()) {
+            f.set(&mut start, f.at_fraction(fraction));
+        }
+        starts.push(start);
+    }
+    let mut best: Option<FitResult> = None;
+    let mut last_error = None;
+    for start in &starts {
+        match fit_for_prediction_from(start, free, record, options) {
+            Ok(result) => {
+                if best.as_ref().is_none_or(|b| result.cost < b.cost) {
+                    best = Some(result);
+                }
+            }
+            Err(error) => last_error = Some(error),
+        }
+    }
+    match (best, last_error) {
+        (Some(result), _) => Ok(result),
+        (None, Some(error)) => Err(error),
+        (None, None) => Err(IdentifyError::NotConverged("no start to fit from".into())),
+    }
+}
+
+/// [`fit_for_prediction`] from one start.
+fn fit_for_prediction_from(
     params: &Params,
     free: &[FreeParam],
     record: &Record,

@@ -52,6 +52,11 @@ impl FreeParam {
         }
     }
 
+    /// Whether this is an effect's strength (not a white-box parameter of the rig).
+    pub fn is_effect_strength(&self) -> bool {
+        matches!(self.access, Access::Effect(_))
+    }
+
     pub fn value(&self, params: &Params) -> f64 {
         match self.access {
             Access::Params(read, _) => read(params),

@@ -406,10 +406,19 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
         )?;
     }
     if let Some((force_n, torque_nm)) = noise {
+        let (how, ahead_secs) = match args.criterion {
+            Criterion::SegmentFit => (
+                "on the same record after the fit",
+                crate::identify::predict::NOISE_FIT_HORIZON_SECS,
+            ),
+            Criterion::Prediction => (
+                "with the model",
+                crate::identify::fit::PREDICTION_FIT_HORIZON_SECS,
+            ),
+        };
         writeln!(
             out,
-            "observer noise, fitted on the same record {:.2} s ahead: {force_n:.3e} N on the cart, {torque_nm:.3e} N m at the pivot",
-            crate::identify::predict::NOISE_FIT_HORIZON_SECS
+            "observer noise, fitted {how} {ahead_secs:.2} s ahead: {force_n:.3e} N on the cart, {torque_nm:.3e} N m at the pivot"
         )?;
     }
     Ok(())

@@ -561,3 +561,41 @@ fn a_run_with_the_pendulum_hanging_compares_through_every_angle() {
         .is_some_and(|f| f > 90.0));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_record_that_never_moves_is_warned_of_and_scores_no_fit() {
+    // Constant signals, 5 s at 10 ms on the thesis cart: every fit would be "100 %" of nothing.
+    let dir = std::env::temp_dir().join(format!("pendulab-still-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let path = dir.join("still.csv");
+    let mut text = String::from("# stick_length_m: 0.5\n# sample_time_s: 0.01\nt,vc,x,phi\n");
+    for k in 0..500 {
+        text.push_str(&format!("{:.2},0.1,0.02,0.0\n", f64::from(k) * 0.01));
+    }
+    std::fs::write(&path, text).expect("written");
+    let path = path.to_str().expect("a path");
+    let output = pendulab(&["compare", path, "--json"]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    for words in [
+        "the command vc is constant",
+        "the cart never moves",
+        "the stick never moves",
+    ] {
+        assert!(stderr.contains(words), "{stderr}");
+    }
+    let compared: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert!(compared["fit_x"].is_null(), "{compared}");
+    assert!(compared["fit_phi"].is_null(), "{compared}");
+    let diagnosis = stdout_json(&["diagnose", path, "--json"]);
+    let shortfalls = diagnosis["shortfalls"].as_array().expect("a list");
+    assert_eq!(shortfalls.len(), 3, "{diagnosis}");
+    assert!(
+        diagnosis["summary"]
+            .as_str()
+            .is_some_and(|s| s.starts_with("warning: the record carries too little information")),
+        "{diagnosis}"
+    );
+    assert!(diagnosis["baseline"]["fit_x"].is_null(), "{diagnosis}");
+    assert!(diagnosis["verdict"].is_null(), "{diagnosis}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -167,6 +167,8 @@ fn the_true_model_predicts_a_cart_better_than_the_white_box() {
 fn fit_and_correlation_measures_behave() {
     let y: Vec<f64> = (0..500).map(|k| (k as f64 * 0.1).sin()).collect();
     assert_eq!(fit_percent(&y, &y), 100.0);
+    // A constant signal has no fit, not a perfect one.
+    assert!(fit_percent(&[0.3; 20], &[0.3; 20]).is_nan());
     let mean = vec![y.iter().sum::<f64>() / y.len() as f64; y.len()];
     assert!(fit_percent(&y, &mean).abs() < 1e-9);
     let rho = autocorrelation(&y, 10);

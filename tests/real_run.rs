@@ -11,6 +11,7 @@ use pendulab::identify::fit::{
     effect_free_on, fit, fit_for_prediction, observer_noise_free, white_box_free, Criterion,
     FitOptions,
 };
+use pendulab::identify::information::{shortfalls, Shortfall};
 use pendulab::identify::predict::{hold_last_value, horizon_samples, predict, Fits};
 use pendulab::identify::white_box_model;
 use pendulab::measurement::{ColumnMapping, Record};
@@ -66,6 +67,23 @@ fn the_model_fitted_on_one_half_predicts_the_other_no_worse_than_the_best_arx() 
         assert!(physical.fit_x > other.fit_x + 5.0, "{table}");
         assert!(physical.fit_phi > other.fit_phi + 20.0, "{table}");
     }
+}
+
+#[test]
+fn the_real_run_carries_information_and_its_still_stretch_is_told_apart() {
+    let rig = Rig::built_in("enme403").expect("built in");
+    let record = Record::from_csv_on(REAL_RUN, &ColumnMapping::default(), &rig).expect("loads");
+    let model = white_box_model(&record);
+    assert_eq!(shortfalls(&record, &model), []);
+    // The same record with the cart held where it stands and the command frozen.
+    let mut held = record.clone();
+    let (x0, vc0) = (held.position_m[0], held.control_v[0]);
+    held.position_m.iter_mut().for_each(|x| *x = x0);
+    held.control_v.iter_mut().for_each(|v| *v = vc0);
+    assert_eq!(
+        shortfalls(&held, &model),
+        [Shortfall::ConstantCommand, Shortfall::CartStill]
+    );
 }
 
 #[test]

@@ -213,6 +213,9 @@ fn load_with_black_box_record(
         }
         None => white_box_model(&record),
     };
+    for shortfall in crate::identify::information::shortfalls(&record, &model) {
+        eprintln!("warning: {}: {}", args.file.display(), shortfall.words());
+    }
     if !(args.horizon_secs.is_finite() && args.horizon_secs > 0.0) {
         return Err(CliError::BadDuration(args.horizon_secs));
     }
@@ -478,6 +481,7 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
                 "fit_sample_time_secs": diagnosis.fit_sample_time_secs,
                 "effective_samples": diagnosis.effective_samples,
                 "horizon_secs": diagnosis.horizon_secs,
+                "shortfalls": diagnosis.shortfalls,
                 "summary": diagnosis.summary,
             }),
         );

@@ -26,6 +26,7 @@ use super::fit::{
     effect_free_on, white_box_free, FitOptions, FitResult, FitSession, FittedParam, FreeParam,
     Weighting, STEP_SAMPLE_RUNS,
 };
+use super::information::Shortfall;
 use super::predict::{horizon_samples, Fits};
 use super::residuals::{analyse, Signatures};
 use super::segment::SegmentRun;
@@ -73,6 +74,10 @@ pub struct Diagnosis {
     /// less) than the search allows, and the verdict says so.
     #[serde(default)]
     pub verdict_on_bound: bool,
+    /// How the record falls short of what a fit needs ([`super::information`]), checked before
+    /// any fit; empty for a usable record. The summary begins with them.
+    #[serde(default)]
+    pub shortfalls: Vec<Shortfall>,
     /// The verdict in a sentence.
     pub summary: String,
 }
@@ -219,6 +224,8 @@ pub struct DiagnoseSession {
     pending: Vec<EffectId>,
     candidates: Vec<Candidate>,
     diagnosis: Option<Diagnosis>,
+    /// How the record as given falls short ([`super::information`]).
+    shortfalls: Vec<Shortfall>,
     /// Work of the finished fits and grid points, sample-runs (see [`DiagnoseSession::sample_runs`]).
     sample_runs: usize,
 }
@@ -260,6 +267,7 @@ impl DiagnoseSession {
         record: &Record,
         options: &FitOptions,
     ) -> Result<Self, IdentifyError> {
+        let shortfalls = super::information::shortfalls(record, model);
         let factor = fit_decimation(record);
         let (model, record) = if factor > 1 {
             let coarse = record
@@ -291,6 +299,7 @@ impl DiagnoseSession {
                 .collect(),
             candidates: Vec::new(),
             diagnosis: None,
+            shortfalls,
             sample_runs: 0,
         })
     }
@@ -544,9 +553,16 @@ impl DiagnoseSession {
         };
         let mut candidates = self.candidates.clone();
         candidates.sort_by(|a, b| b.score.total_cmp(&a.score));
+        // A record without a moving command, or whose cart and stick both stand, shows no
+        // effect: any "verdict" would be the fit of noise.
+        let informative = !self.shortfalls.iter().any(|s| {
+            matches!(s, Shortfall::ConstantCommand)
+                || (matches!(s, Shortfall::CartStill)
+                    && self.shortfalls.contains(&Shortfall::StickStill))
+        });
         let verdict = candidates
             .first()
-            .filter(|c| c.score > VERDICT_SCORE)
+            .filter(|c| informative && c.score > VERDICT_SCORE)
             .map(|c| c.effect);
         let base = baseline.result.fits;
         // The strength is the candidate's first fitted parameter.
@@ -566,6 +582,9 @@ impl DiagnoseSession {
                 best.fits.fit_phi,
                 best.score
             ),
+            (None, Some(_)) if !informative => {
+                "no verdict: the record cannot show a missing effect".into()
+            }
             (None, Some(best)) => format!(
                 "nothing significant is missing: the best candidate, {} ({}), scores {:.1} \
                  (below {})",
@@ -579,6 +598,13 @@ impl DiagnoseSession {
         if let Some(strength) = &on_bound {
             summary.push_str(&on_bound_note(strength));
         }
+        if !self.shortfalls.is_empty() {
+            let words: Vec<&str> = self.shortfalls.iter().map(|s| s.words()).collect();
+            summary = format!(
+                "warning: the record carries too little information ({}); what follows cannot be trusted. {summary}",
+                words.join("; ")
+            );
+        }
         self.diagnosis = Some(Diagnosis {
             baseline: base,
             baseline_params: baseline.result.fitted.clone(),
@@ -588,6 +614,7 @@ impl DiagnoseSession {
             horizon_secs: self.options.horizon_secs,
             verdict_on_bound: on_bound.is_some(),
             fit_sample_time_secs: self.record.sample_time_secs,
+            shortfalls: self.shortfalls.clone(),
             summary,
         });
     }

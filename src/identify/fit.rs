@@ -115,25 +115,31 @@ pub struct FitResult {
 }
 
 /// The weighted residual vector of a prediction: [(x̂ - x) / ||x - x̄||, (φ̂ - φ) / ||φ - φ̄||].
+/// A constant signal is weighed by 1 (its residuals still steer the fit) and has no fit figure.
 pub(crate) struct Weighting {
     weight_x: f64,
     weight_phi: f64,
+    constant_x: bool,
+    constant_phi: bool,
 }
 
 impl Weighting {
     pub(crate) fn new(record: &Record) -> Self {
         let spread = |y: &[f64]| {
+            // As `fit_percent` judges a signal constant.
+            if super::predict::fit_percent(y, y).is_nan() {
+                return None;
+            }
             let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
             let s = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>().sqrt();
-            if s > 0.0 {
-                1.0 / s
-            } else {
-                1.0
-            }
+            (s > 0.0).then(|| 1.0 / s)
         };
+        let (x, phi) = (spread(&record.position_m), spread(&record.angle_rad));
         Self {
-            weight_x: spread(&record.position_m),
-            weight_phi: spread(&record.angle_rad),
+            weight_x: x.unwrap_or(1.0),
+            weight_phi: phi.unwrap_or(1.0),
+            constant_x: x.is_none(),
+            constant_phi: phi.is_none(),
         }
     }
 
@@ -147,13 +153,21 @@ impl Weighting {
         }
         r
     }
-}
 
-fn fits_of(r: &DVector<f64>) -> Fits {
-    let n = r.len() / 2;
-    Fits {
-        fit_x: 100.0 * (1.0 - r.rows(0, n).norm()),
-        fit_phi: 100.0 * (1.0 - r.rows(n, n).norm()),
+    /// The fits of weighted residuals `r`, percent; not a number for a constant signal.
+    pub(crate) fn fits_of(&self, r: &DVector<f64>) -> Fits {
+        let n = r.len() / 2;
+        let fit = |constant: bool, part: f64| {
+            if constant {
+                f64::NAN
+            } else {
+                100.0 * (1.0 - part)
+            }
+        };
+        Fits {
+            fit_x: fit(self.constant_x, r.rows(0, n).norm()),
+            fit_phi: fit(self.constant_phi, r.rows(n, n).norm()),
+        }
     }
 }
 
@@ -342,7 +356,7 @@ impl FitSession {
 
     /// The fits at the current parameters, once the first prediction is done.
     pub fn fits(&self) -> Option<Fits> {
-        self.search.residuals().map(fits_of)
+        self.search.residuals().map(|r| self.weighting.fits_of(r))
     }
 
     /// The prediction at the current parameters, once the first is done.
@@ -528,7 +542,7 @@ impl FitSession {
         Ok(FitResult {
             params: self.current_params(),
             fitted,
-            fits: fits_of(r),
+            fits: self.weighting.fits_of(r),
             cost: r.norm_squared(),
             residual_count: r.len(),
             correlation_time_samples: tau,

@@ -21,6 +21,7 @@ pub mod diagnose;
 pub mod fit;
 pub mod free;
 pub mod generate;
+pub mod information;
 pub mod least_squares;
 pub mod observer;
 pub mod oe;

@@ -65,7 +65,9 @@ impl Fits {
 }
 
 /// Fit, percent: 100 (1 - ||y - ŷ|| / ||y - mean(y)||) (the normalized root-mean-square error
-/// fit of `compare`). 100 is perfect, 0 is no better than the mean, negative is worse.
+/// fit of `compare`). 100 is perfect, 0 is no better than the mean, negative is worse. Not a
+/// number for a constant measured signal: there is nothing to fit, and a perfect prediction of
+/// a constant is not a model's merit ([`super::information`] warns of such records).
 pub fn fit_percent(measured: &[f64], predicted: &[f64]) -> f64 {
     let n = measured.len().min(predicted.len());
     if n == 0 {
@@ -78,12 +80,16 @@ pub fn fit_percent(measured: &[f64], predicted: &[f64]) -> f64 {
         .map(|(y, p)| (y - p).powi(2))
         .sum();
     let spread: f64 = measured[..n].iter().map(|y| (y - mean).powi(2)).sum();
-    if spread == 0.0 {
-        return if error == 0.0 {
-            100.0
-        } else {
-            f64::NEG_INFINITY
-        };
+    // Constant to the last few bits: a mean that round-off leaves off the constant would make
+    // the spread tiny and the fit a huge negative number instead of none.
+    let (lo, hi) = measured[..n]
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
+            (lo.min(*y), hi.max(*y))
+        });
+    let varies = hi - lo > 1e-12 * hi.abs().max(lo.abs());
+    if !varies {
+        return f64::NAN;
     }
     100.0 * (1.0 - (error / spread).sqrt())
 }

@@ -457,7 +457,7 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
     let (record, model, options) = load(args)?;
     let diagnosis = diagnose(&model, &record, &options)?;
     if let Some(path) = save {
-        let (params, fitted) = diagnosis.model_with_verdict(&model, &record)?;
+        let (params, fitted) = diagnosis.model_with_effects(&model, &record)?;
         save_model(path, &params, &fitted, &record, args.span, true)?;
     }
     if args.json {
@@ -477,6 +477,15 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
                     "signature": c.signature,
                 })).collect::<Vec<_>>(),
                 "verdict": diagnosis.verdict.map(|e| e.id()),
+                "effects": diagnosis.effects.iter().map(|e| e.id()).collect::<Vec<_>>(),
+                "steps": diagnosis.steps.iter().map(|s| json!({
+                    "effect": s.effect.id(),
+                    "before": s.before,
+                    "after": s.after,
+                    "score": s.score,
+                    "on_bound": s.on_bound,
+                    "runner_up": s.runners_up.first().map(|c| json!({"effect": c.effect.id(), "score": c.score})),
+                })).collect::<Vec<_>>(),
                 "verdict_on_bound": diagnosis.verdict_on_bound,
                 "fit_sample_time_secs": diagnosis.fit_sample_time_secs,
                 "effective_samples": diagnosis.effective_samples,
@@ -502,11 +511,33 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
     for c in &diagnosis.candidates {
         writeln!(
             out,
-            "  {:<18} score {:>7.1}  x {:5.1} %  phi {:5.1} %",
+            "  {:<18} score {:>7.1}  x {:5.1} %  phi {:5.1} %{}",
             c.effect.id(),
             c.score,
             c.fits.fit_x,
-            c.fits.fit_phi
+            c.fits.fit_phi,
+            if c.at_off {
+                "  (its fits ended above the baseline: stands at strength off)"
+            } else {
+                ""
+            }
+        )?;
+    }
+    for (i, step) in diagnosis.steps.iter().enumerate() {
+        writeln!(
+            out,
+            "step {}: + {:<18} x {:5.1} -> {:5.1} %  phi {:5.1} -> {:5.1} %  score {:.1}{}",
+            i + 1,
+            step.effect.id(),
+            step.before.fit_x,
+            step.after.fit_x,
+            step.before.fit_phi,
+            step.after.fit_phi,
+            step.score,
+            step.runners_up
+                .first()
+                .map(|c| format!("  (next best {} at {:.1})", c.effect.id(), c.score))
+                .unwrap_or_default()
         )?;
     }
     writeln!(out, "{}", diagnosis.summary)?;

@@ -1,134 +1,50 @@
-//! Diagnose the missing effect: fit the model as it is (the baseline), then, for each candidate
-//! effect it lacks, the model with that effect added; rank the candidates by the Bayesian
-//! information criterion and name the best when it removes clearly more than noise.
+//! Diagnose the missing effects: fit the model as it is (the baseline), then, for each
+//! candidate effect it lacks, the model with that effect added; rank the candidates by the
+//! Bayesian information criterion, add the best when it removes clearly more than noise, and
+//! look again from the model with it (forward selection), until no candidate does or
+//! [`MAX_EFFECTS`] are found.
 //!
 //! BIC = n_eff ln(RSS / n) + k ln(n_eff) (Schwarz 1978; Ljung section 16.4), with n_eff the
 //! residuals' effective sample size n / τ: k-step prediction errors are correlated over the
 //! horizon, and counting every sample as independent would make any extra parameter look
-//! significant. A candidate's score is BIC_baseline - BIC_candidate; the verdict names the best
-//! candidate when its score exceeds [`VERDICT_SCORE`] (Kass and Raftery, 1995: a BIC difference
-//! over 10 is "very strong" evidence), and nothing otherwise.
+//! significant. A candidate's score is BIC_baseline - BIC_candidate; a step adds the best
+//! candidate when its score exceeds [`VERDICT_SCORE`] (Kass and Raftery, 1995: a BIC
+//! difference over 10 is "very strong" evidence), and stops otherwise.
 //!
-//! Each candidate starts from the baseline's fit with its strength parameter at the best of a
-//! coarse grid over its bounds (the cost of a hybrid effect is not convex in its strength: a
-//! dead zone smaller than the excitation's step changes nothing), then Levenberg-Marquardt
-//! moves the strength and the white-box parameters together; it does so again from the model
-//! as given with the same strength, and the better of the two fits stands (the strength trades
-//! against the white-box parameters, and the cost has more than one valley).
-
-use serde::{Deserialize, Serialize};
+//! Each candidate is a nested model of its step's baseline: it starts from the baseline's fit
+//! with its strength at the best of a coarse grid over its bounds and of its "off" value (the
+//! cost of a hybrid effect is not convex in its strength: a dead zone smaller than the
+//! excitation's step changes nothing), then Levenberg-Marquardt moves the strength, the
+//! white-box parameters and the strengths found before together; in the first step it does so
+//! again from the model as given with the same strength, and the better of the two fits
+//! stands (the strength trades against the white-box parameters, and the cost has more than
+//! one valley). A candidate never scores a lower fit than its baseline: one whose searches
+//! ended above the baseline's cost is reported at the limit of its strength off
+//! ([`Candidate::at_off`]).
 
 use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
+pub use super::diagnosis::{Candidate, Diagnosis, SelectionStep};
+
+use super::diagnosis::on_bound_note;
 use super::fit::{
     effect_free_on, white_box_free, FitOptions, FitResult, FitSession, FittedParam, FreeParam,
     Weighting, STEP_SAMPLE_RUNS,
 };
 use super::information::Shortfall;
-use super::predict::{horizon_samples, Fits};
+use super::predict::{horizon_samples, Fits, Prediction};
 use super::residuals::{analyse, Signatures};
-use super::segment::SegmentRun;
+use super::segment::{segment_predict, SegmentRun};
 use super::{IdentifyError, CANDIDATES};
 
+/// The most effects a diagnosis adds: the independent cart's files hide up to three.
+pub const MAX_EFFECTS: usize = 3;
 /// Score over which a candidate is named: a BIC difference of 10.
 pub const VERDICT_SCORE: f64 = 10.0;
 /// Grid points over a strength parameter's bounds before the local search.
 const GRID_POINTS: usize = 6;
-
-/// A fitted candidate.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Candidate {
-    pub effect: EffectId,
-    pub fits: Fits,
-    /// The candidate's fitted parameters (its strength first, then the white-box ones).
-    pub params: Vec<FittedParam>,
-    /// BIC of the baseline minus BIC of this candidate: positive is better than the baseline.
-    pub score: f64,
-    /// Whether the search converged.
-    pub converged: bool,
-    /// What the effect is, in plain words, and where the thesis describes it.
-    pub physics: String,
-    /// What in this record points to (or away from) the effect.
-    pub signature: String,
-}
-
-/// The outcome of a diagnosis.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Diagnosis {
-    pub baseline: Fits,
-    pub baseline_params: Vec<FittedParam>,
-    /// Candidates, best first.
-    pub candidates: Vec<Candidate>,
-    /// The missing effect, or `None` when no candidate scores over [`VERDICT_SCORE`].
-    pub verdict: Option<EffectId>,
-    /// Effective number of independent residuals the scores use.
-    pub effective_samples: f64,
-    pub horizon_secs: f64,
-    /// The sample time the fits ran at, s: the record's, or a multiple of it
-    /// ([`fit_decimation`]).
-    #[serde(default)]
-    pub fit_sample_time_secs: f64,
-    /// Whether the verdict's strength ended on the bound of its search: the data want more (or
-    /// less) than the search allows, and the verdict says so.
-    #[serde(default)]
-    pub verdict_on_bound: bool,
-    /// How the record falls short of what a fit needs ([`super::information`]), checked before
-    /// any fit; empty for a usable record. The summary begins with them.
-    #[serde(default)]
-    pub shortfalls: Vec<Shortfall>,
-    /// The verdict in a sentence.
-    pub summary: String,
-}
-
-impl Diagnosis {
-    /// The model the diagnosis ends with: `model` with the verdict's effect and its fitted
-    /// values (the baseline's fit when there is no verdict), and those values.
-    pub fn model_with_verdict(
-        &self,
-        model: &Params,
-        record: &Record,
-    ) -> Result<(Params, Vec<FittedParam>), IdentifyError> {
-        let mut params = model.clone();
-        let mut free = white_box_free(&record.rig);
-        let fitted = match self
-            .verdict
-            .and_then(|v| self.candidates.iter().find(|c| c.effect == v))
-        {
-            Some(best) => {
-                params.effects.set_enabled(best.effect, true);
-                free.extend(effect_free_on(best.effect, model)?);
-                best.params.clone()
-            }
-            None => self.baseline_params.clone(),
-        };
-        for value in &fitted {
-            if let Some(param) = free.iter().find(|p| p.path == value.path) {
-                param.set(&mut params, value.value);
-            }
-        }
-        params.validate()?;
-        Ok((params, fitted))
-    }
-}
-
-/// What a verdict adds when its strength ended on the bound of its search.
-fn on_bound_note(strength: &FittedParam) -> String {
-    let (side, bound) =
-        if (strength.value - strength.lo).abs() < (strength.value - strength.hi).abs() {
-            ("lower", strength.lo)
-        } else {
-            ("upper", strength.hi)
-        };
-    format!(
-        "; but its strength ends on the {side} bound of its search ({} = {bound:.4e} {}): the \
-         data do not fix it inside the range a plausible rig has, so the effect may stand in \
-         for another one, the data may not determine its strength, or the rig's facts may be \
-         wrong",
-        strength.path, strength.unit
-    )
-}
 
 /// The slowest rate a diagnosis fits at, s: the thesis's 10 ms, at which every candidate is
 /// tested on our generator's carts (`tests/identify.rs`), with RK4 steps of 3.3 ms inside a
@@ -193,8 +109,8 @@ fn signature_words(effect: EffectId, s: &Signatures) -> String {
     }
 }
 
-/// Fits `model` and each candidate effect it lacks to `record`. `model` defaults (at the
-/// caller) to [`super::white_box_model`].
+/// Fits `model` and each candidate effect it lacks to `record`, then adds the best and looks
+/// again (forward selection). `model` defaults (at the caller) to [`super::white_box_model`].
 pub fn diagnose(
     model: &Params,
     record: &Record,
@@ -211,18 +127,25 @@ pub fn diagnose(
 /// A diagnosis in progress, a small piece of work per [`DiagnoseSession::step`]:
 /// [`STEP_SAMPLE_RUNS`] of a grid point's prediction or of a fit's.
 pub struct DiagnoseSession {
-    /// The model as given, before the baseline's fit: each candidate's second start.
+    /// The model as given, before the baseline's fit: each first-step candidate's second start.
     model: Params,
-    /// The white-box parameters every fit estimates (the record's rig's, see
-    /// [`white_box_free`]).
+    /// The parameters every fit of this step estimates: the record's rig's white-box ones
+    /// ([`white_box_free`]) and the strengths of the effects found so far.
     free: Vec<FreeParam>,
     record: Record,
     options: FitOptions,
     weighting: Weighting,
     stage: Stage,
+    /// The step's baseline: the fitted model, then the model with the effects found so far.
     baseline: Option<Baseline>,
+    /// The first step's baseline, for the diagnosis's report.
+    first_baseline: Option<(Fits, Vec<FittedParam>, f64)>,
     pending: Vec<EffectId>,
-    candidates: Vec<Candidate>,
+    /// The step's candidates so far, with their fits (for the next step's baseline).
+    candidates: Vec<(Candidate, FitResult, Option<Prediction>)>,
+    /// The first step's candidates, best first, once that step is done.
+    first_candidates: Vec<Candidate>,
+    steps: Vec<SelectionStep>,
     diagnosis: Option<Diagnosis>,
     /// How the record as given falls short ([`super::information`]).
     shortfalls: Vec<Shortfall>,
@@ -239,8 +162,8 @@ struct Baseline {
 
 enum Stage {
     Baseline(Box<FitSession>),
-    /// Trying strengths of `effect` on a grid: `point` of [`GRID_POINTS`], its prediction
-    /// `run` under way, the `best` (cost, strength) so far.
+    /// Trying strengths of `effect` on a grid: `point` of [`GRID_POINTS`] and the effect's
+    /// "off" value last, its prediction `run` under way, the `best` (cost, strength) so far.
     Grid {
         effect: EffectId,
         start: Box<Params>,
@@ -248,15 +171,27 @@ enum Stage {
         run: Option<Box<SegmentRun>>,
         best: (f64, f64),
     },
-    /// Fitting `effect` from the baseline's fit (`first` still `None`), then from the model
-    /// as given (`second_start` taken, `first` the first start's result).
+    /// Fitting `effect` from the baseline's fit (`first` still `None`), then, in the first
+    /// step, from the model as given (`second_start` taken, `first` the first start's result).
     Fitting {
         effect: EffectId,
         session: Box<FitSession>,
         second_start: Option<Box<Params>>,
-        first: Option<Box<FitResult>>,
+        first: Option<Box<(FitResult, Option<Prediction>)>>,
     },
     Done,
+}
+
+/// The strength at which an effect is nearest to absent within its search bounds: zero
+/// where the bounds hold it (an offset, a push), else the bound nearest zero.
+fn off_value(strength: &FreeParam) -> f64 {
+    if strength.lo <= 0.0 && strength.hi >= 0.0 {
+        0.0
+    } else if strength.lo.abs() < strength.hi.abs() {
+        strength.lo
+    } else {
+        strength.hi
+    }
 }
 
 impl DiagnoseSession {
@@ -292,12 +227,11 @@ impl DiagnoseSession {
             weighting: Weighting::new(record),
             stage: Stage::Baseline(Box::new(baseline)),
             baseline: None,
-            pending: CANDIDATES
-                .into_iter()
-                .filter(|e| !model.effects.is_enabled(*e) && model.motor.drive.has(*e))
-                .rev()
-                .collect(),
+            first_baseline: None,
+            pending: Vec::new(),
             candidates: Vec::new(),
+            first_candidates: Vec::new(),
+            steps: Vec::new(),
             diagnosis: None,
             shortfalls,
             sample_runs: 0,
@@ -306,12 +240,20 @@ impl DiagnoseSession {
 
     /// What runs now, in words, and the mean fit of the model being fitted.
     pub fn progress(&self) -> (String, Option<f64>) {
+        let step = if self.steps.is_empty() {
+            String::new()
+        } else {
+            format!(" (step {})", self.steps.len() + 1)
+        };
         match &self.stage {
             Stage::Baseline(session) => (
                 "fitting the baseline".into(),
                 session.fits().map(|f| f.mean()),
             ),
-            Stage::Grid { effect, .. } => (format!("trying strengths of {}", effect.label()), None),
+            Stage::Grid { effect, .. } => (
+                format!("trying strengths of {}{step}", effect.label()),
+                None,
+            ),
             Stage::Fitting {
                 effect,
                 session,
@@ -319,7 +261,7 @@ impl DiagnoseSession {
                 ..
             } => (
                 format!(
-                    "fitting with {}{}",
+                    "fitting with {}{}{step}",
                     effect.label(),
                     if first.is_some() {
                         " (second start)"
@@ -344,14 +286,24 @@ impl DiagnoseSession {
             }
     }
 
-    /// Candidates fitted so far, in the order they were fitted.
-    pub fn candidates(&self) -> &[Candidate] {
-        &self.candidates
+    /// The first step's candidates fitted so far, in the order they were fitted (best first
+    /// once that step is done).
+    pub fn candidates(&self) -> Vec<Candidate> {
+        if self.steps.is_empty() && self.diagnosis.is_none() {
+            self.candidates.iter().map(|(c, _, _)| c.clone()).collect()
+        } else {
+            self.first_candidates.clone()
+        }
     }
 
     /// The baseline's fits, once fitted.
     pub fn baseline_fits(&self) -> Option<Fits> {
-        self.baseline.as_ref().map(|b| b.result.fits)
+        self.first_baseline.as_ref().map(|(fits, _, _)| *fits)
+    }
+
+    /// The forward selection's steps so far.
+    pub fn steps(&self) -> &[SelectionStep] {
+        &self.steps
     }
 
     /// The finished diagnosis.
@@ -369,21 +321,17 @@ impl DiagnoseSession {
                 } else {
                     self.sample_runs += session.sample_runs();
                     let result = session.result()?;
-                    let n_eff =
-                        (self.record.len() as f64 / result.correlation_time_samples).max(2.0);
-                    let bic = bic(result.cost, result.residual_count, n_eff, self.free.len());
                     // The session's own prediction at the fitted parameters, same horizon.
-                    let prediction = match session.prediction() {
-                        Some(prediction) => prediction,
-                        None => return Err(IdentifyError::NotConverged(result.termination)),
-                    };
-                    let signatures = analyse(&self.record, prediction).signatures;
-                    self.baseline = Some(Baseline {
-                        result,
-                        bic,
-                        n_eff,
-                        signatures,
-                    });
+                    let prediction = session
+                        .prediction()
+                        .cloned()
+                        .ok_or_else(|| IdentifyError::NotConverged(result.termination.clone()))?;
+                    self.first_baseline = Some((
+                        result.fits,
+                        result.fitted.clone(),
+                        (self.record.len() as f64 / result.correlation_time_samples).max(2.0),
+                    ));
+                    self.start_step(result, &prediction);
                     self.next_candidate()?
                 }
             }
@@ -396,7 +344,11 @@ impl DiagnoseSession {
             } => {
                 let strength = effect_free_on(effect, &self.model)?;
                 let main = strength[0];
-                let value = main.at_fraction((point as f64 + 0.5) / GRID_POINTS as f64);
+                let value = if point < GRID_POINTS {
+                    main.at_fraction((point as f64 + 0.5) / GRID_POINTS as f64)
+                } else {
+                    off_value(&main)
+                };
                 let run = match run {
                     Some(run) => Some(run),
                     None => {
@@ -428,7 +380,7 @@ impl DiagnoseSession {
                         best = (cost, value);
                     }
                 }
-                if point + 1 < GRID_POINTS {
+                if point < GRID_POINTS {
                     Stage::Grid {
                         effect,
                         start,
@@ -438,16 +390,20 @@ impl DiagnoseSession {
                     }
                 } else {
                     main.set(&mut start, best.1);
-                    let mut second_start = self.model.clone();
-                    second_start.effects.set_enabled(effect, true);
-                    main.set(&mut second_start, best.1);
-                    let mut free = strength;
-                    free.extend(self.free.iter().copied());
+                    // The second start, from the model as given, in the first step only: later
+                    // steps start from a baseline that already holds the effects found.
+                    let second_start = self.steps.is_empty().then(|| {
+                        let mut second = self.model.clone();
+                        second.effects.set_enabled(effect, true);
+                        main.set(&mut second, best.1);
+                        Box::new(second)
+                    });
+                    let free = self.candidate_free(effect)?;
                     let session = FitSession::new(&start, &free, &self.record, &self.options)?;
                     Stage::Fitting {
                         effect,
                         session: Box::new(session),
-                        second_start: Some(Box::new(second_start)),
+                        second_start,
                         first: None,
                     }
                 }
@@ -468,40 +424,61 @@ impl DiagnoseSession {
                 } else {
                     self.sample_runs += session.sample_runs();
                     let result = session.result()?;
+                    let prediction = session.prediction().cloned();
                     // The strength and the white-box parameters trade against each other
                     // (Coulomb against viscous friction, say), and the cost has more than one
-                    // valley: the candidate is fitted from the baseline's fit and from the
-                    // model as given, and keeps the better.
-                    match second_start {
-                        Some(start) => {
-                            let free = effect_free_on(effect, &self.model)?
-                                .into_iter()
-                                .chain(self.free.iter().copied())
-                                .collect::<Vec<_>>();
-                            let session =
-                                FitSession::new(&start, &free, &self.record, &self.options)?;
-                            self.stage = Stage::Fitting {
-                                effect,
-                                session: Box::new(session),
-                                second_start: None,
-                                first: Some(Box::new(result)),
-                            };
-                            return Ok(true);
-                        }
-                        None => {
-                            let better = match first {
-                                Some(first) if first.cost <= result.cost => *first,
-                                _ => result,
-                            };
-                            self.add_candidate(effect, &better)?;
-                        }
+                    // valley: a first-step candidate is fitted from the baseline's fit and from
+                    // the model as given, and keeps the better.
+                    if let Some(start) = second_start {
+                        let free = self.candidate_free(effect)?;
+                        let session = FitSession::new(&start, &free, &self.record, &self.options)?;
+                        self.stage = Stage::Fitting {
+                            effect,
+                            session: Box::new(session),
+                            second_start: None,
+                            first: Some(Box::new((result, prediction))),
+                        };
+                        return Ok(true);
                     }
+                    let better = match first {
+                        Some(first) if first.0.cost <= result.cost => *first,
+                        _ => (result, prediction),
+                    };
+                    self.add_candidate(effect, better)?;
                     self.next_candidate()?
                 }
             }
             Stage::Done => Stage::Done,
         };
         Ok(!matches!(self.stage, Stage::Done))
+    }
+
+    /// What a candidate's fit moves: its strength, then the step's parameters.
+    fn candidate_free(&self, effect: EffectId) -> Result<Vec<FreeParam>, IdentifyError> {
+        let mut free = effect_free_on(effect, &self.model)?;
+        free.extend(self.free.iter().copied());
+        Ok(free)
+    }
+
+    /// Makes `result` (with its `prediction`) the step's baseline and queues the candidates it
+    /// lacks.
+    fn start_step(&mut self, result: FitResult, prediction: &Prediction) {
+        let n_eff = (self.record.len() as f64 / result.correlation_time_samples).max(2.0);
+        let bic = bic(result.cost, result.residual_count, n_eff, self.free.len());
+        let signatures = analyse(&self.record, prediction).signatures;
+        let model = &result.params;
+        self.pending = CANDIDATES
+            .into_iter()
+            .filter(|e| !model.effects.is_enabled(*e) && model.motor.drive.has(*e))
+            .rev()
+            .collect();
+        self.candidates.clear();
+        self.baseline = Some(Baseline {
+            result,
+            bic,
+            n_eff,
+            signatures,
+        });
     }
 
     fn next_candidate(&mut self) -> Result<Stage, IdentifyError> {
@@ -522,67 +499,154 @@ impl DiagnoseSession {
                     best: (f64::INFINITY, value),
                 })
             }
-            None => {
-                self.finish();
-                Ok(Stage::Done)
-            }
+            None => self.finish_step(),
         }
     }
 
-    fn add_candidate(&mut self, effect: EffectId, fitted: &FitResult) -> Result<(), IdentifyError> {
+    /// Adds the fitted candidate, never worse than its baseline: a fit that ended above the
+    /// baseline's cost stands as the baseline with the strength off ([`Candidate::at_off`]).
+    fn add_candidate(
+        &mut self,
+        effect: EffectId,
+        (fitted, prediction): (FitResult, Option<Prediction>),
+    ) -> Result<(), IdentifyError> {
         let Some(baseline) = &self.baseline else {
             return Ok(());
         };
-        let k = self.free.len() + effect_free_on(effect, &self.model)?.len();
+        let strength = effect_free_on(effect, &self.model)?;
+        let k = self.free.len() + strength.len();
+        let improved = fitted.cost <= baseline.result.cost;
+        let at_off = !improved;
+        let (fitted, prediction) = if at_off {
+            let mut off = baseline.result.clone();
+            let main = strength[0];
+            let value = off_value(&main);
+            off.fitted.insert(
+                0,
+                FittedParam {
+                    path: main.path.into(),
+                    value,
+                    std: None,
+                    unit: main.unit.into(),
+                    lo: main.lo,
+                    hi: main.hi,
+                    at_bound: value != 0.0,
+                },
+            );
+            (off, None)
+        } else {
+            (fitted, prediction)
+        };
         let score = baseline.bic - bic(fitted.cost, fitted.residual_count, baseline.n_eff, k);
-        self.candidates.push(Candidate {
+        let candidate = Candidate {
             effect,
             fits: fitted.fits,
             params: fitted.fitted.clone(),
             score,
             converged: fitted.converged,
+            at_off,
             physics: effect.physics().to_string(),
             signature: signature_words(effect, &baseline.signatures),
-        });
+        };
+        self.candidates.push((candidate, fitted, prediction));
         Ok(())
     }
 
-    fn finish(&mut self) {
-        let Some(baseline) = &self.baseline else {
-            return;
+    /// The step's candidates are fitted: the best is added when it scores over
+    /// [`VERDICT_SCORE`] in a record that can show it, and the next step looks again, up to
+    /// [`MAX_EFFECTS`]; otherwise the diagnosis is done.
+    fn finish_step(&mut self) -> Result<Stage, IdentifyError> {
+        let Some(baseline) = self.baseline.take() else {
+            return Ok(Stage::Done);
         };
-        let mut candidates = self.candidates.clone();
-        candidates.sort_by(|a, b| b.score.total_cmp(&a.score));
-        // A record without a moving command, or whose cart and stick both stand, shows no
-        // effect: any "verdict" would be the fit of noise.
-        let informative = !self.shortfalls.iter().any(|s| {
+        let mut candidates = std::mem::take(&mut self.candidates);
+        candidates.sort_by(|a, b| b.0.score.total_cmp(&a.0.score));
+        if self.steps.is_empty() {
+            self.first_candidates = candidates.iter().map(|(c, _, _)| c.clone()).collect();
+        }
+        let informative = self.is_informative();
+        let winner = candidates
+            .first()
+            .filter(|(c, _, _)| informative && c.score > VERDICT_SCORE && !c.at_off);
+        let Some((best, result, prediction)) = winner.cloned() else {
+            self.finish(&baseline);
+            return Ok(Stage::Done);
+        };
+        self.steps.push(SelectionStep {
+            effect: best.effect,
+            before: baseline.result.fits,
+            after: best.fits,
+            score: best.score,
+            on_bound: best.params.first().is_some_and(|p| p.at_bound),
+            runners_up: candidates
+                .iter()
+                .skip(1)
+                .map(|(c, _, _)| c.clone())
+                .collect(),
+        });
+        let prediction = match prediction {
+            Some(prediction) => prediction,
+            None => segment_predict(
+                &result.params,
+                &self.record,
+                horizon_samples(&self.record, self.options.horizon_secs),
+            )?,
+        };
+        let more = self.steps.len() < MAX_EFFECTS && candidates.len() > 1;
+        self.free = self.candidate_free(best.effect)?;
+        if !more {
+            let ended = Baseline {
+                bic: baseline.bic - best.score,
+                n_eff: baseline.n_eff,
+                signatures: baseline.signatures,
+                result,
+            };
+            self.finish(&ended);
+            return Ok(Stage::Done);
+        }
+        self.start_step(result, &prediction);
+        self.next_candidate()
+    }
+
+    /// Whether the record can show a missing effect at all: a command that moves, and a cart
+    /// or a stick that moves.
+    fn is_informative(&self) -> bool {
+        !self.shortfalls.iter().any(|s| {
             matches!(s, Shortfall::ConstantCommand)
                 || (matches!(s, Shortfall::CartStill)
                     && self.shortfalls.contains(&Shortfall::StickStill))
-        });
-        let verdict = candidates
-            .first()
-            .filter(|c| informative && c.score > VERDICT_SCORE)
-            .map(|c| c.effect);
-        let base = baseline.result.fits;
+        })
+    }
+
+    /// The diagnosis, once the selection has stopped with `last` (the model with every effect
+    /// found) as its last baseline.
+    fn finish(&mut self, last: &Baseline) {
+        let Some((base, base_params, n_eff)) = self.first_baseline.clone() else {
+            return;
+        };
+        let candidates = self.first_candidates.clone();
+        let effects: Vec<EffectId> = self.steps.iter().map(|s| s.effect).collect();
+        let verdict = effects.first().copied();
+        let first = self.steps.first();
         // The strength is the candidate's first fitted parameter.
-        let on_bound = verdict
-            .and(candidates.first())
-            .and_then(|best| best.params.first())
-            .filter(|strength| strength.at_bound)
+        let on_bound = first
+            .filter(|s| s.on_bound)
+            .and_then(|s| candidates.iter().find(|c| c.effect == s.effect))
+            .and_then(|c| c.params.first())
             .cloned();
-        let mut summary = match (verdict, candidates.first()) {
-            (Some(effect), Some(best)) => format!(
-                "missing: {} ({effect}): adding it raises the fit from {:.1} % to {:.1} % (x) \
+        let mut summary = match (first, candidates.first()) {
+            (Some(step), _) => format!(
+                "missing: {} ({}): adding it raises the fit from {:.1} % to {:.1} % (x) \
                  and from {:.1} % to {:.1} % (φ), BIC score {:.0}",
-                effect.label(),
-                base.fit_x,
-                best.fits.fit_x,
-                base.fit_phi,
-                best.fits.fit_phi,
-                best.score
+                step.effect.label(),
+                step.effect,
+                step.before.fit_x,
+                step.after.fit_x,
+                step.before.fit_phi,
+                step.after.fit_phi,
+                step.score
             ),
-            (None, Some(_)) if !informative => {
+            (None, Some(_)) if !self.is_informative() => {
                 "no verdict: the record cannot show a missing effect".into()
             }
             (None, Some(best)) => format!(
@@ -593,10 +657,27 @@ impl DiagnoseSession {
                 best.score,
                 VERDICT_SCORE
             ),
-            (None, None) | (Some(_), None) => "the model already has every candidate effect".into(),
+            (None, None) => "the model already has every candidate effect".into(),
         };
         if let Some(strength) = &on_bound {
             summary.push_str(&on_bound_note(strength));
+        }
+        for step in self.steps.iter().skip(1) {
+            summary.push_str(&format!(
+                "; then {} ({}): x {:.1} → {:.1} %, φ {:.1} → {:.1} %, score {:.0}{}",
+                step.effect.label(),
+                step.effect,
+                step.before.fit_x,
+                step.after.fit_x,
+                step.before.fit_phi,
+                step.after.fit_phi,
+                step.score,
+                if step.on_bound {
+                    " (its strength on a bound)"
+                } else {
+                    ""
+                }
+            ));
         }
         if !self.shortfalls.is_empty() {
             let words: Vec<&str> = self.shortfalls.iter().map(|s| s.words()).collect();
@@ -607,43 +688,18 @@ impl DiagnoseSession {
         }
         self.diagnosis = Some(Diagnosis {
             baseline: base,
-            baseline_params: baseline.result.fitted.clone(),
+            baseline_params: base_params,
             candidates,
             verdict,
-            effective_samples: baseline.n_eff,
+            effects,
+            steps: self.steps.clone(),
+            final_params: last.result.fitted.clone(),
+            effective_samples: n_eff,
             horizon_secs: self.options.horizon_secs,
             verdict_on_bound: on_bound.is_some(),
             fit_sample_time_secs: self.record.sample_time_secs,
             shortfalls: self.shortfalls.clone(),
             summary,
         });
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_strength_on_its_bound_is_named_with_the_side_and_the_bound() {
-        let strength = |value: f64| FittedParam {
-            path: "effects.coulomb_friction.sliding_force_n".into(),
-            value,
-            std: None,
-            unit: "N".into(),
-            lo: 0.01,
-            hi: 17.9,
-            at_bound: true,
-        };
-        let upper = on_bound_note(&strength(17.9));
-        assert!(
-            upper.contains("upper bound") && upper.contains("1.7900e1 N"),
-            "{upper}"
-        );
-        let lower = on_bound_note(&strength(0.01));
-        assert!(
-            lower.contains("lower bound") && lower.contains("1.0000e-2 N"),
-            "{lower}"
-        );
     }
 }

@@ -18,6 +18,7 @@
 
 pub mod arx;
 pub mod diagnose;
+pub mod diagnosis;
 pub mod fit;
 pub mod free;
 pub mod generate;

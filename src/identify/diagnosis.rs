@@ -1,0 +1,166 @@
+//! What a diagnosis ([`super::diagnose`]) finds: the candidates of each forward-selection
+//! step, the effects found in order, and the model with them.
+
+use serde::{Deserialize, Serialize};
+
+use crate::effects::EffectId;
+use crate::measurement::Record;
+use crate::params::Params;
+
+use super::fit::{effect_free_on, white_box_free, FittedParam};
+use super::information::Shortfall;
+use super::predict::Fits;
+use super::IdentifyError;
+
+/// A fitted candidate.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Candidate {
+    pub effect: EffectId,
+    pub fits: Fits,
+    /// The candidate's fitted parameters (its strength first, then the white-box ones and the
+    /// strengths of the effects found before it).
+    pub params: Vec<FittedParam>,
+    /// BIC of the step's baseline minus BIC of this candidate: positive is better than the
+    /// baseline.
+    pub score: f64,
+    /// Whether the search converged.
+    pub converged: bool,
+    /// Whether the candidate's own fits ended above its baseline's cost, so that it stands as
+    /// the baseline with its strength off: a model that contains the baseline can always do
+    /// as well as it, and a search that did not is reported at that limit.
+    #[serde(default)]
+    pub at_off: bool,
+    /// What the effect is, in plain words, and where the thesis describes it.
+    pub physics: String,
+    /// What in this record points to (or away from) the effect.
+    pub signature: String,
+}
+
+/// One step of the forward selection: the effect it added to the model and what that did.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SelectionStep {
+    pub effect: EffectId,
+    /// The fits of the model before the step (the baseline, then the model with the effects
+    /// found so far).
+    pub before: Fits,
+    /// The fits with the effect added.
+    pub after: Fits,
+    /// The step's BIC score (its baseline's BIC minus the model's with the effect).
+    pub score: f64,
+    /// Whether the effect's strength ended on the bound of its search.
+    pub on_bound: bool,
+    /// The candidates of the step that scored below the effect added, best first.
+    pub runners_up: Vec<Candidate>,
+}
+
+/// The outcome of a diagnosis.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Diagnosis {
+    pub baseline: Fits,
+    pub baseline_params: Vec<FittedParam>,
+    /// The first step's candidates (each effect added to the baseline alone), best first.
+    pub candidates: Vec<Candidate>,
+    /// The first effect found, or `None` when no candidate scores over
+    /// [`super::diagnose::VERDICT_SCORE`].
+    pub verdict: Option<EffectId>,
+    /// Every effect the forward selection found, in the order found (the verdict first).
+    #[serde(default)]
+    pub effects: Vec<EffectId>,
+    /// The forward selection's steps, one per effect found.
+    #[serde(default)]
+    pub steps: Vec<SelectionStep>,
+    /// The fitted values of the model with every effect found (the baseline's when none).
+    #[serde(default)]
+    pub final_params: Vec<FittedParam>,
+    /// Effective number of independent residuals the scores use.
+    pub effective_samples: f64,
+    pub horizon_secs: f64,
+    /// The sample time the fits ran at, s: the record's, or a multiple of it
+    /// ([`super::diagnose::fit_decimation`]).
+    #[serde(default)]
+    pub fit_sample_time_secs: f64,
+    /// Whether the verdict's strength ended on the bound of its search: the data want more (or
+    /// less) than the search allows, and the verdict says so.
+    #[serde(default)]
+    pub verdict_on_bound: bool,
+    /// How the record falls short of what a fit needs ([`super::information`]), checked before
+    /// any fit; empty for a usable record. The summary begins with them.
+    #[serde(default)]
+    pub shortfalls: Vec<Shortfall>,
+    /// The verdict in a sentence.
+    pub summary: String,
+}
+
+impl Diagnosis {
+    /// The model the diagnosis ends with: `model` with every effect found and the fitted
+    /// values of the last step (the baseline's fit when none was found), and those values.
+    pub fn model_with_effects(
+        &self,
+        model: &Params,
+        record: &Record,
+    ) -> Result<(Params, Vec<FittedParam>), IdentifyError> {
+        let mut params = model.clone();
+        let mut free = white_box_free(&record.rig);
+        for effect in &self.effects {
+            params.effects.set_enabled(*effect, true);
+            free.extend(effect_free_on(*effect, model)?);
+        }
+        let fitted = if self.final_params.is_empty() {
+            self.baseline_params.clone()
+        } else {
+            self.final_params.clone()
+        };
+        for value in &fitted {
+            if let Some(param) = free.iter().find(|p| p.path == value.path) {
+                param.set(&mut params, value.value);
+            }
+        }
+        params.validate()?;
+        Ok((params, fitted))
+    }
+}
+
+/// What a verdict adds when its strength ended on the bound of its search.
+pub(crate) fn on_bound_note(strength: &FittedParam) -> String {
+    let (side, bound) =
+        if (strength.value - strength.lo).abs() < (strength.value - strength.hi).abs() {
+            ("lower", strength.lo)
+        } else {
+            ("upper", strength.hi)
+        };
+    format!(
+        "; but its strength ends on the {side} bound of its search ({} = {bound:.4e} {}): the \
+         data do not fix it inside the range a plausible rig has, so the effect may stand in \
+         for another one, the data may not determine its strength, or the rig's facts may be \
+         wrong",
+        strength.path, strength.unit
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_strength_on_its_bound_is_named_with_the_side_and_the_bound() {
+        let strength = |value: f64| FittedParam {
+            path: "effects.coulomb_friction.sliding_force_n".into(),
+            value,
+            std: None,
+            unit: "N".into(),
+            lo: 0.01,
+            hi: 17.9,
+            at_bound: true,
+        };
+        let upper = on_bound_note(&strength(17.9));
+        assert!(
+            upper.contains("upper bound") && upper.contains("1.7900e1 N"),
+            "{upper}"
+        );
+        let lower = on_bound_note(&strength(0.01));
+        assert!(
+            lower.contains("lower bound") && lower.contains("1.0000e-2 N"),
+            "{lower}"
+        );
+    }
+}

@@ -107,6 +107,18 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
         ui.separator();
         ui.heading("Diagnosis");
         ui.label(&diagnosis.summary);
+        // The forward selection's steps: each effect found, and the fits it raised.
+        for (i, step) in diagnosis.steps.iter().enumerate() {
+            ui.strong(format!(
+                "Step {}: + {}   x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
+                i + 1,
+                step.effect.label(),
+                step.before.fit_x,
+                step.after.fit_x,
+                step.before.fit_phi,
+                step.after.fit_phi
+            ));
+        }
         for candidate in diagnosis.candidates.iter().take(4) {
             ui.collapsing(
                 format!(

@@ -30,6 +30,10 @@ pub struct MysteryCart {
     pub strength: Option<(String, f64)>,
     /// The full parameters the run was simulated with.
     pub params: Params,
+    /// Further effects hidden at once ([`mystery_params_hiding`]), with their strength
+    /// parameters and values.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub also_hidden: Vec<(EffectId, String, f64)>,
 }
 
 /// Seeds of the mystery carts bundled with the app; the hidden effect follows from the seed
@@ -72,41 +76,61 @@ pub fn mystery_params(hidden: Option<EffectId>, seed: u64) -> Result<MysteryCart
     // PD on the angle and on the position (no integral): with the integral, a sensor zero
     // error has a line of equilibria and the cart wanders off the track within the record.
     params.controller.pid.ki_v_per_rad_secs = 0.0;
-    let mut draw = |lo: f64, hi: f64| rng.random_range(lo..hi);
     let strength = match hidden {
         None => None,
-        Some(effect) => {
-            params.effects.set_enabled(effect, true);
-            let Some(strength) = effect.spec().strength else {
-                return Err(IdentifyError::NotACandidate(effect.id().into()));
-            };
-            // A strength drawn from the specification's typical range (a signed one with a
-            // random sign first), its partners following at the default ratio.
-            let (lo, hi) = strength.typical;
-            let sign = if strength.signed && draw(0.0, 1.0) < 0.5 {
-                -1.0
-            } else {
-                1.0
-            };
-            let magnitude = draw(lo, hi);
-            let param = strength.param;
-            (param.write)(
-                &mut params.effects,
-                if strength.signed {
-                    sign * magnitude
-                } else {
-                    magnitude
-                },
-            );
-            let (path, value) = (param.path, (param.read)(&params.effects));
-            Some((path.to_string(), value))
-        }
+        Some(effect) => Some(hide(&mut params, effect, &mut rng)?),
     };
     Ok(MysteryCart {
         hidden,
         strength,
         params,
+        also_hidden: Vec::new(),
     })
+}
+
+/// Turns `effect` on in `params` at a strength drawn from its specification's typical range
+/// (a signed one with a random sign first), its partners following at the default ratio;
+/// returns the strength parameter's path and value.
+fn hide(
+    params: &mut Params,
+    effect: EffectId,
+    rng: &mut ChaCha8Rng,
+) -> Result<(String, f64), IdentifyError> {
+    params.effects.set_enabled(effect, true);
+    let Some(strength) = effect.spec().strength else {
+        return Err(IdentifyError::NotACandidate(effect.id().into()));
+    };
+    let (lo, hi) = strength.typical;
+    let sign = if strength.signed && rng.random_range(0.0..1.0) < 0.5 {
+        -1.0
+    } else {
+        1.0
+    };
+    let magnitude = rng.random_range(lo..hi);
+    let param = strength.param;
+    (param.write)(
+        &mut params.effects,
+        if strength.signed {
+            sign * magnitude
+        } else {
+            magnitude
+        },
+    );
+    Ok((param.path.to_string(), (param.read)(&params.effects)))
+}
+
+/// A cart hiding every effect of `hidden` at once: the first as [`mystery_params`] hides it,
+/// each further one at a strength drawn from its typical range (from a stream of its own, so
+/// that the first's cart is the same as alone), listed in [`MysteryCart::also_hidden`].
+pub fn mystery_params_hiding(hidden: &[EffectId], seed: u64) -> Result<MysteryCart, IdentifyError> {
+    let mut cart = mystery_params(hidden.first().copied(), seed)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(8);
+    for &effect in hidden.iter().skip(1) {
+        let (path, value) = hide(&mut cart.params, effect, &mut rng)?;
+        cart.also_hidden.push((effect, path, value));
+    }
+    Ok(cart)
 }
 
 /// `cart` in the experiment labs identify their rig with: the pendulum hanging at rest
@@ -214,7 +238,24 @@ pub fn generate(
     seed: u64,
     duration_secs: f64,
 ) -> Result<(MysteryCart, Record), IdentifyError> {
-    let mut cart = mystery_params(hidden, seed)?;
+    record_turning_down(mystery_params(hidden, seed)?, seed, duration_secs)
+}
+
+/// [`generate`] of a cart hiding every effect of `hidden` ([`mystery_params_hiding`]).
+pub fn generate_hiding(
+    hidden: &[EffectId],
+    seed: u64,
+    duration_secs: f64,
+) -> Result<(MysteryCart, Record), IdentifyError> {
+    record_turning_down(mystery_params_hiding(hidden, seed)?, seed, duration_secs)
+}
+
+/// Records `cart`, turning its excitation down while it does not stay balanced.
+fn record_turning_down(
+    mut cart: MysteryCart,
+    seed: u64,
+    duration_secs: f64,
+) -> Result<(MysteryCart, Record), IdentifyError> {
     let mut attempt = 0;
     loop {
         match record_run(&cart, seed, duration_secs) {

@@ -1,0 +1,139 @@
+//! The diagnosis as forward selection of nested candidates, on our generator's carts: no
+//! candidate fits worse than the baseline it extends, and carts hiding two effects at once.
+
+#![cfg(not(target_arch = "wasm32"))]
+
+use pendulab::effects::EffectId;
+use pendulab::identify::diagnose::{diagnose, Candidate, Diagnosis};
+use pendulab::identify::fit::FitOptions;
+use pendulab::identify::generate::{generate, generate_hiding};
+use pendulab::identify::predict::Fits;
+use pendulab::identify::{white_box_model, CANDIDATES};
+use proptest::prelude::*;
+
+/// The cost the fits stand for, ||r_x||² + ||r_φ||² (each output's residual over its spread).
+fn cost(fits: &Fits) -> f64 {
+    (1.0 - fits.fit_x / 100.0).powi(2) + (1.0 - fits.fit_phi / 100.0).powi(2)
+}
+
+/// Every candidate of every step against the fits of the model it extends.
+fn below_their_baseline(diagnosis: &Diagnosis) -> Vec<String> {
+    let mut worse = Vec::new();
+    let mut check = |base: &Fits, candidates: &[Candidate], step: usize| {
+        for c in candidates {
+            if cost(&c.fits) > cost(base) * (1.0 + 1e-12) {
+                worse.push(format!(
+                    "step {step}: {} {:?} below its baseline {base:?}",
+                    c.effect, c.fits
+                ));
+            }
+        }
+    };
+    check(&diagnosis.baseline, &diagnosis.candidates, 1);
+    for (i, step) in diagnosis.steps.iter().enumerate() {
+        check(&step.before, &step.runners_up, i + 1);
+    }
+    worse
+}
+
+#[test]
+fn no_candidate_of_any_effect_fits_worse_than_the_baseline_it_extends() {
+    // A cart with nothing hidden and one with backlash: every candidate effect of the thesis's
+    // drive is fitted on each, nested in the baseline.
+    for hidden in [None, Some(EffectId::Backlash)] {
+        let (_, record) = generate(hidden, 3, 12.0).expect("a run");
+        let diagnosis =
+            diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
+        let fitted: Vec<EffectId> = diagnosis.candidates.iter().map(|c| c.effect).collect();
+        for effect in CANDIDATES {
+            assert!(fitted.contains(&effect), "{effect} not fitted: {fitted:?}");
+        }
+        let worse = below_their_baseline(&diagnosis);
+        assert!(worse.is_empty(), "{hidden:?}: {worse:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3, ..ProptestConfig::default() })]
+    #[test]
+    fn on_random_carts_no_candidate_fits_worse_than_its_baseline(
+        seed in 100_u64..10_000,
+        pick in 0_usize..4,
+    ) {
+        let hidden = [None, Some(EffectId::DeadZone), Some(EffectId::CoulombFriction), Some(EffectId::AngleOffset)][pick];
+        let (_, record) = generate(hidden, seed, 8.0).expect("a run");
+        let diagnosis =
+            diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
+        let worse = below_their_baseline(&diagnosis);
+        prop_assert!(worse.is_empty(), "seed {seed}, {hidden:?}: {worse:?}");
+    }
+}
+
+#[test]
+fn two_effects_hidden_at_once_are_found_in_turn() {
+    let hidden = [EffectId::Backlash, EffectId::AngleOffset];
+    let (_, record) = generate_hiding(&hidden, 5, 20.0).expect("a run");
+    let diagnosis =
+        diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
+    println!("{}", diagnosis.summary);
+    let mut found = diagnosis.effects.clone();
+    found.sort();
+    let mut expected = hidden.to_vec();
+    expected.sort();
+    assert_eq!(found, expected, "{}", diagnosis.summary);
+    assert_eq!(diagnosis.verdict, diagnosis.effects.first().copied());
+    assert_eq!(diagnosis.steps.len(), 2);
+    // Each step raised the fit it started from.
+    for step in &diagnosis.steps {
+        assert!(cost(&step.after) < cost(&step.before), "{step:?}");
+        assert!(step.score > 10.0);
+    }
+}
+
+/// The set of effects named against the set hidden, over carts hiding one, two and three
+/// effects at once (`cargo test --release --test diagnosis_selection -- --ignored
+/// --nocapture`: minutes; its figures are in BENCHMARKS.md).
+#[test]
+#[ignore]
+fn the_rate_of_naming_the_set_hidden() {
+    use pendulab::effects::MYSTERY_SECRETS;
+    let secrets: Vec<EffectId> = MYSTERY_SECRETS.to_vec();
+    let mut right = 0;
+    let mut total = 0;
+    for files in 0..24_u64 {
+        let count = 1 + (files % 3) as usize;
+        let seed = 200 + files;
+        let mut hidden = Vec::new();
+        let mut pick = seed.wrapping_mul(2654435761);
+        while hidden.len() < count {
+            let effect = secrets[(pick >> 7) as usize % secrets.len()];
+            if !hidden.contains(&effect) {
+                hidden.push(effect);
+            }
+            pick = pick
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+        }
+        let Ok((_, record)) = generate_hiding(&hidden, seed, 20.0) else {
+            println!("seed {seed} {hidden:?}: the cart did not stay balanced");
+            continue;
+        };
+        let diagnosis =
+            diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
+        let mut found = diagnosis.effects.clone();
+        found.sort();
+        let mut expected = hidden.clone();
+        expected.sort();
+        total += 1;
+        if found == expected {
+            right += 1;
+        }
+        println!(
+            "seed {seed}: hidden {:?} found {:?} {}",
+            hidden,
+            diagnosis.effects,
+            if found == expected { "right" } else { "WRONG" }
+        );
+    }
+    println!("{right} of {total} sets named exactly");
+}

@@ -26,9 +26,9 @@ use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
-pub use super::diagnosis::{Candidate, Diagnosis, SelectionStep};
+pub use super::diagnosis::{Candidate, Diagnosis, SelectionStep, ALIKE_SCORE, VERDICT_SCORE};
 
-use super::diagnosis::on_bound_note;
+use super::diagnosis::{signature_words, summary};
 use super::fit::{
     effect_free_on, white_box_free, FitOptions, FitResult, FitSession, FittedParam, FreeParam,
     Weighting, STEP_SAMPLE_RUNS,
@@ -41,8 +41,6 @@ use super::{IdentifyError, CANDIDATES};
 
 /// The most effects a diagnosis adds: the independent cart's files hide up to three.
 pub const MAX_EFFECTS: usize = 3;
-/// Score over which a candidate is named: a BIC difference of 10.
-pub const VERDICT_SCORE: f64 = 10.0;
 /// Grid points over a strength parameter's bounds before the local search.
 const GRID_POINTS: usize = 6;
 
@@ -65,48 +63,6 @@ pub fn fit_decimation(record: &Record) -> usize {
 /// BIC with `n_eff` effective samples of `count` residuals whose squares sum to `cost`.
 fn bic(cost: f64, count: usize, n_eff: f64, parameters: usize) -> f64 {
     n_eff * (cost / count.max(1) as f64).max(1e-300).ln() + parameters as f64 * n_eff.ln()
-}
-
-/// Where the thesis describes each candidate, and which signature in the residuals points to it.
-fn signature_words(effect: EffectId, s: &Signatures) -> String {
-    match effect {
-        EffectId::DeadZone => format!(
-            "position error with |V_c| < 0.15 V is {:.2} times that elsewhere (a dead zone \
-             makes small voltages do nothing)",
-            s.x_small_input_ratio
-        ),
-        EffectId::Backlash | EffectId::WormSelfLocking | EffectId::CoulombFriction => format!(
-            "position error just after a V_c reversal is {:.2} times that elsewhere (play, \
-             the worm's lock and Coulomb friction all act when the drive reverses)",
-            s.x_at_reversal_ratio
-        ),
-        EffectId::TireSlip | EffectId::BatterySag => format!(
-            "position error at the largest 10 % of |V_c| is {:.2} times that elsewhere \
-             (slip and the battery's voltage drop grow with the drive's effort)",
-            s.x_large_input_ratio
-        ),
-        EffectId::PivotFriction => format!(
-            "angle error while the stick nearly stands still (|dφ/dt| < 0.05 rad/s) is {:.2} \
-             times that elsewhere (pivot stiction holds the stick)",
-            s.phi_slow_pivot_ratio
-        ),
-        EffectId::AngleOffset => format!(
-            "the angle error has a mean of {:.2} of its RMS (a zero error of the sensor is a \
-             constant bias)",
-            s.phi_bias
-        ),
-        EffectId::InputDelay => format!(
-            "the position error correlates most with the input's steps at lag {} samples (a \
-             delay shifts the response behind the input)",
-            s.x_input_lag_samples
-        ),
-        EffectId::ConstantForce => format!(
-            "the command has a mean of {:.2} of its RMS (a cart pushed along the rail needs a \
-             command that is not zero on average to stand)",
-            s.vc_bias
-        ),
-        EffectId::Quantization | EffectId::SensorNoise => String::new(),
-    }
 }
 
 /// Fits `model` and each candidate effect it lacks to `record`, then adds the best and looks
@@ -192,6 +148,15 @@ fn off_value(strength: &FreeParam) -> f64 {
     } else {
         strength.hi
     }
+}
+
+/// The candidates of `others` the data cannot tell from `best`: significant against the
+/// baseline too, and scoring within [`ALIKE_SCORE`] of it.
+fn alike<'a>(best: &Candidate, others: impl Iterator<Item = &'a Candidate>) -> Vec<EffectId> {
+    others
+        .filter(|c| c.score > VERDICT_SCORE && best.score - c.score < ALIKE_SCORE)
+        .map(|c| c.effect)
+        .collect()
 }
 
 impl DiagnoseSession {
@@ -583,6 +548,7 @@ impl DiagnoseSession {
                 .skip(1)
                 .map(|(c, _, _)| c.clone())
                 .collect(),
+            cannot_tell_from: alike(&best, candidates.iter().skip(1).map(|(c, _, _)| c)),
         });
         let prediction = match prediction {
             Some(prediction) => prediction,
@@ -634,58 +600,13 @@ impl DiagnoseSession {
             .and_then(|s| candidates.iter().find(|c| c.effect == s.effect))
             .and_then(|c| c.params.first())
             .cloned();
-        let mut summary = match (first, candidates.first()) {
-            (Some(step), _) => format!(
-                "missing: {} ({}): adding it raises the fit from {:.1} % to {:.1} % (x) \
-                 and from {:.1} % to {:.1} % (φ), BIC score {:.0}",
-                step.effect.label(),
-                step.effect,
-                step.before.fit_x,
-                step.after.fit_x,
-                step.before.fit_phi,
-                step.after.fit_phi,
-                step.score
-            ),
-            (None, Some(_)) if !self.is_informative() => {
-                "no verdict: the record cannot show a missing effect".into()
-            }
-            (None, Some(best)) => format!(
-                "nothing significant is missing: the best candidate, {} ({}), scores {:.1} \
-                 (below {})",
-                best.effect.label(),
-                best.effect,
-                best.score,
-                VERDICT_SCORE
-            ),
-            (None, None) => "the model already has every candidate effect".into(),
-        };
-        if let Some(strength) = &on_bound {
-            summary.push_str(&on_bound_note(strength));
-        }
-        for step in self.steps.iter().skip(1) {
-            summary.push_str(&format!(
-                "; then {} ({}): x {:.1} → {:.1} %, φ {:.1} → {:.1} %, score {:.0}{}",
-                step.effect.label(),
-                step.effect,
-                step.before.fit_x,
-                step.after.fit_x,
-                step.before.fit_phi,
-                step.after.fit_phi,
-                step.score,
-                if step.on_bound {
-                    " (its strength on a bound)"
-                } else {
-                    ""
-                }
-            ));
-        }
-        if !self.shortfalls.is_empty() {
-            let words: Vec<&str> = self.shortfalls.iter().map(|s| s.words()).collect();
-            summary = format!(
-                "warning: the record carries too little information ({}); what follows cannot be trusted. {summary}",
-                words.join("; ")
-            );
-        }
+        let summary = summary(
+            &self.steps,
+            &candidates,
+            on_bound.as_ref(),
+            self.is_informative(),
+            &self.shortfalls,
+        );
         self.diagnosis = Some(Diagnosis {
             baseline: base,
             baseline_params: base_params,
@@ -701,5 +622,38 @@ impl DiagnoseSession {
             shortfalls: self.shortfalls.clone(),
             summary,
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn candidates_within_two_of_the_best_and_significant_are_alike() {
+        let candidate = |effect, score| Candidate {
+            effect,
+            fits: Fits {
+                fit_x: 90.0,
+                fit_phi: 80.0,
+            },
+            params: Vec::new(),
+            score,
+            converged: true,
+            at_off: false,
+            physics: String::new(),
+            signature: String::new(),
+        };
+        let best = candidate(EffectId::Backlash, 40.0);
+        let others = [
+            candidate(EffectId::InputDelay, 38.5),
+            candidate(EffectId::CoulombFriction, 37.9),
+            candidate(EffectId::DeadZone, 11.0),
+        ];
+        assert_eq!(alike(&best, others.iter()), [EffectId::InputDelay]);
+        // Two weak ones close together are not "alike verdicts": neither is significant.
+        let weak = candidate(EffectId::Backlash, 9.0);
+        let weaker = [candidate(EffectId::InputDelay, 8.5)];
+        assert!(alike(&weak, weaker.iter()).is_empty());
     }
 }

@@ -10,6 +10,7 @@ use crate::params::Params;
 use super::fit::{effect_free_on, white_box_free, FittedParam};
 use super::information::Shortfall;
 use super::predict::Fits;
+use super::residuals::Signatures;
 use super::IdentifyError;
 
 /// A fitted candidate.
@@ -51,7 +52,19 @@ pub struct SelectionStep {
     pub on_bound: bool,
     /// The candidates of the step that scored below the effect added, best first.
     pub runners_up: Vec<Candidate>,
+    /// Runners-up the data cannot tell from the effect added: significant too, and within
+    /// [`ALIKE_SCORE`] of its score. The step adds the best of them, and says so.
+    #[serde(default)]
+    pub cannot_tell_from: Vec<EffectId>,
 }
+
+/// Score over which a candidate is named: a BIC difference of 10 ("very strong" evidence,
+/// Kass and Raftery, 1995).
+pub const VERDICT_SCORE: f64 = 10.0;
+
+/// Two candidates whose scores differ by less than this explain the data alike: a BIC
+/// difference under 2 is "not worth more than a bare mention" (Kass and Raftery, 1995).
+pub const ALIKE_SCORE: f64 = 2.0;
 
 /// The outcome of a diagnosis.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -61,7 +74,7 @@ pub struct Diagnosis {
     /// The first step's candidates (each effect added to the baseline alone), best first.
     pub candidates: Vec<Candidate>,
     /// The first effect found, or `None` when no candidate scores over
-    /// [`super::diagnose::VERDICT_SCORE`].
+    /// [`VERDICT_SCORE`].
     pub verdict: Option<EffectId>,
     /// Every effect the forward selection found, in the order found (the verdict first).
     #[serde(default)]
@@ -135,6 +148,129 @@ pub(crate) fn on_bound_note(strength: &FittedParam) -> String {
          wrong",
         strength.path, strength.unit
     )
+}
+
+/// The diagnosis in sentences: the first step's verdict (or why there is none), a strength on
+/// its bound, effects the data cannot tell apart, the later steps, and the record's shortfalls
+/// first.
+pub(crate) fn summary(
+    steps: &[SelectionStep],
+    candidates: &[Candidate],
+    on_bound: Option<&FittedParam>,
+    informative: bool,
+    shortfalls: &[Shortfall],
+) -> String {
+    let first = steps.first();
+    let mut summary = match (first, candidates.first()) {
+        (Some(step), _) => format!(
+            "missing: {} ({}): adding it raises the fit from {:.1} % to {:.1} % (x) \
+             and from {:.1} % to {:.1} % (φ), BIC score {:.0}",
+            step.effect.label(),
+            step.effect,
+            step.before.fit_x,
+            step.after.fit_x,
+            step.before.fit_phi,
+            step.after.fit_phi,
+            step.score
+        ),
+        (None, Some(_)) if !informative => {
+            "no verdict: the record cannot show a missing effect".into()
+        }
+        (None, Some(best)) => format!(
+            "nothing significant is missing: the best candidate, {} ({}), scores {:.1} \
+             (below {})",
+            best.effect.label(),
+            best.effect,
+            best.score,
+            VERDICT_SCORE
+        ),
+        (None, None) => "the model already has every candidate effect".into(),
+    };
+    if let Some(strength) = on_bound {
+        summary.push_str(&on_bound_note(strength));
+    }
+    for step in steps {
+        if !step.cannot_tell_from.is_empty() {
+            let alike: Vec<String> = step
+                .cannot_tell_from
+                .iter()
+                .map(|e| format!("{} ({e})", e.label()))
+                .collect();
+            summary.push_str(&format!(
+                "; the data cannot tell {} from {} (scores within {ALIKE_SCORE}): an \
+                 experiment that excites them differently would separate them",
+                step.effect,
+                alike.join(", ")
+            ));
+        }
+    }
+    for step in steps.iter().skip(1) {
+        summary.push_str(&format!(
+            "; then {} ({}): x {:.1} → {:.1} %, φ {:.1} → {:.1} %, score {:.0}{}",
+            step.effect.label(),
+            step.effect,
+            step.before.fit_x,
+            step.after.fit_x,
+            step.before.fit_phi,
+            step.after.fit_phi,
+            step.score,
+            if step.on_bound {
+                " (its strength on a bound)"
+            } else {
+                ""
+            }
+        ));
+    }
+    if !shortfalls.is_empty() {
+        let words: Vec<&str> = shortfalls.iter().map(|s| s.words()).collect();
+        summary = format!(
+            "warning: the record carries too little information ({}); what follows cannot be trusted. {summary}",
+            words.join("; ")
+        );
+    }
+    summary
+}
+
+/// Where the thesis describes each candidate, and which signature in the residuals points to it.
+pub(crate) fn signature_words(effect: EffectId, s: &Signatures) -> String {
+    match effect {
+        EffectId::DeadZone => format!(
+            "position error with |V_c| < 0.15 V is {:.2} times that elsewhere (a dead zone \
+             makes small voltages do nothing)",
+            s.x_small_input_ratio
+        ),
+        EffectId::Backlash | EffectId::WormSelfLocking | EffectId::CoulombFriction => format!(
+            "position error just after a V_c reversal is {:.2} times that elsewhere (play, \
+             the worm's lock and Coulomb friction all act when the drive reverses)",
+            s.x_at_reversal_ratio
+        ),
+        EffectId::TireSlip | EffectId::BatterySag => format!(
+            "position error at the largest 10 % of |V_c| is {:.2} times that elsewhere \
+             (slip and the battery's voltage drop grow with the drive's effort)",
+            s.x_large_input_ratio
+        ),
+        EffectId::PivotFriction => format!(
+            "angle error while the stick nearly stands still (|dφ/dt| < 0.05 rad/s) is {:.2} \
+             times that elsewhere (pivot stiction holds the stick)",
+            s.phi_slow_pivot_ratio
+        ),
+        EffectId::AngleOffset => format!(
+            "the angle error has a mean of {:.2} of its RMS (a zero error of the sensor is a \
+             constant bias)",
+            s.phi_bias
+        ),
+        EffectId::InputDelay => format!(
+            "the position error correlates most with the input's steps at lag {} samples (a \
+             delay shifts the response behind the input)",
+            s.x_input_lag_samples
+        ),
+        EffectId::ConstantForce => format!(
+            "the command has a mean of {:.2} of its RMS (a cart pushed along the rail needs a \
+             command that is not zero on average to stand)",
+            s.vc_bias
+        ),
+        EffectId::Quantization | EffectId::SensorNoise => String::new(),
+    }
 }
 
 #[cfg(test)]

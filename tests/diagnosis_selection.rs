@@ -4,7 +4,7 @@
 #![cfg(not(target_arch = "wasm32"))]
 
 use pendulab::effects::EffectId;
-use pendulab::identify::diagnose::{diagnose, Candidate, Diagnosis};
+use pendulab::identify::diagnose::{diagnose, Candidate, DiagnoseSession, Diagnosis};
 use pendulab::identify::fit::FitOptions;
 use pendulab::identify::generate::{generate, generate_hiding};
 use pendulab::identify::predict::Fits;
@@ -67,6 +67,31 @@ proptest! {
         let worse = below_their_baseline(&diagnosis);
         prop_assert!(worse.is_empty(), "seed {seed}, {hidden:?}: {worse:?}");
     }
+}
+
+#[test]
+fn stepped_between_frames_or_on_threads_the_diagnosis_is_the_same() {
+    let (_, record) = generate(Some(EffectId::DeadZone), 4, 8.0).expect("a run");
+    let model = white_box_model(&record);
+    let options = FitOptions::default();
+    let mut stepped = DiagnoseSession::new(&model, &record, &options).expect("starts");
+    while stepped.step().expect("steps") {}
+    let mut threaded = DiagnoseSession::new(&model, &record, &options).expect("starts");
+    threaded.run_on_threads(2).expect("runs");
+    let (a, b) = (
+        stepped.diagnosis().expect("done"),
+        threaded.diagnosis().expect("done"),
+    );
+    assert_eq!(a.effects, b.effects);
+    assert_eq!(a.summary, b.summary);
+    let scores = |d: &Diagnosis| {
+        d.candidates
+            .iter()
+            .map(|c| (c.effect, c.score))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(scores(a), scores(b));
+    assert_eq!(stepped.sample_runs(), threaded.sample_runs());
 }
 
 #[test]

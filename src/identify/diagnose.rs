@@ -28,21 +28,19 @@ use crate::params::Params;
 
 pub use super::diagnosis::{Candidate, Diagnosis, SelectionStep, ALIKE_SCORE, VERDICT_SCORE};
 
+use super::candidate::CandidateFit;
 use super::diagnosis::{signature_words, summary};
 use super::fit::{
     effect_free_on, white_box_free, FitOptions, FitResult, FitSession, FittedParam, FreeParam,
-    Weighting, STEP_SAMPLE_RUNS,
 };
 use super::information::Shortfall;
 use super::predict::{horizon_samples, Fits, Prediction};
 use super::residuals::{analyse, Signatures};
-use super::segment::{segment_predict, SegmentRun};
+use super::segment::segment_predict;
 use super::{IdentifyError, CANDIDATES};
 
 /// The most effects a diagnosis adds: the independent cart's files hide up to three.
 pub const MAX_EFFECTS: usize = 3;
-/// Grid points over a strength parameter's bounds before the local search.
-const GRID_POINTS: usize = 6;
 
 /// The slowest rate a diagnosis fits at, s: the thesis's 10 ms, at which every candidate is
 /// tested on our generator's carts (`tests/identify.rs`), with RK4 steps of 3.3 ms inside a
@@ -73,6 +71,8 @@ pub fn diagnose(
     options: &FitOptions,
 ) -> Result<Diagnosis, IdentifyError> {
     let mut session = DiagnoseSession::new(model, record, options)?;
+    #[cfg(not(target_arch = "wasm32"))]
+    session.run_on_threads(std::thread::available_parallelism().map_or(1, |n| n.get()))?;
     while session.step()? {}
     session
         .diagnosis()
@@ -81,7 +81,7 @@ pub fn diagnose(
 }
 
 /// A diagnosis in progress, a small piece of work per [`DiagnoseSession::step`]:
-/// [`STEP_SAMPLE_RUNS`] of a grid point's prediction or of a fit's.
+/// [`super::fit::STEP_SAMPLE_RUNS`] of a grid point's prediction or of a fit's.
 pub struct DiagnoseSession {
     /// The model as given, before the baseline's fit: each first-step candidate's second start.
     model: Params,
@@ -90,7 +90,6 @@ pub struct DiagnoseSession {
     free: Vec<FreeParam>,
     record: Record,
     options: FitOptions,
-    weighting: Weighting,
     stage: Stage,
     /// The step's baseline: the fitted model, then the model with the effects found so far.
     baseline: Option<Baseline>,
@@ -118,36 +117,9 @@ struct Baseline {
 
 enum Stage {
     Baseline(Box<FitSession>),
-    /// Trying strengths of `effect` on a grid: `point` of [`GRID_POINTS`] and the effect's
-    /// "off" value last, its prediction `run` under way, the `best` (cost, strength) so far.
-    Grid {
-        effect: EffectId,
-        start: Box<Params>,
-        point: usize,
-        run: Option<Box<SegmentRun>>,
-        best: (f64, f64),
-    },
-    /// Fitting `effect` from the baseline's fit (`first` still `None`), then, in the first
-    /// step, from the model as given (`second_start` taken, `first` the first start's result).
-    Fitting {
-        effect: EffectId,
-        session: Box<FitSession>,
-        second_start: Option<Box<Params>>,
-        first: Option<Box<(FitResult, Option<Prediction>)>>,
-    },
+    /// A candidate of the step being fitted.
+    Candidate(Box<CandidateFit>),
     Done,
-}
-
-/// The strength at which an effect is nearest to absent within its search bounds: zero
-/// where the bounds hold it (an offset, a push), else the bound nearest zero.
-fn off_value(strength: &FreeParam) -> f64 {
-    if strength.lo <= 0.0 && strength.hi >= 0.0 {
-        0.0
-    } else if strength.lo.abs() < strength.hi.abs() {
-        strength.lo
-    } else {
-        strength.hi
-    }
 }
 
 /// The candidates of `others` the data cannot tell from `best`: significant against the
@@ -189,7 +161,6 @@ impl DiagnoseSession {
             free,
             record: record.clone(),
             options: options.clone(),
-            weighting: Weighting::new(record),
             stage: Stage::Baseline(Box::new(baseline)),
             baseline: None,
             first_baseline: None,
@@ -215,27 +186,10 @@ impl DiagnoseSession {
                 "fitting the baseline".into(),
                 session.fits().map(|f| f.mean()),
             ),
-            Stage::Grid { effect, .. } => (
-                format!("trying strengths of {}{step}", effect.label()),
-                None,
-            ),
-            Stage::Fitting {
-                effect,
-                session,
-                first,
-                ..
-            } => (
-                format!(
-                    "fitting with {}{}{step}",
-                    effect.label(),
-                    if first.is_some() {
-                        " (second start)"
-                    } else {
-                        ""
-                    }
-                ),
-                session.fits().map(|f| f.mean()),
-            ),
+            Stage::Candidate(fit) => {
+                let (words, fits) = fit.progress();
+                (format!("{words}{step}"), fits)
+            }
             Stage::Done => ("done".into(), None),
         }
     }
@@ -245,8 +199,8 @@ impl DiagnoseSession {
     pub fn sample_runs(&self) -> usize {
         self.sample_runs
             + match &self.stage {
-                Stage::Baseline(session) | Stage::Fitting { session, .. } => session.sample_runs(),
-                Stage::Grid { run, .. } => run.as_ref().map_or(0, |r| r.sample_runs()),
+                Stage::Baseline(session) => session.sample_runs(),
+                Stage::Candidate(fit) => fit.sample_runs(),
                 Stage::Done => 0,
             }
     }
@@ -300,129 +254,22 @@ impl DiagnoseSession {
                     self.next_candidate()?
                 }
             }
-            Stage::Grid {
-                effect,
-                mut start,
-                point,
-                run,
-                mut best,
-            } => {
-                let strength = effect_free_on(effect, &self.model)?;
-                let main = strength[0];
-                let value = if point < GRID_POINTS {
-                    main.at_fraction((point as f64 + 0.5) / GRID_POINTS as f64)
+            Stage::Candidate(mut fit) => {
+                if fit.step()? {
+                    Stage::Candidate(fit)
                 } else {
-                    off_value(&main)
-                };
-                let run = match run {
-                    Some(run) => Some(run),
-                    None => {
-                        let mut trial = (*start).clone();
-                        main.set(&mut trial, value);
-                        let horizon = horizon_samples(&self.record, self.options.horizon_secs);
-                        SegmentRun::new(&trial, &self.record, horizon)
-                            .ok()
-                            .map(Box::new)
-                    }
-                };
-                // A point the model cannot predict is passed over; one under way goes on at
-                // the next step.
-                if let Some(mut run) = run {
-                    if !run.advance(&self.record, None, STEP_SAMPLE_RUNS) {
-                        self.stage = Stage::Grid {
-                            effect,
-                            start,
-                            point,
-                            run: Some(run),
-                            best,
-                        };
-                        return Ok(true);
-                    }
-                    self.sample_runs += run.sample_runs();
-                    let r = self.weighting.residuals_of(&run.finish(), &self.record);
-                    let cost = r.norm_squared();
-                    if cost.is_finite() && cost < best.0 {
-                        best = (cost, value);
-                    }
-                }
-                if point < GRID_POINTS {
-                    Stage::Grid {
-                        effect,
-                        start,
-                        point: point + 1,
-                        run: None,
-                        best,
-                    }
-                } else {
-                    main.set(&mut start, best.1);
-                    // The second start, from the model as given, in the first step only: later
-                    // steps start from a baseline that already holds the effects found.
-                    let second_start = self.steps.is_empty().then(|| {
-                        let mut second = self.model.clone();
-                        second.effects.set_enabled(effect, true);
-                        main.set(&mut second, best.1);
-                        Box::new(second)
-                    });
-                    let free = self.candidate_free(effect)?;
-                    let session = FitSession::new(&start, &free, &self.record, &self.options)?;
-                    Stage::Fitting {
-                        effect,
-                        session: Box::new(session),
-                        second_start,
-                        first: None,
-                    }
-                }
-            }
-            Stage::Fitting {
-                effect,
-                mut session,
-                second_start,
-                first,
-            } => {
-                if session.step() {
-                    Stage::Fitting {
-                        effect,
-                        session,
-                        second_start,
-                        first,
-                    }
-                } else {
-                    self.sample_runs += session.sample_runs();
-                    let result = session.result()?;
-                    let prediction = session.prediction().cloned();
-                    // The strength and the white-box parameters trade against each other
-                    // (Coulomb against viscous friction, say), and the cost has more than one
-                    // valley: a first-step candidate is fitted from the baseline's fit and from
-                    // the model as given, and keeps the better.
-                    if let Some(start) = second_start {
-                        let free = self.candidate_free(effect)?;
-                        let session = FitSession::new(&start, &free, &self.record, &self.options)?;
-                        self.stage = Stage::Fitting {
-                            effect,
-                            session: Box::new(session),
-                            second_start: None,
-                            first: Some(Box::new((result, prediction))),
-                        };
-                        return Ok(true);
-                    }
-                    let better = match first {
-                        Some(first) if first.0.cost <= result.cost => *first,
-                        _ => (result, prediction),
-                    };
-                    self.add_candidate(effect, better)?;
+                    self.sample_runs += fit.sample_runs();
+                    let effect = fit.effect;
+                    let fitted = fit
+                        .finish()
+                        .ok_or_else(|| IdentifyError::NotConverged("a candidate".into()))?;
+                    self.add_candidate(effect, fitted)?;
                     self.next_candidate()?
                 }
             }
             Stage::Done => Stage::Done,
         };
         Ok(!matches!(self.stage, Stage::Done))
-    }
-
-    /// What a candidate's fit moves: its strength, then the step's parameters.
-    fn candidate_free(&self, effect: EffectId) -> Result<Vec<FreeParam>, IdentifyError> {
-        let mut free = effect_free_on(effect, &self.model)?;
-        free.extend(self.free.iter().copied());
-        Ok(free)
     }
 
     /// Makes `result` (with its `prediction`) the step's baseline and queues the candidates it
@@ -447,24 +294,56 @@ impl DiagnoseSession {
     }
 
     fn next_candidate(&mut self) -> Result<Stage, IdentifyError> {
-        let Some(baseline) = &self.baseline else {
-            return Ok(Stage::Done);
-        };
         match self.pending.pop() {
-            Some(effect) => {
-                let strength = effect_free_on(effect, &self.model)?;
-                let mut start = baseline.result.params.clone();
-                start.effects.set_enabled(effect, true);
-                let value = strength[0].value(&start);
-                Ok(Stage::Grid {
-                    effect,
-                    start: Box::new(start),
-                    point: 0,
-                    run: None,
-                    best: (f64::INFINITY, value),
-                })
-            }
+            Some(effect) => Ok(Stage::Candidate(Box::new(self.candidate_fit(effect)?))),
             None => self.finish_step(),
+        }
+    }
+
+    /// The fit of candidate `effect` against the step's baseline: from it, and in the first
+    /// step from the model as given too.
+    fn candidate_fit(&self, effect: EffectId) -> Result<CandidateFit, IdentifyError> {
+        let baseline = self
+            .baseline
+            .as_ref()
+            .ok_or_else(|| IdentifyError::NotConverged("no baseline".into()))?;
+        CandidateFit::new(
+            effect,
+            &baseline.result.params,
+            &self.model,
+            &self.free,
+            self.steps.is_empty(),
+            &self.record,
+            &self.options,
+        )
+    }
+
+    /// Runs the session to its end, the candidates of each step on `threads` threads at once
+    /// (each candidate's fit is its own; they are told in the order [`DiagnoseSession::step`]
+    /// tells them, so the diagnosis is the same as stepping through it).
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn run_on_threads(&mut self, threads: usize) -> Result<(), IdentifyError> {
+        loop {
+            let stage = std::mem::replace(&mut self.stage, Stage::Done);
+            let first = match stage {
+                Stage::Candidate(fit) => *fit,
+                Stage::Done => return Ok(()),
+                baseline @ Stage::Baseline(_) => {
+                    self.stage = baseline;
+                    self.step()?;
+                    continue;
+                }
+            };
+            let mut fits = vec![first];
+            while let Some(effect) = self.pending.pop() {
+                fits.push(self.candidate_fit(effect)?);
+            }
+            for result in run_all(fits, threads.max(1)) {
+                let (effect, fitted, runs) = result?;
+                self.sample_runs += runs;
+                self.add_candidate(effect, fitted)?;
+            }
+            self.stage = self.finish_step()?;
         }
     }
 
@@ -485,7 +364,7 @@ impl DiagnoseSession {
         let (fitted, prediction) = if at_off {
             let mut off = baseline.result.clone();
             let main = strength[0];
-            let value = off_value(&main);
+            let value = super::candidate::off_value(&main);
             off.fitted.insert(
                 0,
                 FittedParam {
@@ -559,7 +438,9 @@ impl DiagnoseSession {
             )?,
         };
         let more = self.steps.len() < MAX_EFFECTS && candidates.len() > 1;
-        self.free = self.candidate_free(best.effect)?;
+        let mut free = effect_free_on(best.effect, &self.model)?;
+        free.extend(self.free.iter().copied());
+        self.free = free;
         if !more {
             let ended = Baseline {
                 bic: baseline.bic - best.score,
@@ -623,6 +504,35 @@ impl DiagnoseSession {
             summary,
         });
     }
+}
+
+/// Runs every fit of `fits` to its end on up to `threads` threads, each taking the next fit
+/// not yet taken; the results in the order of `fits`.
+#[cfg(not(target_arch = "wasm32"))]
+fn run_all(
+    fits: Vec<CandidateFit>,
+    threads: usize,
+) -> Vec<Result<(EffectId, super::candidate::Fitted, usize), IdentifyError>> {
+    let count = fits.len();
+    let queue = std::sync::Mutex::new(fits.into_iter().enumerate());
+    let done = std::sync::Mutex::new(Vec::with_capacity(count));
+    std::thread::scope(|scope| {
+        for _ in 0..threads.min(count) {
+            scope.spawn(|| loop {
+                let next = queue.lock().ok().and_then(|mut q| q.next());
+                let Some((index, fit)) = next else {
+                    break;
+                };
+                let result = fit.run();
+                if let Ok(mut done) = done.lock() {
+                    done.push((index, result));
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap_or_default();
+    done.sort_by_key(|(index, _)| *index);
+    done.into_iter().map(|(_, result)| result).collect()
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@
 //! No egui here: the app's workspace drives these and draws their results.
 
 pub mod arx;
+mod candidate;
 pub mod diagnose;
 pub mod diagnosis;
 pub mod fit;

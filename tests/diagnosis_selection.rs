@@ -108,6 +108,10 @@ fn two_effects_hidden_at_once_are_found_in_turn() {
     assert_eq!(found, expected, "{}", diagnosis.summary);
     assert_eq!(diagnosis.verdict, diagnosis.effects.first().copied());
     assert_eq!(diagnosis.steps.len(), 2);
+    // With both found, what is left is the sensors' steps and noise.
+    let remaining = diagnosis.remaining.expect("the floor");
+    assert!(!remaining.something_else, "{remaining:?}");
+    assert!(remaining.error_over_floor_x < 1.5 && remaining.error_over_floor_phi < 1.5);
     // Each step raised the fit it started from.
     for step in &diagnosis.steps {
         assert!(cost(&step.after) < cost(&step.before), "{step:?}");

@@ -121,3 +121,32 @@ fn the_prediction_error_fit_moves_the_observers_noise_and_loses_nothing_on_its_r
         .any(|p| p.path == "estimation.cart_force_noise_n"));
     assert!(fitted.params.estimation.pivot_torque_noise_nm.is_some());
 }
+
+#[test]
+fn the_real_runs_diagnosis_finds_effects_in_turn_and_says_something_else_is_left() {
+    // The whole run: the cart's rail friction and push are named, and the position's error
+    // stays far above what its fine encoder leaves, which the diagnosis says.
+    let rig = Rig::built_in("enme403").expect("built in");
+    let record = Record::from_csv_on(REAL_RUN, &ColumnMapping::default(), &rig).expect("loads");
+    let diagnosis = pendulab::identify::diagnose::diagnose(
+        &white_box_model(&record),
+        &record,
+        &FitOptions::default(),
+    )
+    .expect("runs");
+    println!("{}", diagnosis.summary);
+    assert!(
+        diagnosis.effects.contains(&EffectId::CoulombFriction),
+        "{}",
+        diagnosis.summary
+    );
+    let remaining = diagnosis.remaining.expect("the floor");
+    assert!(remaining.something_else, "{remaining:?}");
+    assert!(diagnosis.summary.contains("something else is missing"));
+    for step in &diagnosis.steps {
+        assert!(
+            step.score > 10.0 && step.after.mean() > step.before.mean(),
+            "{step:?}"
+        );
+    }
+}

@@ -26,7 +26,10 @@ use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
-pub use super::diagnosis::{Candidate, Diagnosis, SelectionStep, ALIKE_SCORE, VERDICT_SCORE};
+pub use super::diagnosis::{
+    Candidate, Diagnosis, Remaining, SelectionStep, ALIKE_SCORE, SOMETHING_ELSE_RATIO,
+    VERDICT_SCORE,
+};
 
 use super::candidate::CandidateFit;
 use super::diagnosis::{signature_words, summary};
@@ -488,6 +491,12 @@ impl DiagnoseSession {
             self.is_informative(),
             &self.shortfalls,
         );
+        let remaining = (!last.result.fits.mean().is_nan())
+            .then(|| Remaining::of(&self.record, &last.result.params, &last.result.fits));
+        let summary = match &remaining {
+            Some(remaining) if self.is_informative() => format!("{summary}. {}", remaining.words()),
+            _ => summary,
+        };
         self.diagnosis = Some(Diagnosis {
             baseline: base,
             baseline_params: base_params,
@@ -501,6 +510,7 @@ impl DiagnoseSession {
             verdict_on_bound: on_bound.is_some(),
             fit_sample_time_secs: self.record.sample_time_secs,
             shortfalls: self.shortfalls.clone(),
+            remaining,
             summary,
         });
     }

@@ -100,8 +100,77 @@ pub struct Diagnosis {
     /// any fit; empty for a usable record. The summary begins with them.
     #[serde(default)]
     pub shortfalls: Vec<Shortfall>,
+    /// What the model with every effect found still leaves, against what the sensors alone
+    /// would.
+    #[serde(default)]
+    pub remaining: Option<Remaining>,
     /// The verdict in a sentence.
     pub summary: String,
+}
+
+/// The error a model leaves against the noise floor: what the sensors' steps and noise alone
+/// leave a perfect model (a uniform error of a quantum's width, q / √12, and the stated white
+/// noise, over every sample: ||e|| = σ √n), so that a user sees how much any model could still
+/// gain. The segment fit's start states are fitted to each segment's data, so a right model
+/// comes near the floor there.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct Remaining {
+    /// The fits a perfect model would reach, percent.
+    pub noise_floor: Fits,
+    /// The model's error over the floor's, per output (1 at the floor).
+    pub error_over_floor_x: f64,
+    pub error_over_floor_phi: f64,
+    /// Whether either output's error is more than [`SOMETHING_ELSE_RATIO`] times its floor's.
+    pub something_else: bool,
+}
+
+/// An error this many times the noise floor's is more than the sensors explain: something the
+/// model lacks (or a disturbance it has no term for) is still in the residuals.
+pub const SOMETHING_ELSE_RATIO: f64 = 3.0;
+
+impl Remaining {
+    /// The floor of `record` under `model`'s sensors (the rig's quanta and noise), and how
+    /// far `fits` are from it.
+    pub fn of(record: &Record, model: &Params, fits: &Fits) -> Self {
+        let (sigma_x, sigma_phi) = super::observer::sensor_noise(model);
+        let n = record.len().max(1) as f64;
+        let spread = |y: &[f64]| {
+            let mean = y.iter().sum::<f64>() / n;
+            y.iter().map(|v| (v - mean).powi(2)).sum::<f64>().sqrt()
+        };
+        let floor = |sigma: f64, y: &[f64]| 100.0 * (1.0 - sigma * n.sqrt() / spread(y));
+        let noise_floor = Fits {
+            fit_x: floor(sigma_x, &record.position_m),
+            fit_phi: floor(sigma_phi, &record.angle_rad),
+        };
+        let over = |fit: f64, floor: f64| (100.0 - fit) / (100.0 - floor).max(1e-12);
+        let error_over_floor_x = over(fits.fit_x, noise_floor.fit_x);
+        let error_over_floor_phi = over(fits.fit_phi, noise_floor.fit_phi);
+        Self {
+            noise_floor,
+            error_over_floor_x,
+            error_over_floor_phi,
+            something_else: error_over_floor_x > SOMETHING_ELSE_RATIO
+                || error_over_floor_phi > SOMETHING_ELSE_RATIO,
+        }
+    }
+
+    /// In words, for the summary.
+    pub fn words(&self) -> String {
+        let verdict = if self.something_else {
+            "something else is missing (or a disturbance the model has no term for)"
+        } else {
+            "within the sensors' reach: little is left for any model to gain"
+        };
+        format!(
+            "The model leaves {:.1} (x) and {:.1} (φ) times the error of the sensors' steps and \
+             noise alone (their floor: x {:.1} %, φ {:.1} %): {verdict}",
+            self.error_over_floor_x,
+            self.error_over_floor_phi,
+            self.noise_floor.fit_x,
+            self.noise_floor.fit_phi
+        )
+    }
 }
 
 impl Diagnosis {

@@ -6,8 +6,8 @@
 
 use pendulab::effects::EffectId;
 use pendulab::identify::diagnose::{diagnose, DiagnoseSession};
-use pendulab::identify::fit::{FitOptions, STEP_SAMPLE_RUNS};
-use pendulab::identify::generate::generate;
+use pendulab::identify::fit::{effect_free_on, fit, white_box_free, FitOptions, STEP_SAMPLE_RUNS};
+use pendulab::identify::generate::{generate, generate_scaled};
 use pendulab::identify::predict::{fit_percent, horizon_samples, predict};
 use pendulab::identify::residuals::{autocorrelation, correlation_time_samples};
 use pendulab::identify::segment::{segment_predict, segment_predict_reusing, SegmentRun};
@@ -397,4 +397,56 @@ fn uniform_sequence(seed: u64, n: usize) -> Vec<f64> {
             (state >> 11) as f64 / (1u64 << 53) as f64
         })
         .collect()
+}
+
+/// The fit with the right effect, from the white box, on carts whose hidden strength is half
+/// and twice one drawn from its typical range (seed 3, 20 s), against the tolerances of
+/// [`IDENTIFIED`], stated for typical strengths. A measurement, run by hand (`cargo test
+/// --release --test identify -- --ignored --nocapture`), not yet a requirement: on
+/// 2026-12-18, 14 of 16 held; Coulomb friction at half was 41 % off (tolerance 40 %, fitted
+/// high: it trades with the motor's viscous friction) and pivot friction at half 94 % off (the
+/// stick's stiction at half strength hardly holds it in 20 s).
+#[test]
+#[ignore]
+fn strengths_half_and_twice_the_typical_are_recovered_within_the_same_tolerances() {
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    for (effect, tolerance) in IDENTIFIED.into_iter().filter(|(_, t)| t.is_finite()) {
+        for factor in [0.5, 2.0] {
+            let (cart, record) = match generate_scaled(effect, 3, 20.0, factor) {
+                Ok(run) => run,
+                Err(error) => {
+                    failures.push(format!("{effect} x{factor}: {error}"));
+                    continue;
+                }
+            };
+            let mut model = white_box_model(&record);
+            model.effects.set_enabled(effect, true);
+            let mut free = effect_free_on(effect, &model).expect("a candidate");
+            free.extend(white_box_free(&record.rig));
+            let result = fit(&model, &free, &record, &FitOptions::default()).expect("fits");
+            let (path, truth) = cart.strength.clone().expect("a strength");
+            let fitted = result
+                .fitted
+                .iter()
+                .find(|p| p.path == path)
+                .expect("fitted strength");
+            let error = (fitted.value - truth).abs() / truth.abs();
+            report.push(format!(
+                "{effect} x{factor}: {truth:.4e} -> {:.4e} ({:.0} % off)",
+                fitted.value,
+                100.0 * error
+            ));
+            if error >= tolerance {
+                failures.push(format!(
+                    "{effect} x{factor}: fitted {} for {truth} ({:.0} % off, tolerance {:.0} %)",
+                    fitted.value,
+                    100.0 * error,
+                    100.0 * tolerance
+                ));
+            }
+        }
+    }
+    println!("{}", report.join("\n"));
+    assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -241,6 +241,26 @@ pub fn generate(
     record_turning_down(mystery_params(hidden, seed)?, seed, duration_secs)
 }
 
+/// [`generate`] with the hidden effect's strength `factor` times the one drawn from its
+/// typical range (its partners following at the default ratio): carts far from the typical,
+/// for the strength-recovery tests.
+pub fn generate_scaled(
+    hidden: EffectId,
+    seed: u64,
+    duration_secs: f64,
+    factor: f64,
+) -> Result<(MysteryCart, Record), IdentifyError> {
+    let mut cart = mystery_params(Some(hidden), seed)?;
+    let Some(strength) = hidden.spec().strength else {
+        return Err(IdentifyError::NotACandidate(hidden.id().into()));
+    };
+    let param = strength.param;
+    let value = (param.read)(&cart.params.effects) * factor;
+    (param.write)(&mut cart.params.effects, value);
+    cart.strength = Some((param.path.to_string(), (param.read)(&cart.params.effects)));
+    record_turning_down(cart, seed, duration_secs)
+}
+
 /// [`generate`] of a cart hiding every effect of `hidden` ([`mystery_params_hiding`]).
 pub fn generate_hiding(
     hidden: &[EffectId],

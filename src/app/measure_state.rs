@@ -120,6 +120,11 @@ pub struct MeasureState {
     horizon_secs: f64,
     prediction: Option<Prediction>,
     analysis: Option<ResidualAnalysis>,
+    /// The φ residual of the model before its last change, drawn behind the present one.
+    ghost_residual: Option<Vec<f64>>,
+    /// The φ residual plot's half-range, rad: set by the record's first analysis (the white
+    /// box's) and kept while effects are added, so that the error's fall shows.
+    residual_scale_rad: Option<f64>,
     fits: Option<Fits>,
     /// The segment fit of the current model (each segment's start fitted to its own data).
     segment_fits: Option<Fits>,
@@ -148,6 +153,8 @@ impl Default for MeasureState {
             horizon_secs: FitOptions::default().horizon_secs,
             prediction: None,
             analysis: None,
+            ghost_residual: None,
+            residual_scale_rad: None,
             fits: None,
             segment_fits: None,
             by_horizon: Vec::new(),
@@ -192,6 +199,16 @@ impl MeasureState {
     /// The residuals' analysis of that prediction.
     pub fn analysis(&self) -> Option<&ResidualAnalysis> {
         self.analysis.as_ref()
+    }
+
+    /// The φ residual before the model's last change, when there was one for this record.
+    pub fn ghost_residual(&self) -> Option<&[f64]> {
+        self.ghost_residual.as_deref()
+    }
+
+    /// The φ residual plot's fixed half-range, rad, once the record has been analysed.
+    pub fn residual_scale_rad(&self) -> Option<f64> {
+        self.residual_scale_rad
     }
 
     /// The true prediction's fits (the state at each restart from the data before it).
@@ -356,6 +373,9 @@ impl MeasureState {
     fn load(&mut self, record: Record, name: String) {
         self.model = white_box_model(&record);
         self.record = Some(record);
+        self.analysis = None;
+        self.ghost_residual = None;
+        self.residual_scale_rad = None;
         self.source = name;
         self.job = None;
         self.diagnosis = None;
@@ -405,7 +425,12 @@ impl MeasureState {
         match predict(&self.model, record, horizon) {
             Ok(prediction) => {
                 self.fits = Some(prediction.fits(record));
-                self.analysis = Some(analyse(record, &prediction));
+                let analysis = analyse(record, &prediction);
+                if self.residual_scale_rad.is_none() {
+                    self.residual_scale_rad = residual_scale(&analysis);
+                }
+                self.ghost_residual = self.analysis.take().map(|a| a.phi.residual);
+                self.analysis = Some(analysis);
                 self.prediction = Some(prediction);
             }
             Err(error) => self.message = Some(format!("the model cannot predict: {error}")),
@@ -520,6 +545,29 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_residual_keeps_the_first_analysis_scale_with_the_last_one_behind_it() {
+        let mut state = MeasureState::default();
+        state.apply(MeasureCommand::LoadMystery {
+            hidden: Some(EffectId::Backlash),
+            seed: 13,
+        });
+        let scale = state.residual_scale_rad().expect("analysed");
+        assert!(scale > 0.0);
+        assert!(state.ghost_residual().is_none(), "nothing before the first");
+        let before = state.analysis().expect("analysed").phi.residual.clone();
+        state.apply(MeasureCommand::SetEffect(EffectId::Backlash, true));
+        assert_eq!(state.residual_scale_rad(), Some(scale));
+        assert_eq!(state.ghost_residual(), Some(before.as_slice()));
+        // A new record starts a new scale and no ghost.
+        state.apply(MeasureCommand::LoadMystery {
+            hidden: None,
+            seed: 12,
+        });
+        assert!(state.ghost_residual().is_none());
+        assert_ne!(state.residual_scale_rad(), Some(scale));
+    }
+
+    #[test]
     fn a_frame_paced_by_the_display_keeps_the_least_budget() {
         // Unmeasured (tests, native without a measure): the least budget.
         assert_eq!(frame_budget_secs(0.0167, None), FRAME_BUDGET_SECS);
@@ -550,4 +598,16 @@ mod tests {
         assert!(budget > 2.0 * FRAME_BUDGET_SECS && budget <= MAX_FRAME_BUDGET_SECS);
         assert!(drawing_secs + budget < interval_secs);
     }
+}
+
+/// The φ residual plot's half-range for a first analysis, rad: a tenth above the largest
+/// residual, and at least the 99 % band's; `None` for residuals that are not finite or zero.
+fn residual_scale(analysis: &ResidualAnalysis) -> Option<f64> {
+    let largest =
+        analysis.phi.residual.iter().fold(
+            0.0_f64,
+            |m, r| if r.is_finite() { m.max(r.abs()) } else { m },
+        );
+    let scale = (1.1 * largest).max(analysis.phi.band);
+    (scale.is_finite() && scale > 0.0).then_some(scale)
 }

@@ -344,9 +344,19 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
                 .fill(theme::WARNING.gamma_multiply(0.25)),
             );
         }
+        // The residual before the last change of the model, behind the present one, on the
+        // scale of the record's first analysis: the error's fall shows at a glance.
+        if let Some(ghost) = state.ghost_residual() {
+            thin("before the last change", &at, t, ghost)
+                .color(theme::GRID)
+                .draw(plot);
+        }
         thin("φ residual", &at, t, &analysis.phi.residual)
             .color(theme::CONTROL)
             .draw(plot);
+        if let Some(scale) = state.residual_scale_rad() {
+            plot.set_plot_bounds_y(-scale..=scale);
+        }
         plot.hline(HLine::new("99 % band", analysis.phi.band).color(theme::GRID));
         plot.hline(HLine::new("99 % band", -analysis.phi.band).color(theme::GRID));
     });

@@ -540,6 +540,18 @@ impl MeasureState {
     }
 }
 
+/// The φ residual plot's half-range for a first analysis, rad: a tenth above the largest
+/// residual, and at least the 99 % band's; `None` for residuals that are not finite or zero.
+fn residual_scale(analysis: &ResidualAnalysis) -> Option<f64> {
+    let largest =
+        analysis.phi.residual.iter().fold(
+            0.0_f64,
+            |m, r| if r.is_finite() { m.max(r.abs()) } else { m },
+        );
+    let scale = (1.1 * largest).max(analysis.phi.band);
+    (scale.is_finite() && scale > 0.0).then_some(scale)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -598,16 +610,4 @@ mod tests {
         assert!(budget > 2.0 * FRAME_BUDGET_SECS && budget <= MAX_FRAME_BUDGET_SECS);
         assert!(drawing_secs + budget < interval_secs);
     }
-}
-
-/// The φ residual plot's half-range for a first analysis, rad: a tenth above the largest
-/// residual, and at least the 99 % band's; `None` for residuals that are not finite or zero.
-fn residual_scale(analysis: &ResidualAnalysis) -> Option<f64> {
-    let largest =
-        analysis.phi.residual.iter().fold(
-            0.0_f64,
-            |m, r| if r.is_finite() { m.max(r.abs()) } else { m },
-        );
-    let scale = (1.1 * largest).max(analysis.phi.band);
-    (scale.is_finite() && scale > 0.0).then_some(scale)
 }

@@ -599,3 +599,43 @@ fn a_record_that_never_moves_is_warned_of_and_scores_no_fit() {
     assert!(diagnosis["verdict"].is_null(), "{diagnosis}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn design_proposes_the_experiment_that_tells_two_effects_apart() {
+    let dir = std::env::temp_dir().join(format!("pendulab-design-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let path = dir.join("cart.csv");
+    let path = path.to_str().expect("a path");
+    let generated = pendulab(&[
+        "generate",
+        "--hidden",
+        "backlash",
+        "--seed",
+        "1",
+        "--seconds",
+        "10",
+        "--out",
+        path,
+    ]);
+    assert!(generated.status.success());
+    let designed = stdout_json(&[
+        "design",
+        path,
+        "--between",
+        "backlash,input_delay",
+        "--json",
+    ]);
+    let design = &designed["design"];
+    assert_eq!(design["excitation"]["kind"], "random_binary", "{designed}");
+    let best = design["difference_in_noise"].as_f64().expect("a number");
+    // The designed excitation separates the two fitted models at least as well as the one
+    // the record was made with (it is searched for that), and visibly (over the noise).
+    let own = designed["under_the_models_own_excitation"]["difference_in_noise"]
+        .as_f64()
+        .expect("the own excitation's run stays balanced");
+    assert!(best >= own && best > 1.0, "{designed}");
+    let refused = pendulab(&["design", path, "--between", "backlash"]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("names two effects"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

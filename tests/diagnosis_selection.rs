@@ -166,3 +166,17 @@ fn the_rate_of_naming_the_set_hidden() {
     }
     println!("{right} of {total} sets named exactly");
 }
+
+#[test]
+fn no_design_is_offered_for_models_that_cannot_stay_up() {
+    // Without its controller the upright stick falls under every excitation: a clear error.
+    let mut params = pendulab::params::Params::default();
+    params.controller.mode = pendulab::control::ControllerMode::Off;
+    params.initial.angle_rad = 0.02;
+    let error = pendulab::identify::design::design_between(&params, &params, 5.0, 1)
+        .expect_err("nothing stays balanced");
+    assert!(
+        error.to_string().contains("keeps both models balanced"),
+        "{error}"
+    );
+}

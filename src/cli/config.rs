@@ -51,6 +51,9 @@ pub enum CliError {
     Output(#[from] std::io::Error),
     #[error("could not write JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// Arguments that do not go together, in words.
+    #[error("{0}")]
+    Usage(String),
 }
 
 impl ConfigArgs {

@@ -158,7 +158,7 @@ pub(crate) fn rig_of(name_or_path: Option<&str>) -> Result<Rig, CliError> {
     Rig::parse(&text, Origin::RigFile).map_err(|e| io_error(path, e))
 }
 
-fn load(args: &RecordArgs) -> Result<(Record, Params, FitOptions), CliError> {
+pub(crate) fn load(args: &RecordArgs) -> Result<(Record, Params, FitOptions), CliError> {
     let (record, _, model, options) = load_with_black_box_record(args)?;
     Ok((record, model, options))
 }
@@ -226,7 +226,7 @@ fn load_with_black_box_record(
     Ok((record, black_box_record, model, options))
 }
 
-fn json_line(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
+pub(crate) fn json_line(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
     writeln!(out, "{}", serde_json::to_string(value)?)?;
     Ok(())
 }

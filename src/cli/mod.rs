@@ -2,6 +2,7 @@
 //! and scripting. Output goes to a writer so tests can run commands without a process.
 
 mod config;
+mod design;
 mod identify;
 
 pub use config::{params_from_config_text, CliError, ConfigArgs};
@@ -51,6 +52,9 @@ pub enum Command {
     Fit(identify::FitArgs),
     /// Find the physical effect the model lacks, ranked by BIC.
     Diagnose(identify::DiagnoseArgs),
+    /// The experiment that would tell two candidate effects apart: fits the record's model
+    /// with each, and finds the excitation under which the two differ most.
+    Design(design::DesignArgs),
     /// Write a mystery cart's measurement file, with one hidden effect (or `none`).
     Generate(identify::GenerateArgs),
     /// Print every parameter value with its unit.
@@ -153,6 +157,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Compare(args) => identify::compare(&args, out),
         Command::Fit(args) => identify::fit_command(&args, out),
         Command::Diagnose(args) => identify::diagnose_command(&args, out),
+        Command::Design(args) => design::design_command(&args, out),
         Command::Generate(args) => identify::generate_command(&args, out),
     }
 }

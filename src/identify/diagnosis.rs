@@ -265,11 +265,14 @@ pub(crate) fn summary(
                 .iter()
                 .map(|e| format!("{} ({e})", e.label()))
                 .collect();
+            let first_alike = step.cannot_tell_from[0];
             summary.push_str(&format!(
-                "; the data cannot tell {} from {} (scores within {ALIKE_SCORE}): an \
-                 experiment that excites them differently would separate them",
+                "; the data cannot tell {} from {} (scores within {ALIKE_SCORE}): `pendulab \
+                 design FILE --between {},{first_alike}` proposes the experiment that would \
+                 separate them",
                 step.effect,
-                alike.join(", ")
+                alike.join(", "),
+                step.effect
             ));
         }
     }

@@ -18,6 +18,7 @@
 
 pub mod arx;
 mod candidate;
+pub mod design;
 pub mod diagnose;
 pub mod diagnosis;
 pub mod fit;

@@ -7,7 +7,7 @@ use serde_json::json;
 
 use crate::effects::EffectId;
 use crate::identify::design::design_between;
-use crate::identify::fit::{effect_free_on, fit, white_box_free};
+use crate::identify::fit::{fit, with_effects};
 
 use super::config::CliError;
 use super::identify::{load, RecordArgs};
@@ -46,10 +46,7 @@ pub fn design_command(args: &DesignArgs, out: &mut dyn Write) -> Result<(), CliE
         )));
     }
     let fitted = |effect: EffectId| -> Result<_, CliError> {
-        let mut start = model.clone();
-        start.effects.set_enabled(effect, true);
-        let mut free = effect_free_on(effect, &start)?;
-        free.extend(white_box_free(&record.rig));
+        let (start, free) = with_effects(&model, &[effect], &record.rig)?;
         Ok(fit(&start, &free, &record, &options)?)
     };
     let (a, b) = (fitted(first)?, fitted(second)?);

@@ -9,9 +9,7 @@ use serde_json::json;
 use crate::effects::EffectId;
 use crate::identify::arx::{best_arx, compare_arx};
 use crate::identify::diagnose::diagnose;
-use crate::identify::fit::{
-    effect_free_on, fit, fit_for_prediction, white_box_free, Criterion, FitOptions,
-};
+use crate::identify::fit::{fit, fit_for_prediction, with_effects, Criterion, FitOptions};
 use crate::identify::generate::generate;
 use crate::identify::oe::compare_oe;
 use crate::identify::predict::{hold_last_value, horizon_samples, Predictor, CURVE_HORIZONS_SECS};
@@ -345,14 +343,14 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
 
 /// `pendulab fit`.
 pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let (record, mut model, options) = load(&args.record)?;
-    let mut free = Vec::new();
-    for id in args.effects.iter().filter(|s| !s.trim().is_empty()) {
-        let effect = EffectId::from_id(id.trim())?;
-        model.effects.set_enabled(effect, true);
-        free.extend(effect_free_on(effect, &model)?);
-    }
-    free.extend(white_box_free(&record.rig));
+    let (record, model, options) = load(&args.record)?;
+    let effects = args
+        .effects
+        .iter()
+        .filter(|s| !s.trim().is_empty())
+        .map(|id| EffectId::from_id(id.trim()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (model, free) = with_effects(&model, &effects, &record.rig)?;
     let result = match args.criterion {
         Criterion::SegmentFit => fit(&model, &free, &record, &options)?,
         Criterion::Prediction => fit_for_prediction(&model, &free, &record, &options)?,

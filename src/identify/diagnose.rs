@@ -101,7 +101,7 @@ pub struct DiagnoseSession {
     pending: Vec<EffectId>,
     /// The step's candidates so far, with their fits (for the next step's baseline).
     candidates: Vec<(Candidate, FitResult, Option<Prediction>)>,
-    /// The first step's candidates, best first, once that step is done.
+    /// The first step's candidates, as fitted, then best first once that step is done.
     first_candidates: Vec<Candidate>,
     steps: Vec<SelectionStep>,
     diagnosis: Option<Diagnosis>,
@@ -210,12 +210,8 @@ impl DiagnoseSession {
 
     /// The first step's candidates fitted so far, in the order they were fitted (best first
     /// once that step is done).
-    pub fn candidates(&self) -> Vec<Candidate> {
-        if self.steps.is_empty() && self.diagnosis.is_none() {
-            self.candidates.iter().map(|(c, _, _)| c.clone()).collect()
-        } else {
-            self.first_candidates.clone()
-        }
+    pub fn candidates(&self) -> &[Candidate] {
+        &self.first_candidates
     }
 
     /// The baseline's fits, once fitted.
@@ -248,12 +244,11 @@ impl DiagnoseSession {
                         .prediction()
                         .cloned()
                         .ok_or_else(|| IdentifyError::NotConverged(result.termination.clone()))?;
-                    self.first_baseline = Some((
-                        result.fits,
-                        result.fitted.clone(),
-                        (self.record.len() as f64 / result.correlation_time_samples).max(2.0),
-                    ));
                     self.start_step(result, &prediction);
+                    self.first_baseline = self
+                        .baseline
+                        .as_ref()
+                        .map(|b| (b.result.fits, b.result.fitted.clone(), b.n_eff));
                     self.next_candidate()?
                 }
             }
@@ -395,6 +390,9 @@ impl DiagnoseSession {
             physics: effect.physics().to_string(),
             signature: signature_words(effect, &baseline.signatures),
         };
+        if self.steps.is_empty() {
+            self.first_candidates.push(candidate.clone());
+        }
         self.candidates.push((candidate, fitted, prediction));
         Ok(())
     }
@@ -409,14 +407,15 @@ impl DiagnoseSession {
         let mut candidates = std::mem::take(&mut self.candidates);
         candidates.sort_by(|a, b| b.0.score.total_cmp(&a.0.score));
         if self.steps.is_empty() {
-            self.first_candidates = candidates.iter().map(|(c, _, _)| c.clone()).collect();
+            self.first_candidates
+                .sort_by(|a, b| b.score.total_cmp(&a.score));
         }
         let informative = self.is_informative();
         let winner = candidates
             .first()
             .filter(|(c, _, _)| informative && c.score > VERDICT_SCORE && !c.at_off);
         let Some((best, result, prediction)) = winner.cloned() else {
-            self.finish(&baseline);
+            self.finish(&baseline.result);
             return Ok(Stage::Done);
         };
         self.steps.push(SelectionStep {
@@ -432,6 +431,14 @@ impl DiagnoseSession {
                 .collect(),
             cannot_tell_from: alike(&best, candidates.iter().skip(1).map(|(c, _, _)| c)),
         });
+        let more = self.steps.len() < MAX_EFFECTS && candidates.len() > 1;
+        if !more {
+            self.finish(&result);
+            return Ok(Stage::Done);
+        }
+        let mut free = effect_free_on(best.effect, &self.model)?;
+        free.extend(self.free.iter().copied());
+        self.free = free;
         let prediction = match prediction {
             Some(prediction) => prediction,
             None => segment_predict(
@@ -440,20 +447,6 @@ impl DiagnoseSession {
                 horizon_samples(&self.record, self.options.horizon_secs),
             )?,
         };
-        let more = self.steps.len() < MAX_EFFECTS && candidates.len() > 1;
-        let mut free = effect_free_on(best.effect, &self.model)?;
-        free.extend(self.free.iter().copied());
-        self.free = free;
-        if !more {
-            let ended = Baseline {
-                bic: baseline.bic - best.score,
-                n_eff: baseline.n_eff,
-                signatures: baseline.signatures,
-                result,
-            };
-            self.finish(&ended);
-            return Ok(Stage::Done);
-        }
         self.start_step(result, &prediction);
         self.next_candidate()
     }
@@ -470,7 +463,7 @@ impl DiagnoseSession {
 
     /// The diagnosis, once the selection has stopped with `last` (the model with every effect
     /// found) as its last baseline.
-    fn finish(&mut self, last: &Baseline) {
+    fn finish(&mut self, last: &FitResult) {
         let Some((base, base_params, n_eff)) = self.first_baseline.clone() else {
             return;
         };
@@ -491,8 +484,8 @@ impl DiagnoseSession {
             self.is_informative(),
             &self.shortfalls,
         );
-        let remaining = (!last.result.fits.mean().is_nan())
-            .then(|| Remaining::of(&self.record, &last.result.params, &last.result.fits));
+        let remaining = (!last.fits.mean().is_nan())
+            .then(|| Remaining::of(&self.record, &last.params, &last.fits));
         let summary = match &remaining {
             Some(remaining) if self.is_informative() => format!("{summary}. {}", remaining.words()),
             _ => summary,
@@ -504,7 +497,7 @@ impl DiagnoseSession {
             verdict,
             effects,
             steps: self.steps.clone(),
-            final_params: last.result.fitted.clone(),
+            final_params: last.fitted.clone(),
             effective_samples: n_eff,
             horizon_secs: self.options.horizon_secs,
             verdict_on_bound: on_bound.is_some(),

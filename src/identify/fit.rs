@@ -33,7 +33,7 @@ use super::segment::SegmentRun;
 use super::IdentifyError;
 
 pub use super::free::{
-    effect_free, effect_free_on, observer_noise_free, white_box_free, FreeParam,
+    effect_free, effect_free_on, observer_noise_free, white_box_free, with_effects, FreeParam,
 };
 
 /// How a fit runs.
@@ -126,8 +126,7 @@ pub(crate) struct Weighting {
 impl Weighting {
     pub(crate) fn new(record: &Record) -> Self {
         let spread = |y: &[f64]| {
-            // As `fit_percent` judges a signal constant.
-            if super::predict::fit_percent(y, y).is_nan() {
+            if super::predict::is_constant(y) {
                 return None;
             }
             let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;

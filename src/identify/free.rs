@@ -287,6 +287,24 @@ pub fn effect_free(effect: EffectId) -> Result<Vec<FreeParam>, IdentifyError> {
     }
 }
 
+/// `model` with `effects` switched on, and what a fit of it to a record of `rig` moves: each
+/// effect's strength ([`effect_free_on`], in the order given), then the rig's white-box
+/// parameters ([`white_box_free`]).
+pub fn with_effects(
+    model: &Params,
+    effects: &[EffectId],
+    rig: &Rig,
+) -> Result<(Params, Vec<FreeParam>), IdentifyError> {
+    let mut model = model.clone();
+    let mut free = Vec::new();
+    for &effect in effects {
+        model.effects.set_enabled(effect, true);
+        free.extend(effect_free_on(effect, &model)?);
+    }
+    free.extend(white_box_free(rig));
+    Ok((model, free))
+}
+
 /// The largest friction coefficient a drive's friction force is searched up to on a rig
 /// heavier than the thesis's cart: a dry contact of steel or plastic parts (0.1 to 0.5;
 /// any engineering handbook's table of friction coefficients).

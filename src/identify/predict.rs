@@ -80,18 +80,23 @@ pub fn fit_percent(measured: &[f64], predicted: &[f64]) -> f64 {
         .map(|(y, p)| (y - p).powi(2))
         .sum();
     let spread: f64 = measured[..n].iter().map(|y| (y - mean).powi(2)).sum();
-    // Constant to the last few bits: a mean that round-off leaves off the constant would make
-    // the spread tiny and the fit a huge negative number instead of none.
-    let (lo, hi) = measured[..n]
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
-            (lo.min(*y), hi.max(*y))
-        });
-    let varies = hi - lo > 1e-12 * hi.abs().max(lo.abs());
-    if !varies {
+    if is_constant(&measured[..n]) {
         return f64::NAN;
     }
     100.0 * (1.0 - (error / spread).sqrt())
+}
+
+/// Whether `y` is constant to the last few bits (or empty): a signal with nothing to fit. A
+/// mean that round-off leaves off the constant would make its spread tiny and a fit a huge
+/// negative number instead of none.
+pub(crate) fn is_constant(y: &[f64]) -> bool {
+    let (lo, hi) = y
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        });
+    let varies = hi - lo > 1e-12 * hi.abs().max(lo.abs());
+    !varies
 }
 
 /// The naive predictor over the same restarts as [`predict`]: every sample of a segment is

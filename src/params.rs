@@ -295,7 +295,19 @@ pub struct InterfaceParams {
     /// The angle sensor's step, rad; `None` for the thesis's ADC of
     /// `effects.quantization.angle_bits` over the range (2.7 mrad, section 2.4).
     pub angle_step_rad: Option<f64>,
+    /// Samples between reading the sensors and writing the controller's output, the
+    /// computation delay. Default 1, MACS's convention at 10 ms: the PC reads the interface at
+    /// a clock tick, computes during the sample ("a slower computer can not compute the next
+    /// control action within the sample time", section 2.5) and the output is written at the
+    /// next tick, so every output acts one sample after the measurement it answers. The
+    /// simulation, the root loci, the responses and the closed-loop analysis all use this
+    /// value. 0 is a controller whose output is written at the tick it reads (computation
+    /// much shorter than T_s, output written at once).
+    pub computation_delay_samples: u32,
 }
+
+/// The most samples of computation delay a configuration may state.
+pub const MAX_COMPUTATION_DELAY_SAMPLES: u32 = 10;
 
 impl Default for InterfaceParams {
     fn default() -> Self {
@@ -307,6 +319,7 @@ impl Default for InterfaceParams {
             control_step_v: None,
             position_step_m: None,
             angle_step_rad: None,
+            computation_delay_samples: 1,
         }
     }
 }
@@ -517,6 +530,13 @@ impl Params {
             if let Some(value) = value {
                 check_positive(path, value)?;
             }
+        }
+        if self.interface.computation_delay_samples > MAX_COMPUTATION_DELAY_SAMPLES {
+            return Err(ParamError::OutOfRange {
+                path: "interface.computation_delay_samples".into(),
+                value: f64::from(self.interface.computation_delay_samples),
+                reason: format!("must be at most {MAX_COMPUTATION_DELAY_SAMPLES} samples"),
+            });
         }
         if self.integration.steps_per_sample == 0 || self.integration.steps_per_sample > 10_000 {
             return Err(ParamError::OutOfRange {

@@ -19,7 +19,9 @@ const BATTERY_PACK_MASS_KG: f64 = 0.14;
 
 /// The real cart of chapter 3 as the experiments met it: tires that slip, the self-locking worm,
 /// the motor's dead zone with the MACS compensation, a small zero error of the angle sensor, the
-/// 8-bit interface and sensor noise; PID on the angle plus P on the position (section 8.2).
+/// 8-bit interface and sensor noise; PID on the angle plus PD on the position (the default
+/// gains: `kxd` 1.2 V s/m gives the slow position mode its damping; `thesis-1m` shows the
+/// thesis's P-only variant and what it takes).
 pub fn thesis_cart() -> Params {
     let mut params = Params::default();
     for effect in [
@@ -39,8 +41,36 @@ pub fn thesis_cart() -> Params {
     params
 }
 
+/// Integral gain of the P-only position experiment, V/(rad s). The slow position mode of PID on
+/// the angle plus position feedback has, on the slow manifold where the fast angle loop holds
+/// φ ≈ ẍ/g, the damping c₁ (k_i/g + k_xd) - b: the angle's integral ∫φ ≈ ẋ/g is a velocity
+/// feedback, while the motor's back-EMF (b = K_m K_b/(R_m (G r_w)²) = 16 N s/m at the wheel,
+/// eq. 4.12, against c₁ = K_c K_m/(R_m G r_w) = 21 N/V) works against it, as any
+/// velocity-proportional loss in the drive does. With k_xd = 0 it needs k_i above
+/// g b/c₁ = 7.4 V/(rad s) (9.4 in the sampled linear model with its delay); 20 puts the slow
+/// poles at a damping ratio of 0.24 (`pendulab rlocus --preset thesis-1m --discrete`).
+const P_ONLY_KI_V_PER_RAD_SECS: f64 = 20.0;
+
+/// Position gain of the P-only experiment, V/m: the slow mode's period is about
+/// 2π √((c₁ k_p/g - m) / (c₁ k_x)), 6.8 s here.
+const P_ONLY_KX_V_PER_M: f64 = 2.0;
+
+/// The angle sensor's zero error of the P-only experiment, rad. The same integral turns a zero
+/// error φ₀ into a steady drift of the cart at k_i φ₀ / k_x (the integral must ramp to hold the
+/// measured angle's mean at zero, and only the position term can answer it): 3 mm/s here, and
+/// within ±0.5 m over 120 s needs |φ₀| below 0.4 mrad, a seventh of an ADC step. The zero is
+/// set by averaging the noisy sensor over the stick held upright; `thesis-1m-angle-only` keeps
+/// the coarser 3 mrad of a zero set by eye.
+const P_ONLY_ZERO_ERROR_RAD: f64 = 3e-4;
+
+/// Figure 8.6: PID on the angle plus P (no D) on the position.
 fn thesis_1m() -> Params {
-    thesis_cart()
+    let mut params = thesis_cart();
+    params.controller.position.kxd_v_secs_per_m = 0.0;
+    params.controller.position.kx_v_per_m = P_ONLY_KX_V_PER_M;
+    params.controller.pid.ki_v_per_rad_secs = P_ONLY_KI_V_PER_RAD_SECS;
+    params.effects.angle_offset.offset_rad = P_ONLY_ZERO_ERROR_RAD;
+    params
 }
 
 fn thesis_1m_angle_only() -> Params {
@@ -54,9 +84,11 @@ fn short_stick(material: StickMaterial) -> Params {
     let mut params = thesis_cart();
     params.stick = StickParams::of(material, 0.3);
     // The shorter stick's unstable pole is at about 7 rad/s instead of 3.9 rad/s (Table 4.1):
-    // a faster angle loop, and less of the slow position loop.
-    params.controller.pid.kp_v_per_rad = 14.0;
-    params.controller.pid.kd_v_secs_per_rad = 0.6;
+    // a faster angle loop, and less of the slow position loop. With the one-sample computation
+    // delay, 14 V/rad and 0.6 V s/rad fell in one of four 60 s runs, 17 V/rad in all four;
+    // 12 V/rad and 0.45 V s/rad balanced every one (measured, seeds 1 to 4).
+    params.controller.pid.kp_v_per_rad = 12.0;
+    params.controller.pid.kd_v_secs_per_rad = 0.45;
     params.controller.position.kx_v_per_m = 0.8;
     params
 }
@@ -121,7 +153,11 @@ pub fn all() -> Vec<Preset> {
         Preset {
             name: "thesis-1m",
             reproduces: "Figure 8.6: the 1 m aluminium stick balanced by PID on the angle plus P \
-                         on the position, the cart kept within 1 m of its start",
+                         (no D) on the position, the cart kept within 1 m of its start. What makes \
+                         P alone work is the angle's integral action: ∫φ ≈ ẋ/g is the velocity \
+                         feedback the slow position mode needs against the motor's back-EMF \
+                         damping (k_i above g b/c₁ ≈ 7.4 V/(rad s)); the same integral drives the \
+                         cart at k_i φ₀/k_x from a zero error φ₀, so the zero is set to 0.3 mrad",
             build: thesis_1m,
         },
         Preset {

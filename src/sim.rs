@@ -113,7 +113,9 @@ fn loop_context(params: &Params) -> Result<LoopContext, SimError> {
 pub struct Sample {
     /// t, s.
     pub time_secs: f64,
-    /// V_c sent to the driver (after the DAC), V.
+    /// V_c the DAC wrote at this tick and holds over the sample, V: the output computed
+    /// `interface.computation_delay_samples` ticks earlier, as a logger at the interface
+    /// records it.
     pub control_v: f64,
     /// Measured position (encoder, interface), m.
     pub measured_position_m: f64,
@@ -185,6 +187,8 @@ pub struct Simulation {
     excitation_rng: ChaCha8Rng,
     sample_index: u64,
     status: Status,
+    /// Outputs computed but not yet written, oldest first: the computation delay.
+    computed_v: VecDeque<f64>,
     /// Past DAC outputs, newest last, for the output delay.
     sent_v: VecDeque<f64>,
     random_level_v: f64,
@@ -210,6 +214,7 @@ impl Simulation {
             excitation_rng,
             sample_index: 0,
             status: Status::Balanced,
+            computed_v: VecDeque::new(),
             sent_v: VecDeque::new(),
             random_level_v: 0.0,
             next_random_switch_secs: f64::NEG_INFINITY,
@@ -308,6 +313,23 @@ impl Simulation {
         total_v
     }
 
+    /// The output the DAC writes at this tick, given the one just computed: the one computed
+    /// `computation_delay_samples` ticks ago. Until the first is due, the DAC holds what it
+    /// last wrote (0 V at the start).
+    fn written_v(&mut self, computed_v: f64) -> f64 {
+        let delay = self.params.interface.computation_delay_samples as usize;
+        self.computed_v.push_back(computed_v);
+        // A delay shortened live drops the outputs that are now overdue.
+        while self.computed_v.len() > delay + 1 {
+            self.computed_v.pop_front();
+        }
+        if self.computed_v.len() == delay + 1 {
+            self.computed_v.pop_front().unwrap_or(computed_v)
+        } else {
+            self.sent_v.back().copied().unwrap_or(0.0)
+        }
+    }
+
     /// Runs one controller sample and returns what it recorded, or `None` once the run ended.
     pub fn step(&mut self) -> Option<Sample> {
         if !self.status.is_running() {
@@ -319,7 +341,8 @@ impl Simulation {
             interface::measure(&self.params, &self.state, time_secs, &mut self.noise_rng);
         let output = self.controller.update(measurement);
         let excitation_v = self.excitation_v(time_secs);
-        let control_v = interface::dac_v(&self.params, output.control_v + excitation_v);
+        let computed_v = interface::dac_v(&self.params, output.control_v + excitation_v);
+        let control_v = self.written_v(computed_v);
 
         // The output delay: whole samples from the history, then the previous output for the
         // first `early_secs` of this sample, which gets its share of the integration steps.

@@ -209,7 +209,9 @@ fn oscillation_with_pivot_stiction(static_torque_nm: Option<f64>) -> (f64, f64, 
     let mut params = Params::default();
     if let Some(torque_nm) = static_torque_nm {
         params.effects.pivot_friction.enabled = true;
+        // The whole friction curve scales with the stiction, Coulomb at half of it.
         params.effects.pivot_friction.static_torque_nm = torque_nm;
+        params.effects.pivot_friction.coulomb_torque_nm = 0.5 * torque_nm;
     }
     let seeds = [1, 2, 3, 4];
     let (mut amplitude_rad, mut period_secs, mut cycles) = (0.0, 0.0, 0);
@@ -316,8 +318,14 @@ fn input_delay_holds_back_the_controller_output() {
             .position(|s| s.motor_current_a.abs() > 1e-6)
             .unwrap_or(usize::MAX)
     };
+    // The pulse is computed at sample 10 and written a computation delay later.
     let prompt = first_current_sample(None);
-    assert_eq!(prompt, 10, "the pulse starts at sample 10");
+    let computation_delay = Params::default().interface.computation_delay_samples as usize;
+    assert_eq!(
+        prompt,
+        10 + computation_delay,
+        "the pulse reaches the driver"
+    );
     assert_eq!(first_current_sample(Some(0.03)), prompt + 3);
     // A delay shorter than one sample still reaches the driver within that sample.
     assert_eq!(first_current_sample(Some(0.004)), prompt);

@@ -20,8 +20,8 @@ use pendulab::identify::white_box_model;
 /// resistance at 39 to 67 % of the truth (it shows only where the driver nears its supply and
 /// trades with the fitted driver gain), pivot friction's torque at 30 to 40 % (the stick's
 /// stiction and the fitted motor parameters trade). The worm's back-drive efficiency is not
-/// identifiable: once the worm locks, how strongly it would resist does not show in the data,
-/// so only the verdict is checked. A constant force on the cart comes out 24 to 57 % too
+/// identifiable: once the worm locks, how strongly it would resist does not show in the data
+/// (seed 1: -0.28 ± 0.61 against the true -0.56), so only the verdict is checked. A constant force on the cart comes out 24 to 57 % too
 /// strong (it trades with the fitted driver gain: a force is a voltage offset times the force
 /// per volt). Tire slip needs longer records: see
 /// [`tire_slip_is_named_on_a_minute_of_data`].
@@ -53,14 +53,16 @@ fn diagnose_names_the_hidden_effect_and_recovers_its_strength() {
                 diagnosis.summary
             );
             // A plausible strength is found inside its search, and the verdict names it
-            // plainly; the worm's, which the data do not determine, ends on a bound, and the
-            // verdict says so.
-            assert_eq!(
-                diagnosis.verdict_on_bound,
-                !tolerance.is_finite(),
-                "seed {seed}: {}",
-                diagnosis.summary
-            );
+            // plainly; the worm's, which the data do not determine, may end anywhere in its
+            // search (on a bound, or inside with a deviation as large as itself), and where it
+            // ends on a bound the verdict says so.
+            if tolerance.is_finite() {
+                assert!(
+                    !diagnosis.verdict_on_bound,
+                    "seed {seed}: {}",
+                    diagnosis.summary
+                );
+            }
             assert_eq!(
                 diagnosis.summary.contains("bound of its search"),
                 diagnosis.verdict_on_bound

@@ -279,9 +279,10 @@ fn the_lqr_design_poles_are_those_of_the_running_gain_and_go_where_the_theory_sa
             "{end} is not near the expensive-control limit {limit:?}"
         );
     }
-    // The running loop (velocities by filtered differences) has four more poles, and the
-    // preset balances: all inside the circle.
-    assert_eq!(locus.running_poles.len(), 8);
+    // The running loop (velocities by filtered differences) has four more poles, one more for
+    // each sample of computation delay, and the preset balances: all inside the circle.
+    let delay = params.interface.computation_delay_samples as usize;
+    assert_eq!(locus.running_poles.len(), 8 + delay);
     assert!(
         locus.running_poles.iter().all(|z| z.norm() < 1.0),
         "{:?}",
@@ -308,9 +309,10 @@ fn the_lqr_closed_loop_matrix_follows_the_simulated_loop() {
     params.excitation.kind = pendulab::excitation::ExcitationKind::None;
     params.controller.dead_zone_compensation.enabled = false;
     let ts = params.interface.sample_time_secs;
+    // With the simulation's computation delay: the delay line starts at the DAC's 0 V.
     let model = LinearModel::new(ModelKind::Plant, &params)
         .expect("linearizes")
-        .sampled(ts, 0);
+        .sampled(ts, params.interface.computation_delay_samples);
     let m = loops::closed_loop_matrix(&model, &params.controller).expect("closed loop");
     let mut sim = pendulab::sim::Simulation::new(params.clone(), 1).expect("simulation");
     let kick_rad_per_s = 0.05;

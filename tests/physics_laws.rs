@@ -62,6 +62,9 @@ fn switching_contacts_never_add_energy() {
     let mut state = plant.initial_state(0.0, 0.05);
     state.motor_velocity_m_per_s = 0.8;
     state.wheel_velocity_m_per_s = 0.8;
+    // The wheel spins on the resting floor: the tyre starts sliding (a holding tyre with a
+    // slip velocity would do work it cannot).
+    state.modes.tire = pendulab::plant::Contact::Sliding { direction: 1.0 };
     let mut previous_j = plant.energy_j(&state);
     let mut events = 0;
     for step in 0..1500 {

@@ -54,7 +54,7 @@ fn parameters_change_live_without_a_reset() {
     simulation.run(2.0);
     let before = simulation.state().clone();
     let mut params = simulation.params().clone();
-    params.controller.pid.kp_v_per_rad = 30.0;
+    params.controller.pid.kp_v_per_rad = 22.0;
     params.effects.tire_slip.enabled = true;
     params.effects.backlash.enabled = true;
     params.stick.length_m = 0.9;

@@ -106,8 +106,12 @@ pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisErro
     }
     params.validate()?;
     // The sampled plant, once: its state space for the design, the model for the running loop.
-    let sampled =
-        LinearModel::new(ModelKind::Plant, params)?.sampled(params.interface.sample_time_secs, 0);
+    // The design ignores the computation delay (the textbook LQR of the sampled plant); the
+    // running loop's poles include it, as the simulation runs it.
+    let sampled = LinearModel::new(ModelKind::Plant, params)?.sampled(
+        params.interface.sample_time_secs,
+        params.interface.computation_delay_samples,
+    );
     let model = &sampled.state_space;
     let weights = params.controller.lqr.clone();
     // Each weight's Riccati iteration starts from its neighbour's solution.

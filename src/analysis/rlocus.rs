@@ -114,7 +114,8 @@ pub struct LocusRequest {
     pub from: f64,
     pub to: f64,
     pub steps: usize,
-    /// In the z-plane at the sample time, with `delay_samples` of computation delay.
+    /// In the z-plane at the sample time, with `delay_samples` of computation delay (by
+    /// default the configuration's, as the simulation runs it).
     pub discrete: bool,
     pub delay_samples: u32,
 }
@@ -135,7 +136,11 @@ impl LocusRequest {
             to,
             steps: 200,
             discrete,
-            delay_samples: u32::from(discrete),
+            delay_samples: if discrete {
+                params.interface.computation_delay_samples
+            } else {
+                0
+            },
         }
     }
 }

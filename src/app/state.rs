@@ -346,7 +346,11 @@ impl AppState {
     /// over 5 % of it) or a negative value is refused.
     fn place_pole(&mut self, re: f64, im: f64) -> Result<(), String> {
         let param = self.locus_param;
-        let delay_samples = u32::from(self.locus_discrete);
+        let delay_samples = if self.locus_discrete {
+            self.params().interface.computation_delay_samples
+        } else {
+            0
+        };
         let family = crate::analysis::rlocus::LocusFamily::new(
             self.params(),
             param,
@@ -483,14 +487,17 @@ impl AppState {
             self.response_input,
         );
         self.response.get(key, |(params, discrete, input)| {
-            // LQR runs sampled, and in the simulation without a computation delay.
+            // LQR runs sampled; sampled, the loop has the simulation's computation delay.
             let lqr = params.controller.mode == ControllerMode::Lqr;
             let ts = params.interface.sample_time_secs;
+            let delay = params.interface.computation_delay_samples;
             LinearModel::new(ModelKind::Plant, params)
-                .map(|model| match (lqr, *discrete) {
-                    (true, _) => model.sampled(ts, 0),
-                    (false, true) => model.sampled(ts, 1),
-                    (false, false) => model,
+                .map(|model| {
+                    if lqr || *discrete {
+                        model.sampled(ts, delay)
+                    } else {
+                        model
+                    }
                 })
                 .and_then(|model| response(&model, Some(&params.controller), *input, 5.0, 0.01))
                 .map_err(|e| e.to_string())

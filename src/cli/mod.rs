@@ -98,9 +98,10 @@ pub struct LinearizeArgs {
     /// Sampled at T_s with a zero-order hold.
     #[arg(long)]
     pub discrete: bool,
-    /// Samples of input delay of the sampled model (the computation delay).
-    #[arg(long, default_value_t = 0)]
-    pub delay_samples: u32,
+    /// Samples of input delay of the sampled model (default: the configuration's computation
+    /// delay, `interface.computation_delay_samples`).
+    #[arg(long)]
+    pub delay_samples: Option<u32>,
     #[arg(long)]
     pub json: bool,
 }
@@ -124,9 +125,10 @@ pub struct RlocusArgs {
     /// In the z-plane at T_s with the zero-order hold and the computation delay.
     #[arg(long)]
     pub discrete: bool,
-    /// Samples of computation delay in the z-plane (default 1).
-    #[arg(long, default_value_t = 1)]
-    pub delay_samples: u32,
+    /// Samples of computation delay in the z-plane (default: the configuration's,
+    /// `interface.computation_delay_samples`, as the simulation runs it).
+    #[arg(long)]
+    pub delay_samples: Option<u32>,
     #[arg(long)]
     pub json: bool,
 }
@@ -343,9 +345,12 @@ fn linearize(args: &LinearizeArgs, out: &mut dyn Write) -> Result<(), CliError> 
         ModelKind::Force => None,
         _ => Some(LinearModel::new(ModelKind::Voltage, &params)?),
     };
+    let delay_samples = args
+        .delay_samples
+        .unwrap_or(params.interface.computation_delay_samples);
     let sample = |m: &LinearModel| {
         if args.discrete {
-            m.sampled(params.interface.sample_time_secs, args.delay_samples)
+            m.sampled(params.interface.sample_time_secs, delay_samples)
         } else {
             m.clone()
         }
@@ -408,7 +413,9 @@ fn rlocus(args: &RlocusArgs, out: &mut dyn Write) -> Result<(), CliError> {
         request.to = to;
     }
     request.steps = args.steps;
-    request.delay_samples = if args.discrete { args.delay_samples } else { 0 };
+    if let (true, Some(delay_samples)) = (args.discrete, args.delay_samples) {
+        request.delay_samples = delay_samples;
+    }
     let locus = root_locus(&params, &request)?;
     let value = json!({
         "param": param.name(),

@@ -146,6 +146,12 @@ impl Effects {
             -1.0,
             0.0,
         )?;
+        check_range(
+            "effects.worm_self_locking.forward_efficiency",
+            self.worm_self_locking.forward_efficiency,
+            0.01,
+            1.0,
+        )?;
         check_finite(
             "effects.angle_offset.offset_rad",
             self.angle_offset.offset_rad,
@@ -254,6 +260,12 @@ pub struct WormSelfLocking {
     /// lead angle λ = 4° and a friction angle ρ = 6° (μ ≈ 0.1, plastic gear on a steel worm).
     /// At rest the mesh simply holds.
     pub back_drive_efficiency: f64,
+    /// Forward efficiency η_f of the worm, dimensionless, in (0, 1]: the share of the motor's
+    /// push on the mesh that reaches the wheel while the motor drives the load; the rest is
+    /// lost as mesh friction. Default 0.4, from the textbook tan λ / tan(λ + ρ) with the same
+    /// λ = 4° and ρ = 6° as the back-drive efficiency (Shigley's *Mechanical Engineering
+    /// Design*, section 13-17): a worm that locks has η_f below one half.
+    pub forward_efficiency: f64,
 }
 
 impl Default for WormSelfLocking {
@@ -261,6 +273,7 @@ impl Default for WormSelfLocking {
         Self {
             enabled: false,
             back_drive_efficiency: -0.5,
+            forward_efficiency: 0.4,
         }
     }
 }
@@ -325,16 +338,21 @@ impl Default for CoulombFriction {
 pub struct PivotFriction {
     /// Whether the effect is on. Default off.
     pub enabled: bool,
-    /// Breakaway torque τ_s, N m. Default 2e-3 N m, an estimate: the thesis says the friction is
-    /// so small that a stick placed upright falls at once (section 3.2); the 1 m stick's gravity
-    /// torque at one ADC step (2.7e-3 rad) is m_p g l φ = 1.0e-3 N m, so this stiction holds it
-    /// within about five ADC steps, enough to leave a visible limit cycle.
+    /// Breakaway torque τ_s, N m. Default 2e-4 N m, an estimate: the pivot is a pin in a
+    /// Meccano hole without bearings (section 3.2), and dry steel on steel (μ ≈ 0.3) on a 2 mm
+    /// pin radius (a Meccano axle is 4.1 mm across) under the stick's weight gives μ m_p g r =
+    /// 1.4e-4 N m for the 30 cm aluminium stick and 4.5e-4 N m for the 1 m stick. Section 3.2
+    /// says the friction is so small that a stick placed exactly upright falls at once: this
+    /// holds the 30 cm aluminium stick only within 6 mrad of upright (its gravity torque
+    /// m_p g l φ at 0.03 rad is 1.0e-3 N m, five times more), the 1 m stick within 0.5 mrad.
     pub static_torque_nm: f64,
-    /// Coulomb torque τ_c, N m, at most τ_s. Default 1e-3 N m.
+    /// Coulomb torque τ_c, N m, at most τ_s. Default 1e-4 N m, half the stiction (the hump of
+    /// Figure 3.6).
     pub coulomb_torque_nm: f64,
     /// Stribeck velocity ω_s, rad/s. Default 0.05 rad/s.
     pub stribeck_velocity_rad_per_s: f64,
-    /// Viscous coefficient b, N m s/rad. Default 1e-4.
+    /// Viscous coefficient b, N m s/rad. Default 1e-4, the rising branch of Figure 3.6: at the
+    /// 0.1 rad/s of a balanced stick it adds a tenth of the Coulomb torque.
     pub viscous_nm_s_per_rad: f64,
 }
 
@@ -342,8 +360,8 @@ impl Default for PivotFriction {
     fn default() -> Self {
         Self {
             enabled: false,
-            static_torque_nm: 2e-3,
-            coulomb_torque_nm: 1e-3,
+            static_torque_nm: 2e-4,
+            coulomb_torque_nm: 1e-4,
             stribeck_velocity_rad_per_s: 0.05,
             viscous_nm_s_per_rad: 1e-4,
         }

@@ -257,6 +257,8 @@ pub const SPECS: [EffectSpec; 12] = [
                     e.pivot_friction.static_torque_nm = 2.0 * value;
                 },
             },
+            // Ten to fifty times the thesis's own pivot (its 1e-4 N m hardly shows through an
+            // 8-bit angle sensor): the mystery carts' pivots are stiff enough to find.
             typical: (2e-3, 5e-3),
             signed: false,
             fit_bounds: (1e-5, 3e-2),

@@ -76,6 +76,14 @@ pub fn mystery_params(hidden: Option<EffectId>, seed: u64) -> Result<MysteryCart
     // PD on the angle and on the position (no integral): with the integral, a sensor zero
     // error has a line of equilibria and the cart wanders off the track within the record.
     params.controller.pid.ki_v_per_rad_secs = 0.0;
+    // The mystery carts' controller writes its output at the tick it reads (a lab PC that
+    // computes the law in microseconds), not a sample later as MACS on the thesis's 486 did
+    // (`interface.computation_delay_samples`, section 2.5). Their records carry the written
+    // `vc`, so the diagnosis does not depend on it; their balancing does: with the delay the
+    // default gains leave the angle loop's fast pair at a damping ratio of 0.2, carts whose
+    // tires slip fall under the excitation, and the quieter loop of gains retuned for the
+    // delay hides the pivot's stiction in 20 s records (measured on seeds 1 to 3).
+    params.interface.computation_delay_samples = 0;
     let strength = match hidden {
         None => None,
         Some(effect) => Some(hide(&mut params, effect, &mut rng)?),

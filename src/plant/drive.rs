@@ -32,6 +32,9 @@ pub struct Transmission {
     /// For a self-locking mesh, the share of the load's push that reaches the motor when the
     /// load drives (<= 0: the mesh brakes, section 3.6); `None` for a back-drivable one.
     pub back_drive_efficiency: Option<f64>,
+    /// The share of the motor's push that reaches the wheel while the motor drives the load
+    /// (1: lossless; a worm's mesh friction takes the rest).
+    pub forward_efficiency: f64,
 }
 
 impl Transmission {
@@ -42,6 +45,7 @@ impl Transmission {
         Self {
             play_m: (backlash.enabled && backlash.play_m > 0.0).then_some(backlash.play_m),
             back_drive_efficiency,
+            forward_efficiency: 1.0,
         }
     }
 }

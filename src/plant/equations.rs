@@ -112,14 +112,22 @@ impl Equations {
 
     /// The active constraint rows g and force columns w, at most four.
     pub(super) fn constraints(&self, modes: &Modes) -> Rows {
+        self.constraints_with(modes, self.drive.transmission.forward_efficiency)
+    }
+
+    /// [`Self::constraints`] with the driving worm passing `forward_efficiency` of the motor's
+    /// push to the wheel.
+    fn constraints_with(&self, modes: &Modes, forward_efficiency: f64) -> Rows {
         let mut rows = Rows::default();
         if let Mesh::Engaged { .. } = modes.mesh {
             let g = [0.0, 0.0, 1.0, -1.0];
             // Locked against back-driving: the load's push reaches the worm only as mesh
             // friction, a fraction `motor_share` (<= 0: braking) of it, and none at rest.
+            // Driving the load, a worm loses a share of the motor's push as mesh friction: the
+            // wheel gets `forward_efficiency` of it (1 for a lossless mesh).
             let w = match modes.worm {
                 Worm::Locked { motor_share, .. } => [0.0, 0.0, motor_share, -1.0],
-                Worm::Reversible => g,
+                Worm::Reversible => [0.0, 0.0, 1.0, -forward_efficiency],
             };
             rows.push(ContactId::Mesh, g, w);
         }
@@ -296,10 +304,12 @@ impl Equations {
             state.motor_velocity_m_per_s,
             state.wheel_velocity_m_per_s,
         ];
-        // Impacts use the reversible mesh: the strike passes both ways.
+        // Impacts use the reversible, lossless mesh: the strike passes both ways, and a plastic
+        // impact along the constraint's own direction only dissipates (a lossy column would
+        // not be the constraint's, and could add energy).
         let mut modes = state.modes;
         modes.worm = Worm::Reversible;
-        let rows = self.constraints(&modes);
+        let rows = self.constraints_with(&modes, 1.0);
         let mut violation = [0.0; 4];
         for k in 0..rows.count {
             violation[rows.contact[k]] = dot(&rows.g[k], &u);

@@ -4,11 +4,24 @@
 //! of those is an effect of [`crate::effects`]: with all of them off the drive is rigid.
 
 use super::drive::{drive_friction, Drive, DriveModel, Grip, Transmission};
+use crate::effects::Effects;
 use crate::params::{Params, GRAVITY_M_PER_S2};
 
 /// The worm-and-tyre drive of the thesis's cart.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WormAndTyre;
+
+/// The worm's mesh: with its play, and when it self-locks, its back-drive and forward
+/// efficiencies.
+fn worm_transmission(effects: &Effects) -> Transmission {
+    let worm = &effects.worm_self_locking;
+    let mut transmission =
+        Transmission::with_backlash(effects, worm.enabled.then_some(worm.back_drive_efficiency));
+    if worm.enabled {
+        transmission.forward_efficiency = worm.forward_efficiency;
+    }
+    transmission
+}
 
 impl Drive for WormAndTyre {
     fn name(&self) -> &'static str {
@@ -19,13 +32,7 @@ impl Drive for WormAndTyre {
         let effects = &params.effects;
         DriveModel::of_motor(
             params,
-            Transmission::with_backlash(
-                effects,
-                effects
-                    .worm_self_locking
-                    .enabled
-                    .then_some(effects.worm_self_locking.back_drive_efficiency),
-            ),
+            worm_transmission(effects),
             // The driven axle carries its share of the cart's and the stick's weight.
             effects.tire_slip.enabled.then(|| Grip {
                 slip: effects.tire_slip.clone(),

@@ -191,13 +191,21 @@ pub fn all() -> Vec<Preset> {
         Preset {
             name: "worm-limit-cycle",
             reproduces: "section 3.6: the self-locking worm blocks the wheels whenever the motor \
-                         stops driving, and the stick settles into a limit cycle",
+                         stops driving, and the stick settles into a limit cycle about upright \
+                         (23 mrad, 7.9 s; with backlash added 12 mrad, 7.8 s). In the model the \
+                         lock brakes the cart whenever its push would drive the motor back, and \
+                         braking against the motion is what the slow position mode cannot \
+                         afford (its damping is c₁(k_i/g + k_xd) - b, every drive loss \
+                         proportional to speed adding to b), so the position loop swings until \
+                         the lock's share of the cycle stops growing. The fast stick-slip cycle \
+                         the thesis describes is a known gap (tests/thesis_experiments.rs)",
             build: worm_limit_cycle,
         },
         Preset {
             name: "no-worm",
-            reproduces: "section 3.6 and 10.3: with a transmission the wheels can back-drive, the \
-                         limit cycle of `worm-limit-cycle` shrinks",
+            reproduces: "section 3.6 and 3.8: with a transmission the wheels can back-drive, the \
+                         limit cycle of `worm-limit-cycle` goes: no lock brakes the cart, and \
+                         the position loop stays damped",
             build: no_worm,
         },
         Preset {

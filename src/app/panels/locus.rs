@@ -39,13 +39,14 @@ fn locus_ui(ui: &mut egui::Ui, state: &AppState, shots: &Shots) -> Vec<Action> {
                     ui.selectable_value(&mut param, p, p.name());
                 }
             });
-        ui.checkbox(
-            &mut discrete,
+        ui.checkbox(&mut discrete, {
+            let delay = state.params().interface.computation_delay_samples;
             format!(
-                "z-plane ({}, 1 sample delay)",
-                theme::milliseconds(sample_time_secs)
-            ),
-        );
+                "z-plane ({}, {delay} sample{} delay)",
+                theme::milliseconds(sample_time_secs),
+                if delay == 1 { "" } else { "s" }
+            )
+        });
     });
     if param != state.locus_param() || discrete != state.locus_discrete() {
         actions.push(AppCommand::SetLocus { param, discrete }.into());

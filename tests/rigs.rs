@@ -563,3 +563,32 @@ fn a_fast_record_is_diagnosed_at_ten_milliseconds_with_the_commands_impulse_kept
         diagnose(&white_box_model(&short), &short, &FitOptions::default()).expect("a diagnosis");
     assert!((diagnosis.fit_sample_time_secs - 0.01).abs() < 1e-12);
 }
+
+/// A rig states its controller's computation delay in whole samples; the thesis's is MACS's
+/// one sample (section 2.5), a rig that states none gets the same, and a fraction is refused.
+#[test]
+fn a_rig_states_its_computation_delay_in_whole_samples() {
+    use pendulab::rig::Origin;
+    let thesis = Rig::built_in("thesis")
+        .expect("built in")
+        .model()
+        .expect("model");
+    assert_eq!(thesis.interface.computation_delay_samples, 1);
+    let unstated = Rig::parse("cart_mass_kg: 1\n", Origin::RigFile)
+        .expect("facts")
+        .model()
+        .expect("model");
+    assert_eq!(unstated.interface.computation_delay_samples, 1);
+    let at_once = Rig::parse("computation_delay_samples: 0\n", Origin::RigFile)
+        .expect("facts")
+        .model()
+        .expect("model");
+    assert_eq!(at_once.interface.computation_delay_samples, 0);
+    let error = Rig::parse("computation_delay_samples: 1.5\n", Origin::RigFile)
+        .expect("facts")
+        .model()
+        .expect_err("a fraction of a sample");
+    assert!(error.to_string().contains("whole number"), "{error}");
+    assert!(Rig::parse("computation_delay_samples: 11\n", Origin::RigFile).is_err());
+    assert_eq!(pendulab::params::MAX_COMPUTATION_DELAY_SAMPLES, 10);
+}

@@ -164,6 +164,12 @@ pub const KEYS: &[KeySpec] = &[
         meaning: "the driver's output saturates at ± this",
     },
     KeySpec {
+        key: "computation_delay_samples",
+        // At most `params::MAX_COMPUTATION_DELAY_SAMPLES`.
+        kind: non_negative(10.0, "samples", "computation delay"),
+        meaning: "whole samples between reading the sensors and writing the command (MACS: 1)",
+    },
+    KeySpec {
         key: "control_limit_v",
         kind: positive(1000.0, "V", "command limit"),
         meaning: "the command vc saturates at ± this",

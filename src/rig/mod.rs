@@ -364,6 +364,16 @@ impl Rig {
             // `IntegrationParams`): one a sample at 1 kHz, six at 20 ms.
             params.integration.steps_per_sample = integration_steps(seconds);
         }
+        if let Some(samples) = number("computation_delay_samples") {
+            if samples.fract() != 0.0 {
+                return Err(RigError::Model(ParamError::OutOfRange {
+                    path: "interface.computation_delay_samples".into(),
+                    value: samples,
+                    reason: "must be a whole number of samples".into(),
+                }));
+            }
+            interface.computation_delay_samples = samples as u32;
+        }
         if let Some(limit_v) = number("control_limit_v") {
             interface.control_range_v = limit_v;
         }

@@ -192,7 +192,7 @@ pub fn all() -> Vec<Preset> {
             name: "worm-limit-cycle",
             reproduces: "section 3.6: the self-locking worm blocks the wheels whenever the motor \
                          stops driving, and the stick settles into a limit cycle about upright \
-                         (23 mrad, 7.9 s; with backlash added 12 mrad, 7.8 s). In the model the \
+                         (23 mrad, 7.9 s; with backlash added the same). In the model the \
                          lock brakes the cart whenever its push would drive the motor back, and \
                          braking against the motion is what the slow position mode cannot \
                          afford (its damping is c₁(k_i/g + k_xd) - b, every drive loss \

@@ -178,9 +178,10 @@ fn cycle_of(params: &Params, seed: u64) -> (Option<LimitCycle>, Summary, f64, us
 /// cycles"; a transmission that "allow[s] the motor shaft to be rotated by the wheels" would
 /// reduce them (section 3.6 and 3.8). With the worm (`worm-limit-cycle`) the stick swings
 /// about upright in a sustained cycle (measured, seeds 1 and 2: 23 mrad, 7.9 s, the worm
-/// locked 31 % of the time, 1 860 locks in 120 s), the worm locking against the load many
+/// locked 31 % of the time, 1 900 locks in 120 s), the worm locking against the load many
 /// times a cycle; without it (`no-worm`, back-drivable) there is no cycle (the test: at most
-/// half the amplitude); with backlash added to the worm the cycle stays (12 mrad, 7.8 s).
+/// half the amplitude); with backlash added to the worm the cycle stays (23 mrad, 7.8 s: a
+/// wheel that strikes the worm across the play meets a locked worm, not a back-drivable one).
 #[test]
 fn section_3_6_the_worm_drives_a_limit_cycle_that_backlash_keeps_and_no_worm_loses() {
     let worm = presets::find("worm-limit-cycle").expect("preset");

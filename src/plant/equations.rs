@@ -15,6 +15,9 @@ use super::drive::DriveModel;
 use super::state::{Contact, Continuous, Mesh, Modes, PlantError, PlantState, Worm};
 use crate::effects::PivotFriction;
 
+/// Below this motor speed, m/s, a struck self-locking worm counts as at rest.
+const LOCKED_IMPACT_REST_M_PER_S: f64 = 1e-9;
+
 /// The body each velocity belongs to, as the index into u = (ẋ, φ̇, v_m, v_w).
 const CART: usize = 0;
 const STICK: usize = 1;
@@ -304,19 +307,53 @@ impl Equations {
             state.motor_velocity_m_per_s,
             state.wheel_velocity_m_per_s,
         ];
-        // Impacts use the reversible, lossless mesh: the strike passes both ways, and a plastic
-        // impact along the constraint's own direction only dissipates (a lossy column would
-        // not be the constraint's, and could add energy).
+        // The motor's strike passes through the lossless mesh: a plastic impact along the
+        // constraint's own direction only dissipates (a lossy column would not be the
+        // constraint's, and could add energy).
         let mut modes = state.modes;
         modes.worm = Worm::Reversible;
-        let rows = self.constraints_with(&modes, 1.0);
-        let mut violation = [0.0; 4];
-        for k in 0..rows.count {
-            violation[rows.contact[k]] = dot(&rows.g[k], &u);
-        }
         let mass = self.cart_stick_mass(state.angle_rad);
         // The impulses Λ that zero g·(u + M⁻¹ w Λ): the same system with "accelerations" du.
-        let (impulses, du) = self.solve_contacts(&mass, &rows, [0.0; 4], violation)?;
+        let solve = |modes: &Modes| {
+            let rows = self.constraints_with(modes, 1.0);
+            let mut violation = [0.0; 4];
+            for k in 0..rows.count {
+                violation[rows.contact[k]] = dot(&rows.g[k], &u);
+            }
+            self.solve_contacts(&mass, &rows, [0.0; 4], violation)
+        };
+        let (mut impulses, mut du) = solve(&modes)?;
+        // A self-locking worm struck by the load (the impulse pushes the worm along its motion,
+        // or moves it from rest) is not driven back: as in the locked mode, the load's impulse
+        // reaches the moving worm only as the braking share η_b of it, and a worm at rest, or
+        // one that share would turn backwards (a jam), does not move (section 3.6: the worm
+        // "blocks the other gear wheel, and thus the cart wheels").
+        if let (Some(efficiency), Mesh::Engaged { .. }) =
+            (self.drive.transmission.back_drive_efficiency, modes.mesh)
+        {
+            let motor_v = u[MOTOR];
+            let push_n_s = impulses.of(ContactId::Mesh);
+            let moving = motor_v.abs() > LOCKED_IMPACT_REST_M_PER_S;
+            let back_driven = if moving {
+                push_n_s * motor_v > 0.0
+            } else {
+                push_n_s != 0.0
+            };
+            if back_driven {
+                modes.worm = Worm::Locked {
+                    motor_share: if moving { efficiency } else { 0.0 },
+                    direction: if moving { motor_v.signum() } else { 0.0 },
+                };
+                (impulses, du) = solve(&modes)?;
+                if (motor_v + du[MOTOR]) * motor_v < 0.0 {
+                    modes.worm = Worm::Locked {
+                        motor_share: 0.0,
+                        direction: 0.0,
+                    };
+                    (impulses, du) = solve(&modes)?;
+                }
+            }
+        }
         state.cart_velocity_m_per_s += du[CART];
         state.angular_velocity_rad_per_s += du[STICK];
         state.motor_velocity_m_per_s += du[MOTOR];

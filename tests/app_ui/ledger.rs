@@ -81,7 +81,10 @@ fn the_workspace_diagnoses_over_frames() {
     harness.get_by_label("Diagnose").click();
     harness.run_steps(3);
     assert!(harness.state().measure.is_busy());
-    run_until_idle(&mut harness, 2000);
+    // Each frame works for a wall-clock budget, so how many frames the diagnosis takes depends
+    // on the machine and its load (an unoptimized build on a loaded machine took over 2000):
+    // the limit only stops a job that never ends.
+    run_until_idle(&mut harness, 50_000);
     let diagnosis = harness
         .state()
         .measure

@@ -82,3 +82,27 @@ fn every_effect_is_switched_by_its_name_in_words() {
     labels.dedup();
     assert_eq!(labels.len(), EffectId::ALL.len(), "labels are distinct");
 }
+
+#[test]
+fn the_computation_delay_is_tuned_live_and_the_locus_follows() {
+    let mut harness = harness();
+    assert!(harness
+        .query_all_by_label("computation delay (samples)")
+        .next()
+        .is_some());
+    assert!(harness
+        .query_by_label("z-plane (10 ms, 1 sample delay)")
+        .is_some());
+    let mut params = harness.state().state.params().clone();
+    params.interface.computation_delay_samples = 0;
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::SetParams(Box::new(params)));
+    harness.run_steps(2);
+    let running = harness.state().state.simulation().params();
+    assert_eq!(running.interface.computation_delay_samples, 0);
+    assert!(harness
+        .query_by_label("z-plane (10 ms, 0 samples delay)")
+        .is_some());
+}

@@ -36,7 +36,8 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
         ControllerMode::Pid | ControllerMode::PidPosition | ControllerMode::ZeroShift
     ) {
         ui.add(egui::Slider::new(&mut c.pid.kp_v_per_rad, 0.0..=80.0).text("kp (V/rad)"));
-        ui.add(egui::Slider::new(&mut c.pid.ki_v_per_rad_secs, 0.0..=20.0).text("ki (V/(rad s))"));
+        // Up to twice `thesis-1m`'s 20: P-only position control needs the integral.
+        ui.add(egui::Slider::new(&mut c.pid.ki_v_per_rad_secs, 0.0..=40.0).text("ki (V/(rad s))"));
         ui.add(egui::Slider::new(&mut c.pid.kd_v_secs_per_rad, 0.0..=8.0).text("kd (V s/rad)"));
     }
     match c.mode {
@@ -108,6 +109,12 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
         "dead-zone compensation",
     );
     ui.checkbox(&mut c.auto_zero.enabled, "automatic zero adjustment");
+    // MACS wrote each output a sample after its measurement (section 2.5); 0 shows what a
+    // faster computer would gain, more what a slower one would cost. The root locus follows.
+    ui.add(
+        egui::Slider::new(&mut params.interface.computation_delay_samples, 0..=3)
+            .text("computation delay (samples)"),
+    );
 
     ui.separator();
     ui.heading("Stick and cart");

@@ -75,6 +75,16 @@ fn configuration_json_and_parameter_values() {
         ("cart.wheels", "4", "cart.wheels"),
         ("cart", "1", "cart"),
         ("interface.sample_time_secs", "-0.01", "sample_time"),
+        (
+            "interface.computation_delay_samples",
+            "-1",
+            "computation_delay_samples",
+        ),
+        (
+            "interface.computation_delay_samples",
+            "1.5",
+            "computation_delay_samples",
+        ),
     ] {
         count += refuses(&format!("set {path}={value}"), words, || set(path, value));
     }

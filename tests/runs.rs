@@ -104,6 +104,9 @@ fn impossible_parameters_are_refused_by_name() {
         ("effects.input_delay.delay_secs", "5"),
         ("initial.angle_rad", "0.5"),
         ("integration.steps_per_sample", "0"),
+        ("interface.computation_delay_samples", "11"),
+        ("effects.worm_self_locking.forward_efficiency", "0"),
+        ("effects.worm_self_locking.forward_efficiency", "1.5"),
     ];
     for (path, value) in cases {
         let mut params = Params::default();

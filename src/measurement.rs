@@ -320,12 +320,21 @@ impl Record {
             .into_iter()
             .find(|d| header_line.as_bytes().contains(d))
             .unwrap_or(b',');
+        // The csv reader takes a last comment line without its line end for a record of one
+        // cell: every line gets its end.
+        let terminated;
+        let body = if text.ends_with('\n') {
+            text
+        } else {
+            terminated = format!("{text}\n");
+            terminated.as_str()
+        };
         let mut reader = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .delimiter(delimiter)
             .trim(csv::Trim::All)
             .flexible(true)
-            .from_reader(text.as_bytes());
+            .from_reader(body.as_bytes());
         let wanted = [
             mapping.time.as_str(),
             mapping.control.as_str(),

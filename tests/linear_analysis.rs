@@ -736,3 +736,50 @@ fn the_lqr_poles_in_the_s_plane_are_those_whose_samples_the_z_plane_poles_are() 
     let none = locus.in_s_plane(0.0);
     assert!(none.current_poles.is_empty() && none.branches.iter().all(Vec::is_empty));
 }
+
+/// State feedback with stated gains is the LQR's law with K = -k: given the `lqr` preset's
+/// gain and velocity filter, it runs the same closed loop to the bit, and its closed-loop
+/// matrix is the LQR's.
+#[test]
+fn state_feedback_with_the_lqr_gain_is_the_lqr() {
+    use pendulab::control::ControllerMode;
+    let lqr = pendulab::presets::find("lqr").expect("preset");
+    let mut simulation = pendulab::Simulation::new(lqr.clone(), 3).expect("valid");
+    let k = simulation.controller().lqr_gain().expect("an LQR gain");
+    let lqr_trace = simulation.run(10.0);
+    let mut stated = lqr.clone();
+    stated.controller.mode = ControllerMode::StateFeedback;
+    let law = &mut stated.controller.state_feedback;
+    law.kx_v_per_m = -k[0];
+    law.kxd_v_secs_per_m = -k[1];
+    law.kphi_v_per_rad = -k[2];
+    law.kphid_v_secs_per_rad = -k[3];
+    law.velocity_filter_secs = lqr.controller.lqr.velocity_filter_secs;
+    let stated_trace = pendulab::Simulation::new(stated.clone(), 3)
+        .expect("valid")
+        .run(10.0);
+    assert_eq!(stated_trace, lqr_trace);
+    let ts = lqr.interface.sample_time_secs;
+    let model = LinearModel::new(ModelKind::Plant, &lqr)
+        .expect("linearizes")
+        .sampled(ts, lqr.interface.computation_delay_samples);
+    let lqr_matrix = loops::closed_loop_matrix(&model, &lqr.controller).expect("closed loop");
+    let stated_matrix = loops::closed_loop_matrix(&model, &stated.controller).expect("closed loop");
+    assert!((&lqr_matrix - &stated_matrix).norm() < 1e-12 * lqr_matrix.norm());
+    // Sampled only: no continuous closed loop.
+    let continuous = LinearModel::new(ModelKind::Plant, &stated).expect("linearizes");
+    assert_eq!(
+        loops::closed_loop_matrix(&continuous, &stated.controller).err(),
+        Some(AnalysisError::LqrIsDiscrete)
+    );
+    // The default gains (the LQR's, rounded) balance the thesis cart for a minute.
+    let mut default_law = lqr;
+    default_law.controller.mode = ControllerMode::StateFeedback;
+    let mut simulation = pendulab::Simulation::new(default_law, 1).expect("valid");
+    let trace = simulation.run(60.0);
+    let summary = pendulab::metrics::summarize(&trace, simulation.status(), ts);
+    assert!(
+        summary.balanced && summary.max_abs_position_m < 1.0,
+        "{summary:?}"
+    );
+}

@@ -153,7 +153,7 @@ pub fn controllers(
                 den: angle_pid.den.mul(&shift_tf.den),
             }
         }
-        ControllerMode::Lqr | ControllerMode::Off => {
+        ControllerMode::Lqr | ControllerMode::StateFeedback | ControllerMode::Off => {
             return Err(AnalysisError::NeedsPid(controller.mode));
         }
     })
@@ -221,6 +221,10 @@ pub fn closed_loop_matrix(
             controller.zero_shift.velocity_gain_rad_secs_per_m,
         ),
         ControllerMode::Lqr => return lqr_closed_loop_matrix(model, controller),
+        ControllerMode::StateFeedback => {
+            let law = &controller.state_feedback;
+            return gain_closed_loop_matrix(model, law.as_lqr_gain(), law.velocity_filter_secs);
+        }
         ControllerMode::Off => return Err(AnalysisError::NoController),
     };
     let a = &model.state_space.a;
@@ -324,16 +328,34 @@ fn lqr_closed_loop_matrix(
     model: &LinearModel,
     controller: &ControllerParams,
 ) -> Result<DMatrix<f64>, AnalysisError> {
-    let ts = model
+    model
         .sample_time_secs()
         .ok_or(AnalysisError::LqrIsDiscrete)?;
     let k = crate::control::lqr::discrete_lqr_gain(&model.state_space, &controller.lqr)
         .map_err(|e| AnalysisError::Lqr(e.to_string()))?;
+    gain_closed_loop_matrix(
+        model,
+        [k[0], k[1], k[2], k[3]],
+        controller.lqr.velocity_filter_secs,
+    )
+}
+
+/// The closed loop of the sampled plant under u_k = -K (x_k, v_k, φ_k, ω_k) with the
+/// velocities filtered differences of time constant `velocity_filter_secs` (see
+/// [`lqr_closed_loop_matrix`]): the LQR's gain, or the state feedback's stated one (K = -k).
+fn gain_closed_loop_matrix(
+    model: &LinearModel,
+    k: [f64; 4],
+    velocity_filter_secs: f64,
+) -> Result<DMatrix<f64>, AnalysisError> {
+    let ts = model
+        .sample_time_secs()
+        .ok_or(AnalysisError::LqrIsDiscrete)?;
     let a = &model.state_space.a;
     let b = &model.state_space.b;
     let delay = model.delay_samples as usize;
     let n = 8 + delay;
-    let alpha = ts / (controller.lqr.velocity_filter_secs + ts);
+    let alpha = ts / (velocity_filter_secs + ts);
     let (omega, previous_angle, velocity, previous_position) = (4, 5, 6, 7);
     let rate_row = |state: usize, previous: usize, filtered: usize| {
         let mut row = vec![0.0; n];

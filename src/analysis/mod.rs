@@ -49,7 +49,10 @@ pub enum AnalysisError {
     NotFinite,
     #[error("the LQR design failed: {0}")]
     Lqr(String),
-    #[error("LQR is designed and run in discrete time: its closed loop is in the z-plane")]
+    #[error(
+        "LQR and state feedback run in discrete time (filtered differences): their closed \
+         loop is in the z-plane"
+    )]
     LqrIsDiscrete,
     #[error("with the controller off there is no closed loop")]
     NoController,

@@ -478,7 +478,8 @@ impl AppState {
     }
 
     /// The closed loop's response to a unit step (or impulse) of the control voltage at the
-    /// plant input, over 5 s, continuous or sampled like the locus (always sampled under LQR);
+    /// plant input, over 5 s, continuous or sampled like the locus (always sampled under LQR and
+    /// state feedback);
     /// cached.
     pub fn response(&mut self) -> &Result<Response, String> {
         let key = (
@@ -487,8 +488,9 @@ impl AppState {
             self.response_input,
         );
         self.response.get(key, |(params, discrete, input)| {
-            // LQR runs sampled; sampled, the loop has the simulation's computation delay.
-            let lqr = params.controller.mode == ControllerMode::Lqr;
+            // LQR and state feedback run sampled; sampled, the loop has the simulation's
+            // computation delay.
+            let lqr = params.controller.mode.is_sampled_only();
             let ts = params.interface.sample_time_secs;
             let delay = params.interface.computation_delay_samples;
             LinearModel::new(ModelKind::Plant, params)

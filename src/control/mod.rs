@@ -1,10 +1,12 @@
 //! The digital controller, sampled at T_s on the (quantized) measurements, as MACS ran it
 //! (section 2.5): PID on the angle (chapter 8), plus P or PD on the position, or position
 //! control by shifting the angle's zero (section 9.3, Figure 9.4), or LQR; the automatic zero
-//! adjustment from the mean angle (section 3.3) and the MACS dead-zone compensation (section 3.4).
+//! adjustment from the mean angle (section 3.3) and the MACS dead-zone compensation (section 3.4);
+//! and state feedback with stated gains, as lab carts run it (`state_feedback`).
 
 pub mod lqr;
 pub mod pid;
+pub mod state_feedback;
 
 use std::collections::VecDeque;
 
@@ -17,6 +19,7 @@ use crate::error::ParamError;
 use crate::state_space::StateSpace;
 pub use lqr::LqrParams;
 pub use pid::PidParams;
+pub use state_feedback::StateFeedbackParams;
 
 /// Which control law runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -32,6 +35,16 @@ pub enum ControllerMode {
     Lqr,
     /// No control: V_c = 0 plus the excitation.
     Off,
+    /// State feedback with stated gains on filtered-difference velocity estimates.
+    StateFeedback,
+}
+
+impl ControllerMode {
+    /// Whether the law exists only sampled (LQR and state feedback on filtered differences):
+    /// its closed loop is analysed in the z-plane alone.
+    pub fn is_sampled_only(self) -> bool {
+        matches!(self, ControllerMode::Lqr | ControllerMode::StateFeedback)
+    }
 }
 
 /// Position feedback added to the PID output: V = k_x x + k_xd ẋ. Positive gains push the cart
@@ -148,6 +161,8 @@ pub struct ControllerParams {
     pub dead_zone_compensation: DeadZoneCompensation,
     /// LQR weights (`lqr`).
     pub lqr: LqrParams,
+    /// The stated gains (`state_feedback`).
+    pub state_feedback: StateFeedbackParams,
 }
 
 impl Default for ControllerParams {
@@ -160,6 +175,7 @@ impl Default for ControllerParams {
             auto_zero: AutoZeroParams::default(),
             dead_zone_compensation: DeadZoneCompensation::default(),
             lqr: LqrParams::default(),
+            state_feedback: StateFeedbackParams::default(),
         }
     }
 }
@@ -188,6 +204,22 @@ impl ControllerParams {
             (
                 "controller.zero_shift.velocity_gain_rad_secs_per_m",
                 self.zero_shift.velocity_gain_rad_secs_per_m,
+            ),
+            (
+                "controller.state_feedback.kx_v_per_m",
+                self.state_feedback.kx_v_per_m,
+            ),
+            (
+                "controller.state_feedback.kphi_v_per_rad",
+                self.state_feedback.kphi_v_per_rad,
+            ),
+            (
+                "controller.state_feedback.kxd_v_secs_per_m",
+                self.state_feedback.kxd_v_secs_per_m,
+            ),
+            (
+                "controller.state_feedback.kphid_v_secs_per_rad",
+                self.state_feedback.kphid_v_secs_per_rad,
             ),
         ];
         for (path, value) in finite {
@@ -226,6 +258,10 @@ impl ControllerParams {
             (
                 "controller.lqr.velocity_filter_secs",
                 self.lqr.velocity_filter_secs,
+            ),
+            (
+                "controller.state_feedback.velocity_filter_secs",
+                self.state_feedback.velocity_filter_secs,
             ),
         ];
         for (path, value) in non_negative {
@@ -377,12 +413,18 @@ impl Controller {
             ts,
             match p.mode {
                 ControllerMode::Lqr => p.lqr.velocity_filter_secs,
+                ControllerMode::StateFeedback => p.state_feedback.velocity_filter_secs,
                 _ => p.position.velocity_filter_secs,
             },
         );
-        let angular_velocity =
-            self.angle_rate
-                .update(measurement.angle_rad, ts, p.lqr.velocity_filter_secs);
+        let angular_velocity = self.angle_rate.update(
+            measurement.angle_rad,
+            ts,
+            match p.mode {
+                ControllerMode::StateFeedback => p.state_feedback.velocity_filter_secs,
+                _ => p.lqr.velocity_filter_secs,
+            },
+        );
 
         if p.auto_zero.enabled {
             let window_len = ((p.auto_zero.window_secs / ts).round() as usize).max(1);
@@ -429,6 +471,14 @@ impl Controller {
                 }
                 None => 0.0,
             },
+            // The LQR's form with K = -k, so that equal gains give equal outputs to the bit.
+            ControllerMode::StateFeedback => {
+                let k = p.state_feedback.as_lqr_gain();
+                -(k[0] * measurement.position_m
+                    + k[1] * velocity
+                    + k[2] * error_rad
+                    + k[3] * angular_velocity)
+            }
         };
         if p.dead_zone_compensation.enabled && output_v != 0.0 {
             output_v += p.dead_zone_compensation.threshold_v.copysign(output_v);

@@ -106,3 +106,31 @@ fn the_computation_delay_is_tuned_live_and_the_locus_follows() {
         .query_by_label("z-plane (10 ms, 0 samples delay)")
         .is_some());
 }
+
+#[test]
+fn state_feedback_shows_its_four_gains_and_runs() {
+    let mut harness = harness();
+    harness.get_by_label("mode").click();
+    harness.run_steps(2);
+    harness
+        .get_all_by_label("state feedback")
+        .last()
+        .expect("the entry")
+        .click();
+    harness.run_steps(3);
+    assert_eq!(
+        harness.state().state.params().controller.mode,
+        pendulab::control::ControllerMode::StateFeedback
+    );
+    for label in ["kx (V/m)", "kφ (V/rad)", "kxd (V s/m)", "kφd (V s/rad)"] {
+        assert!(
+            harness.query_all_by_label(label).next().is_some(),
+            "{label}"
+        );
+    }
+    assert!(harness.query_all_by_label("kp (V/rad)").next().is_none());
+    // The closed-loop response exists only sampled, and is computed.
+    assert!(harness.state_mut().state.response().is_ok());
+    harness.run_steps(30);
+    assert!(harness.state().state.simulation().status().is_running());
+}

@@ -24,6 +24,7 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
                 ControllerMode::PidPosition,
                 ControllerMode::ZeroShift,
                 ControllerMode::Lqr,
+                ControllerMode::StateFeedback,
                 ControllerMode::Off,
             ] {
                 ui.selectable_value(&mut params.controller.mode, mode, mode_label(mode));
@@ -98,6 +99,20 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
                     k[0], k[1], k[2], k[3]
                 ));
             }
+        }
+        ControllerMode::StateFeedback => {
+            let f = &mut c.state_feedback;
+            ui.add(egui::Slider::new(&mut f.kx_v_per_m, -20.0..=40.0).text("kx (V/m)"));
+            ui.add(egui::Slider::new(&mut f.kphi_v_per_rad, 0.0..=120.0).text("kφ (V/rad)"));
+            ui.add(egui::Slider::new(&mut f.kxd_v_secs_per_m, -20.0..=40.0).text("kxd (V s/m)"));
+            ui.add(
+                egui::Slider::new(&mut f.kphid_v_secs_per_rad, 0.0..=20.0).text("kφd (V s/rad)"),
+            );
+            ui.add(
+                egui::Slider::new(&mut f.velocity_filter_secs, 0.0..=0.2)
+                    .text("velocity filter (s)"),
+            );
+            ui.weak("V_c = kx x + kφ φ + kxd v + kφd ω (v, ω: filtered differences)");
         }
         ControllerMode::Off => {
             ui.weak("no control: the voltage is the excitation alone");
@@ -182,6 +197,7 @@ fn mode_label(mode: ControllerMode) -> &'static str {
         ControllerMode::PidPosition => "PID + position",
         ControllerMode::ZeroShift => "angle-zero shifting",
         ControllerMode::Lqr => "LQR",
+        ControllerMode::StateFeedback => "state feedback",
         ControllerMode::Off => "off",
     }
 }

@@ -404,27 +404,35 @@ impl Controller {
         self.lqr_gain.map(|k| [k[0], k[1], k[2], k[3]])
     }
 
+    /// The gain K of u = -K (x, ẋ, φ, φ̇) of a state-feedback law: the LQR's design, or the
+    /// stated gains (K = -k); `None` for the PID modes and off.
+    fn state_gain(&self) -> Option<[f64; 4]> {
+        match self.params.mode {
+            ControllerMode::Lqr => self.lqr_gain(),
+            ControllerMode::StateFeedback => Some(self.params.state_feedback.as_lqr_gain()),
+            _ => None,
+        }
+    }
+
     /// Computes the control voltage for one sample.
     pub fn update(&mut self, measurement: Measurement) -> ControlOutput {
         let ts = self.sample_time_secs;
         let p = &self.params;
-        let velocity = self.position_rate.update(
-            measurement.position_m,
-            ts,
-            match p.mode {
-                ControllerMode::Lqr => p.lqr.velocity_filter_secs,
-                ControllerMode::StateFeedback => p.state_feedback.velocity_filter_secs,
-                _ => p.position.velocity_filter_secs,
-            },
-        );
-        let angular_velocity = self.angle_rate.update(
-            measurement.angle_rad,
-            ts,
-            match p.mode {
-                ControllerMode::StateFeedback => p.state_feedback.velocity_filter_secs,
-                _ => p.lqr.velocity_filter_secs,
-            },
-        );
+        // The filters' time constants on the differenced position and angle.
+        let (position_filter_secs, angle_filter_secs) = match p.mode {
+            ControllerMode::Lqr => (p.lqr.velocity_filter_secs, p.lqr.velocity_filter_secs),
+            ControllerMode::StateFeedback => {
+                let secs = p.state_feedback.velocity_filter_secs;
+                (secs, secs)
+            }
+            _ => (p.position.velocity_filter_secs, p.lqr.velocity_filter_secs),
+        };
+        let velocity = self
+            .position_rate
+            .update(measurement.position_m, ts, position_filter_secs);
+        let angular_velocity = self
+            .angle_rate
+            .update(measurement.angle_rad, ts, angle_filter_secs);
 
         if p.auto_zero.enabled {
             let window_len = ((p.auto_zero.window_secs / ts).round() as usize).max(1);
@@ -462,7 +470,8 @@ impl Controller {
                     + p.position.kx_v_per_m * measurement.position_m
                     + p.position.kxd_v_secs_per_m * velocity
             }
-            ControllerMode::Lqr => match self.lqr_gain {
+            // One form for both, so that equal gains give equal outputs to the bit.
+            ControllerMode::Lqr | ControllerMode::StateFeedback => match self.state_gain() {
                 Some(k) => {
                     -(k[0] * measurement.position_m
                         + k[1] * velocity
@@ -471,14 +480,6 @@ impl Controller {
                 }
                 None => 0.0,
             },
-            // The LQR's form with K = -k, so that equal gains give equal outputs to the bit.
-            ControllerMode::StateFeedback => {
-                let k = p.state_feedback.as_lqr_gain();
-                -(k[0] * measurement.position_m
-                    + k[1] * velocity
-                    + k[2] * error_rad
-                    + k[3] * angular_velocity)
-            }
         };
         if p.dead_zone_compensation.enabled && output_v != 0.0 {
             output_v += p.dead_zone_compensation.threshold_v.copysign(output_v);

@@ -120,6 +120,16 @@ pub struct LocusRequest {
     pub delay_samples: u32,
 }
 
+/// The computation delay of a locus: the configuration's in the z-plane, as the simulation
+/// runs it; none in the s-plane.
+pub fn delay_samples_for(params: &Params, discrete: bool) -> u32 {
+    if discrete {
+        params.interface.computation_delay_samples
+    } else {
+        0
+    }
+}
+
 impl LocusRequest {
     /// The default range of a parameter: 0 to 3 times its current value (0.3 m to 1.5 m for
     /// the stick), 200 values.
@@ -136,11 +146,7 @@ impl LocusRequest {
             to,
             steps: 200,
             discrete,
-            delay_samples: if discrete {
-                params.interface.computation_delay_samples
-            } else {
-                0
-            },
+            delay_samples: delay_samples_for(params, discrete),
         }
     }
 }

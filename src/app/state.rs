@@ -346,16 +346,11 @@ impl AppState {
     /// over 5 % of it) or a negative value is refused.
     fn place_pole(&mut self, re: f64, im: f64) -> Result<(), String> {
         let param = self.locus_param;
-        let delay_samples = if self.locus_discrete {
-            self.params().interface.computation_delay_samples
-        } else {
-            0
-        };
         let family = crate::analysis::rlocus::LocusFamily::new(
             self.params(),
             param,
             self.locus_discrete,
-            delay_samples,
+            crate::analysis::rlocus::delay_samples_for(self.params(), self.locus_discrete),
         )
         .map_err(|e| e.to_string())?;
         let (value, off_locus) = family

@@ -568,26 +568,24 @@ fn a_fast_record_is_diagnosed_at_ten_milliseconds_with_the_commands_impulse_kept
 /// one sample (section 2.5), a rig that states none gets the same, and a fraction is refused.
 #[test]
 fn a_rig_states_its_computation_delay_in_whole_samples() {
-    use pendulab::rig::Origin;
+    use pendulab::rig::{Origin, RigError};
+    let model_of = |text: &str| -> Result<Params, RigError> {
+        Rig::parse(text, Origin::RigFile).expect("facts").model()
+    };
+    let delay_of = |text: &str| {
+        model_of(text)
+            .expect("model")
+            .interface
+            .computation_delay_samples
+    };
     let thesis = Rig::built_in("thesis")
         .expect("built in")
         .model()
         .expect("model");
     assert_eq!(thesis.interface.computation_delay_samples, 1);
-    let unstated = Rig::parse("cart_mass_kg: 1\n", Origin::RigFile)
-        .expect("facts")
-        .model()
-        .expect("model");
-    assert_eq!(unstated.interface.computation_delay_samples, 1);
-    let at_once = Rig::parse("computation_delay_samples: 0\n", Origin::RigFile)
-        .expect("facts")
-        .model()
-        .expect("model");
-    assert_eq!(at_once.interface.computation_delay_samples, 0);
-    let error = Rig::parse("computation_delay_samples: 1.5\n", Origin::RigFile)
-        .expect("facts")
-        .model()
-        .expect_err("a fraction of a sample");
+    assert_eq!(delay_of("cart_mass_kg: 1\n"), 1, "unstated");
+    assert_eq!(delay_of("computation_delay_samples: 0\n"), 0);
+    let error = model_of("computation_delay_samples: 1.5\n").expect_err("a fraction of a sample");
     assert!(error.to_string().contains("whole number"), "{error}");
     assert!(Rig::parse("computation_delay_samples: 11\n", Origin::RigFile).is_err());
     assert_eq!(pendulab::params::MAX_COMPUTATION_DELAY_SAMPLES, 10);

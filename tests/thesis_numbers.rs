@@ -72,6 +72,30 @@ fn table_3_1_and_the_motor_choice() {
     assert!(relative(Params::default().motor.torque_constant_nm_per_a, k_m) < 1e-3);
 }
 
+/// The thesis cart (`thesis-1m`) under the full command from rest, the controller off and the
+/// sensors quiet; the stick hangs down, out of the way, over a track long enough for the run.
+fn full_command_from_rest() -> Params {
+    let mut params = presets::find("thesis-1m").expect("preset");
+    params.controller.mode = ControllerMode::Off;
+    params.controller.dead_zone_compensation.enabled = false;
+    params.effects.set_enabled(EffectId::SensorNoise, false);
+    params.excitation.kind = ExcitationKind::Pulse;
+    params.excitation.amplitude_v = params.interface.control_range_v;
+    params.excitation.start_secs = 0.0;
+    params.stick.fall_angle_rad = 4.0;
+    params.initial.angle_rad = std::f64::consts::PI;
+    params.cart.track_half_length_m = 100.0;
+    params
+}
+
+/// The load on the driven wheels, N: their axle's share of the cart's and the stick's weight
+/// (F_z of eq. 3.3).
+fn driven_axle_load_n(params: &Params) -> f64 {
+    params.cart.driven_axle_load_fraction
+        * (params.cart.mass_kg + params.stick.mass_kg)
+        * GRAVITY_M_PER_S2
+}
+
 /// What the modelled RS385SH delivers on the thesis cart against section 3.4's requirements
 /// (10 N, 1 m/s): the full command from rest. The motor's stall force at the wheel is
 /// K_m (V / R_m) / (G r_w) = 24 N, 9.7 N through the worm's forward efficiency, but the tyres
@@ -83,22 +107,10 @@ fn table_3_1_and_the_motor_choice() {
 /// traction 1.82 N at the samples, top speed 1.42 m/s in 4 s).
 #[test]
 fn the_modelled_motor_against_the_requirements_of_section_3_4() {
-    let mut params = presets::find("thesis-1m").expect("preset");
-    params.controller.mode = ControllerMode::Off;
-    params.controller.dead_zone_compensation.enabled = false;
-    params.effects.set_enabled(EffectId::SensorNoise, false);
-    params.excitation.kind = ExcitationKind::Pulse;
-    params.excitation.amplitude_v = params.interface.control_range_v;
-    params.excitation.start_secs = 0.0;
-    // The stick hangs down, out of the way, over a track long enough for the run.
-    params.stick.fall_angle_rad = 4.0;
-    params.initial.angle_rad = std::f64::consts::PI;
-    params.cart.track_half_length_m = 100.0;
+    let params = full_command_from_rest();
     let motor = params.motor.clone();
     let slip = params.effects.tire_slip.clone();
-    let normal_n = params.cart.driven_axle_load_fraction
-        * (params.cart.mass_kg + params.stick.mass_kg)
-        * GRAVITY_M_PER_S2;
+    let normal_n = driven_axle_load_n(&params);
     // Eq. 3.3 at standstill.
     let traction_limit_n = slip.static_friction_coefficient * normal_n;
     assert!(
@@ -179,20 +191,9 @@ fn section_4_1_the_small_angle_errors() {
 /// wheel spins.
 #[test]
 fn eq_3_3_and_3_4_the_tyre_holds_up_to_its_peak_and_slides_below_it() {
-    let mut params = presets::find("thesis-1m").expect("preset");
-    params.controller.mode = ControllerMode::Off;
-    params.controller.dead_zone_compensation.enabled = false;
-    params.effects.set_enabled(EffectId::SensorNoise, false);
-    params.excitation.kind = ExcitationKind::Pulse;
-    params.excitation.amplitude_v = params.interface.control_range_v;
-    params.excitation.start_secs = 0.0;
-    params.stick.fall_angle_rad = 4.0;
-    params.initial.angle_rad = std::f64::consts::PI;
-    params.cart.track_half_length_m = 100.0;
+    let params = full_command_from_rest();
     let slip = params.effects.tire_slip.clone();
-    let normal_n = params.cart.driven_axle_load_fraction
-        * (params.cart.mass_kg + params.stick.mass_kg)
-        * GRAVITY_M_PER_S2;
+    let normal_n = driven_axle_load_n(&params);
     let mut simulation = Simulation::new(params, 1).expect("valid");
     let trace = simulation.run(1.0);
     let first_slip = trace

@@ -214,3 +214,16 @@ pub fn cart_view_texts_equal(harness: &Harness<'static, PendulabApp>, text: &str
         })
         .count()
 }
+
+/// Picks the controller mode `label` from the tuning panel's list.
+pub fn choose_mode(harness: &mut Harness<'static, PendulabApp>, label: &str) {
+    harness.get_by_label("mode").click();
+    harness.run_steps(2);
+    // The open list's entry (the label alone would also find the combo box).
+    harness
+        .get_all_by_label(label)
+        .last()
+        .expect("the entry")
+        .click();
+    harness.run_steps(3);
+}

@@ -23,15 +23,7 @@ fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
         harness.query_all_by_label(label).next().is_some()
     };
     assert!(shown(&harness, "kp (V/rad)") && shown(&harness, "kx (V/m)"));
-    harness.get_by_label("mode").click();
-    harness.run_steps(2);
-    // The open list's entry (the label alone would also find the combo box).
-    harness
-        .get_all_by_label("LQR")
-        .last()
-        .expect("the entry")
-        .click();
-    harness.run_steps(3);
+    choose_mode(&mut harness, "LQR");
     assert_eq!(
         harness.state().state.params().controller.mode,
         pendulab::control::ControllerMode::Lqr
@@ -54,14 +46,7 @@ fn the_controller_panel_shows_the_gains_of_the_chosen_law() {
         "the closed-loop response, sampled"
     );
 
-    harness.get_by_label("mode").click();
-    harness.run_steps(2);
-    harness
-        .get_all_by_label("angle-zero shifting")
-        .last()
-        .expect("the entry")
-        .click();
-    harness.run_steps(3);
+    choose_mode(&mut harness, "angle-zero shifting");
     assert!(shown(&harness, "kp (V/rad)") && shown(&harness, "zero shift (rad/m)"));
     assert!(
         !shown(&harness, "kx (V/m)"),
@@ -110,14 +95,7 @@ fn the_computation_delay_is_tuned_live_and_the_locus_follows() {
 #[test]
 fn state_feedback_shows_its_four_gains_and_runs() {
     let mut harness = harness();
-    harness.get_by_label("mode").click();
-    harness.run_steps(2);
-    harness
-        .get_all_by_label("state feedback")
-        .last()
-        .expect("the entry")
-        .click();
-    harness.run_steps(3);
+    choose_mode(&mut harness, "state feedback");
     assert_eq!(
         harness.state().state.params().controller.mode,
         pendulab::control::ControllerMode::StateFeedback

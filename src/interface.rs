@@ -79,6 +79,7 @@ pub fn measure(
         );
     }
     Measurement {
+        time_secs,
         position_m: position_m.clamp(-interface.position_range_m, interface.position_range_m),
         angle_rad: angle_rad.clamp(-interface.angle_range_rad, interface.angle_range_rad),
     }

@@ -5,7 +5,10 @@
 //! [`crate::rig`] (at least `stick_length_m` and `sample_time_s`, unless a rig file given
 //! with the file states them), a header line, then one line per sample with the columns `t`
 //! (s), `vc` (V, what the computer sent), `x` (m, measured position) and `phi` (rad, measured
-//! angle). Further columns are ignored. The header's facts are laid over the rig the caller
+//! angle), and optionally `r` (m, the position reference the controller tracked). Further
+//! columns are ignored. What controller ran may be stated by repeatable fact lines
+//! `# state_feedback: from_s=0 kx=17 kphi=62 kxd=15 kphid=7` (the gains in force from that
+//! time on, [`StatedGains`]), so that the run can be replayed on a model. The header's facts are laid over the rig the caller
 //! names (the thesis's cart by default), and the data must lie within that rig's ranges. A
 //! malformed file is refused with the line that is wrong; the caller's record stays as it was
 //! (parsing never touches it).
@@ -15,6 +18,7 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
+use crate::control::{StatedGains, STATE_FEEDBACK_FACT};
 use crate::params::Params;
 use crate::rig::{Origin, Rig, RigError};
 
@@ -131,6 +135,8 @@ pub struct ColumnMapping {
     pub control: String,
     pub position: String,
     pub angle: String,
+    /// The position reference's column, read when the header has it (in the position's unit).
+    pub reference: String,
     pub time_unit: TimeUnit,
     pub position_unit: LengthUnit,
     pub angle_unit: AngleUnit,
@@ -143,6 +149,7 @@ impl Default for ColumnMapping {
             control: "vc".into(),
             position: "x".into(),
             angle: "phi".into(),
+            reference: "r".into(),
             time_unit: TimeUnit::S,
             position_unit: LengthUnit::M,
             angle_unit: AngleUnit::Rad,
@@ -204,9 +211,15 @@ impl ColumnMapping {
                         Some(other) => return Err(bad_unit(other, "rad or deg")),
                     };
                 }
+                "r" => {
+                    mapping.reference = column.into();
+                    if unit.is_some() {
+                        return Err(bad_unit(unit.unwrap_or_default(), "the unit of x"));
+                    }
+                }
                 other => {
                     return Err(MeasurementError::Mapping(format!(
-                        "unknown signal `{other}`: use t, vc, x or phi"
+                        "unknown signal `{other}`: use t, vc, x, phi or r"
                     )))
                 }
             }
@@ -238,6 +251,12 @@ pub struct Record {
     pub position_m: Vec<f64>,
     /// Measured angle, rad.
     pub angle_rad: Vec<f64>,
+    /// The position reference the controller tracked, m (the file's `r` column), if stated.
+    #[serde(default)]
+    pub reference_m: Option<Vec<f64>>,
+    /// The state-feedback gains that ran, in time order (the `state_feedback` fact lines).
+    #[serde(default)]
+    pub state_feedback: Vec<StatedGains>,
 }
 
 impl Record {
@@ -289,12 +308,31 @@ impl Record {
         // Facts: the `# key: value` comments before the first data-bearing line.
         let mut facts = BTreeMap::new();
         let mut header_facts = Rig::default();
+        let mut state_feedback: Vec<StatedGains> = Vec::new();
         let mut header_line = None;
         for (index, raw) in text.lines().enumerate() {
             let content = raw.trim();
             if let Some(comment) = content.strip_prefix('#') {
                 if let Some((key, value)) = comment.split_once(':') {
                     let (key, value) = (key.trim(), value.trim());
+                    if key == STATE_FEEDBACK_FACT {
+                        let gains = StatedGains::parse(value, index + 1).map_err(|message| {
+                            line_error(index + 1, format!("{STATE_FEEDBACK_FACT}: {message}"))
+                        })?;
+                        if let Some(before) = state_feedback.last() {
+                            if gains.from_secs <= before.from_secs {
+                                return Err(line_error(
+                                    index + 1,
+                                    format!(
+                                        "{STATE_FEEDBACK_FACT}: from_s={} is not after line {}'s from_s={}",
+                                        gains.from_secs, before.line, before.from_secs
+                                    ),
+                                ));
+                            }
+                        }
+                        state_feedback.push(gains);
+                        continue;
+                    }
                     header_facts.add(key, value, index + 1, Origin::Header)?;
                     facts.insert(key.to_string(), value.to_string());
                 }
@@ -372,6 +410,22 @@ impl Record {
                 }
             };
         }
+        let reference_column = match names
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| **n == mapping.reference)
+            .map(|(i, _)| i)
+            .collect::<Vec<_>>()[..]
+        {
+            [] => None,
+            [i] => Some(i),
+            _ => {
+                return Err(MeasurementError::DuplicateColumn {
+                    column: mapping.reference.clone(),
+                })
+            }
+        };
+        let mut reference_m = Vec::new();
         let mut columns = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
         for row in reader.records() {
             let row = row.map_err(|error| line_error(csv_line(&error), error.to_string()))?;
@@ -398,6 +452,23 @@ impl Record {
                 }
                 columns[signal].push(value * scales[signal]);
             }
+            if let Some(position) = reference_column {
+                let cell = &row[position];
+                let value = cell
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        line_error(
+                            line,
+                            format!(
+                                "`{cell}` in column `{}` is not a finite number",
+                                mapping.reference
+                            ),
+                        )
+                    })?;
+                reference_m.push(value * mapping.position_unit.to_si());
+            }
             let i = columns[0].len() - 1;
             ranges.check(line, columns[1][i], columns[2][i], columns[3][i])?;
             if i > 0 && columns[0][i] <= columns[0][i - 1] {
@@ -416,6 +487,8 @@ impl Record {
             control_v,
             position_m,
             angle_rad,
+            reference_m: reference_column.map(|_| reference_m),
+            state_feedback,
         };
         record.check_sampling()?;
         Ok(record)
@@ -464,6 +537,8 @@ impl Record {
             control_v,
             position_m: every(&self.position_m),
             angle_rad: every(&self.angle_rad),
+            reference_m: self.reference_m.as_deref().map(every),
+            state_feedback: self.state_feedback.clone(),
         })
     }
 
@@ -504,6 +579,8 @@ impl Record {
             control_v: pick(&self.control_v),
             position_m: pick(&self.position_m),
             angle_rad: pick(&self.angle_rad),
+            reference_m: self.reference_m.as_deref().map(pick),
+            state_feedback: self.state_feedback.clone(),
         })
     }
 
@@ -554,13 +631,23 @@ impl Record {
         for (key, value) in &self.facts {
             let _ = writeln!(text, "# {key}: {value}");
         }
-        text.push_str("t,vc,x,phi\n");
+        for gains in &self.state_feedback {
+            let _ = writeln!(text, "# {STATE_FEEDBACK_FACT}: {}", gains.to_fact_text());
+        }
+        text.push_str(match self.reference_m {
+            Some(_) => "t,vc,x,phi,r\n",
+            None => "t,vc,x,phi\n",
+        });
         for i in 0..self.len() {
-            let _ = writeln!(
+            let _ = write!(
                 text,
                 "{},{:.6},{:.6},{:.6}",
                 self.time_secs[i], self.control_v[i], self.position_m[i], self.angle_rad[i]
             );
+            if let Some(reference_m) = &self.reference_m {
+                let _ = write!(text, ",{:.6}", reference_m[i]);
+            }
+            text.push('\n');
         }
         text
     }

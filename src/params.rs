@@ -689,6 +689,9 @@ fn parse_like(like: &serde_json::Value, text: &str) -> Option<serde_json::Value>
         }
         Value::String(_) => Some(Value::String(text.to_string())),
         Value::Null => serde_json::from_str(text).ok(),
-        _ => None,
+        // A list (the reference's steps) is written as JSON:
+        // `controller.reference.steps=[{"from_secs":2,"position_m":0.1}]`.
+        Value::Array(_) => serde_json::from_str(text).ok().filter(Value::is_array),
+        Value::Object(_) => None,
     }
 }

@@ -1,7 +1,7 @@
 //! Presets that reproduce what the thesis reports. Each says which result, and
 //! `tests/presets.rs` checks that it does.
 
-use crate::control::ControllerMode;
+use crate::control::{ControllerMode, ReferenceStep, StateFeedbackParams};
 use crate::effects::EffectId;
 use crate::error::ParamError;
 use crate::params::{Params, StickMaterial, StickParams};
@@ -147,7 +147,40 @@ fn lqr() -> Params {
     params
 }
 
-/// Every preset, in the order of the thesis.
+/// The ENME403 lab run's experiment (`tests/data/README.md`: the University of Canterbury
+/// lab cart, recorded 2019-05-08, from the public repository
+/// mcdiarmid/enme403-control-systems-lab) on the rig's stated facts (`assets/rigs/enme403.rig`):
+/// state feedback with the gains that ran after 1.112 s, [15.8, 57.1, 17.3, 10.7] in V/m,
+/// V/rad, V s/m, V s/rad; the reference steps of the run, +0.1 m at 5.289 s, 0 at 11.010 s,
+/// -0.1 m at 15.619 s, 0 at 20.108 s; the velocity filter 0.0657 s, the one that reproduces
+/// the run's logged command from its logged signals (`pendulab replay` finds it, to 1.3 µV
+/// rms); the run's first position and angle.
+fn enme403_replay() -> Params {
+    // The built-in rig is part of the program and tested to make a model.
+    let mut params = crate::rig::Rig::built_in("enme403")
+        .and_then(|rig| rig.model())
+        .unwrap_or_default();
+    params.controller.mode = ControllerMode::StateFeedback;
+    params.controller.state_feedback = StateFeedbackParams {
+        kx_v_per_m: 15.8,
+        kphi_v_per_rad: 57.1,
+        kxd_v_secs_per_m: 17.3,
+        kphid_v_secs_per_rad: 10.7,
+        velocity_filter_secs: 0.0657,
+    };
+    params.controller.reference.steps =
+        [(5.289, 0.1), (11.010, 0.0), (15.619, -0.1), (20.108, 0.0)]
+            .map(|(from_secs, position_m)| ReferenceStep {
+                from_secs,
+                position_m,
+            })
+            .to_vec();
+    params.initial.position_m = 0.0277;
+    params.initial.angle_rad = -0.0062;
+    params
+}
+
+/// Every preset, in the order of the thesis, then a lab's run.
 pub fn all() -> Vec<Preset> {
     vec![
         Preset {
@@ -219,6 +252,17 @@ pub fn all() -> Vec<Preset> {
             reproduces: "the modern comparison: discrete LQR on filtered differences balances the \
                          1 m stick on the same cart, the cart within 1 m",
             build: lqr,
+        },
+        Preset {
+            name: "enme403-replay",
+            reproduces: "a real lab's experiment: the University of Canterbury ENME403 lab cart \
+                         (rack and pinion, 1 kHz; its run of 2019-05-08 from the public repository \
+                         mcdiarmid/enme403-control-systems-lab) on its stated facts, under the \
+                         state feedback and the ±0.1 m reference steps that ran; \
+                         `pendulab replay tests/data/ucant_pend_set1.csv --rig enme403` sets it \
+                         beside the measured run (x 65 %, phi 23 % on the stated facts, x 87 %, \
+                         phi 38 % fitted with `fit --criterion replay`)",
+            build: enme403_replay,
         },
     ]
 }

@@ -223,6 +223,37 @@ impl Simulation {
         })
     }
 
+    /// A simulation from `state` (a measured run's first state, say) instead of the
+    /// parameters' initial condition, with the controller's velocity estimates primed to the
+    /// state's velocities as a program that had been running would hold them. Fails on
+    /// impossible parameters or a state that is not finite.
+    pub fn from_state(params: Params, seed: u64, state: PlantState) -> Result<Self, SimError> {
+        let mut simulation = Self::new(params, seed)?;
+        let values = [
+            state.cart_position_m,
+            state.cart_velocity_m_per_s,
+            state.angle_rad,
+            state.angular_velocity_rad_per_s,
+            state.wheel_travel_m,
+            state.wheel_velocity_m_per_s,
+            state.motor_velocity_m_per_s,
+            state.motor_current_a,
+        ];
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(SimError::Param(ParamError::Invalid(
+                "the start state must be finite".into(),
+            )));
+        }
+        let mut state = state;
+        simulation.plant.reconcile(&mut state);
+        simulation.controller.prime(
+            state.cart_velocity_m_per_s,
+            state.angular_velocity_rad_per_s,
+        );
+        simulation.state = state;
+        Ok(simulation)
+    }
+
     pub fn params(&self) -> &Params {
         &self.params
     }

@@ -130,6 +130,19 @@ fn measurement_files_and_mappings() {
             format!("{head}t,vc,x,phi\n0,0,0,0\n0.01,0,0,0\n"),
             "only 2 samples",
         ),
+        (
+            format!("{head}# state_feedback: kx=1 kphi=2\nt,vc,x,phi\n0,0,0,0\n"),
+            "line 3: state_feedback: `kxd` is missing",
+        ),
+        (
+            format!("{head}# state_feedback: kx=1 kphi=2 kxd=3 kphid=4 gain=5\nt,vc,x,phi\n"),
+            "unknown key `gain`",
+        ),
+        (
+            format!("{head}t,vc,x,phi,r\n0,0,0,0,far\n"),
+            "`far` in column `r`",
+        ),
+        (format!("{head}t,vc,x,phi,r,r\n0,0,0,0,0,0\n"), "twice"),
     ] {
         count += refuses(&format!("file {text:?}"), words, || {
             Record::from_csv(&text)
@@ -147,7 +160,7 @@ fn measurement_files_and_mappings() {
                 .map_err(|e| e.to_string())
         });
     }
-    assert_eq!(count, 12);
+    assert_eq!(count, 16);
 }
 
 fn pendulab(args: &[&str]) -> Result<(), String> {
@@ -208,10 +221,25 @@ fn cli_flags() {
             "duration",
         ),
         (&["frobnicate"], "unrecognized subcommand"),
+        (&["replay", "/nonexistent.csv"], "/nonexistent.csv"),
+        (
+            // Read on the wrong rig.
+            &[
+                "replay",
+                "tests/data/ucant_pend_set1.csv",
+                "--rig",
+                "thesis",
+            ],
+            "outside the DAC",
+        ),
+        (
+            &["fit", "/nonexistent.csv", "--criterion", "wishful"],
+            "segment_fit, prediction or replay",
+        ),
     ] {
         count += refuses(&format!("pendulab {args:?}"), words, || pendulab(args));
     }
-    assert_eq!(count, 14);
+    assert_eq!(count, 17);
 }
 
 #[test]

@@ -639,3 +639,43 @@ fn design_proposes_the_experiment_that_tells_two_effects_apart() {
     assert!(String::from_utf8_lossy(&refused.stderr).contains("names two effects"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn replay_json_has_the_fits_and_the_laws_check_and_refuses_a_record_without_a_controller() {
+    let replayed = stdout_json(&[
+        "replay",
+        "tests/data/ucant_pend_set1.csv",
+        "--rig",
+        "enme403",
+        "--json",
+    ]);
+    for key in ["fit_x", "fit_phi", "fit_vc"] {
+        assert!(replayed[key].as_f64().is_some_and(f64::is_finite), "{key}");
+    }
+    assert_eq!(replayed["status"]["status"], "balanced");
+    assert_eq!(replayed["law"]["filter_stated"], false);
+    assert!(replayed["law"]["residual_v_rms"]
+        .as_f64()
+        .is_some_and(|v| v < 1e-3));
+
+    // A generated record of a PID-controlled cart states no gains.
+    let dir = std::env::temp_dir().join(format!("pendulab-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("pid.csv");
+    let path_text = path.to_str().expect("utf-8");
+    let generated = pendulab(&[
+        "generate",
+        "--hidden",
+        "none",
+        "--seconds",
+        "3",
+        "--out",
+        path_text,
+    ]);
+    assert!(generated.status.success());
+    let refused = pendulab(&["replay", path_text]);
+    assert!(!refused.status.success());
+    let message = String::from_utf8_lossy(&refused.stderr);
+    assert!(message.contains("states no controller"), "{message}");
+    assert!(message.contains("# state_feedback: from_s=0"), "{message}");
+}

@@ -19,7 +19,6 @@ fn an_hour_of_lecture_stays_bounded_and_finite() {
     app.apply(AppCommand::SetSpeed(10.0));
     let mut rng = ChaCha8Rng::seed_from_u64(2026);
     let names: Vec<&str> = presets::all().iter().map(|p| p.name).collect();
-    let keep = (pendulab::app::state::TRACE_SECS / 0.01).round() as usize;
     let mut simulated = 0.0;
     let mut events = 0;
     while simulated < 3600.0 {
@@ -52,6 +51,9 @@ fn an_hour_of_lecture_stays_bounded_and_finite() {
             app.apply(AppCommand::Reset);
             events += 1;
         }
+        // The trace holds the last TRACE_SECS at the current preset's sample time.
+        let keep = (pendulab::app::state::TRACE_SECS / app.params().interface.sample_time_secs)
+            .round() as usize;
         assert!(
             app.trace().len() <= keep + 1,
             "trace {} > {keep}",

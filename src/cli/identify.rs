@@ -9,7 +9,9 @@ use serde_json::json;
 use crate::effects::EffectId;
 use crate::identify::arx::{best_arx, compare_arx};
 use crate::identify::diagnose::diagnose;
-use crate::identify::fit::{fit, fit_for_prediction, with_effects, Criterion, FitOptions};
+use crate::identify::fit::{
+    fit, fit_for_prediction, fit_for_replay, with_effects, Criterion, FitOptions,
+};
 use crate::identify::generate::generate;
 use crate::identify::oe::compare_oe;
 use crate::identify::predict::{hold_last_value, horizon_samples, Predictor, CURVE_HORIZONS_SECS};
@@ -69,7 +71,9 @@ pub struct FitArgs {
     /// The error the fit minimizes: `segment_fit` (each segment from a start fitted to its own
     /// data) or `prediction` (that fit first, then the true prediction from the model's
     /// observer 0.1 s ahead, with the observer's noise levels fitted too: the model for
-    /// predicting another run).
+    /// predicting another run), or `replay` (the record's own experiment replayed on the model,
+    /// the closed loop's free run under the gains and reference the record states: the model
+    /// for `replay`).
     #[arg(long, default_value = "segment_fit", value_parser = parse_criterion)]
     pub criterion: Criterion,
 }
@@ -78,8 +82,9 @@ fn parse_criterion(text: &str) -> Result<Criterion, String> {
     match text {
         "segment_fit" => Ok(Criterion::SegmentFit),
         "prediction" => Ok(Criterion::Prediction),
+        "replay" => Ok(Criterion::Replay),
         _ => Err(format!(
-            "`{text}` is not a criterion: segment_fit or prediction"
+            "`{text}` is not a criterion: segment_fit, prediction or replay"
         )),
     }
 }
@@ -354,6 +359,7 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
     let result = match args.criterion {
         Criterion::SegmentFit => fit(&model, &free, &record, &options)?,
         Criterion::Prediction => fit_for_prediction(&model, &free, &record, &options)?,
+        Criterion::Replay => fit_for_replay(&model, &free, &record, &options)?,
     };
     let noise = match &args.save {
         Some(path) => Some(save_model(
@@ -362,7 +368,7 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
             &result.fitted,
             &record,
             args.record.span,
-            args.criterion == Criterion::SegmentFit,
+            args.criterion != Criterion::Prediction,
         )?),
         None => None,
     };
@@ -408,7 +414,7 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
     }
     if let Some((force_n, torque_nm)) = noise {
         let (how, ahead_secs) = match args.criterion {
-            Criterion::SegmentFit => (
+            Criterion::SegmentFit | Criterion::Replay => (
                 "on the same record after the fit",
                 crate::identify::predict::NOISE_FIT_HORIZON_SECS,
             ),

@@ -4,6 +4,7 @@
 mod config;
 mod design;
 mod identify;
+mod replay;
 
 pub use config::{params_from_config_text, CliError, ConfigArgs};
 
@@ -55,6 +56,9 @@ pub enum Command {
     /// The experiment that would tell two candidate effects apart: fits the record's model
     /// with each, and finds the excitation under which the two differ most.
     Design(design::DesignArgs),
+    /// Replay a measured run's experiment on the model of its rig: the gains it states
+    /// (`# state_feedback:` lines) and its reference (`r` column), from its first state.
+    Replay(replay::ReplayArgs),
     /// Write a mystery cart's measurement file, with one hidden effect (or `none`).
     Generate(identify::GenerateArgs),
     /// Print every parameter value with its unit.
@@ -160,6 +164,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Fit(args) => identify::fit_command(&args, out),
         Command::Diagnose(args) => identify::diagnose_command(&args, out),
         Command::Design(args) => design::design_command(&args, out),
+        Command::Replay(args) => replay::replay_command(&args, out),
         Command::Generate(args) => identify::generate_command(&args, out),
     }
 }

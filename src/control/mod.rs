@@ -2,10 +2,12 @@
 //! (section 2.5): PID on the angle (chapter 8), plus P or PD on the position, or position
 //! control by shifting the angle's zero (section 9.3, Figure 9.4), or LQR; the automatic zero
 //! adjustment from the mean angle (section 3.3) and the MACS dead-zone compensation (section 3.4);
-//! and state feedback with stated gains, as lab carts run it (`state_feedback`).
+//! and state feedback with stated gains, as lab carts run it (`state_feedback`); the position
+//! reference those laws track (`reference`).
 
 pub mod lqr;
 pub mod pid;
+pub mod reference;
 pub mod state_feedback;
 
 use std::collections::VecDeque;
@@ -19,7 +21,8 @@ use crate::error::ParamError;
 use crate::state_space::StateSpace;
 pub use lqr::LqrParams;
 pub use pid::PidParams;
-pub use state_feedback::StateFeedbackParams;
+pub use reference::{ReferenceParams, ReferenceStep};
+pub use state_feedback::{StateFeedbackParams, StatedGains, STATE_FEEDBACK_FACT};
 
 /// Which control law runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -163,6 +166,8 @@ pub struct ControllerParams {
     pub lqr: LqrParams,
     /// The stated gains (`state_feedback`).
     pub state_feedback: StateFeedbackParams,
+    /// The position reference r(t) (`pid_position`, `zero_shift`, `lqr`, `state_feedback`).
+    pub reference: ReferenceParams,
 }
 
 impl Default for ControllerParams {
@@ -176,6 +181,7 @@ impl Default for ControllerParams {
             dead_zone_compensation: DeadZoneCompensation::default(),
             lqr: LqrParams::default(),
             state_feedback: StateFeedbackParams::default(),
+            reference: ReferenceParams::default(),
         }
     }
 }
@@ -220,6 +226,14 @@ impl ControllerParams {
             (
                 "controller.state_feedback.kphid_v_secs_per_rad",
                 self.state_feedback.kphid_v_secs_per_rad,
+            ),
+            (
+                "controller.reference.square_amplitude_m",
+                self.reference.square_amplitude_m,
+            ),
+            (
+                "controller.reference.square_start_secs",
+                self.reference.square_start_secs,
             ),
         ];
         for (path, value) in finite {
@@ -276,6 +290,15 @@ impl ControllerParams {
             "controller.lqr.voltage_weight_per_v2",
             self.lqr.voltage_weight_per_v2,
         )?;
+        check_positive(
+            "controller.reference.square_period_secs",
+            self.reference.square_period_secs,
+        )?;
+        if let Some((field, reason)) = self.reference.problem() {
+            return Err(ParamError::Invalid(format!(
+                "`controller.reference.{field}`: {reason}"
+            )));
+        }
         if self.auto_zero.window_secs > 600.0 {
             return Err(ParamError::OutOfRange {
                 path: "controller.auto_zero.window_secs".into(),
@@ -308,9 +331,11 @@ pub struct LoopContext {
     pub sampled_model: Option<StateSpace>,
 }
 
-/// One sample's measurements as the computer reads them.
+/// One sample's measurements as the computer reads them, and its clock.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Measurement {
+    /// The sample's time from the start of the run, s: where the reference schedule is read.
+    pub time_secs: f64,
     pub position_m: f64,
     pub angle_rad: f64,
 }
@@ -332,6 +357,13 @@ struct FilteredDifference {
 }
 
 impl FilteredDifference {
+    /// Starts the estimate at `rate` (the first update, with no previous value, differences
+    /// nothing and keeps 1 - α of it).
+    fn prime(&mut self, rate: f64) {
+        self.previous = None;
+        self.rate = rate;
+    }
+
     fn update(&mut self, value: f64, sample_time_secs: f64, filter_secs: f64) -> f64 {
         let previous = self.previous.unwrap_or(value);
         let raw = (value - previous) / sample_time_secs;
@@ -399,6 +431,14 @@ impl Controller {
         Ok(())
     }
 
+    /// Sets the velocity estimates as a controller that had been running would hold them
+    /// (ẋ, φ̇): a simulation started from a measured run's state does not begin with a kick
+    /// from velocities estimated as zero.
+    pub fn prime(&mut self, velocity_m_per_s: f64, angular_velocity_rad_per_s: f64) {
+        self.position_rate.prime(velocity_m_per_s);
+        self.angle_rate.prime(angular_velocity_rad_per_s);
+    }
+
     /// The LQR gain K of u = -K (x, ẋ, φ, φ̇), when the LQR mode is on.
     pub fn lqr_gain(&self) -> Option<[f64; 4]> {
         self.lqr_gain.map(|k| [k[0], k[1], k[2], k[3]])
@@ -447,10 +487,12 @@ impl Controller {
                 self.zero_estimate_rad = self.zero_window_sum / window_len as f64;
             }
         }
+        // The position error the position loops feed back: x - r (the PID on the angle alone
+        // and the off mode have no position loop).
+        let position_error_m = measurement.position_m - p.reference.at(measurement.time_secs);
         let shift_rad = if p.mode == ControllerMode::ZeroShift {
             let z = &p.zero_shift;
-            (-(z.gain_rad_per_m * measurement.position_m
-                + z.velocity_gain_rad_secs_per_m * velocity))
+            (-(z.gain_rad_per_m * position_error_m + z.velocity_gain_rad_secs_per_m * velocity))
                 .clamp(-z.max_shift_rad, z.max_shift_rad)
         } else {
             0.0
@@ -467,13 +509,13 @@ impl Controller {
             ControllerMode::PidPosition => {
                 self.pid
                     .output_v(&p.pid, error_rad, measurement.angle_rad, ts)
-                    + p.position.kx_v_per_m * measurement.position_m
+                    + p.position.kx_v_per_m * position_error_m
                     + p.position.kxd_v_secs_per_m * velocity
             }
             // One form for both, so that equal gains give equal outputs to the bit.
             ControllerMode::Lqr | ControllerMode::StateFeedback => match self.state_gain() {
                 Some(k) => {
-                    -(k[0] * measurement.position_m
+                    -(k[0] * position_error_m
                         + k[1] * velocity
                         + k[2] * error_rad
                         + k[3] * angular_velocity)
@@ -521,6 +563,7 @@ mod tests {
 
     fn at(angle_rad: f64) -> Measurement {
         Measurement {
+            time_secs: 0.0,
             position_m: 0.0,
             angle_rad,
         }

@@ -368,6 +368,8 @@ mod tests {
             control_v: u,
             position_m: x,
             angle_rad: phi,
+            reference_m: None,
+            state_feedback: Vec::new(),
         };
         (record, theta)
     }

@@ -66,6 +66,13 @@ pub enum Criterion {
     /// the innovations form estimates K, section 4.3) fitted for what a user of the model
     /// asks of it. One whole prediction per evaluation, in one step.
     Prediction,
+    /// The replay's ([`super::replay`]: the model's closed loop under the controller the
+    /// record states, from its first state, nothing measured after), the output error of the
+    /// closed loop: with the controller known, the indirect approach to closed-loop
+    /// identification (Ljung, *System Identification*, 2nd ed., section 13.5), fitting the
+    /// physics the closed loop's free run depends on. Needs a record that states its
+    /// controller; one whole replay per evaluation, in one step.
+    Replay,
 }
 
 impl Default for FitOptions {
@@ -177,6 +184,13 @@ impl Weighting {
 pub const STEP_SAMPLE_RUNS: usize = 500;
 
 const JACOBIAN_STEP_U: f64 = 0.02;
+/// The forward-difference step of the replay fit's search, in u: 0.1, about 2.5 % of a
+/// parameter's range. The closed loop's free run through stick-slip friction changes where the
+/// cart sticks with small changes of a parameter, so its cost is rough at the segment fit's
+/// step; a wider step takes the slope over the roughness. Measured on the shared real run
+/// (its whole record, the replay's x / φ fit %): 0.02 gave 84.4 / 34.1, 0.05 85.4 / 34.1, 0.1
+/// 86.7 / 37.8, 0.2 87.1 / 36.8, 0.3 86.0 / 38.3.
+const REPLAY_JACOBIAN_STEP_U: f64 = 0.1;
 
 /// A fit in progress, [`STEP_SAMPLE_RUNS`] of work per [`FitSession::step`] (each prediction
 /// of the record spans several steps), so that the app can spread the fit over frames and draw
@@ -257,10 +271,15 @@ impl FitSession {
             Criterion::SegmentFit => {
                 Some(SegmentRun::new(&apply(params, free, &u), record, horizon)?)
             }
-            Criterion::Prediction => {
+            Criterion::Prediction | Criterion::Replay => {
                 let mut start = apply(params, free, &u);
                 start.interface.sample_time_secs = record.sample_time_secs;
                 start.validate()?;
+                if options.criterion == Criterion::Replay && record.state_feedback.is_empty() {
+                    return Err(IdentifyError::Simulation(
+                        super::replay::ReplayError::NoController.to_string(),
+                    ));
+                }
                 None
             }
         };
@@ -270,7 +289,10 @@ impl FitSession {
                 max_iterations: options.max_iterations,
                 tolerance: options.tolerance,
                 jacobian: JacobianSource::ForwardDifference {
-                    step: JACOBIAN_STEP_U,
+                    step: match options.criterion {
+                        Criterion::Replay => REPLAY_JACOBIAN_STEP_U,
+                        _ => JACOBIAN_STEP_U,
+                    },
                 },
             },
         );
@@ -295,8 +317,10 @@ impl FitSession {
     /// [`STEP_SAMPLE_RUNS`] of work, reusing the current point's numerical sensitivities if
     /// `reuse` (the Jacobian's columns, see [`predict_reusing`](super::predict::predict_reusing)).
     fn evaluate(&mut self, u: &DVector<f64>, reuse: bool) -> Evaluation {
-        if self.criterion == Criterion::Prediction {
-            return self.evaluate_prediction(u);
+        match self.criterion {
+            Criterion::Prediction => return self.evaluate_prediction(u),
+            Criterion::Replay => return self.evaluate_replay(u),
+            Criterion::SegmentFit => {}
         }
         let mut run = match self.in_flight.take() {
             Some(run) => run,
@@ -340,6 +364,30 @@ impl FitSession {
             return Evaluation::Failed;
         };
         self.sample_runs += self.record.len();
+        let r = self.weighting.residuals_of(&prediction, &self.record);
+        if r.iter().all(|v| v.is_finite()) {
+            Evaluation::Done(Evaluated { r, prediction })
+        } else {
+            Evaluation::Failed
+        }
+    }
+
+    /// The replay at `u` and its residuals, in one go; a replay whose run ended early counts
+    /// as one failed segment (its held values still steer the search).
+    fn evaluate_replay(&mut self, u: &DVector<f64>) -> Evaluation {
+        let Ok(replayed) =
+            super::replay::replay(&apply(&self.base, &self.free, u), &self.record, 0)
+        else {
+            return Evaluation::Failed;
+        };
+        self.sample_runs += self.record.len();
+        let prediction = Prediction {
+            position_m: replayed.position_m,
+            angle_rad: replayed.angle_rad,
+            horizon_samples: self.record.len(),
+            failed_segments: usize::from(replayed.status.ended_at_secs().is_some()),
+            sensitivities: None,
+        };
         let r = self.weighting.residuals_of(&prediction, &self.record);
         if r.iter().all(|v| v.is_finite()) {
             Evaluation::Done(Evaluated { r, prediction })
@@ -607,10 +655,20 @@ pub fn fit_for_prediction(
         }
         starts.push(start);
     }
+    lowest_cost(&starts, |start| {
+        fit_for_prediction_from(start, free, record, options)
+    })
+}
+
+/// The fit of lowest cost of `fit_from` each of `starts`; the last error when none fits.
+fn lowest_cost(
+    starts: &[Params],
+    fit_from: impl Fn(&Params) -> Result<FitResult, IdentifyError>,
+) -> Result<FitResult, IdentifyError> {
     let mut best: Option<FitResult> = None;
     let mut last_error = None;
-    for start in &starts {
-        match fit_for_prediction_from(start, free, record, options) {
+    for start in starts {
+        match fit_from(start) {
             Ok(result) => {
                 if best.as_ref().is_none_or(|b| result.cost < b.cost) {
                     best = Some(result);
@@ -648,6 +706,51 @@ fn fit_for_prediction_from(
     };
     fit(&start, &all, record, &prediction_options)
 }
+
+/// The fit for a model's replays ([`Criterion::Replay`]): [`fit_for_prediction`] first (its
+/// starts, robust from a poor model), then the replay fit of `free` from there and from
+/// `params` as given, keeping the lower replay cost on `record`. The closed loop's free run
+/// through stick-slip friction is rough in the parameters, so the replay fit alone stops
+/// near where it starts; the prediction-fitted model is the start that brings it furthest.
+///
+/// Then the search starts again from the best point while that lowers the cost by more than
+/// [`REPLAY_RESTART_GAIN`], at most [`REPLAY_RESTARTS`] times.
+pub fn fit_for_replay(
+    params: &Params,
+    free: &[FreeParam],
+    record: &Record,
+    options: &FitOptions,
+) -> Result<FitResult, IdentifyError> {
+    let replay_options = FitOptions {
+        criterion: Criterion::Replay,
+        ..options.clone()
+    };
+    let mut starts = vec![params.clone()];
+    if let Ok(predicting) = fit_for_prediction(params, free, record, options) {
+        starts.push(predicting.params);
+    }
+    let mut best = lowest_cost(&starts, |start| fit(start, free, record, &replay_options))?;
+    // A fresh search from the best point (its damping reset) moves on where the last one
+    // stopped at a rough spot.
+    for _ in 0..REPLAY_RESTARTS {
+        match fit(&best.params, free, record, &replay_options) {
+            Ok(result) if result.cost < (1.0 - REPLAY_RESTART_GAIN) * best.cost => best = result,
+            Ok(result) => {
+                if result.cost < best.cost {
+                    best = result;
+                }
+                break;
+            }
+            Err(_) => break,
+        }
+    }
+    Ok(best)
+}
+
+/// How many times [`fit_for_replay`] searches again from its best point.
+pub const REPLAY_RESTARTS: usize = 4;
+/// The share of the cost a new search must remove for another to follow: 1 %.
+pub const REPLAY_RESTART_GAIN: f64 = 0.01;
 
 /// Fits `free` of `params` to `record`, starting from the values in `params`.
 pub fn fit(

@@ -306,13 +306,21 @@ pub fn with_effects(
 }
 
 /// The largest friction coefficient a drive's friction force is searched up to on a rig
-/// heavier than the thesis's cart: a dry contact of steel or plastic parts (0.1 to 0.5;
-/// any engineering handbook's table of friction coefficients).
-const FRICTION_COEFFICIENT_BOUND: f64 = 1.0;
+/// heavier than the thesis's cart: a dry contact of steel or plastic parts is 0.1 to 0.5 (any
+/// engineering handbook's table of friction coefficients); the bound is twice the top of that,
+/// so that a search does not end on it for a cart whose guides bind.
+pub const FRICTION_COEFFICIENT_BOUND: f64 = 1.0;
+
+/// The largest offset voltage of a driver a constant force is searched up to, as a share of the
+/// command's limit: 10 % (an amplifier's offset, uncalibrated, is a few per cent of its range;
+/// the bound has room above that, since a search near its bound slows as the logistic flattens).
+pub const OFFSET_SHARE_OF_LIMIT: f64 = 0.1;
 
 /// [`effect_free`] for a model of a given rig: the specification's bounds, which suit the
 /// thesis's cart, widened where the rig is bigger: a friction force (N) up to a friction
-/// coefficient of 0.5 times the rig's weight (m_c + m_p) g, a voltage (V) in proportion to
+/// coefficient of [`FRICTION_COEFFICIENT_BOUND`] times the rig's weight (m_c + m_p) g, a signed
+/// force (an offset) up to that or the force of [`OFFSET_SHARE_OF_LIMIT`] of the command's limit
+/// through the model's drive at standstill, whichever is larger, a voltage (V) in proportion to
 /// the command's limit over the thesis's 1.5 V, and a delay (s) up to three samples. A rig
 /// the size of the thesis's keeps the specification's bounds; the pivot's torques and the
 /// ratios stay.
@@ -320,8 +328,17 @@ pub fn effect_free_on(effect: EffectId, model: &Params) -> Result<Vec<FreeParam>
     let mut free = effect_free(effect)?;
     let weight_n = (model.cart.mass_kg + model.stick.mass_kg) * crate::params::GRAVITY_M_PER_S2;
     let thesis_limit_v = crate::params::InterfaceParams::default().control_range_v;
+    // The drive's force per volt of command at standstill, N/V: c₁ = g_d K_m / (R_a G r_w)
+    // (eq. 4.11 with the motor at rest).
+    let motor = &model.motor;
+    let stall_n_per_v = motor.driver_gain * motor.torque_constant_nm_per_a
+        / (motor.armature_resistance_ohm * motor.travel_per_motor_rad_m());
     for param in &mut free {
         let widened_hi = match param.unit {
+            // A signed force is an offset (a rail not level, a cable, the driver's offset
+            // voltage), not a friction: up to the larger of the two.
+            "N" if param.lo < 0.0 => (FRICTION_COEFFICIENT_BOUND * weight_n)
+                .max(OFFSET_SHARE_OF_LIMIT * model.interface.control_range_v * stall_n_per_v),
             "N" => FRICTION_COEFFICIENT_BOUND * weight_n,
             "V" => param.hi * model.interface.control_range_v / thesis_limit_v,
             "s" => 3.0 * model.interface.sample_time_secs,

@@ -12,6 +12,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::control::StatedGains;
 use crate::effects::{EffectId, Effects};
 use crate::excitation::{ExcitationKind, ExcitationParams};
 use crate::measurement::Record;
@@ -235,7 +236,33 @@ pub fn record_run(
         control_v: samples.iter().map(|s| s.control_v).collect(),
         position_m: samples.iter().map(|s| s.measured_position_m).collect(),
         angle_rad: samples.iter().map(|s| s.measured_angle_rad).collect(),
+        reference_m: (!params.controller.reference.is_zero()).then(|| {
+            samples
+                .iter()
+                .map(|s| params.controller.reference.at(s.time_secs))
+                .collect()
+        }),
+        state_feedback: stated_controller(params),
     })
+}
+
+/// The gains line a record states when its run was under state feedback, so that it can be
+/// replayed (`crate::replay`); no line for the other laws, which the file format cannot state.
+fn stated_controller(params: &Params) -> Vec<StatedGains> {
+    let controller = &params.controller;
+    if controller.mode != crate::control::ControllerMode::StateFeedback {
+        return Vec::new();
+    }
+    let gains = &controller.state_feedback;
+    vec![StatedGains {
+        from_secs: 0.0,
+        kx_v_per_m: gains.kx_v_per_m,
+        kphi_v_per_rad: gains.kphi_v_per_rad,
+        kxd_v_secs_per_m: gains.kxd_v_secs_per_m,
+        kphid_v_secs_per_rad: gains.kphid_v_secs_per_rad,
+        velocity_filter_secs: Some(gains.velocity_filter_secs),
+        line: 0,
+    }]
 }
 
 /// A mystery cart and its record of `duration_secs`. As an experimenter would, it turns the

@@ -67,7 +67,7 @@ pub fn local_value_and_slope(y: &[f64], k: usize, half: usize, ts: f64) -> (f64,
 }
 
 /// The plant state the data show at sample `k`, shifted by `delta` in (x, ẋ, φ, φ̇).
-fn estimated_state(
+pub(crate) fn estimated_state(
     plant: &Plant,
     params: &Params,
     record: &Record,

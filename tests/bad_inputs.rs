@@ -272,6 +272,9 @@ fn app_commands_refused_keep_what_was_loaded() {
             text: "garbage".into(),
             mapping: ColumnMapping::default(),
         },
+        MeasureCommand::SetRig("mars".into()),
+        // A mystery cart's record states no controller to replay.
+        MeasureCommand::Replay,
     ] {
         app.measure.apply(MeasureCommand::DismissMessage);
         app.measure.apply(command.clone());

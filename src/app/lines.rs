@@ -41,6 +41,12 @@ pub fn line(name: &str, points: &[[f64; 2]], transform: &PlotTransform) -> Drawn
     )
 }
 
+/// [`line()`] of `y` against `t`: a signal over time.
+pub fn signal(name: &str, t: &[f64], y: &[f64], transform: &PlotTransform) -> Drawn {
+    let points: Vec<[f64; 2]> = t.iter().zip(y).map(|(t, y)| [*t, *y]).collect();
+    line(name, &points, transform)
+}
+
 /// The pieces of one line, all named alike (egui_plot gives them one legend entry and
 /// hides and shows them together).
 pub struct Drawn(Vec<Line<'static>>);

@@ -1,8 +1,9 @@
 //! The model-versus-measurement workspace's model (no egui): the loaded record, the model as
 //! it grows effect by effect, the comparison, the residual analysis, the effect ledger with its
-//! history, the running fit or diagnosis (stepped within a frame budget), and the mystery-cart
-//! lab.
+//! history, the running fit or diagnosis (stepped within a frame budget), the mystery-cart
+//! lab, the rig files are read on, and the replay of a record's own experiment.
 
+use crate::control::StatedGains;
 use crate::effects::EffectId;
 use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
 use crate::identify::fit::{effect_free_on, white_box_free, FitOptions, FitSession};
@@ -11,11 +12,20 @@ use crate::identify::oe::{compare_oe, OeComparison};
 use crate::identify::predict::{
     fit_by_horizon, horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS,
 };
+use crate::identify::replay::{replay, Replay};
 use crate::identify::residuals::{analyse, ResidualAnalysis};
 use crate::identify::segment::segment_predict;
 use crate::identify::{white_box_model, CANDIDATES};
 use crate::measurement::{ColumnMapping, Record};
 use crate::params::Params;
+use crate::rig::Rig;
+
+/// The bundled real run: the ENME403 lab cart's closed loop of 2019-05-08 (the test copy, with
+/// the reference and gains its README states), read on the built-in `enme403` rig.
+pub const REAL_RUN_CSV: &str = include_str!("../../tests/data/ucant_pend_set1.csv");
+/// Where the bundled real run came from, as the workspace names it.
+pub const REAL_RUN_SOURCE: &str = "ENME403 lab cart, University of Canterbury, 2019-05-08 \
+                                   (mcdiarmid/enme403-control-systems-lab)";
 
 /// Length of a bundled mystery cart's record, s: the 20 s at 100 Hz the diagnosis is
 /// benchmarked on.
@@ -90,6 +100,14 @@ pub enum MeasureCommand {
     Report(String),
     /// The user has read the message.
     DismissMessage,
+    /// Read the files opened from now on on this built-in rig (`thesis`, `enme403`).
+    SetRig(String),
+    /// The bundled real run, on its rig.
+    LoadRealRun,
+    /// Replay the record's experiment (its stated gains and reference) on the model.
+    Replay,
+    /// Replay it with these gains in place of the stated ones: what the cart would have done.
+    ReplayWithGains(Vec<StatedGains>),
 }
 
 /// Orders (n_a or n_f, n_b, n_k) and resampling of the workspace's black boxes: fourth order
@@ -142,6 +160,10 @@ pub struct MeasureState {
     /// The black-box comparison of the loaded record, once asked for, at its horizon.
     black_box: Option<OeComparison>,
     message: Option<String>,
+    /// The built-in rig files are read on.
+    rig_name: String,
+    /// The replay of the record's experiment, once asked for, with the gains it ran.
+    replay: Option<(Replay, Vec<StatedGains>)>,
 }
 
 impl Default for MeasureState {
@@ -166,6 +188,8 @@ impl Default for MeasureState {
             lab_verdict: None,
             black_box: None,
             message: None,
+            rig_name: "thesis".into(),
+            replay: None,
         }
     }
 }
@@ -261,6 +285,16 @@ impl MeasureState {
         self.message.as_deref()
     }
 
+    /// The built-in rig files are read on.
+    pub fn rig_name(&self) -> &str {
+        &self.rig_name
+    }
+
+    /// The replay of the record's experiment and the gains it ran with, once asked for.
+    pub fn replay(&self) -> Option<&(Replay, Vec<StatedGains>)> {
+        self.replay.as_ref()
+    }
+
     fn options(&self) -> FitOptions {
         FitOptions {
             horizon_secs: self.horizon_secs,
@@ -286,13 +320,46 @@ impl MeasureState {
                 name,
                 text,
                 mapping,
-            } => match Record::from_csv_mapped(&text, &mapping) {
+            } => match Rig::built_in(&self.rig_name)
+                .map_err(|e| e.to_string())
+                .and_then(|rig| {
+                    Record::from_csv_on(&text, &mapping, &rig).map_err(|e| e.to_string())
+                }) {
                 Ok(record) => {
                     self.load(record, name);
                     self.mystery = None;
                 }
                 Err(error) => self.message = Some(format!("{name} not loaded: {error}")),
             },
+            MeasureCommand::SetRig(name) => match Rig::built_in(&name) {
+                Ok(_) => self.rig_name = name,
+                Err(error) => self.message = Some(error.to_string()),
+            },
+            MeasureCommand::LoadRealRun => {
+                let loaded = Rig::built_in("enme403")
+                    .map_err(|e| e.to_string())
+                    .and_then(|rig| {
+                        Record::from_csv_on(REAL_RUN_CSV, &ColumnMapping::default(), &rig)
+                            .map_err(|e| e.to_string())
+                    });
+                match loaded {
+                    Ok(record) => {
+                        self.rig_name = "enme403".into();
+                        self.load(record, REAL_RUN_SOURCE.into());
+                        self.mystery = None;
+                    }
+                    Err(error) => self.message = Some(format!("the real run not loaded: {error}")),
+                }
+            }
+            MeasureCommand::Replay => {
+                let stated = self
+                    .record
+                    .as_ref()
+                    .map(|r| r.state_feedback.clone())
+                    .unwrap_or_default();
+                self.run_replay(stated);
+            }
+            MeasureCommand::ReplayWithGains(gains) => self.run_replay(gains),
             MeasureCommand::LoadMystery { hidden, seed } => {
                 match generate(hidden, seed, MYSTERY_SECONDS) {
                     Ok((cart, record)) => {
@@ -381,10 +448,28 @@ impl MeasureState {
         self.diagnosis = None;
         self.lab_verdict = None;
         self.black_box = None;
+        self.replay = None;
         self.ledger.clear();
         self.message = None;
         self.refresh();
         self.push_ledger("white box (chapter 4)".into());
+    }
+
+    /// Replays the record's experiment on the model with `gains` in place of the stated ones
+    /// (the same times, lines and filters); a record that states none gets the replay's error.
+    fn run_replay(&mut self, gains: Vec<StatedGains>) {
+        let Some(record) = &self.record else {
+            self.message = Some("load a measurement first".into());
+            return;
+        };
+        let mut trial = record.clone();
+        if !gains.is_empty() {
+            trial.state_feedback = gains.clone();
+        }
+        match replay(&self.model, &trial, 0) {
+            Ok(replayed) => self.replay = Some((replayed, trial.state_feedback)),
+            Err(error) => self.message = Some(format!("cannot replay: {error}")),
+        }
     }
 
     fn push_ledger(&mut self, label: String) {
@@ -434,6 +519,10 @@ impl MeasureState {
                 self.prediction = Some(prediction);
             }
             Err(error) => self.message = Some(format!("the model cannot predict: {error}")),
+        }
+        // A replay on show follows the model.
+        if let Some((_, gains)) = self.replay.take() {
+            self.run_replay(gains);
         }
         // The curve is six more predictions: they follow in the next frames.
         self.by_horizon.clear();

@@ -6,7 +6,7 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, PlotTransform, Points, Span};
+use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, Points, Span};
 
 use crate::identify::generate::{mystery_hidden, MYSTERY_SEEDS};
 use crate::identify::CANDIDATES;
@@ -16,12 +16,6 @@ use super::lines;
 use super::measure_state::{MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
 use super::theme::{self, TimeAxis};
-
-/// A line of `y` against `t` with the samples that show at the plot's scale.
-fn thin(name: &str, transform: &PlotTransform, t: &[f64], y: &[f64]) -> lines::Drawn {
-    let points: Vec<[f64; 2]> = t.iter().zip(y).map(|(t, y)| [*t, *y]).collect();
-    lines::line(name, &points, transform)
-}
 
 /// Files that arrived (dropped on the window, or picked in the browser), read or failed.
 /// Natively a dropped file is read at once; in the browser reading is asynchronous, so the
@@ -157,6 +151,16 @@ pub fn controls_ui(
                 });
             }
         }
+        if ui
+            .button("ENME403 lab cart")
+            .on_hover_text(format!(
+                "a real run: {}",
+                super::measure_state::REAL_RUN_SOURCE
+            ))
+            .clicked()
+        {
+            commands.push(MeasureCommand::LoadRealRun);
+        }
     });
     ui.horizontal(|ui| {
         ui.label("columns");
@@ -165,6 +169,19 @@ pub fn controls_ui(
                 "for files with other column names or units, before opening them: \
              t=time:ms,vc=u,x=pos:mm,phi=angle:deg",
             );
+        let mut rig = state.rig_name().to_string();
+        egui::ComboBox::from_label("rig")
+            .selected_text(rig.clone())
+            .show_ui(ui, |ui| {
+                for name in crate::rig::Rig::built_in_names() {
+                    ui.selectable_value(&mut rig, name.to_string(), name);
+                }
+            })
+            .response
+            .on_hover_text("the built-in rig files opened from now on are read on");
+        if rig != state.rig_name() {
+            commands.push(MeasureCommand::SetRig(rig));
+        }
     });
     if let Some(message) = state.message() {
         ui.horizontal_wrapped(|ui| {
@@ -211,6 +228,7 @@ pub fn controls_ui(
         snapshot::offer_png(&figure.response, shots, "pendulab-fit-by-horizon.png");
     }
     commands.extend(ledger_view::ledger_ui(ui, state, shots));
+    commands.extend(super::replay_view::replay_ui(ui, state, shots));
     if state.mystery().is_some() {
         ui.separator();
         ui.heading("Mystery-cart lab");
@@ -315,7 +333,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
             .show(ui, |plot| {
                 let at = *plot.transform();
                 for (line_name, y, color) in lines {
-                    thin(line_name, &at, t, y).color(color).draw(plot);
+                    lines::signal(line_name, t, y, &at).color(color).draw(plot);
                 }
             });
         snapshot::offer_png(&figure.response, shots, png);
@@ -347,11 +365,11 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         // The residual before the last change of the model, behind the present one, on the
         // scale of the record's first analysis: the error's fall shows at a glance.
         if let Some(ghost) = state.ghost_residual() {
-            thin("before the last change", &at, t, ghost)
+            lines::signal("before the last change", t, ghost, &at)
                 .color(theme::GRID)
                 .draw(plot);
         }
-        thin("φ residual", &at, t, &analysis.phi.residual)
+        lines::signal("φ residual", t, &analysis.phi.residual, &at)
             .color(theme::CONTROL)
             .draw(plot);
         if let Some(scale) = state.residual_scale_rad() {

@@ -12,6 +12,7 @@ pub mod lines;
 pub mod measure_state;
 pub mod measure_view;
 pub mod panels;
+pub mod replay_view;
 pub mod snapshot;
 pub mod state;
 pub mod theme;

@@ -1,5 +1,7 @@
 //! The model-versus-measurement workspace: loading, refusing bad files, mystery carts, the black boxes, its frame rate.
 
+use pendulab::app::MeasureCommand;
+
 use super::support::*;
 
 #[test]
@@ -162,4 +164,42 @@ fn the_workspace_compares_with_the_black_boxes() {
     assert!(black.fit_x >= black.arx_fit_x - 1e-9, "{black:?}");
     assert!(black.fit_phi >= black.arx_fit_phi - 1e-9, "{black:?}");
     assert_eq!(black.horizon_secs, app.measure.horizon_secs());
+}
+
+#[test]
+fn the_real_run_opens_on_its_rig_and_its_experiment_replays_with_other_gains() {
+    let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("ENME403 lab cart").click();
+    harness.run_steps(2);
+    {
+        let measure = &harness.state().measure;
+        let record = measure.record().expect("the real run loaded");
+        assert_eq!(measure.rig_name(), "enme403");
+        assert_eq!(record.sample_time_secs, 0.001);
+        assert_eq!(record.state_feedback.len(), 2);
+        assert!(measure.source().contains("ENME403"));
+    }
+    harness.get_by_label("Replay").click();
+    harness.run_steps(2);
+    let (stated, gains) = harness.state().measure.replay().cloned().expect("replayed");
+    assert!(stated.status.is_running(), "{}", stated.status);
+    assert!(stated.fit_x > 50.0, "x {:.1} %", stated.fit_x);
+    // Another angle gain, as the drag value would send it: the replay follows.
+    let mut other = gains.clone();
+    other[1].kphi_v_per_rad *= 0.8;
+    harness
+        .state_mut()
+        .measure
+        .apply(MeasureCommand::ReplayWithGains(other));
+    harness.run_steps(2);
+    let (changed, ran_with) = harness.state().measure.replay().cloned().expect("replayed");
+    assert_eq!(ran_with[1].kphi_v_per_rad, 0.8 * gains[1].kphi_v_per_rad);
+    assert_ne!(changed.angle_rad, stated.angle_rad);
+    // Back to the stated gains by the button.
+    harness.get_by_label("the stated gains").click();
+    harness.run_steps(2);
+    let (again, _) = harness.state().measure.replay().cloned().expect("replayed");
+    assert_eq!(again.angle_rad, stated.angle_rad);
 }

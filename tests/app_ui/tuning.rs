@@ -112,3 +112,52 @@ fn state_feedback_shows_its_four_gains_and_runs() {
     harness.run_steps(30);
     assert!(harness.state().state.simulation().status().is_running());
 }
+
+#[test]
+fn a_lab_rigs_preset_keeps_its_numbers_when_the_panel_shows_them() {
+    let mut harness = harness();
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::LoadPreset(
+            "enme403-replay".into(),
+        ));
+    harness.run_steps(10);
+    // A 1.608 kg cart and gains beyond the thesis cart's slider ranges: drawn, not clamped.
+    let expected = pendulab::presets::find("enme403-replay").expect("preset");
+    let params = harness.state().state.params();
+    assert_eq!(params.cart.mass_kg, expected.cart.mass_kg);
+    assert_eq!(params.controller, expected.controller);
+    assert!(harness.state().state.simulation().status().is_running());
+}
+
+#[test]
+fn the_reference_square_wave_is_tuned_live() {
+    let mut harness = harness();
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::LoadPreset("lqr".into()));
+    harness.run_steps(2);
+    assert!(harness
+        .query_all_by_label("reference square wave (m)")
+        .next()
+        .is_some());
+    let mut params = harness.state().state.params().clone();
+    params.controller.reference.square_amplitude_m = 0.1;
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::SetParams(Box::new(params)));
+    harness.run_steps(2);
+    assert_eq!(
+        harness
+            .state()
+            .state
+            .params()
+            .controller
+            .reference
+            .square_amplitude_m,
+        0.1
+    );
+}

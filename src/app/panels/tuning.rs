@@ -102,22 +102,41 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
         }
         ControllerMode::StateFeedback => {
             let f = &mut c.state_feedback;
-            ui.add(egui::Slider::new(&mut f.kx_v_per_m, -20.0..=40.0).text("kx (V/m)"));
-            ui.add(egui::Slider::new(&mut f.kphi_v_per_rad, 0.0..=120.0).text("kφ (V/rad)"));
-            ui.add(egui::Slider::new(&mut f.kxd_v_secs_per_m, -20.0..=40.0).text("kxd (V s/m)"));
-            ui.add(
-                egui::Slider::new(&mut f.kphid_v_secs_per_rad, 0.0..=20.0).text("kφd (V s/rad)"),
-            );
+            let range = |value: f64, lo, hi| holding(value, lo, hi);
+            let kx = range(f.kx_v_per_m, -20.0, 40.0);
+            ui.add(egui::Slider::new(&mut f.kx_v_per_m, kx).text("kx (V/m)"));
+            let kphi = range(f.kphi_v_per_rad, 0.0, 120.0);
+            ui.add(egui::Slider::new(&mut f.kphi_v_per_rad, kphi).text("kφ (V/rad)"));
+            let kxd = range(f.kxd_v_secs_per_m, -20.0, 40.0);
+            ui.add(egui::Slider::new(&mut f.kxd_v_secs_per_m, kxd).text("kxd (V s/m)"));
+            let kphid = range(f.kphid_v_secs_per_rad, 0.0, 20.0);
+            ui.add(egui::Slider::new(&mut f.kphid_v_secs_per_rad, kphid).text("kφd (V s/rad)"));
             ui.add(
                 egui::Slider::new(&mut f.velocity_filter_secs, 0.0..=0.2)
                     .text("velocity filter (s)"),
             );
-            ui.weak("V_c = kx x + kφ φ + kxd v + kφd ω (v, ω: filtered differences)");
+            ui.weak("V_c = kx (x - r) + kφ φ + kxd v + kφd ω (v, ω: filtered differences)");
         }
         ControllerMode::Off => {
             ui.weak("no control: the voltage is the excitation alone");
         }
         ControllerMode::Pid => {}
+    }
+    if matches!(
+        c.mode,
+        ControllerMode::PidPosition
+            | ControllerMode::ZeroShift
+            | ControllerMode::Lqr
+            | ControllerMode::StateFeedback
+    ) {
+        // The reference r the position loop tracks: a square wave, the classic tracking
+        // experiment (steps at given times come from a preset or a configuration).
+        let r = &mut c.reference;
+        ui.add(
+            egui::Slider::new(&mut r.square_amplitude_m, 0.0..=0.3)
+                .text("reference square wave (m)"),
+        );
+        ui.add(egui::Slider::new(&mut r.square_period_secs, 2.0..=30.0).text("its period (s)"));
     }
     ui.checkbox(
         &mut c.dead_zone_compensation.enabled,
@@ -140,8 +159,9 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
     } else {
         StickMaterial::Aluminium
     };
+    let length_range = holding(length_m, 0.3, 1.5);
     let length_changed = ui
-        .add(egui::Slider::new(&mut length_m, 0.3..=1.5).text("stick length (m)"))
+        .add(egui::Slider::new(&mut length_m, length_range).text("stick length (m)"))
         .changed();
     let material_changed = ui
         .horizontal(|ui| {
@@ -156,7 +176,8 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
         params.stick = StickParams::of(material, length_m);
         params.stick.fall_angle_rad = fall;
     }
-    ui.add(egui::Slider::new(&mut params.cart.mass_kg, 0.2..=1.5).text("cart mass (kg)"));
+    let cart_range = holding(params.cart.mass_kg, 0.2, 1.5);
+    ui.add(egui::Slider::new(&mut params.cart.mass_kg, cart_range).text("cart mass (kg)"));
 
     ui.separator();
     ui.heading("Effects");
@@ -191,6 +212,24 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
 }
 
 /// A controller mode as the tuning panel names it.
+/// A slider's range from `lo` to `hi`, widened to hold `value` with room either side: a rig
+/// whose numbers lie outside the thesis cart's ranges (a 1.6 kg cart, a gain of 57 V/rad) keeps
+/// them when the panel is drawn (a slider clamps what it shows to its range).
+fn holding(value: f64, lo: f64, hi: f64) -> std::ops::RangeInclusive<f64> {
+    // Half again beyond the value (a negative value's room is below it).
+    let lo = if value < lo {
+        value - 0.5 * value.abs()
+    } else {
+        lo
+    };
+    let hi = if value > hi {
+        value + 0.5 * value.abs()
+    } else {
+        hi
+    };
+    lo..=hi
+}
+
 fn mode_label(mode: ControllerMode) -> &'static str {
     match mode {
         ControllerMode::Pid => "PID on the angle",

@@ -6,8 +6,9 @@
 #![cfg(not(target_arch = "wasm32"))]
 
 use pendulab::effects::EffectId;
-use pendulab::identify::fit::{effect_free_on, fit_for_replay, white_box_free, FitOptions};
+use pendulab::identify::fit::{effect_free_on, white_box_free, FitOptions};
 use pendulab::identify::replay::replay;
+use pendulab::identify::starts::fit_for_replay;
 use pendulab::identify::white_box_model;
 use pendulab::measurement::{ColumnMapping, Record};
 use pendulab::params::Params;

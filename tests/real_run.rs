@@ -8,11 +8,11 @@
 use pendulab::effects::EffectId;
 use pendulab::identify::arx::best_arx;
 use pendulab::identify::fit::{
-    effect_free_on, fit, fit_for_prediction, observer_noise_free, white_box_free, Criterion,
-    FitOptions,
+    effect_free_on, fit, observer_noise_free, white_box_free, Criterion, FitOptions,
 };
 use pendulab::identify::information::{shortfalls, Shortfall};
 use pendulab::identify::predict::{hold_last_value, horizon_samples, predict, Fits};
+use pendulab::identify::starts::fit_for_prediction;
 use pendulab::identify::white_box_model;
 use pendulab::measurement::{ColumnMapping, Record};
 use pendulab::rig::Rig;

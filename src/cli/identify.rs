@@ -9,15 +9,14 @@ use serde_json::json;
 use crate::effects::EffectId;
 use crate::identify::arx::{best_arx, compare_arx};
 use crate::identify::diagnose::diagnose;
-use crate::identify::fit::{
-    fit, fit_for_prediction, fit_for_replay, with_effects, Criterion, FitOptions,
-};
+use crate::identify::fit::{fit, with_effects, Criterion, FitOptions};
 use crate::identify::generate::generate;
 use crate::identify::oe::compare_oe;
 use crate::identify::predict::{hold_last_value, horizon_samples, Predictor, CURVE_HORIZONS_SECS};
 use crate::identify::residuals::analyse;
 use crate::identify::saved::SavedModel;
 use crate::identify::segment::segment_predict;
+use crate::identify::starts::{fit_for_prediction, fit_for_replay};
 use crate::identify::white_box_model;
 use crate::measurement::{ColumnMapping, Record, MAX_FILE_BYTES};
 use crate::params::Params;
@@ -420,7 +419,7 @@ pub fn fit_command(args: &FitArgs, out: &mut dyn Write) -> Result<(), CliError> 
             ),
             Criterion::Prediction => (
                 "with the model",
-                crate::identify::fit::PREDICTION_FIT_HORIZON_SECS,
+                crate::identify::starts::PREDICTION_FIT_HORIZON_SECS,
             ),
         };
         writeln!(

@@ -33,6 +33,7 @@ pub mod replay;
 pub mod residuals;
 pub mod saved;
 pub mod segment;
+pub mod starts;
 
 use crate::error::ParamError;
 use crate::measurement::Record;

@@ -20,7 +20,7 @@
 //!   model leaves out, section 3.6), the torque 1 % of the pendulum's gravity torque at one
 //!   radian. A model fitted to a record has them fitted too (on a grid by
 //!   [`super::predict::fit_noise`], or with the physics by the prediction-error fit,
-//!   [`super::fit::fit_for_prediction`]): the steady-state gain is then the one that predicts
+//!   [`super::starts::fit_for_prediction`]): the steady-state gain is then the one that predicts
 //!   that record best, as the innovations form of a prediction-error model estimates its K
 //!   (Ljung, section 4.3), and a held-out record judges it. Left out: correlation between the disturbances and the measurement noise.
 

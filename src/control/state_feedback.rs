@@ -80,7 +80,12 @@ impl StatedGains {
     /// in words, for the caller to put the line number to.
     pub fn parse(text: &str, line: usize) -> Result<Self, String> {
         let mut values = [None; 6];
-        for pair in text.split_whitespace() {
+        // Pairs apart by spaces, commas or semicolons; `kx = 17` as `kx=17`.
+        let mut normal = text.replace([',', ';'], " ");
+        while normal.contains(" =") || normal.contains("= ") {
+            normal = normal.replace(" =", "=").replace("= ", "=");
+        }
+        for pair in normal.split_whitespace() {
             let (key, value_text) = pair
                 .split_once('=')
                 .ok_or_else(|| format!("`{pair}` is not key=value"))?;

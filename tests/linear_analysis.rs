@@ -783,3 +783,46 @@ fn state_feedback_with_the_lqr_gain_is_the_lqr() {
         "{summary:?}"
     );
 }
+
+/// The `lqr` preset's gain stated as state feedback: the gain locus at g = 1 is the LQR's
+/// running loop, and a small enough gain cannot hold the stick up.
+#[test]
+fn the_gain_locus_meets_the_lqr_running_loop_at_its_gain_and_is_unstable_when_weak() {
+    let mut params = pendulab::presets::find("lqr").expect("preset");
+    let lqr = pendulab::analysis::lqr_locus::lqr_locus(&params, 2).expect("the LQR's poles");
+    let mut sampled = pendulab::sim::Simulation::new(params.clone(), 1).expect("valid");
+    sampled.step();
+    let k = sampled.controller().lqr_gain().expect("an LQR gain");
+    params.controller.mode = pendulab::control::ControllerMode::StateFeedback;
+    params.controller.state_feedback = pendulab::control::StateFeedbackParams {
+        kx_v_per_m: -k[0],
+        kxd_v_secs_per_m: -k[1],
+        kphi_v_per_rad: -k[2],
+        kphid_v_secs_per_rad: -k[3],
+        velocity_filter_secs: params.controller.lqr.velocity_filter_secs,
+    };
+    let locus = pendulab::analysis::lqr_locus::gain_locus(&params, 40).expect("the gain locus");
+    let magnitudes = |poles: &[pendulab::analysis::poly::C64]| {
+        let mut m: Vec<f64> = poles.iter().map(|z| z.norm()).collect();
+        m.sort_by(f64::total_cmp);
+        m
+    };
+    let (ours, theirs) = (
+        magnitudes(&locus.current_poles),
+        magnitudes(&lqr.running_poles),
+    );
+    assert_eq!(ours.len(), theirs.len());
+    for (a, b) in ours.iter().zip(&theirs) {
+        assert!((a - b).abs() < 1e-9, "{ours:?} against {theirs:?}");
+    }
+    assert!(ours.iter().all(|m| *m < 1.0));
+    let weakest = locus
+        .branches
+        .iter()
+        .map(|b| b[0].norm())
+        .fold(0.0, f64::max);
+    assert!(
+        weakest > 1.0,
+        "a tenth of the gain still balances: {weakest}"
+    );
+}

@@ -67,36 +67,53 @@ impl LqrLocus {
     /// 1/s and crowd the rest into a corner. The running loop has some (its velocity filters'
     /// and previous samples' states). Nothing is shown for a sample time that is not positive.
     pub fn in_s_plane(&self, sample_time_secs: f64) -> LqrPlane {
-        let fastest_re = -std::f64::consts::PI / sample_time_secs;
-        self.shown_as(|z| {
-            s_of_z(z, sample_time_secs)
-                .filter(|s| s.re >= fastest_re && s.re.is_finite() && s.im.is_finite())
-        })
+        self.shown_as(|z| in_s(z, sample_time_secs))
     }
 
     /// Each pole through `shown`: where it is drawn, or `None` to leave it out.
     fn shown_as(&self, shown: impl Fn(C64) -> Option<C64>) -> LqrPlane {
-        let poles =
-            |poles: &[C64]| -> Vec<C64> { poles.iter().filter_map(|&z| shown(z)).collect() };
-        let current_poles = poles(&self.current_poles);
-        let running_poles = poles(&self.running_poles);
-        LqrPlane {
-            branches: self
-                .branches
-                .iter()
-                .map(|branch| {
-                    (self.voltage_weights_per_v2.iter().zip(branch))
-                        .filter_map(|(&r, &z)| Some((r, shown(z)?)))
-                        .collect()
-                })
-                .collect(),
-            left_out: self.current_poles.len() + self.running_poles.len()
-                - current_poles.len()
-                - running_poles.len(),
-            current_poles,
-            running_poles,
-        }
+        plane_of(
+            &self.voltage_weights_per_v2,
+            &self.branches,
+            &self.current_poles,
+            &self.running_poles,
+            shown,
+        )
     }
+}
+
+/// The plane a sweep's poles are drawn in: each branch point with its swept value, through
+/// `shown` (where a pole is drawn, or `None` to leave it out).
+fn plane_of(
+    values: &[f64],
+    branches: &[Vec<C64>],
+    current: &[C64],
+    running: &[C64],
+    shown: impl Fn(C64) -> Option<C64>,
+) -> LqrPlane {
+    let poles = |poles: &[C64]| -> Vec<C64> { poles.iter().filter_map(|&z| shown(z)).collect() };
+    let current_poles = poles(current);
+    let running_poles = poles(running);
+    LqrPlane {
+        branches: branches
+            .iter()
+            .map(|branch| {
+                (values.iter().zip(branch))
+                    .filter_map(|(&r, &z)| Some((r, shown(z)?)))
+                    .collect()
+            })
+            .collect(),
+        left_out: current.len() + running.len() - current_poles.len() - running_poles.len(),
+        current_poles,
+        running_poles,
+    }
+}
+
+/// The s-plane's view of z-plane poles at sample time `ts`: s = ln(z) / T, the poles faster
+/// than π / T left out (see [`LqrLocus::in_s_plane`]).
+fn in_s(z: C64, ts: f64) -> Option<C64> {
+    let fastest_re = -std::f64::consts::PI / ts;
+    s_of_z(z, ts).filter(|s| s.re >= fastest_re && s.re.is_finite() && s.im.is_finite())
 }
 
 /// The LQR design's poles at `steps` voltage weights (at least 2).
@@ -158,5 +175,92 @@ pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisErro
         branches,
         current_poles,
         running_poles,
+    })
+}
+
+/// The running loop's poles of the state-feedback law as its four gains are scaled together,
+/// k → g k: the root locus of a stated state feedback in its loop gain g (Franklin, Powell and
+/// Workman, "Digital Control of Dynamic Systems", 3rd ed., section 8.3 on root loci in the
+/// z-plane). The loop is the one the simulation runs: the sampled rigid plant with the
+/// computation delay, the velocities by filtered differences ([`closed_loop_matrix`]);
+/// quantization and every effect left out.
+#[derive(Clone, Debug)]
+pub struct GainLocus {
+    /// The gains' scale g, from 1/10 to 3, evenly spaced in log g (1 among them).
+    pub scales: Vec<f64>,
+    /// `branches[b][k]`: pole b (z-plane) at `scales[k]`.
+    pub branches: Vec<Vec<C64>>,
+    /// The poles at the stated gains (g = 1).
+    pub current_poles: Vec<C64>,
+}
+
+impl GainLocus {
+    /// The poles in the z-plane, or mapped to the s-plane at `sample_time_secs` (poles faster
+    /// than the samples show left out, as [`LqrLocus::in_s_plane`]).
+    pub fn in_plane(&self, z_plane: bool, sample_time_secs: f64) -> LqrPlane {
+        let shown = |z: C64| {
+            if z_plane {
+                Some(z)
+            } else {
+                in_s(z, sample_time_secs)
+            }
+        };
+        plane_of(
+            &self.scales,
+            &self.branches,
+            &self.current_poles,
+            &[],
+            shown,
+        )
+    }
+}
+
+/// The state-feedback law's running-loop poles at `steps` scales of its gains (at least 2).
+pub fn gain_locus(params: &Params, steps: usize) -> Result<GainLocus, AnalysisError> {
+    if !(2..=10_000).contains(&steps) {
+        return Err(AnalysisError::BadSteps(steps));
+    }
+    params.validate()?;
+    let sampled = LinearModel::new(ModelKind::Plant, params)?.sampled(
+        params.interface.sample_time_secs,
+        params.interface.computation_delay_samples,
+    );
+    let poles_at = |scale: f64| -> Result<Vec<C64>, AnalysisError> {
+        let mut controller = params.controller.clone();
+        controller.mode = ControllerMode::StateFeedback;
+        let gains = &mut controller.state_feedback;
+        gains.kx_v_per_m *= scale;
+        gains.kphi_v_per_rad *= scale;
+        gains.kxd_v_secs_per_m *= scale;
+        gains.kphid_v_secs_per_rad *= scale;
+        let poles: Vec<C64> = closed_loop_matrix(&sampled, &controller)?
+            .complex_eigenvalues()
+            .iter()
+            .copied()
+            .collect();
+        if poles.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
+            return Err(AnalysisError::NotFinite);
+        }
+        Ok(poles)
+    };
+    let scales: Vec<f64> = (0..steps)
+        .map(|k| 0.1 * 30f64.powf(k as f64 / (steps - 1) as f64))
+        .collect();
+    let mut columns: Vec<Vec<C64>> = Vec::with_capacity(steps);
+    for &g in &scales {
+        let poles = poles_at(g)?;
+        columns.push(match columns.last() {
+            Some(previous) => match_to(previous, poles),
+            None => poles,
+        });
+    }
+    let order = columns.first().map_or(0, Vec::len);
+    let branches = (0..order)
+        .map(|b| columns.iter().map(|c| c[b]).collect())
+        .collect();
+    Ok(GainLocus {
+        scales,
+        branches,
+        current_poles: poles_at(1.0)?,
     })
 }

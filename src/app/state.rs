@@ -5,7 +5,7 @@
 
 use std::collections::VecDeque;
 
-use crate::analysis::lqr_locus::{lqr_locus, LqrLocus, LqrPlane};
+use crate::analysis::lqr_locus::{gain_locus, lqr_locus, LqrLocus, LqrPlane};
 use crate::analysis::model::{LinearModel, ModelKind};
 use crate::analysis::response::{response, Input, Response};
 use crate::analysis::rlocus::{root_locus, LocusParam, LocusRequest, RootLocus};
@@ -103,6 +103,9 @@ pub struct AppState {
     lqr_locus: Memo<Params, Result<LqrLocus, String>>,
     /// `lqr_locus` in the z-plane (true) or the s-plane.
     lqr_plane: Memo<(Params, bool), Result<LqrPlane, String>>,
+    /// Under state feedback, the running loop's poles as the gains scale, in the z-plane
+    /// (true) or the s-plane.
+    gain_plane: Memo<(Params, bool), Result<LqrPlane, String>>,
     /// Which response the response panel shows.
     response_input: Input,
     response: Memo<(Params, bool, Input), Result<Response, String>>,
@@ -137,6 +140,7 @@ impl AppState {
             locus_discrete: false,
             locus: Memo::default(),
             lqr_locus: Memo::default(),
+            gain_plane: Memo::default(),
             lqr_plane: Memo::default(),
             response_input: Input::Step,
             response: Memo::default(),
@@ -414,12 +418,34 @@ impl AppState {
     /// it from a shared state: the root locus, or under LQR the design's poles, and the
     /// closed-loop response. Each is recomputed only when what it depends on changed.
     pub fn prepare_analysis(&mut self) {
-        if self.params().controller.mode == ControllerMode::Lqr {
-            self.lqr_plane();
-        } else {
-            self.locus();
+        match self.params().controller.mode {
+            ControllerMode::Lqr => {
+                self.lqr_plane();
+            }
+            ControllerMode::StateFeedback => {
+                self.gain_plane();
+            }
+            _ => {
+                self.locus();
+            }
         }
         self.response();
+    }
+
+    /// The state-feedback poles [`Self::prepare_analysis`] computed last.
+    pub fn cached_gain_plane(&self) -> Option<&Result<LqrPlane, String>> {
+        self.gain_plane.current()
+    }
+
+    /// Under state feedback, the running loop's poles as the stated gains scale together
+    /// (1/10 to 3 times), in the plane the locus panel shows; cached.
+    pub fn gain_plane(&mut self) -> &Result<LqrPlane, String> {
+        let key = (self.params().clone(), self.locus_discrete);
+        self.gain_plane.get(key, |(params, discrete)| {
+            gain_locus(params, 60)
+                .map(|locus| locus.in_plane(*discrete, params.interface.sample_time_secs))
+                .map_err(|e| e.to_string())
+        })
     }
 
     /// The root locus [`Self::prepare_analysis`] (or [`Self::locus`]) computed last.

@@ -207,3 +207,30 @@ fn hovering_the_closed_loop_response_reads_its_value_with_the_unit() {
         "{texts:?}"
     );
 }
+
+#[test]
+fn under_state_feedback_the_panel_shows_the_running_loops_poles_as_the_gains_scale() {
+    let mut harness = harness();
+    choose_mode(&mut harness, "state feedback");
+    harness.run_steps(3);
+    assert!(harness
+        .query_all_by_label("State-feedback poles")
+        .next()
+        .is_some());
+    let app = harness.state_mut();
+    let plane = app.state.gain_plane().clone().expect("the poles");
+    // The default gains balance the thesis cart (tests/runs.rs): every pole of the running
+    // loop at the stated gains inside the unit circle, or in the left half of the s-plane.
+    let discrete = app.state.locus_discrete();
+    assert!(!plane.current_poles.is_empty());
+    for pole in &plane.current_poles {
+        if discrete {
+            assert!(pole.norm() < 1.0, "{pole}");
+        } else {
+            assert!(pole.re < 0.0, "{pole}");
+        }
+    }
+    // The plant's four poles at least trace branches (the delay's and the filters' fastest
+    // may be left out of the s-plane, as faster than the samples show).
+    assert!(plane.branches.iter().filter(|b| !b.is_empty()).count() >= 4);
+}

@@ -1,6 +1,7 @@
 //! The root-locus panel: the closed-loop poles as a chosen parameter sweeps, in the s- or the
 //! z-plane, the configuration's own poles marked, a pole dragged along the locus to place it,
-//! and the stability crossings; under LQR the design's poles instead ([`super::lqr`]), and
+//! and the stability crossings; under LQR the design's poles instead, under state feedback the
+//! running loop's as its gains scale ([`super::lqr`]), and
 //! below either the closed-loop response ([`super::response`]).
 
 use crate::analysis::rlocus::LocusParam;
@@ -16,10 +17,10 @@ use super::{lqr, response, Action, LOCUS_PLOT};
 
 /// The analysis panel. Reads the caches [`AppState::prepare_analysis`] filled.
 pub fn analysis_ui(ui: &mut egui::Ui, state: &AppState, shots: &Shots) -> Vec<Action> {
-    let mut actions = if state.params().controller.mode == ControllerMode::Lqr {
-        lqr::lqr_locus_ui(ui, state, shots)
-    } else {
-        locus_ui(ui, state, shots)
+    let mut actions = match state.params().controller.mode {
+        ControllerMode::Lqr => lqr::lqr_locus_ui(ui, state, shots),
+        ControllerMode::StateFeedback => lqr::gain_locus_ui(ui, state, shots),
+        _ => locus_ui(ui, state, shots),
     };
     actions.extend(response::response_ui(ui, state, shots));
     actions

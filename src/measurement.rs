@@ -8,10 +8,10 @@
 //! angle), and optionally `r` (m, the position reference the controller tracked). Further
 //! columns are ignored. What controller ran may be stated by repeatable fact lines
 //! `# state_feedback: from_s=0 kx=17 kphi=62 kxd=15 kphid=7` (the gains in force from that
-//! time on, [`StatedGains`]), so that the run can be replayed on a model. The header's facts are laid over the rig the caller
-//! names (the thesis's cart by default), and the data must lie within that rig's ranges. A
-//! malformed file is refused with the line that is wrong; the caller's record stays as it was
-//! (parsing never touches it).
+//! time on, [`StatedGains`]), so that the run can be replayed on a model. The header's facts
+//! are laid over the rig the caller names (the thesis's cart by default), and the data must lie
+//! within that rig's ranges. A malformed file is refused with the line that is wrong; the
+//! caller's record stays as it was (parsing never touches it).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -20,9 +20,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::{StatedGains, STATE_FEEDBACK_FACT};
 use crate::params::Params;
-use crate::rig::{Origin, Rig, RigError};
+use crate::rig::{Origin, Rig};
 
+mod error;
+mod header;
 mod trace;
+use error::line_error;
+pub use error::MeasurementError;
+use header::{read_header, Header};
 pub use trace::{trace_csv, TRACE_COLUMNS};
 
 /// Largest file accepted, bytes: 64 MiB, ten minutes at 1 kHz with room to spare (600,000
@@ -33,42 +38,6 @@ pub const MIN_SAMPLES: usize = 200;
 /// Largest relative deviation of a time step from the median step before the record counts as
 /// irregularly sampled.
 pub const MAX_STEP_DEVIATION: f64 = 0.05;
-
-/// Why a measurement file was refused. Line numbers count from 1, comment lines included.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum MeasurementError {
-    #[error("the file is empty")]
-    Empty,
-    #[error("the file is {bytes} bytes, over the limit of {limit} bytes")]
-    TooLarge { bytes: usize, limit: usize },
-    #[error("line {line}: {message}")]
-    Line { line: usize, message: String },
-    #[error("the header has no column `{column}` (it has: {found})")]
-    MissingColumn { column: String, found: String },
-    #[error("the header names column `{column}` twice")]
-    DuplicateColumn { column: String },
-    #[error("missing fact `# {key}: ...` before the header (or in the rig file)")]
-    MissingFact { key: String },
-    #[error("{0}")]
-    Rig(#[from] RigError),
-    #[error("fact `{key}`: {message}")]
-    BadFact { key: String, message: String },
-    #[error("only {samples} samples; a fit needs at least {minimum}")]
-    TooFewSamples { samples: usize, minimum: usize },
-    #[error("the time steps are irregular: {message}")]
-    Irregular { message: String },
-    #[error("bad column mapping: {0}")]
-    Mapping(String),
-    #[error("span: {0}")]
-    Span(String),
-}
-
-fn line_error(line: usize, message: impl Into<String>) -> MeasurementError {
-    MeasurementError::Line {
-        line,
-        message: message.into(),
-    }
-}
 
 /// Unit of the time column.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -305,48 +274,12 @@ impl Record {
         if text.trim().is_empty() {
             return Err(MeasurementError::Empty);
         }
-        // Facts: the `# key: value` comments before the first data-bearing line.
-        let mut facts = BTreeMap::new();
-        let mut header_facts = Rig::default();
-        let mut state_feedback: Vec<StatedGains> = Vec::new();
-        let mut header_line = None;
-        for (index, raw) in text.lines().enumerate() {
-            let content = raw.trim();
-            if let Some(comment) = content.strip_prefix('#') {
-                if let Some((key, value)) = comment.split_once(':') {
-                    let (key, value) = (key.trim(), value.trim());
-                    if key == STATE_FEEDBACK_FACT {
-                        let gains = StatedGains::parse(value, index + 1).map_err(|message| {
-                            line_error(index + 1, format!("{STATE_FEEDBACK_FACT}: {message}"))
-                        })?;
-                        if let Some(before) = state_feedback.last() {
-                            if gains.from_secs <= before.from_secs {
-                                return Err(line_error(
-                                    index + 1,
-                                    format!(
-                                        "{STATE_FEEDBACK_FACT}: from_s={} is not after line {}'s from_s={}",
-                                        gains.from_secs, before.line, before.from_secs
-                                    ),
-                                ));
-                            }
-                        }
-                        state_feedback.push(gains);
-                        continue;
-                    }
-                    header_facts.add(key, value, index + 1, Origin::Header)?;
-                    facts.insert(key.to_string(), value.to_string());
-                }
-            } else if !content.is_empty() {
-                header_line = Some(content);
-                break;
-            }
-        }
-        let Some(header_line) = header_line else {
-            return Err(MeasurementError::Line {
-                line: text.lines().count(),
-                message: "no header line (only comments)".into(),
-            });
-        };
+        let Header {
+            facts,
+            rig: header_facts,
+            state_feedback,
+            line: header_line,
+        } = read_header(text)?;
         let mut rig = rig.clone();
         rig.overlay(&header_facts);
         for key in ["stick_length_m", "sample_time_s"] {

@@ -4,7 +4,7 @@
 //! (BENCHMARKS.md) is this plus the renderer's time. Figures and machine in BENCHMARKS.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use pendulab::app::PendulabApp;
+use pendulab::app::{AppCommand, MeasureCommand, PendulabApp, Workspace};
 use pendulab::params::Params;
 
 /// A context and the app after a few frames (fonts installed, layout settled) and 60 s run.
@@ -61,5 +61,33 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// The workspace with the real 1 kHz run (24 589 samples): opening it (parse, the white box's
+/// prediction and segment fit), replaying its experiment, and a frame of the workspace with the
+/// run and its replay drawn.
+fn real_run(c: &mut Criterion) {
+    let mut group = c.benchmark_group("real_run_workspace");
+    group.sample_size(10);
+    let mut app = PendulabApp::with_params(Params::default());
+    app.state
+        .apply(AppCommand::SetWorkspace(Workspace::Measurement));
+    group.bench_function("open", |b| {
+        b.iter(|| app.measure.apply(MeasureCommand::LoadRealRun))
+    });
+    group.bench_function("replay", |b| {
+        b.iter(|| app.measure.apply(MeasureCommand::Replay))
+    });
+    assert!(app.measure.replay().is_some(), "{:?}", app.measure.message());
+    let ctx = egui::Context::default();
+    let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1280.0, 800.0));
+    let mut time_secs = 0.0;
+    for _ in 0..5 {
+        frame(&ctx, &mut app, &mut time_secs, screen);
+    }
+    group.bench_function("frame 1280x800", |b| {
+        b.iter(|| frame(&ctx, &mut app, &mut time_secs, screen))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench, real_run);
 criterion_main!(benches);

@@ -76,7 +76,11 @@ fn real_run(c: &mut Criterion) {
     group.bench_function("replay", |b| {
         b.iter(|| app.measure.apply(MeasureCommand::Replay))
     });
-    assert!(app.measure.replay().is_some(), "{:?}", app.measure.message());
+    assert!(
+        app.measure.replay().is_some(),
+        "{:?}",
+        app.measure.message()
+    );
     let ctx = egui::Context::default();
     let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1280.0, 800.0));
     let mut time_secs = 0.0;

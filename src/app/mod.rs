@@ -6,6 +6,7 @@
 pub mod cart_view;
 pub mod drive_view;
 pub mod files;
+pub mod frame_budget;
 pub mod labs;
 pub mod ledger_view;
 pub mod lines;
@@ -230,7 +231,7 @@ impl PendulabApp {
         // The previous frame's interval and the app's CPU time in it set this frame's budget.
         let interval_secs = f64::from(ui.input(|i| i.unstable_dt));
         let budget_secs =
-            measure_state::frame_budget_secs(interval_secs, self.last_update_secs.map(f64::from));
+            frame_budget::frame_budget_secs(interval_secs, self.last_update_secs.map(f64::from));
         self.measure.tick(budget_secs);
         for file in self.shots.take_files() {
             let result = file.and_then(|(name, bytes)| {

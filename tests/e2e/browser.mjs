@@ -153,7 +153,7 @@ try {
   const diagnosing = summary(during);
   // The app's own CPU per frame while it diagnoses (its share of the frame interval; the
   // rest is the software renderer): the work a frame takes is bounded by its budget (8 to
-  // 24 ms, from the idle time of the frame before: `measure_state::frame_budget_secs`).
+  // 24 ms, from the idle time of the frame before: `frame_budget::frame_budget_secs`).
   const diagnosingUpdate = updateDiagnosingMs.length ? summary(updateDiagnosingMs) : null;
   // And the longest of them over every frame of the diagnosis (the app keeps it).
   const longestDiagnosingUpdateMs = diagnosed.longest_working_update_ms;

@@ -18,7 +18,7 @@
 //! reproduces the logged command best; how well it does is reported, and a law that does not
 //! reproduce the command (wrong gains, another sign convention) is warned of.
 
-use crate::control::{ControllerMode, ControllerParams, ReferenceParams, StatedGains};
+use crate::control::{ControllerMode, ControllerParams, ReferenceParams};
 use crate::excitation::ExcitationKind;
 use crate::measurement::Record;
 use crate::params::Params;
@@ -100,22 +100,21 @@ pub struct Replay {
 /// from `seed`.
 pub fn replay(model: &Params, record: &Record, seed: u64) -> Result<Replay, ReplayError> {
     let schedule = &record.state_feedback;
-    let earliest = schedule.first().ok_or(ReplayError::NoController)?;
+    if schedule.is_empty() {
+        return Err(ReplayError::NoController);
+    }
     let ts = record.sample_time_secs;
     let start_secs = record.time_secs.first().copied().unwrap_or(0.0);
-    // The gains in force at the record's start (a stretch of a record may start after a
-    // change of gains).
-    let Some(in_force) = schedule
-        .iter()
-        .rposition(|g| g.from_secs <= start_secs + 0.5 * ts)
-    else {
+    // The gains in force at each sample (a stretch of a record may start after a change).
+    let in_force = gains_at_samples(record);
+    let first = &schedule[in_force.first().copied().unwrap_or(0)];
+    if first.from_secs > start_secs + 0.5 * ts {
         return Err(ReplayError::StartsLate {
-            line: earliest.line,
-            from_secs: earliest.from_secs,
+            line: first.line,
+            from_secs: first.from_secs,
             start_secs,
         });
-    };
-    let first = &schedule[in_force];
+    }
     let model_secs = model.interface.sample_time_secs;
     if (model_secs - ts).abs() > 1e-9 * ts {
         return Err(ReplayError::SampleTime {
@@ -131,7 +130,12 @@ pub fn replay(model: &Params, record: &Record, seed: u64) -> Result<Replay, Repl
             vec![0.0; record.len()]
         }
     };
-    let law = check_law(record, &reference_m, model.interface.control_range_v);
+    let law = check_law(
+        record,
+        &in_force,
+        &reference_m,
+        model.interface.control_range_v,
+    );
     if law.residual_v_rms > LAW_MISMATCH_SHARE * law.command_spread_v_rms {
         warnings.push(format!(
             "the stated gains do not reproduce the logged command: {:.3} V rms apart, against a spread of {:.3} V (check the gains, their times and the signs: φ > 0 leaning towards +x, V_c > 0 pushing towards +x)",
@@ -172,17 +176,14 @@ pub fn replay(model: &Params, record: &Record, seed: u64) -> Result<Replay, Repl
         Vec::with_capacity(n),
         Vec::with_capacity(n),
     );
-    let mut next_gains = in_force + 1;
-    for &t in &record.time_secs {
-        while let Some(gains) = schedule.get(next_gains) {
-            if gains.from_secs > t + 0.5 * ts {
-                break;
-            }
-            params.controller.state_feedback = gains.params(law.velocity_filter_secs);
+    let mut current = in_force.first().copied().unwrap_or(0);
+    for &line in &in_force {
+        if line != current {
+            current = line;
+            params.controller.state_feedback = schedule[line].params(law.velocity_filter_secs);
             simulation
                 .apply(Command::SetParams(Box::new(params.clone())))
                 .map_err(|e| ReplayError::Simulation(e.to_string()))?;
-            next_gains += 1;
         }
         let Some(sample) = simulation.step() else {
             break;
@@ -228,8 +229,9 @@ pub fn replay(model: &Params, record: &Record, seed: u64) -> Result<Replay, Repl
     })
 }
 
-/// The gains in force at each sample of `record`.
-fn gains_at_samples(record: &Record) -> Vec<&StatedGains> {
+/// Which of `record`'s gains lines is in force at each sample: the last from before the
+/// sample's time (half a sample's tolerance), or the first where none is yet.
+fn gains_at_samples(record: &Record) -> Vec<usize> {
     let ts = record.sample_time_secs;
     let mut index = 0;
     record
@@ -243,7 +245,7 @@ fn gains_at_samples(record: &Record) -> Vec<&StatedGains> {
             {
                 index += 1;
             }
-            &record.state_feedback[index]
+            index
         })
         .collect()
 }
@@ -251,14 +253,13 @@ fn gains_at_samples(record: &Record) -> Vec<&StatedGains> {
 /// The stated law on the logged signals against the logged command: the filter (stated, or
 /// searched over 0 to [`MAX_FILTER_SECS`]) and the log's lag (0 to [`MAX_LOG_LAG_SAMPLES`])
 /// that reproduce it best. Called with a non-empty gains schedule.
-fn check_law(record: &Record, reference_m: &[f64], limit_v: f64) -> LawCheck {
-    let gains = gains_at_samples(record);
+fn check_law(record: &Record, in_force: &[usize], reference_m: &[f64], limit_v: f64) -> LawCheck {
     let stated = record
         .state_feedback
         .iter()
         .all(|g| g.velocity_filter_secs.is_some());
     let residual = |filter_secs: f64, lag: usize| {
-        law_residual(record, reference_m, &gains, filter_secs, lag, limit_v)
+        law_residual(record, reference_m, in_force, filter_secs, lag, limit_v)
     };
     let lags = 0..=MAX_LOG_LAG_SAMPLES;
     let (velocity_filter_secs, log_lag_samples) = if stated {
@@ -315,7 +316,7 @@ fn check_law(record: &Record, reference_m: &[f64], limit_v: f64) -> LawCheck {
 fn law_residual(
     record: &Record,
     reference_m: &[f64],
-    gains: &[&StatedGains],
+    in_force: &[usize],
     filter_secs: f64,
     lag: usize,
     limit_v: f64,
@@ -337,7 +338,7 @@ fn law_residual(
         if k < skip || logged_v.abs() >= 0.999 * limit_v {
             continue;
         }
-        let g = gains[k];
+        let g = &record.state_feedback[in_force[k]];
         let law_v = g.kx_v_per_m * (record.position_m[k] - reference_m[k])
             + g.kphi_v_per_rad * record.angle_rad[k]
             + g.kxd_v_secs_per_m * velocity

@@ -116,19 +116,45 @@ fn in_s(z: C64, ts: f64) -> Option<C64> {
     s_of_z(z, ts).filter(|s| s.re >= fastest_re && s.re.is_finite() && s.im.is_finite())
 }
 
-/// The LQR design's poles at `steps` voltage weights (at least 2).
-pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisError> {
+/// The rigid plant sampled at T_s with the computation delay, for a sweep of `steps` values
+/// (2 to 10 000) of valid parameters.
+fn sampled_plant(params: &Params, steps: usize) -> Result<LinearModel, AnalysisError> {
     if !(2..=10_000).contains(&steps) {
         return Err(AnalysisError::BadSteps(steps));
     }
     params.validate()?;
+    Ok(LinearModel::new(ModelKind::Plant, params)?.sampled(
+        params.interface.sample_time_secs,
+        params.interface.computation_delay_samples,
+    ))
+}
+
+/// The poles at each of `values`, as branches: `branches[b][k]` is pole b at `values[k]`, each
+/// column's poles matched to the column before.
+fn branches_over(
+    values: &[f64],
+    mut poles_at: impl FnMut(f64) -> Result<Vec<C64>, AnalysisError>,
+) -> Result<Vec<Vec<C64>>, AnalysisError> {
+    let mut columns: Vec<Vec<C64>> = Vec::with_capacity(values.len());
+    for &value in values {
+        let poles = poles_at(value)?;
+        columns.push(match columns.last() {
+            Some(previous) => match_to(previous, poles),
+            None => poles,
+        });
+    }
+    let order = columns.first().map_or(0, Vec::len);
+    Ok((0..order)
+        .map(|b| columns.iter().map(|c| c[b]).collect())
+        .collect())
+}
+
+/// The LQR design's poles at `steps` voltage weights (at least 2).
+pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisError> {
     // The sampled plant, once: its state space for the design, the model for the running loop.
     // The design ignores the computation delay (the textbook LQR of the sampled plant); the
     // running loop's poles include it, as the simulation runs it.
-    let sampled = LinearModel::new(ModelKind::Plant, params)?.sampled(
-        params.interface.sample_time_secs,
-        params.interface.computation_delay_samples,
-    );
+    let sampled = sampled_plant(params, steps)?;
     let model = &sampled.state_space;
     let weights = params.controller.lqr.clone();
     // Each weight's Riccati iteration starts from its neighbour's solution.
@@ -150,18 +176,7 @@ pub fn lqr_locus(params: &Params, steps: usize) -> Result<LqrLocus, AnalysisErro
     let voltage_weights_per_v2: Vec<f64> = (0..steps)
         .map(|k| current * 10f64.powf(-3.0 + 5.0 * k as f64 / (steps - 1) as f64))
         .collect();
-    let mut columns: Vec<Vec<C64>> = Vec::with_capacity(steps);
-    for &r in &voltage_weights_per_v2 {
-        let poles = poles_at(r)?;
-        let poles = match columns.last() {
-            Some(previous) => match_to(previous, poles),
-            None => poles,
-        };
-        columns.push(poles);
-    }
-    let branches = (0..4)
-        .map(|b| columns.iter().map(|c| c[b]).collect())
-        .collect();
+    let branches = branches_over(&voltage_weights_per_v2, &mut poles_at)?;
     let current_poles = poles_at(current)?;
     let mut controller = params.controller.clone();
     controller.mode = ControllerMode::Lqr;
@@ -217,14 +232,7 @@ impl GainLocus {
 
 /// The state-feedback law's running-loop poles at `steps` scales of its gains (at least 2).
 pub fn gain_locus(params: &Params, steps: usize) -> Result<GainLocus, AnalysisError> {
-    if !(2..=10_000).contains(&steps) {
-        return Err(AnalysisError::BadSteps(steps));
-    }
-    params.validate()?;
-    let sampled = LinearModel::new(ModelKind::Plant, params)?.sampled(
-        params.interface.sample_time_secs,
-        params.interface.computation_delay_samples,
-    );
+    let sampled = sampled_plant(params, steps)?;
     let poles_at = |scale: f64| -> Result<Vec<C64>, AnalysisError> {
         let mut controller = params.controller.clone();
         controller.mode = ControllerMode::StateFeedback;
@@ -246,18 +254,7 @@ pub fn gain_locus(params: &Params, steps: usize) -> Result<GainLocus, AnalysisEr
     let scales: Vec<f64> = (0..steps)
         .map(|k| 0.1 * 30f64.powf(k as f64 / (steps - 1) as f64))
         .collect();
-    let mut columns: Vec<Vec<C64>> = Vec::with_capacity(steps);
-    for &g in &scales {
-        let poles = poles_at(g)?;
-        columns.push(match columns.last() {
-            Some(previous) => match_to(previous, poles),
-            None => poles,
-        });
-    }
-    let order = columns.first().map_or(0, Vec::len);
-    let branches = (0..order)
-        .map(|b| columns.iter().map(|c| c[b]).collect())
-        .collect();
+    let branches = branches_over(&scales, poles_at)?;
     Ok(GainLocus {
         scales,
         branches,

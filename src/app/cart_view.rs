@@ -8,6 +8,7 @@ use glam::DVec2;
 use super::drive_view;
 use super::state::{AppCommand, AppState};
 use super::theme;
+use crate::params::DriveKind;
 use crate::sim::Sample;
 
 /// Angular-velocity change per point of horizontal drag on the cart view, rad/s: a flick of
@@ -91,7 +92,11 @@ pub fn cart_ui(
     plank(x, theme::CART);
     // What the drive inset draws; the wheels and the readout show the same state.
     let figure = drive_view::DriveFigure::of(plant, params);
-    for dx in [-0.07, 0.07] {
+    let geared = params.motor.drive == DriveKind::Gear;
+    if geared {
+        rack_and_pinion(&painter, &to_screen, x, wheel_m, half_track_m, &figure);
+    }
+    for dx in [-0.07, 0.07].into_iter().filter(|_| !geared) {
         let centre = to_screen(DVec2::new(x + dx, wheel_m));
         painter.circle_filled(centre, wheel_m as f32 * scale, theme::WHEEL);
         // A spoke turning with the wheel's own travel shows slip against the floor.
@@ -152,7 +157,7 @@ pub fn cart_ui(
             state.trace().back().map_or(0.0, |s| s.measured_angle_rad)
         ),
         format!("x {:+.3} m", x),
-        figure.worm.label().to_owned(),
+        figure.worm.label(params.motor.drive).to_owned(),
     ];
     if figure.slipping {
         parts.push("tires slipping".to_owned());
@@ -180,7 +185,10 @@ pub fn cart_ui(
     );
     let upright_top_y = to_screen(pivot + DVec2::new(0.0, stick_m)).y;
     let room = rect.width() >= 2.0 * drive_view::SIZE.x || inset.bottom() + 8.0 <= upright_top_y;
-    let shows_inset = room && rect.contains_rect(inset) && inset.bottom() + 60.0 <= ground_y;
+    // The inset magnifies the thesis's worm and tyre; a geared cart's pinion is drawn on its
+    // rack at full size.
+    let shows_inset =
+        !geared && room && rect.contains_rect(inset) && inset.bottom() + 60.0 <= ground_y;
     if shows_inset {
         drive_view::paint(&painter, inset, &figure, ui.visuals());
     }
@@ -210,6 +218,62 @@ pub fn cart_ui(
         painter.galley(plate.center() - 0.5 * galley.size(), galley, theme::WARNING);
     }
     command
+}
+
+/// Rack teeth drawn per metre, and the pinion's: schematic (a lab rack's pitch is 2 to 3 mm,
+/// too fine to see), enough to see the pinion roll along the rack without slipping.
+const RACK_TEETH_PER_M: f64 = 60.0;
+const PINION_TEETH: u32 = 12;
+
+/// A geared cart (`drive: gear`, `plant::gear`): the rack along the track and the pinion under
+/// the cart's middle, meshing with it, turned by the cart's travel (θ = x / r: the teeth cannot
+/// slip); the cart rides on idler wheels, drawn plain.
+fn rack_and_pinion(
+    painter: &egui::Painter,
+    to_screen: &impl Fn(DVec2) -> Pos2,
+    cart_m: f64,
+    pinion_m: f64,
+    half_track_m: f64,
+    figure: &drive_view::DriveFigure,
+) {
+    let tooth_m = 0.25 * pinion_m;
+    let rack_top_m = 0.0;
+    let teeth = (2.0 * half_track_m * RACK_TEETH_PER_M).round() as i64;
+    let pitch_m = 2.0 * half_track_m / teeth.max(1) as f64;
+    let rack = Stroke::new(1.0, theme::TRACK);
+    for k in 0..=teeth {
+        let at = -half_track_m + k as f64 * pitch_m;
+        painter.line_segment(
+            [
+                to_screen(DVec2::new(at, rack_top_m)),
+                to_screen(DVec2::new(at + 0.5 * pitch_m, rack_top_m + tooth_m)),
+            ],
+            rack,
+        );
+    }
+    for dx in [-0.07, 0.07] {
+        let centre = to_screen(DVec2::new(cart_m + dx, pinion_m));
+        let radius = (to_screen(DVec2::new(0.0, 0.0)).y
+            - to_screen(DVec2::new(0.0, 0.7 * pinion_m)).y)
+            .abs();
+        painter.circle_stroke(centre, radius, Stroke::new(1.5, theme::WHEEL));
+    }
+    let centre_m = DVec2::new(cart_m, pinion_m + tooth_m);
+    let centre = to_screen(centre_m);
+    let radius = (centre.y - to_screen(centre_m + DVec2::new(0.0, pinion_m)).y).abs();
+    painter.circle_filled(centre, radius, theme::WHEEL);
+    for k in 0..PINION_TEETH {
+        let turn =
+            figure.wheel_turn_rad + std::f64::consts::TAU * f64::from(k) / f64::from(PINION_TEETH);
+        let direction = DVec2::new(turn.sin(), turn.cos());
+        painter.line_segment(
+            [
+                to_screen(centre_m + direction * pinion_m),
+                to_screen(centre_m + direction * (pinion_m + tooth_m)),
+            ],
+            Stroke::new(2.0, theme::WHEEL),
+        );
+    }
 }
 
 /// The interface cable from the middle of the track (where it leaves for the PC) to the cart's

@@ -22,7 +22,7 @@ use std::f64::consts::TAU;
 
 use egui::{Color32, Pos2, Rect, Stroke};
 
-use crate::params::Params;
+use crate::params::{DriveKind, Params};
 use crate::plant::{Mesh, PlantState};
 
 use super::theme;
@@ -52,8 +52,15 @@ pub enum WormShown {
 }
 
 impl WormShown {
-    /// What the cart view and the inset write for it.
-    pub fn label(self) -> &'static str {
+    /// What the cart view and the inset write for it, on a cart of `drive`.
+    pub fn label(self, drive: DriveKind) -> &'static str {
+        if drive == DriveKind::Gear {
+            // A back-drivable gear never locks: in mesh or in its play.
+            return match self {
+                WormShown::Free => "gear: free in its play",
+                _ => "gear: in mesh",
+            };
+        }
         match self {
             WormShown::Driving => "worm: in mesh",
             WormShown::Locked => "worm: self-locking",
@@ -289,7 +296,7 @@ fn paint_worm(ink: &Ink<'_>, rect: Rect, figure: &DriveFigure) {
         WormShown::Driving => ink.text,
         WormShown::Locked | WormShown::Free => colour,
     };
-    ink.caption(rect, figure.worm.label(), caption_colour);
+    ink.caption(rect, figure.worm.label(DriveKind::WormTyre), caption_colour);
 }
 
 /// The point at `radius` from `centre` at `angle` from the top, clockwise on the screen.

@@ -75,7 +75,10 @@ pub fn save_file(
 #[cfg(not(target_arch = "wasm32"))]
 pub fn open_file_dialog() -> Option<(String, Result<Vec<u8>, String>)> {
     let path = rfd::FileDialog::new()
-        .add_filter("measurement or configuration", &["csv", "txt", "json"])
+        .add_filter(
+            "measurement, configuration or rig",
+            &["csv", "txt", "json", "rig"],
+        )
         .add_filter("any file", &["*"])
         .pick_file()?;
     let name = path.file_name().map_or_else(

@@ -95,7 +95,7 @@ pub fn pick_file(inbox: &FileInbox, ctx: &egui::Context) {
         return;
     };
     input.set_type("file");
-    input.set_accept(".csv,.json,text/csv,text/plain,application/json");
+    input.set_accept(".csv,.json,.rig,text/csv,text/plain,application/json");
     let inbox = inbox.clone();
     let ctx = ctx.clone();
     let picked = input.clone();

@@ -14,6 +14,7 @@ pub mod measure_state;
 pub mod measure_view;
 pub mod panels;
 pub mod replay_view;
+pub mod rig_state;
 pub mod snapshot;
 pub mod state;
 pub mod theme;
@@ -179,6 +180,8 @@ impl PendulabApp {
             self.act(&ctx, actions);
         }
         panels::help::help_window(ui, &self.state);
+        let actions = panels::rig::rig_window(ui, &self.state);
+        self.act(&ctx, actions);
         let playing = self.state.is_playing();
         let simulating = playing && self.state.workspace() == Workspace::Simulator;
         if simulating || self.measure.has_pending_work() {
@@ -200,6 +203,20 @@ impl PendulabApp {
                     match Params::from_json(&text) {
                         Ok(params) => {
                             self.state.apply(AppCommand::SetParams(Box::new(params)));
+                            self.state
+                                .apply(AppCommand::SetWorkspace(Workspace::Simulator));
+                        }
+                        Err(error) => self
+                            .state
+                            .apply(AppCommand::Report(format!("{name} not loaded: {error}"))),
+                    }
+                }
+                // A rig file runs the simulator on its cart.
+                Ok((name, text)) if name.to_ascii_lowercase().ends_with(".rig") => {
+                    match crate::rig::Rig::parse(&text, crate::rig::Origin::RigFile) {
+                        Ok(rig) => {
+                            let choice = rig_state::RigChoice { name, rig };
+                            self.state.apply(AppCommand::UseRig(Box::new(choice)));
                             self.state
                                 .apply(AppCommand::SetWorkspace(Workspace::Simulator));
                         }
@@ -282,6 +299,12 @@ impl PendulabApp {
                         files::save_file(&self.save_target, "pendulab-trace.csv", "text/csv", &text)
                     })
             }
+            FileAction::SaveRig => files::save_file(
+                &self.save_target,
+                &format!("{}.rig", self.state.rig().name.trim_end_matches(".rig")),
+                "text/plain",
+                self.state.rig().rig.to_text().as_bytes(),
+            ),
             FileAction::CopyLink => files::share_query(params).map(|query| {
                 let link = page_url().map_or(query.clone(), |base| format!("{base}{query}"));
                 ctx.copy_text(link);

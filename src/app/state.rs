@@ -16,6 +16,7 @@ use crate::presets;
 use crate::sim::{Command, Sample, Simulation};
 
 use super::labs::Lab;
+use super::rig_state::RigChoice;
 
 /// How many seconds of trace are kept (a ring buffer: memory stays bounded).
 pub const TRACE_SECS: f64 = 60.0;
@@ -67,6 +68,8 @@ pub enum AppCommand {
     SetLectureMode(bool),
     ToggleLectureMode,
     ToggleHelp,
+    /// Show or hide the window of the rig's facts.
+    ToggleRigPanel,
     /// Start a lab: its set-up is loaded and its goal checked from then on.
     StartLab(Lab),
     LeaveLab,
@@ -74,6 +77,14 @@ pub enum AppCommand {
     Recall(Option<f64>),
     /// Something to tell the user on the status line (a file saved or refused).
     Report(String),
+    /// Run the simulator on this rig (a built-in one or a rig file), with the controller and
+    /// effects as they are; the run starts over.
+    UseRig(Box<RigChoice>),
+    /// Change one fact of the rig in use (marked edited); the model follows live.
+    SetRigFact {
+        key: String,
+        value: crate::rig::FactValue,
+    },
 }
 
 /// The sample of `trace` (in time order) nearest to `time_secs`, if there is one.
@@ -114,8 +125,11 @@ pub struct AppState {
     workspace: Workspace,
     lecture_mode: bool,
     show_help: bool,
+    show_rig: bool,
     lab: Option<Lab>,
     recalled_time_secs: Option<f64>,
+    /// The rig the simulator runs, its facts following the parameters.
+    rig: RigChoice,
 }
 
 impl AppState {
@@ -128,6 +142,7 @@ impl AppState {
                 Some(format!("saved configuration refused: {error}")),
             ),
         };
+        let rig = RigChoice::nearest_built_in(simulation.params());
         Self {
             simulation,
             seed: 1,
@@ -148,13 +163,20 @@ impl AppState {
             workspace: Workspace::Simulator,
             lecture_mode: false,
             show_help: false,
+            show_rig: false,
             lab: None,
             recalled_time_secs: None,
+            rig,
         }
     }
 
     pub fn params(&self) -> &Params {
         self.simulation.params()
+    }
+
+    /// The rig the simulator runs, with where each of its facts came from.
+    pub fn rig(&self) -> &RigChoice {
+        &self.rig
     }
 
     pub fn simulation(&self) -> &Simulation {
@@ -215,6 +237,11 @@ impl AppState {
         self.show_help
     }
 
+    /// Whether the window of the rig's facts is open.
+    pub fn show_rig(&self) -> bool {
+        self.show_rig
+    }
+
     pub fn lab(&self) -> Option<Lab> {
         self.lab
     }
@@ -266,6 +293,7 @@ impl AppState {
             AppCommand::LoadPreset(name) => match presets::find(&name) {
                 Ok(params) => match Simulation::new(params, self.seed) {
                     Ok(sim) => {
+                        self.rig = RigChoice::nearest_built_in(sim.params());
                         self.simulation = sim;
                         self.trace.clear();
                         self.accumulator_secs = 0.0;
@@ -278,6 +306,7 @@ impl AppState {
             },
             AppCommand::LoadParams(params) => match Simulation::new(*params, self.seed) {
                 Ok(sim) => {
+                    self.rig = RigChoice::nearest_built_in(sim.params());
                     self.simulation = sim;
                     self.trace.clear();
                     self.accumulator_secs = 0.0;
@@ -292,7 +321,24 @@ impl AppState {
                 self.simulation
                     .apply(Command::SetParams(params))
                     .map_err(|e| e.to_string())
+                    .map(|()| self.follow_params())
             }
+            AppCommand::UseRig(choice) => {
+                match super::rig_state::params_on(&choice.rig, self.params()).and_then(|params| {
+                    Simulation::new(params, self.seed).map_err(|e| e.to_string())
+                }) {
+                    Ok(sim) => {
+                        self.simulation = sim;
+                        self.rig = *choice;
+                        self.trace.clear();
+                        self.accumulator_secs = 0.0;
+                        self.preset = None;
+                        Ok(())
+                    }
+                    Err(e) => Err(format!("rig not used: {e}")),
+                }
+            }
+            AppCommand::SetRigFact { key, value } => self.set_rig_fact(&key, value),
             AppCommand::SetEffect(effect, enabled) => {
                 let mut params = self.params().clone();
                 params.effects.set_enabled(effect, enabled);
@@ -300,7 +346,9 @@ impl AppState {
                     .apply(Command::SetParams(Box::new(params)))
                     .map_err(|e| e.to_string())
             }
-            AppCommand::PlacePole { re, im } => self.place_pole(re, im),
+            AppCommand::PlacePole { re, im } => {
+                self.place_pole(re, im).map(|()| self.follow_params())
+            }
             AppCommand::SetLocus { param, discrete } => {
                 self.locus_param = param;
                 self.locus_discrete = discrete;
@@ -327,6 +375,10 @@ impl AppState {
                 self.show_help = !self.show_help;
                 return;
             }
+            AppCommand::ToggleRigPanel => {
+                self.show_rig = !self.show_rig;
+                return;
+            }
             AppCommand::Recall(time_secs) => {
                 self.recalled_time_secs = time_secs;
                 return;
@@ -343,6 +395,37 @@ impl AppState {
             AppCommand::Report(message) => Err(message),
         };
         self.message = result.err();
+    }
+
+    /// The rig states what the parameters now hold where they differ from its model (a slider
+    /// moved the stick's length, a dragged pole the computation delay).
+    fn follow_params(&mut self) {
+        let params = self.simulation.params().clone();
+        self.rig.rig.follow(&params, crate::rig::Origin::Edited);
+    }
+
+    /// One fact of the rig edited: the model is rebuilt on the changed rig and applied live
+    /// (a new sample time or drive starts the run over). A value the vocabulary refuses, or a
+    /// rig that no longer makes a cart, changes nothing.
+    fn set_rig_fact(&mut self, key: &str, value: crate::rig::FactValue) -> Result<(), String> {
+        let mut rig = self.rig.rig.clone();
+        rig.set(key, value, crate::rig::Origin::Edited)
+            .map_err(|e| e.to_string())?;
+        let params = super::rig_state::params_on(&rig, self.params())?;
+        let live = params.interface.sample_time_secs == self.params().interface.sample_time_secs
+            && params.motor.drive == self.params().motor.drive;
+        if live {
+            self.simulation
+                .apply(Command::SetParams(Box::new(params)))
+                .map_err(|e| e.to_string())?;
+        } else {
+            self.simulation = Simulation::new(params, self.seed).map_err(|e| e.to_string())?;
+            self.trace.clear();
+            self.accumulator_secs = 0.0;
+        }
+        self.rig.rig = rig;
+        self.preset = None;
+        Ok(())
     }
 
     /// The locus parameter's value that puts a pole at `re + j im`, applied (see

@@ -19,6 +19,8 @@ pub enum Origin {
     Header,
     /// Estimated by a fit.
     Fitted,
+    /// Changed by hand in the app (a fact edited, a slider moved).
+    Edited,
 }
 
 impl fmt::Display for Origin {
@@ -28,6 +30,7 @@ impl fmt::Display for Origin {
             Self::RigFile => f.write_str("rig file"),
             Self::Header => f.write_str("measurement's header"),
             Self::Fitted => f.write_str("fit"),
+            Self::Edited => f.write_str("edited"),
         }
     }
 }

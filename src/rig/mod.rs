@@ -17,12 +17,14 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use crate::effects::EffectId;
 use crate::error::ParamError;
-use crate::params::{DriveKind, Params, StickMaterial, StickParams};
+use crate::params::DriveKind;
+#[cfg(test)]
+use crate::{effects::EffectId, params::Params};
 
 mod fact;
 mod keys;
+pub mod model;
 
 use fact::{parse_uncertainty, split_uncertainty};
 pub use fact::{Fact, FactValue, Origin, Uncertainty};
@@ -287,125 +289,6 @@ impl Rig {
             out.push_str(&format!("{key}: {}\n", fact.value_text()));
         }
         out
-    }
-
-    /// The model facts the rig leaves to the simulator's defaults (the thesis's cart), for the
-    /// user to see what was assumed.
-    pub fn assumed(&self) -> Vec<&'static str> {
-        const MODEL_KEYS: [&str; 9] = [
-            "cart_mass_kg",
-            "stick_mass_kg",
-            "motor_resistance_ohm",
-            "motor_torque_constant_nm_per_a",
-            "motor_inertia_kg_m2",
-            "gear_ratio",
-            "wheel_radius_m",
-            "driver_gain",
-            "control_limit_v",
-        ];
-        MODEL_KEYS
-            .into_iter()
-            .filter(|key| !self.facts.contains_key(*key))
-            .collect()
-    }
-
-    /// The white-box model of the rig: the simulator's defaults with every stated fact put
-    /// in, the interface's quantization and sensor noise on as stated, the input delay when
-    /// it is not zero, and no other effect (section 4.4 leaves the effects of section 3.6
-    /// out of the models). A stick given only by its length is the thesis's aluminium tube
-    /// of that length (section 3.2); its mass, centre of mass and inertia replace the tube's
-    /// where stated.
-    pub fn model(&self) -> Result<Params, RigError> {
-        let mut params = Params::default();
-        let effects = &mut params.effects;
-        *effects = crate::effects::Effects::none();
-        effects.set_enabled(EffectId::Quantization, true);
-        effects.set_enabled(EffectId::SensorNoise, true);
-        let number = |key: &str| self.number(key);
-        if let Some(length_m) = number("stick_length_m") {
-            params.stick = StickParams::of(StickMaterial::Aluminium, length_m);
-        }
-        let stick = &mut params.stick;
-        if let Some(mass_kg) = number("stick_mass_kg") {
-            stick.mass_kg = mass_kg;
-        }
-        stick.com_m = number("stick_com_m");
-        stick.inertia_com_kg_m2 = number("stick_inertia_com_kg_m2");
-        if let Some(mass_kg) = number("cart_mass_kg") {
-            params.cart.mass_kg = mass_kg;
-        }
-        let motor = &mut params.motor;
-        motor.drive = self.drive();
-        let motor_facts: [(&str, &mut f64); 7] = [
-            ("motor_resistance_ohm", &mut motor.armature_resistance_ohm),
-            ("motor_inductance_h", &mut motor.armature_inductance_h),
-            (
-                "motor_torque_constant_nm_per_a",
-                &mut motor.torque_constant_nm_per_a,
-            ),
-            ("motor_inertia_kg_m2", &mut motor.rotor_inertia_kg_m2),
-            ("wheel_radius_m", &mut motor.wheel_radius_m),
-            ("driver_gain", &mut motor.driver_gain),
-            ("supply_voltage_v", &mut motor.supply_voltage_v),
-        ];
-        for (key, field) in motor_facts {
-            if let Some(value) = number(key) {
-                *field = value;
-            }
-        }
-        motor.back_emf_v_s_per_rad = number("motor_back_emf_v_s_per_rad");
-        if let Some(ratio) = number("gear_ratio") {
-            motor.gear_ratio = 1.0 / ratio;
-        }
-        let interface = &mut params.interface;
-        if let Some(seconds) = number("sample_time_s") {
-            interface.sample_time_secs = seconds;
-            // RK4 steps of at most the thesis cart's 10/3 ms (3 a sample at 10 ms, see
-            // `IntegrationParams`): one a sample at 1 kHz, six at 20 ms.
-            params.integration.steps_per_sample = integration_steps(seconds);
-        }
-        if let Some(samples) = number("computation_delay_samples") {
-            if samples.fract() != 0.0 {
-                return Err(RigError::Model(ParamError::OutOfRange {
-                    path: "interface.computation_delay_samples".into(),
-                    value: samples,
-                    reason: "must be a whole number of samples".into(),
-                }));
-            }
-            interface.computation_delay_samples = samples as u32;
-        }
-        if let Some(limit_v) = number("control_limit_v") {
-            interface.control_range_v = limit_v;
-        }
-        if let Some(range_m) = number("position_range_m") {
-            interface.position_range_m = range_m;
-            params.cart.track_half_length_m = range_m;
-        }
-        if let Some(range_rad) = number("angle_range_rad") {
-            interface.angle_range_rad = range_rad;
-            // A run meant to stay upright falls at the thesis's ±20° or at the sensor's end.
-            params.stick.fall_angle_rad = params.stick.fall_angle_rad.min(range_rad);
-        }
-        interface.control_step_v = number("control_step_v");
-        interface.position_step_m = number("position_step_m");
-        interface.angle_step_rad = number("angle_step_rad");
-        let steps = params.interface.steps(&params.effects.quantization);
-        if steps.iter().all(|step| *step == 0.0) {
-            params.effects.set_enabled(EffectId::Quantization, false);
-        }
-        if let Some(std_rad) = number("angle_noise_std_rad") {
-            params.effects.sensor_noise.angle_std_rad = std_rad;
-            params
-                .effects
-                .set_enabled(EffectId::SensorNoise, std_rad > 0.0);
-        }
-        if let Some(delay_secs) = number("input_delay_s").filter(|delay| *delay > 0.0) {
-            params.effects.input_delay.delay_secs = delay_secs;
-            params.effects.set_enabled(EffectId::InputDelay, true);
-        }
-        params.excitation = Default::default();
-        params.validate()?;
-        Ok(params)
     }
 }
 

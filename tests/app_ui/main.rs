@@ -14,6 +14,7 @@ mod lecture;
 mod ledger;
 mod locus;
 mod measurement;
+mod rig;
 mod run_bar;
 mod shell;
 mod traces;

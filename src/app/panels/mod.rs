@@ -4,7 +4,7 @@
 //! demo app its `Command`s).
 //!
 //! The simulator's: the run bar with its file menu ([`run_bar`]), the tuning panel
-//! ([`tuning`]) with the labs ([`labs`]), the traces ([`traces`]), the root locus
+//! ([`tuning`]) with the labs ([`labs`]) and the rig ([`rig`], its facts in a window), the traces ([`traces`]), the root locus
 //! ([`locus`]), the LQR design's poles ([`lqr`]) and the closed-loop response ([`response`]),
 //! the keys and their help ([`help`]), and the layout of the central panel, lecture mode's
 //! among it ([`lecture`]). The cart and drive view and the measurement workspace are the
@@ -17,6 +17,7 @@ pub mod locus;
 pub mod lqr;
 pub mod plane;
 pub mod response;
+pub mod rig;
 pub mod run_bar;
 pub mod traces;
 pub mod tuning;
@@ -63,4 +64,6 @@ pub enum FileAction {
     SaveWindow,
     /// Copy a link that opens this configuration.
     CopyLink,
+    /// The simulator's rig as a rig file.
+    SaveRig,
 }

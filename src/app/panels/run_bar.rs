@@ -136,7 +136,7 @@ fn files_ui(ui: &mut egui::Ui) -> Vec<Action> {
     })
     .response
     .on_hover_text(
-        "drop a measurement (.csv) or a saved configuration (.json) on the window to load it",
+        "drop a measurement (.csv), a saved configuration (.json) or a rig file (.rig) on the window to load it",
     );
     actions
 }

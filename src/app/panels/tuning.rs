@@ -13,6 +13,8 @@ use super::Action;
 /// [`AppCommand::SetParams`].
 pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
     let mut actions = super::labs::labs_ui(ui, state);
+    actions.extend(super::rig::rig_choice_ui(ui, state));
+    ui.separator();
     let mut params = state.params().clone();
     let before = params.clone();
     ui.heading("Controller");
@@ -163,18 +165,42 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
     let length_changed = ui
         .add(egui::Slider::new(&mut length_m, length_range).text("stick length (m)"))
         .changed();
-    let material_changed = ui
-        .horizontal(|ui| {
-            ui.radio_value(&mut material, StickMaterial::Aluminium, "aluminium")
-                .changed()
-                | ui.radio_value(&mut material, StickMaterial::Brass, "brass")
+    if params.stick.is_uniform_rod() {
+        let material_changed = ui
+            .horizontal(|ui| {
+                ui.radio_value(&mut material, StickMaterial::Aluminium, "aluminium")
                     .changed()
-        })
-        .inner;
-    if length_changed || material_changed {
-        let fall = params.stick.fall_angle_rad;
-        params.stick = StickParams::of(material, length_m);
-        params.stick.fall_angle_rad = fall;
+                    | ui.radio_value(&mut material, StickMaterial::Brass, "brass")
+                        .changed()
+            })
+            .inner;
+        if length_changed || material_changed {
+            let fall = params.stick.fall_angle_rad;
+            params.stick = StickParams::of(material, length_m);
+            params.stick.fall_angle_rad = fall;
+        }
+    } else {
+        // A rig's pendulum (a rod with a weight): a new length scales it as a whole, the
+        // centre of mass with the length and the inertia with its square, at the same mass.
+        if length_changed {
+            let stick = &mut params.stick;
+            let scale = length_m / stick.length_m;
+            stick.com_m = stick.com_m.map(|com_m| com_m * scale);
+            stick.inertia_com_kg_m2 = stick.inertia_com_kg_m2.map(|j| j * scale * scale);
+            stick.length_m = length_m;
+        }
+        // A heavier pendulum of the same shape: the inertia scales with the mass.
+        let mut mass_kg = params.stick.mass_kg;
+        let mass_range = holding(mass_kg, 0.01, 0.5);
+        if ui
+            .add(egui::Slider::new(&mut mass_kg, mass_range).text("pendulum mass (kg)"))
+            .changed()
+        {
+            let stick = &mut params.stick;
+            let scale = mass_kg / stick.mass_kg;
+            stick.inertia_com_kg_m2 = stick.inertia_com_kg_m2.map(|j| j * scale);
+            stick.mass_kg = mass_kg;
+        }
     }
     let cart_range = holding(params.cart.mass_kg, 0.2, 1.5);
     ui.add(egui::Slider::new(&mut params.cart.mass_kg, cart_range).text("cart mass (kg)"));

@@ -6,7 +6,7 @@
 use crate::control::StatedGains;
 use crate::effects::EffectId;
 use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
-use crate::identify::fit::{effect_free_on, white_box_free, FitOptions, FitSession};
+use crate::identify::fit::{effect_free_on, white_box_free, FitOptions, FitSession, FittedParam};
 use crate::identify::generate::{generate, MysteryCart};
 use crate::identify::oe::{compare_oe, OeComparison};
 use crate::identify::predict::{
@@ -19,6 +19,8 @@ use crate::identify::{white_box_model, CANDIDATES};
 use crate::measurement::{ColumnMapping, Record};
 use crate::params::Params;
 use crate::rig::Rig;
+
+pub mod cross_validation;
 
 /// The bundled real run: the ENME403 lab cart's closed loop of 2019-05-08 (the test copy, with
 /// the reference and gains its README states), read on the built-in `enme403` rig.
@@ -70,6 +72,32 @@ pub enum MeasureCommand {
     Replay,
     /// Replay it with these gains in place of the stated ones: what the cart would have done.
     ReplayWithGains(Vec<StatedGains>),
+    /// Judge the model on this stretch of the loaded record (the model stays).
+    UseStretch(Stretch),
+    /// Make the model's file (the CLI's model JSON) for the app to save.
+    SaveModel,
+    /// A saved model's text, with its file's name, to be judged on the record in use.
+    LoadModel { name: String, text: String },
+}
+
+/// The stretch of the loaded record the model is judged on: fit on one half, judge on the
+/// other (`cross_validation`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Stretch {
+    #[default]
+    Whole,
+    FirstHalf,
+    SecondHalf,
+}
+
+/// Where the model in the workspace came from, when it was loaded from a file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadedModel {
+    /// The file it was loaded from.
+    pub name: String,
+    pub fitted_on: crate::identify::saved::FittedOn,
+    /// How many values its fit estimated.
+    pub fitted_count: usize,
 }
 
 /// Orders (n_a or n_f, n_b, n_k) and resampling of the workspace's black boxes: fourth order
@@ -126,6 +154,15 @@ pub struct MeasureState {
     rig_name: String,
     /// The replay of the record's experiment, once asked for, with the gains it ran.
     replay: Option<(Replay, Vec<StatedGains>)>,
+    /// The record as loaded; `record` is the stretch of it in use.
+    whole: Option<Record>,
+    stretch: Stretch,
+    /// The values the last fit estimated (or the loaded model's), for its saved file.
+    fitted: Vec<FittedParam>,
+    /// The loaded model's file and what it was fitted on, until the model changes otherwise.
+    loaded_model: Option<LoadedModel>,
+    /// The model's file, made and waiting for the app to save it.
+    model_file: Option<(String, String)>,
 }
 
 impl Default for MeasureState {
@@ -152,6 +189,11 @@ impl Default for MeasureState {
             message: None,
             rig_name: "thesis".into(),
             replay: None,
+            whole: None,
+            stretch: Stretch::Whole,
+            fitted: Vec::new(),
+            loaded_model: None,
+            model_file: None,
         }
     }
 }
@@ -257,6 +299,27 @@ impl MeasureState {
         self.replay.as_ref()
     }
 
+    /// The stretch of the record the model is judged on.
+    pub fn stretch(&self) -> Stretch {
+        self.stretch
+    }
+
+    /// The loaded model's file and what it was fitted on, while it is the model.
+    pub fn loaded_model(&self) -> Option<&LoadedModel> {
+        self.loaded_model.as_ref()
+    }
+
+    /// Whether the model has fitted values to save.
+    pub fn has_fitted(&self) -> bool {
+        !self.fitted.is_empty()
+    }
+
+    /// The model's file (name and JSON) made by [`MeasureCommand::SaveModel`], for the app to
+    /// save; taken once.
+    pub fn take_model_file(&mut self) -> Option<(String, String)> {
+        self.model_file.take()
+    }
+
     fn options(&self) -> FitOptions {
         FitOptions {
             horizon_secs: self.horizon_secs,
@@ -322,6 +385,9 @@ impl MeasureState {
                 self.run_replay(stated);
             }
             MeasureCommand::ReplayWithGains(gains) => self.run_replay(gains),
+            MeasureCommand::UseStretch(stretch) => self.use_stretch(stretch),
+            MeasureCommand::SaveModel => self.prepare_model_file(),
+            MeasureCommand::LoadModel { name, text } => self.load_model(name, &text),
             MeasureCommand::LoadMystery { hidden, seed } => {
                 match generate(hidden, seed, MYSTERY_SECONDS) {
                     Ok((cart, record)) => {
@@ -365,6 +431,8 @@ impl MeasureState {
             MeasureCommand::ResetModel => {
                 if let Some(record) = &self.record {
                     self.model = white_box_model(record);
+                    self.fitted.clear();
+                    self.loaded_model = None;
                     self.job = None;
                     self.refresh();
                     self.push_ledger("white box (chapter 4)".into());
@@ -401,7 +469,11 @@ impl MeasureState {
 
     fn load(&mut self, record: Record, name: String) {
         self.model = white_box_model(&record);
+        self.whole = Some(record.clone());
         self.record = Some(record);
+        self.stretch = Stretch::Whole;
+        self.fitted.clear();
+        self.loaded_model = None;
         self.analysis = None;
         self.ghost_residual = None;
         self.residual_scale_rad = None;
@@ -545,6 +617,8 @@ impl MeasureState {
                 match session.result() {
                     Ok(result) => {
                         self.model = result.params;
+                        self.fitted = result.fitted;
+                        self.loaded_model = None;
                         self.refresh();
                         let effects: Vec<&str> = CANDIDATES
                             .iter()

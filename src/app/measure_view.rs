@@ -3,121 +3,17 @@
 //! button and history, the diagnosis, and the mystery-cart lab. Draws [`MeasureState`] and
 //! sends [`MeasureCommand`]s.
 
-use std::cell::RefCell;
-use std::rc::Rc;
-
 use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, Points, Span};
 
 use crate::identify::generate::{mystery_hidden, MYSTERY_SEEDS};
 use crate::identify::CANDIDATES;
 
+use super::files::{pick_file, FileInbox};
 use super::ledger_view;
 use super::lines;
 use super::measure_state::{MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
 use super::theme::{self, TimeAxis};
-
-/// Files that arrived (dropped on the window, or picked in the browser), read or failed.
-/// Natively a dropped file is read at once; in the browser reading is asynchronous, so the
-/// file lands here when the browser has read it.
-#[derive(Clone, Default)]
-pub struct FileInbox(Rc<RefCell<Vec<ArrivedFile>>>);
-
-/// A file's name and its bytes, or why they could not be read.
-type ArrivedFile = (String, Result<Vec<u8>, String>);
-
-impl FileInbox {
-    /// Takes the files dropped on the window this frame.
-    pub fn receive_dropped(&self, ui: &egui::Ui) {
-        let dropped = ui.input(|i| i.raw.dropped_files.clone());
-        for file in dropped {
-            let path = file.path();
-            let name = path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| path.display().to_string());
-            #[cfg(not(target_arch = "wasm32"))]
-            self.0.borrow_mut().push((name, file.bytes()));
-            #[cfg(target_arch = "wasm32")]
-            {
-                let inbox = self.clone();
-                let ctx = ui.ctx().clone();
-                wasm_bindgen_futures::spawn_local(async move {
-                    let bytes = file.bytes_async().await;
-                    inbox.0.borrow_mut().push((name, bytes));
-                    ctx.request_repaint();
-                });
-            }
-        }
-    }
-
-    /// Puts a file in (the browser's file picker does).
-    pub fn push(&self, name: String, bytes: Result<Vec<u8>, String>) {
-        self.0.borrow_mut().push((name, bytes));
-    }
-
-    /// The files that arrived, as (name, text); a file that could not be read or is not text
-    /// becomes a message.
-    pub fn take(&self) -> Vec<Result<(String, String), String>> {
-        self.0
-            .borrow_mut()
-            .drain(..)
-            .map(|(name, bytes)| {
-                let bytes = bytes.map_err(|e| format!("{name} could not be read: {e}"))?;
-                let text = String::from_utf8(bytes)
-                    .map_err(|_| format!("{name} is not a text (CSV or JSON) file"))?;
-                Ok((name, text))
-            })
-            .collect()
-    }
-}
-
-/// Opens the system's file dialog; the chosen file arrives in `inbox`. (It blocks the frame
-/// while the dialog is open, as a modal dialog does.)
-#[cfg(not(target_arch = "wasm32"))]
-pub fn pick_file(inbox: &FileInbox, _ctx: &egui::Context) {
-    if let Some((name, bytes)) = super::files::open_file_dialog() {
-        inbox.push(name, bytes);
-    }
-}
-
-/// Opens the browser's file picker; the chosen file arrives in `inbox`.
-#[cfg(target_arch = "wasm32")]
-pub fn pick_file(inbox: &FileInbox, ctx: &egui::Context) {
-    use wasm_bindgen::JsCast as _;
-    let Some(document) = web_sys::window().and_then(|w| w.document()) else {
-        return;
-    };
-    let Ok(input) = document
-        .create_element("input")
-        .map(|e| e.unchecked_into::<web_sys::HtmlInputElement>())
-    else {
-        return;
-    };
-    input.set_type("file");
-    input.set_accept(".csv,.json,.rig,text/csv,text/plain,application/json");
-    let inbox = inbox.clone();
-    let ctx = ctx.clone();
-    let picked = input.clone();
-    let on_change = wasm_bindgen::closure::Closure::once_into_js(move || {
-        let Some(file) = picked.files().and_then(|files| files.get(0)) else {
-            return;
-        };
-        let name = file.name();
-        wasm_bindgen_futures::spawn_local(async move {
-            let text = wasm_bindgen_futures::JsFuture::from(file.text()).await;
-            let bytes = text
-                .ok()
-                .and_then(|value| value.as_string())
-                .map(String::into_bytes)
-                .ok_or_else(|| "the browser could not read it".to_string());
-            inbox.push(name, bytes);
-            ctx.request_repaint();
-        });
-    });
-    input.set_onchange(Some(on_change.unchecked_ref()));
-    input.click();
-}
 
 /// The workspace's controls (left panel): loading, the ledger, the jobs, the lab.
 pub fn controls_ui(
@@ -248,6 +144,9 @@ pub fn controls_ui(
         }
     }
     ui.separator();
+    commands.extend(super::cross_validation_view::cross_validation_ui(
+        ui, state, inbox,
+    ));
     ui.collapsing("Black boxes (chapter 5)", |ui| {
         ui.label(
             "Models of V_c to x and φ with no physics: ARX by least squares, output error \

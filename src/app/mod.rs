@@ -4,6 +4,7 @@
 //! files) and keeps the frame's clock. The only module that imports egui.
 
 pub mod cart_view;
+pub mod cross_validation_view;
 pub mod drive_view;
 pub mod files;
 pub mod frame_budget;
@@ -59,7 +60,7 @@ pub struct PendulabApp {
     /// The column mapping typed for dropped files (empty: the native `t,vc,x,phi`): the text
     /// field's own buffer.
     pub mapping_text: String,
-    pub inbox: measure_view::FileInbox,
+    pub inbox: files::FileInbox,
     /// Figures waiting for their screenshot, to be saved as PNG.
     pub shots: snapshot::Shots,
     /// Where the desktop app saves files (the browser downloads them).
@@ -86,7 +87,7 @@ impl PendulabApp {
             state: AppState::new(params),
             measure: MeasureState::default(),
             mapping_text: String::new(),
-            inbox: measure_view::FileInbox::default(),
+            inbox: files::FileInbox::default(),
             shots: snapshot::Shots::default(),
             save_target: files::SaveTarget::default(),
             last_update_secs: None,
@@ -155,6 +156,16 @@ impl PendulabApp {
             for command in commands {
                 self.measure.apply(command);
             }
+            if let Some((name, json)) = self.measure.take_model_file() {
+                let outcome = files::save_file(
+                    &self.save_target,
+                    &name,
+                    "application/json",
+                    json.as_bytes(),
+                );
+                self.state
+                    .apply(AppCommand::Report(outcome.unwrap_or_else(|e| e)));
+            }
             egui::CentralPanel::default()
                 .frame(theme::unfilled(egui::Frame::central_panel(ui.style())))
                 .show(ui, |ui| {
@@ -198,6 +209,16 @@ impl PendulabApp {
         self.inbox.receive_dropped(ui);
         for arrived in self.inbox.take() {
             match arrived {
+                // A saved model (as "Save model" and `pendulab fit --save-model` write it) is
+                // judged on the workspace's record.
+                Ok((name, text))
+                    if name.to_ascii_lowercase().ends_with(".json")
+                        && crate::identify::saved::SavedModel::is_saved_model(&text) =>
+                {
+                    self.measure.apply(MeasureCommand::LoadModel { name, text });
+                    self.state
+                        .apply(AppCommand::SetWorkspace(Workspace::Measurement));
+                }
                 // A configuration (as "Save configuration" writes it) goes to the simulator.
                 Ok((name, text)) if name.to_ascii_lowercase().ends_with(".json") => {
                     match Params::from_json(&text) {
@@ -273,7 +294,7 @@ impl PendulabApp {
         let params = self.state.params();
         let outcome = match action {
             FileAction::Open => {
-                measure_view::pick_file(&self.inbox, ctx);
+                files::pick_file(&self.inbox, ctx);
                 return;
             }
             FileAction::SaveWindow => {

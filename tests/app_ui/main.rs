@@ -8,6 +8,7 @@
 mod support;
 
 mod cart;
+mod cross_validation;
 mod files;
 mod labs;
 mod lecture;

@@ -90,11 +90,16 @@ pub fn rig_window(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
             });
             ui.separator();
             egui::ScrollArea::vertical().show(ui, |ui| {
-                actions.extend(facts_grid(
-                    ui,
-                    "rig_facts",
-                    &rows(&choice.rig, state.params()),
-                ));
+                let rows = rows(&choice.rig, state.params());
+                for (key, value) in facts_grid(ui, "rig_facts", &rows, true) {
+                    actions.push(
+                        AppCommand::SetRigFact {
+                            key: key.into(),
+                            value,
+                        }
+                        .into(),
+                    );
+                }
             });
         });
     if !open {
@@ -103,9 +108,15 @@ pub fn rig_window(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
     actions
 }
 
-/// The facts as a grid: key, value (editable), unit, uncertainty, origin. Returns the edits.
-pub fn facts_grid(ui: &mut egui::Ui, id: &str, rows: &[RigRow]) -> Vec<Action> {
-    let mut actions: Vec<Action> = Vec::new();
+/// The facts as a grid: key, value (editable when `editable`), unit, uncertainty, origin.
+/// Returns the edits, key and new value.
+pub fn facts_grid(
+    ui: &mut egui::Ui,
+    id: &str,
+    rows: &[RigRow],
+    editable: bool,
+) -> Vec<(&'static str, FactValue)> {
+    let mut edits = Vec::new();
     egui::Grid::new(id)
         .num_columns(5)
         .striped(true)
@@ -117,14 +128,12 @@ pub fn facts_grid(ui: &mut egui::Ui, id: &str, rows: &[RigRow]) -> Vec<Action> {
             ui.end_row();
             for row in rows {
                 ui.monospace(row.key).on_hover_text(row.meaning);
-                if let Some(value) = value_ui(ui, row) {
-                    actions.push(
-                        AppCommand::SetRigFact {
-                            key: row.key.into(),
-                            value,
-                        }
-                        .into(),
-                    );
+                if editable {
+                    if let Some(value) = value_ui(ui, row) {
+                        edits.push((row.key, value));
+                    }
+                } else {
+                    ui.label(value_text(&row.value));
                 }
                 ui.label(row.unit);
                 match row.uncertainty {
@@ -135,7 +144,16 @@ pub fn facts_grid(ui: &mut egui::Ui, id: &str, rows: &[RigRow]) -> Vec<Action> {
                 ui.end_row();
             }
         });
-    actions
+    edits
+}
+
+/// A value as the grid shows it when it is not editable.
+fn value_text(value: &FactValue) -> String {
+    match value {
+        FactValue::Number(number) => significant(*number),
+        FactValue::Text(text) => text.clone(),
+        FactValue::Drive(drive) => drive.id().to_string(),
+    }
 }
 
 /// A fact's value, editable: a number within the vocabulary's range, the drive from a list.

@@ -1,0 +1,99 @@
+//! The workspace's rig and cross-validation: the facts the record was read with (which the
+//! file's header carried, which the rig gave, which were assumed), the stretch the model is
+//! judged on, Save model and Load model, and where the model came from with both of its
+//! figures named: the prediction (from the past only) and the segment fit (each segment's
+//! start fitted to its own data). Reads the workspace's state, returns [`MeasureCommand`]s.
+
+use super::files::{pick_file, FileInbox};
+use super::measure_state::cross_validation::span_words;
+use super::measure_state::{MeasureCommand, MeasureState, Stretch};
+use super::panels::rig::facts_grid;
+use super::rig_state::rows;
+
+/// The rig's facts, the stretch, saving and loading the model, and the model's figures.
+pub fn cross_validation_ui(
+    ui: &mut egui::Ui,
+    state: &MeasureState,
+    inbox: &FileInbox,
+) -> Vec<MeasureCommand> {
+    let mut commands = Vec::new();
+    let Some(record) = state.record() else {
+        return commands;
+    };
+    let from_header = record
+        .rig
+        .facts()
+        .filter(|(_, fact)| fact.origin == crate::rig::Origin::Header)
+        .count();
+    egui::CollapsingHeader::new(format!(
+        "Rig: {} ({from_header} facts from the file's header)",
+        record.rig.text("rig").unwrap_or(state.rig_name())
+    ))
+    .id_salt("record_rig")
+    .show(ui, |ui| {
+        facts_grid(ui, "record_facts", &rows(&record.rig, state.model()), false);
+    });
+    ui.separator();
+    ui.heading("Cross-validation");
+    ui.horizontal_wrapped(|ui| {
+        ui.label("judge on");
+        let mut stretch = state.stretch();
+        for (choice, text) in [
+            (Stretch::Whole, "whole run"),
+            (Stretch::FirstHalf, "first half"),
+            (Stretch::SecondHalf, "second half"),
+        ] {
+            ui.radio_value(&mut stretch, choice, text);
+        }
+        if stretch != state.stretch() {
+            commands.push(MeasureCommand::UseStretch(stretch));
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        let busy = state.is_busy();
+        if ui
+            .add_enabled(!busy, egui::Button::new("Save model"))
+            .on_hover_text(
+                "the model and its fitted values as JSON (as `pendulab fit --save-model` writes)",
+            )
+            .clicked()
+        {
+            commands.push(MeasureCommand::SaveModel);
+        }
+        if ui
+            .add_enabled(!busy, egui::Button::new("Load model…"))
+            .on_hover_text("a saved model (JSON), judged on the stretch in use; or drop it")
+            .clicked()
+        {
+            pick_file(inbox, ui.ctx());
+        }
+    });
+    let model_line = match state.loaded_model() {
+        Some(loaded) => format!(
+            "model: {}, fitted on {} of {} ({} values)",
+            loaded.name,
+            span_words(loaded.fitted_on.span_secs),
+            loaded.fitted_on.source.as_deref().unwrap_or("a record"),
+            loaded.fitted_count
+        ),
+        None if state.has_fitted() => "model: fitted in this workspace".to_string(),
+        None => "model: the white box, not fitted".to_string(),
+    };
+    ui.label(model_line);
+    let figures = |fits: Option<crate::identify::predict::Fits>| {
+        fits.map_or("–".to_string(), |f| {
+            format!("x {:.1} %, φ {:.1} %", f.fit_x, f.fit_phi)
+        })
+    };
+    ui.label(format!(
+        "judged on {}: prediction {}; segment fit {}",
+        state.stretch().label(),
+        figures(state.fits()),
+        figures(state.segment_fits())
+    ))
+    .on_hover_text(
+        "prediction: each window starts from a state estimated from the data before it; \
+         segment fit: each segment's start is fitted to its own data (not a prediction)",
+    );
+    commands
+}

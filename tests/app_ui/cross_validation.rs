@@ -1,0 +1,143 @@
+//! Cross-validation in the workspace: fit on the first half, save the model, judge it on the
+//! second half; the record's rig facts with where each came from.
+
+use super::support::*;
+use pendulab::app::files::SaveTarget;
+
+#[test]
+fn a_model_fitted_on_the_first_half_is_saved_and_judged_on_the_second() {
+    let folder = scratch_folder("cross-validation");
+    // Tall enough that the workspace's controls need no scrolling.
+    let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
+    harness.state_mut().save_target = SaveTarget::Folder(folder.clone());
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("#12").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 20);
+    let whole_len = harness.state().measure.record().expect("loaded").len();
+
+    harness.get_by_label("first half").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 20);
+    let first_len = harness.state().measure.record().expect("a stretch").len();
+    assert!(
+        (first_len as f64 - 0.5 * whole_len as f64).abs() <= 1.0,
+        "{first_len} of {whole_len}"
+    );
+    harness.get_by_label("Fit").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 400);
+    assert!(harness.state().measure.has_fitted());
+    let fitted_model = harness.state().measure.model().clone();
+
+    harness.get_by_label("Save model").click();
+    harness.run_steps(2);
+    let path = folder.join("pendulab-model.json");
+    let text = std::fs::read_to_string(&path).expect("the model was saved");
+    let saved = pendulab::identify::saved::SavedModel::from_json(&text).expect("a model file");
+    assert_eq!(saved.fitted_on.samples, first_len);
+    assert!(!saved.fitted.is_empty());
+
+    // The second half, with the white box, then the saved model loaded on it.
+    harness.get_by_label("second half").click();
+    harness.run_steps(2);
+    harness.get_by_label("White box").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 20);
+    let white_box_second = harness.state().measure.fits().expect("fits");
+    harness
+        .state()
+        .inbox
+        .push("pendulab-model.json".into(), Ok(text.into_bytes()));
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 20);
+    let measure = &harness.state().measure;
+    assert!(measure.message().is_none(), "{:?}", measure.message());
+    let loaded = measure.loaded_model().expect("a loaded model");
+    assert_eq!(loaded.fitted_on.samples, first_len);
+    assert_eq!(measure.model().cart, fitted_model.cart);
+    assert_eq!(
+        measure.record().expect("a stretch").len(),
+        whole_len - first_len
+    );
+    let held_out = measure.fits().expect("fits");
+    assert_ne!(
+        held_out, white_box_second,
+        "the loaded model is the one judged"
+    );
+    assert!(measure
+        .ledger()
+        .last()
+        .is_some_and(|entry| entry.label.starts_with("model pendulab-model.json")));
+    // Both figures are shown, named.
+    assert!(harness
+        .query_all_by_label_contains("judged on its second half: prediction x")
+        .next()
+        .is_some());
+    let _ = std::fs::remove_dir_all(&folder);
+}
+
+#[test]
+fn a_model_of_another_cart_is_refused_and_changes_nothing() {
+    let mut harness = harness();
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("#12").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 20);
+    let before = harness.state().measure.model().clone();
+    let rig = pendulab::rig::Rig::built_in("enme403").expect("built in");
+    let record = pendulab::measurement::Record::from_csv_on(
+        include_str!("../data/ucant_pend_set1.csv"),
+        &pendulab::measurement::ColumnMapping::default(),
+        &rig,
+    )
+    .expect("the real run");
+    let model = rig.model().expect("a cart");
+    let text = pendulab::identify::saved::SavedModel::new(&model, &[], &record, None)
+        .to_json()
+        .expect("json");
+    harness
+        .state()
+        .inbox
+        .push("lab-cart.json".into(), Ok(text.into_bytes()));
+    harness.run_steps(2);
+    let measure = &harness.state().measure;
+    let message = measure.message().unwrap_or_default();
+    assert!(
+        message.contains("lab-cart.json not loaded") && message.contains("drive"),
+        "{message}"
+    );
+    assert_eq!(measure.model(), &before);
+    assert!(measure.loaded_model().is_none());
+}
+
+#[test]
+fn the_real_runs_rig_shows_which_facts_its_header_and_its_rig_gave() {
+    let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("ENME403 lab cart").click();
+    harness.run_steps(2);
+    let header = harness
+        .state()
+        .measure
+        .record()
+        .expect("loaded")
+        .rig
+        .facts()
+        .filter(|(_, fact)| fact.origin == pendulab::rig::Origin::Header)
+        .count();
+    let title = format!(
+        "Rig: ENME403 lab cart (University of Canterbury) ({header} facts from the file's header)"
+    );
+    harness.get_by_label(&title).click();
+    harness.run_steps(2);
+    for wanted in ["built in (enme403)", "assumed (thesis cart)", "kg"] {
+        assert!(
+            harness.query_all_by_label(wanted).next().is_some(),
+            "`{wanted}` is not shown"
+        );
+    }
+}

@@ -9,7 +9,7 @@
 //! estimates it within that range, and takes a fact without one as known. A key not in the
 //! vocabulary is kept as text with a warning naming the nearest known key; a known key with a
 //! bad value is refused with its line. [`Rig::model`] turns the facts into the model's
-//! [`Params`]: the simulator's defaults (the thesis's cart, `src/params.rs`) for every fact the
+//! [`Params`](crate::params::Params): the simulator's defaults (the thesis's cart, `src/params.rs`) for every fact the
 //! rig does not state, listed by [`Rig::assumed`].
 
 use std::collections::BTreeMap;

@@ -127,6 +127,15 @@ mod web {
                 "update_ms": app.last_update_secs.map(|s| f64::from(s) * 1e3),
                 "longest_working_update_ms": f64::from(app.longest_working_update_secs) * 1e3,
                 "verdict": app.measure.diagnosis().map(|d| d.verdict.map(|e| e.id())),
+                "rig": app.state.rig().name,
+                "drive": sim.params().motor.drive.id(),
+                "measure_samples": app.measure.record().map(|r| r.len()),
+                "measure_stretch": format!("{:?}", app.measure.stretch()),
+                "measure_segment_fits": app.measure.segment_fits(),
+                "measure_loaded_model": app.measure.loaded_model().map(|m| m.name.clone()),
+                "measure_has_fitted": app.measure.has_fitted(),
+                "measure_message": app.measure.message(),
+                "replay_fits": app.measure.replay().map(|(r, _)| [r.fit_x, r.fit_phi, r.fit_vc]),
             })
             .to_string()
         })
@@ -166,6 +175,88 @@ mod web {
                 }
             };
         });
+    }
+
+    /// Runs `f` on the app and asks for a frame; `None` before the app has started.
+    fn with_app<T>(f: impl FnOnce(&mut PendulabApp) -> T) -> Option<T> {
+        RUNNER.with(|r| {
+            let runner = r.borrow();
+            let mut app = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>())?;
+            let out = f(&mut app);
+            if let Some(ctx) = &app.egui_ctx {
+                ctx.request_repaint();
+            }
+            Some(out)
+        })
+    }
+
+    /// Runs the simulator on built-in rig `name` with its facts' window open, as the Rig
+    /// panel's choice does; the message when it is refused.
+    #[wasm_bindgen]
+    pub fn pendulab_use_rig(name: String) -> String {
+        use pendulab::app::{rig_state::RigChoice, AppCommand, Workspace};
+        with_app(|app| match pendulab::rig::Rig::built_in(&name) {
+            Ok(rig) => {
+                app.state
+                    .apply(AppCommand::SetWorkspace(Workspace::Simulator));
+                app.state
+                    .apply(AppCommand::UseRig(Box::new(RigChoice { name, rig })));
+                if !app.state.show_rig() {
+                    app.state.apply(AppCommand::ToggleRigPanel);
+                }
+                app.state.message().unwrap_or("ok").to_string()
+            }
+            Err(error) => error.to_string(),
+        })
+        .unwrap_or_else(|| "no app".into())
+    }
+
+    /// Opens the bundled real run (24.6 s at 1 kHz) in the measurement workspace, as its
+    /// button does; the milliseconds it took (reading, the white box's prediction and
+    /// analysis), measured here in wasm.
+    #[wasm_bindgen]
+    pub fn pendulab_open_real_run() -> f64 {
+        use pendulab::app::{AppCommand, MeasureCommand, Workspace};
+        with_app(|app| {
+            if app.state.show_rig() {
+                app.state.apply(AppCommand::ToggleRigPanel);
+            }
+            app.state
+                .apply(AppCommand::SetWorkspace(Workspace::Measurement));
+            let started = web_time::Instant::now();
+            app.measure.apply(MeasureCommand::LoadRealRun);
+            started.elapsed().as_secs_f64() * 1e3
+        })
+        .unwrap_or(f64::NAN)
+    }
+
+    /// One of the workspace's buttons, by name: `fit`, `whole`, `first_half`, `second_half`,
+    /// `white_box`, `save_model`, `replay`.
+    #[wasm_bindgen]
+    pub fn pendulab_measure(what: String) -> String {
+        use pendulab::app::measure_state::Stretch;
+        use pendulab::app::MeasureCommand;
+        let command = match what.as_str() {
+            "fit" => MeasureCommand::Fit,
+            "whole" => MeasureCommand::UseStretch(Stretch::Whole),
+            "first_half" => MeasureCommand::UseStretch(Stretch::FirstHalf),
+            "second_half" => MeasureCommand::UseStretch(Stretch::SecondHalf),
+            "white_box" => MeasureCommand::ResetModel,
+            "save_model" => MeasureCommand::SaveModel,
+            "replay" => MeasureCommand::Replay,
+            other => return format!("no workspace button `{other}`"),
+        };
+        with_app(|app| {
+            app.measure.apply(command);
+            app.measure.message().unwrap_or("ok").to_string()
+        })
+        .unwrap_or_else(|| "no app".into())
+    }
+
+    /// A file arriving as a dropped one does (its name and text).
+    #[wasm_bindgen]
+    pub fn pendulab_drop_file(name: String, text: String) {
+        with_app(|app| app.inbox.push(name, Ok(text.into_bytes())));
     }
 
     /// Milliseconds per run of the closed-loop bench's workload (10 s of `all-effects`),

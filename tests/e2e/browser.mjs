@@ -1,16 +1,20 @@
 // End-to-end test of the web build in headless Chromium (playwright-core, Debian's chromium).
 // Run by scripts/test after `trunk build`: node tests/e2e/browser.mjs dist
 // Checks that the app renders (not a blank canvas), that a key press nudges the stick, that
-// a URL with a preset loads it, that the window saves as a PNG download, and that the console
-// shows no errors; prints timings and the wasm's sizes.
+// the lab cart's rig, its real run, a fit, a saved model judged on the other half and the
+// replay work (screenshots of each view in target/e2e/), that a URL with a preset loads it,
+// that the window saves as a PNG download, and that the console shows no errors; prints
+// timings and the wasm's sizes.
 import { spawn } from 'node:child_process';
 import http from 'node:http';
-import { readFileSync, readdirSync } from 'node:fs';
+import { mkdirSync, readFileSync, readdirSync } from 'node:fs';
 import { join } from 'node:path';
 import { framesPerSecond, launch } from './chromium.mjs';
 import { brotliCompressSync, constants as zlibConstants, gzipSync } from 'node:zlib';
 
 const dist = process.argv[2] || 'dist';
+// Where the screenshots of the views go.
+const shotsDir = process.env.E2E_SHOTS || join('target', 'e2e');
 // playwright-core lives in .tools (installed by scripts/test); PLAYWRIGHT_CORE points at it.
 const { chromium } = await import(process.env.PLAYWRIGHT_CORE || 'playwright-core');
 const port = 18000 + Math.floor(Math.random() * 1000);
@@ -163,6 +167,68 @@ try {
   const wasmDiagnoseMs = await page.evaluate(() => window.wasmBindings.pendulab_bench_diagnose());
   if (!(wasmClosedLoopMs > 0) || !(wasmDiagnoseMs > 0)) fail(`wasm benches failed: ${wasmClosedLoopMs}, ${wasmDiagnoseMs}`);
 
+  // A real rig in the browser: the Rig panel on the lab cart, its bundled 1 kHz run opened,
+  // fitted on its first half, the model saved (a download) and loaded back against the
+  // second half, and the lab's experiment replayed; each view screenshotted into
+  // target/e2e/ (checked not blank) for a reader to look at.
+  mkdirSync(shotsDir, { recursive: true });
+  const view = async (name) => {
+    await page.waitForTimeout(400);
+    const png = await page.screenshot({ path: join(shotsDir, `${name}.png`) });
+    if (png.length < 30000) fail(`the ${name} view looks blank (${png.length} bytes of PNG)`);
+    return png.length;
+  };
+  const waitIdle = async (what, timeoutMs) => {
+    const s = await waitForState((s) => !s.measure_busy, timeoutMs);
+    if (s.measure_busy) fail(`${what} did not finish in ${timeoutMs / 1000} s`);
+    return s;
+  };
+  const rigMessage = await page.evaluate(() => window.wasmBindings.pendulab_use_rig('enme403'));
+  const onRig = await waitForState((s) => s.rig === 'enme403', 5000);
+  if (rigMessage !== 'ok' || onRig.drive !== 'gear') fail(`the lab cart's rig is not in use: ${rigMessage} ${JSON.stringify(onRig)}`);
+  await page.evaluate(() => window.wasmBindings.pendulab_run_secs(2));
+  const shots = { rig_panel: await view('rig-panel') };
+  const openRealRunMs = await page.evaluate(() => window.wasmBindings.pendulab_open_real_run());
+  const opened = await waitIdle('the real run\'s figures', 60000);
+  if (!(opened.measure_samples > 20000) || !opened.measure_fits) fail(`the real run did not open: ${JSON.stringify(opened)}`);
+  const realRunIdle = summary(await intervals(2000));
+  shots.real_run = await view('real-run');
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('first_half'));
+  const fitStarted = Date.now();
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('fit'));
+  const fitted = await waitIdle('the fit of the first half', 180000);
+  const fitMs = Date.now() - fitStarted;
+  if (!fitted.measure_has_fitted) fail(`the first half was not fitted: ${JSON.stringify(fitted)}`);
+  shots.fitted = await view('fitted-first-half');
+  const [modelDownload] = await Promise.all([
+    page.waitForEvent('download', { timeout: 30000 }),
+    page.evaluate(() => window.wasmBindings.pendulab_measure('save_model')),
+  ]);
+  const modelText = readFileSync(await modelDownload.path(), 'utf8');
+  const saved = JSON.parse(modelText);
+  if (saved.format !== 'pendulab-model-1' || !(saved.fitted.length > 0)) fail(`the saved model is not one: ${modelText.slice(0, 200)}`);
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('second_half'));
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('white_box'));
+  await waitIdle('the white box on the second half', 60000);
+  await page.evaluate((text) => window.wasmBindings.pendulab_drop_file('pendulab-model.json', text), modelText);
+  const crossed = await waitForState((s) => s.measure_loaded_model === 'pendulab-model.json' && !s.measure_busy, 60000);
+  if (crossed.measure_loaded_model !== 'pendulab-model.json' || crossed.measure_stretch !== 'SecondHalf') {
+    fail(`the saved model was not judged on the second half: ${JSON.stringify(crossed)}`);
+  }
+  shots.cross_validation = await view('cross-validation');
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('whole'));
+  const replayStarted = Date.now();
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('replay'));
+  const replayed = await waitForState((s) => s.replay_fits !== null, 60000);
+  const replayMs = Date.now() - replayStarted;
+  if (!replayed.replay_fits || !(replayed.replay_fits[0] > 50)) fail(`the replay did not run: ${JSON.stringify(replayed)}`);
+  shots.replay = await view('replay');
+  const realRun = {
+    open_ms_in_wasm: openRealRunMs, frames_idle: realRunIdle, fit_first_half_ms: fitMs,
+    held_out_prediction: crossed.measure_fits, held_out_segment_fit: crossed.measure_segment_fits,
+    replay_ms: replayMs, replay_fits: replayed.replay_fits, screenshots: shots,
+  };
+
   // A link with a preset opens that cart.
   await page.goto(`${base}?preset=brass-30cm`);
   await page.waitForFunction(() => window.wasmBindings && window.wasmBindings.pendulab_state
@@ -190,6 +256,7 @@ try {
     wasm_closed_loop_10s_ms: wasmClosedLoopMs, wasm_diagnose_ms: wasmDiagnoseMs,
     diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, frames_idle: idle, frames_diagnosing: diagnosing,
     update_ms_diagnosing: diagnosingUpdate, longest_update_ms_diagnosing: longestDiagnosingUpdateMs,
+    real_run: realRun,
   }));
 } finally {
   await browser.close();

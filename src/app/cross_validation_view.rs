@@ -31,7 +31,10 @@ pub fn cross_validation_ui(
     ))
     .id_salt("record_rig")
     .show(ui, |ui| {
-        facts_grid(ui, "record_facts", &rows(&record.rig, state.model()), false);
+        // The facts the model now holds, those a fit changed marked fitted.
+        let mut rig = record.rig.clone();
+        rig.follow(state.model(), crate::rig::Origin::Fitted);
+        facts_grid(ui, "record_facts", &rows(&rig, state.model()), false);
     });
     ui.separator();
     ui.heading("Cross-validation");
@@ -66,6 +69,16 @@ pub fn cross_validation_ui(
             .clicked()
         {
             pick_file(inbox, ui.ctx());
+        }
+        if ui
+            .add_enabled(!busy, egui::Button::new("Run in the simulator"))
+            .on_hover_text(
+                "the model in the simulator, its fitted facts marked in the Rig panel; under \
+                 the record's stated gains and reference when it has them",
+            )
+            .clicked()
+        {
+            commands.push(MeasureCommand::RunInSimulator);
         }
     });
     let model_line = match state.loaded_model() {

@@ -78,6 +78,21 @@ pub enum MeasureCommand {
     SaveModel,
     /// A saved model's text, with its file's name, to be judged on the record in use.
     LoadModel { name: String, text: String },
+    /// Hand the model to the simulator, under the record's stated controller when it has one.
+    RunInSimulator,
+}
+
+/// The workspace's model made ready for the simulator ([`MeasureCommand::RunInSimulator`]):
+/// its rig with the fitted facts marked, and its configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelForSimulator {
+    /// What the simulator's Rig panel calls it.
+    pub name: String,
+    pub rig: Rig,
+    pub params: Params,
+    /// Whether `params` carry the record's stated controller and reference (otherwise the
+    /// simulator keeps its own controller).
+    pub with_record_controller: bool,
 }
 
 /// The stretch of the loaded record the model is judged on: fit on one half, judge on the
@@ -163,6 +178,8 @@ pub struct MeasureState {
     loaded_model: Option<LoadedModel>,
     /// The model's file, made and waiting for the app to save it.
     model_file: Option<(String, String)>,
+    /// The model made ready for the simulator, waiting for the app to hand it over.
+    for_simulator: Option<ModelForSimulator>,
 }
 
 impl Default for MeasureState {
@@ -194,6 +211,7 @@ impl Default for MeasureState {
             fitted: Vec::new(),
             loaded_model: None,
             model_file: None,
+            for_simulator: None,
         }
     }
 }
@@ -320,6 +338,12 @@ impl MeasureState {
         self.model_file.take()
     }
 
+    /// The model made ready for the simulator by [`MeasureCommand::RunInSimulator`]; taken
+    /// once.
+    pub fn take_for_simulator(&mut self) -> Option<ModelForSimulator> {
+        self.for_simulator.take()
+    }
+
     fn options(&self) -> FitOptions {
         FitOptions {
             horizon_secs: self.horizon_secs,
@@ -388,6 +412,7 @@ impl MeasureState {
             MeasureCommand::UseStretch(stretch) => self.use_stretch(stretch),
             MeasureCommand::SaveModel => self.prepare_model_file(),
             MeasureCommand::LoadModel { name, text } => self.load_model(name, &text),
+            MeasureCommand::RunInSimulator => self.prepare_for_simulator(),
             MeasureCommand::LoadMystery { hidden, seed } => {
                 match generate(hidden, seed, MYSTERY_SECONDS) {
                     Ok((cart, record)) => {

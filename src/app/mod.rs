@@ -156,6 +156,19 @@ impl PendulabApp {
             for command in commands {
                 self.measure.apply(command);
             }
+            if let Some(model) = self.measure.take_for_simulator() {
+                let choice = rig_state::RigChoice {
+                    name: model.name,
+                    rig: model.rig,
+                };
+                self.state.apply(AppCommand::UseModel {
+                    choice: Box::new(choice),
+                    params: Box::new(model.params),
+                    keep_controller: !model.with_record_controller,
+                });
+                self.state
+                    .apply(AppCommand::SetWorkspace(Workspace::Simulator));
+            }
             if let Some((name, json)) = self.measure.take_model_file() {
                 let outcome = files::save_file(
                     &self.save_target,

@@ -80,6 +80,13 @@ pub enum AppCommand {
     /// Run the simulator on this rig (a built-in one or a rig file), with the controller and
     /// effects as they are; the run starts over.
     UseRig(Box<RigChoice>),
+    /// Run the simulator on this model of this rig (a model handed over from the workspace),
+    /// from its start; with the simulator's own controller unless `keep_controller` is false.
+    UseModel {
+        choice: Box<RigChoice>,
+        params: Box<Params>,
+        keep_controller: bool,
+    },
     /// Change one fact of the rig in use (marked edited); the model follows live.
     SetRigFact {
         key: String,
@@ -339,6 +346,27 @@ impl AppState {
                 }
             }
             AppCommand::SetRigFact { key, value } => self.set_rig_fact(&key, value),
+            AppCommand::UseModel {
+                choice,
+                mut params,
+                keep_controller,
+            } => {
+                if keep_controller {
+                    params.controller = self.params().controller.clone();
+                }
+                match Simulation::new(*params, self.seed) {
+                    Ok(sim) => {
+                        self.simulation = sim;
+                        self.rig = *choice;
+                        self.trace.clear();
+                        self.accumulator_secs = 0.0;
+                        self.preset = None;
+                        self.playing = true;
+                        Ok(())
+                    }
+                    Err(e) => Err(format!("model not run: {e}")),
+                }
+            }
             AppCommand::SetEffect(effect, enabled) => {
                 let mut params = self.params().clone();
                 params.effects.set_enabled(effect, enabled);

@@ -96,9 +96,16 @@ pub struct Replay {
     pub warnings: Vec<String>,
 }
 
-/// Replays `record` on `model` (a model of the record's rig), with the sensor noise drawn
-/// from `seed`.
-pub fn replay(model: &Params, record: &Record, seed: u64) -> Result<Replay, ReplayError> {
+/// What a replay runs: the model under the record's first stated gains and its reference,
+/// which gains line is in force at each sample, the law's check, and the warnings so far.
+struct Setup {
+    params: Params,
+    in_force: Vec<usize>,
+    law: LawCheck,
+    warnings: Vec<String>,
+}
+
+fn setup(model: &Params, record: &Record) -> Result<Setup, ReplayError> {
     let schedule = &record.state_feedback;
     if schedule.is_empty() {
         return Err(ReplayError::NoController);
@@ -165,6 +172,38 @@ pub fn replay(model: &Params, record: &Record, seed: u64) -> Result<Replay, Repl
         .collect();
     params.controller.reference = ReferenceParams::from_samples(&relative_secs, &reference_m);
     params.excitation.kind = ExcitationKind::None;
+    Ok(Setup {
+        params,
+        in_force,
+        law,
+        warnings,
+    })
+}
+
+/// The record's experiment as a configuration for the simulator: `model` under the first
+/// gains the record states (with the velocity filter its law's check finds where unstated)
+/// and its reference, from its first measured position and angle. Later gains lines are not
+/// in it (a configuration has one set of gains; [`replay`] switches them).
+pub fn experiment(model: &Params, record: &Record) -> Result<Params, ReplayError> {
+    let mut params = setup(model, record)?.params;
+    params.initial.position_m = record.position_m.first().copied().unwrap_or(0.0);
+    params.initial.angle_rad = record.angle_rad.first().copied().unwrap_or(0.0);
+    params
+        .validate()
+        .map_err(|e| ReplayError::Simulation(e.to_string()))?;
+    Ok(params)
+}
+
+/// Replays `record` on `model` (a model of the record's rig), with the sensor noise drawn
+/// from `seed`.
+pub fn replay(model: &Params, record: &Record, seed: u64) -> Result<Replay, ReplayError> {
+    let Setup {
+        mut params,
+        in_force,
+        law,
+        mut warnings,
+    } = setup(model, record)?;
+    let schedule = &record.state_feedback;
     let plant = Plant::new(&params);
     let state = estimated_state(&plant, &params, record, 0, [0.0; 4]);
     let mut simulation = Simulation::from_state(params.clone(), seed, state)

@@ -141,3 +141,74 @@ fn the_real_runs_rig_shows_which_facts_its_header_and_its_rig_gave() {
         );
     }
 }
+
+#[test]
+fn the_fitted_model_runs_in_the_simulator_with_its_fitted_facts_marked() {
+    let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("#12").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 20);
+    let controller = harness.state().state.params().controller.clone();
+    harness.get_by_label("Fit").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 400);
+    let fitted = harness.state().measure.model().clone();
+    harness.get_by_label("Run in the simulator").click();
+    harness.run_steps(2);
+    let state = &harness.state().state;
+    assert_eq!(state.workspace(), pendulab::app::Workspace::Simulator);
+    assert!(
+        state.rig().name.starts_with("fitted on mystery cart #12"),
+        "{}",
+        state.rig().name
+    );
+    assert_eq!(state.params().motor.driver_gain, fitted.motor.driver_gain);
+    // A mystery cart states no controller: the simulator keeps its own.
+    assert_eq!(state.params().controller, controller);
+    let marked: Vec<&str> = state
+        .rig()
+        .rig
+        .facts()
+        .filter(|(_, fact)| fact.origin == pendulab::rig::Origin::Fitted)
+        .map(|(key, _)| key)
+        .collect();
+    assert!(marked.contains(&"driver_gain"), "{marked:?}");
+}
+
+#[test]
+fn the_real_run_goes_to_the_simulator_under_its_stated_gains() {
+    let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label("ENME403 lab cart").click();
+    harness.run_steps(2);
+    harness.get_by_label("Run in the simulator").click();
+    harness.run_steps(2);
+    let state = &harness.state().state;
+    let record = harness.state().measure.record().expect("loaded");
+    let params = state.params();
+    assert_eq!(
+        params.controller.mode,
+        pendulab::control::ControllerMode::StateFeedback
+    );
+    let stated = &record.state_feedback[0];
+    assert_eq!(
+        params.controller.state_feedback.kx_v_per_m,
+        stated.kx_v_per_m
+    );
+    assert_eq!(
+        params.controller.state_feedback.kphi_v_per_rad,
+        stated.kphi_v_per_rad
+    );
+    assert!(
+        !params.controller.reference.steps.is_empty(),
+        "the reference came along"
+    );
+    assert_eq!(params.initial.position_m, record.position_m[0]);
+    assert_eq!(params.motor.drive, pendulab::params::DriveKind::Gear);
+    // It balances on the simulator as the lab cart did.
+    harness.state_mut().state.run_for(10.0);
+    assert!(harness.state().state.simulation().status().is_running());
+}

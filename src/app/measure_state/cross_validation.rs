@@ -2,11 +2,15 @@
 //! whole run, its first half or its second), the fitted model saved as the CLI's model JSON
 //! (`identify::saved`, `pendulab fit --save-model`), and a saved model loaded to be judged on
 //! the record in use. Fit on the first half, save, take the second half, load: the fits shown
-//! are then of data the model was not fitted on (Ljung 16.4, cross-validation).
+//! are then of data the model was not fitted on (Ljung 16.4, cross-validation). And the model
+//! handed to the simulator, with its fitted facts marked and the record's controller, to tune
+//! the cart as the lab tuned the real one.
 
+use crate::identify::replay::{experiment, ReplayError};
 use crate::identify::saved::SavedModel;
+use crate::rig::Origin;
 
-use super::{LoadedModel, MeasureState, Stretch};
+use super::{LoadedModel, MeasureState, ModelForSimulator, Stretch};
 
 impl Stretch {
     /// From and to, s after the record's first sample, of a record `duration_secs` long
@@ -112,5 +116,36 @@ impl MeasureState {
             }
             Err(error) => self.message = Some(format!("{name} not loaded: {error}")),
         }
+    }
+
+    /// The model for the simulator: its rig with every fact the model changed marked fitted,
+    /// and the record's experiment (its first stated gains, its reference, its first state)
+    /// when it states one, else the model for the simulator's own controller.
+    pub(super) fn prepare_for_simulator(&mut self) {
+        let Some(record) = &self.record else {
+            self.message = Some("load a measurement first".into());
+            return;
+        };
+        let mut rig = record.rig.clone();
+        rig.follow(&self.model, Origin::Fitted);
+        let (params, with_record_controller) = match experiment(&self.model, record) {
+            Ok(params) => (params, true),
+            Err(ReplayError::NoController) => (self.model.clone(), false),
+            Err(error) => {
+                self.message = Some(format!("not handed to the simulator: {error}"));
+                return;
+            }
+        };
+        let what = if self.has_fitted() {
+            "fitted on"
+        } else {
+            "white box of"
+        };
+        self.for_simulator = Some(ModelForSimulator {
+            name: format!("{what} {}", self.source),
+            rig,
+            params,
+            with_record_controller,
+        });
     }
 }

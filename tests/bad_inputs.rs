@@ -9,9 +9,11 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::process::Command;
 
+use pendulab::app::rig_state::RigChoice;
 use pendulab::app::{AppCommand, MeasureCommand, PendulabApp};
 use pendulab::measurement::{ColumnMapping, Record};
 use pendulab::params::Params;
+use pendulab::rig::{FactValue, Origin, Rig};
 
 /// Runs `case`, which must return an error message containing `words`, without panicking.
 fn refuses(what: &str, words: &str, case: impl FnOnce() -> Result<(), String>) -> usize {
@@ -256,6 +258,30 @@ fn app_commands_refused_keep_what_was_loaded() {
     app.state.apply(AppCommand::LoadPreset("thesis-2m".into()));
     assert!(app.state.message().unwrap_or("").contains("thesis-2m"));
     assert_eq!(app.state.params(), &before);
+    // Rig facts no cart has, and a rig that makes no cart: refused, nothing changed.
+    for (key, value) in [
+        ("cart_mass_kg", FactValue::Number(-1.0)),
+        ("sample_time_s", FactValue::Number(10.0)),
+        ("gear_ratio", FactValue::Number(f64::NAN)),
+        ("drive", FactValue::Number(1.0)),
+    ] {
+        app.state.apply(AppCommand::SetRigFact {
+            key: key.into(),
+            value,
+        });
+        let message = app.state.message().unwrap_or_default().to_string();
+        assert!(message.contains(key), "{key}: {message}");
+        assert_eq!(app.state.params(), &before);
+    }
+    let impossible = Rig::parse("stick_com_m: 2.9\nstick_length_m: 0.1\n", Origin::RigFile)
+        .expect("each fact is in range");
+    app.state.apply(AppCommand::UseRig(Box::new(RigChoice {
+        name: "impossible.rig".into(),
+        rig: impossible,
+    })));
+    assert!(app.state.message().unwrap_or("").contains("rig not used"));
+    assert_eq!(app.state.params(), &before);
+    assert_eq!(app.state.rig().name, "thesis");
 
     app.measure.apply(MeasureCommand::LoadMystery {
         hidden: None,
@@ -275,6 +301,14 @@ fn app_commands_refused_keep_what_was_loaded() {
         MeasureCommand::SetRig("mars".into()),
         // A mystery cart's record states no controller to replay.
         MeasureCommand::Replay,
+        MeasureCommand::LoadModel {
+            name: "model.json".into(),
+            text: "{\"format\": \"pendulab-model-1\"".into(),
+        },
+        MeasureCommand::LoadModel {
+            name: "model.json".into(),
+            text: "{\"format\": \"pendulab-model-9\", \"rig\": {}}".into(),
+        },
     ] {
         app.measure.apply(MeasureCommand::DismissMessage);
         app.measure.apply(command.clone());

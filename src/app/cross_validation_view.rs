@@ -57,7 +57,7 @@ pub fn cross_validation_ui(
         if ui
             .add_enabled(!busy, egui::Button::new("Save model"))
             .on_hover_text(
-                "the model and its fitted values as JSON (as `pendulab fit --save-model` writes)",
+                "the model and its fitted values as JSON (as `pendulab fit --save` writes)",
             )
             .clicked()
         {
@@ -93,6 +93,9 @@ pub fn cross_validation_ui(
         None => "model: the white box, not fitted".to_string(),
     };
     ui.label(model_line);
+    if let Some(words) = judged_line(state) {
+        ui.label(words);
+    }
     let figures = |fits: Option<crate::identify::predict::Fits>| {
         fits.map_or("–".to_string(), |f| {
             format!("x {:.1} %, φ {:.1} %", f.fit_x, f.fit_phi)
@@ -109,4 +112,41 @@ pub fn cross_validation_ui(
          segment fit: each segment's start is fitted to its own data (not a prediction)",
     );
     commands
+}
+
+/// Where the model was fitted and what it is judged on, for the figures' head: `None` for a
+/// model of the workspace judged on the whole record (the figures say all). A loaded model
+/// judged on a stretch of the same source that its fit did not touch is called held out.
+pub fn judged_line(state: &MeasureState) -> Option<String> {
+    let record = state.record()?;
+    let loaded = state.loaded_model();
+    if state.stretch() == Stretch::Whole && loaded.is_none() {
+        return None;
+    }
+    let span = state.stretch_span_secs();
+    let mut words = format!("judged on {}", state.stretch().label());
+    if let Some((from, to)) = span {
+        words.push_str(&format!(" ({from:.2} to {to:.2} s)"));
+    }
+    if let Some(loaded) = loaded {
+        words.push_str(&format!(
+            "; model {}, fitted on {}",
+            loaded.name,
+            span_words(loaded.fitted_on.span_secs)
+        ));
+        let same_source = loaded.fitted_on.source.as_deref() == record.rig.text("source");
+        // Disjoint stretches of the same record (within half a sample: a span ends before
+        // the sample at its end).
+        let half_sample = 0.5 * record.sample_time_secs;
+        let held_out = match (loaded.fitted_on.span_secs, span) {
+            (Some((fit_from, fit_to)), Some((from, to))) => {
+                fit_to <= from + half_sample || fit_from >= to - half_sample
+            }
+            _ => false,
+        };
+        if same_source && held_out {
+            words.push_str(": data the model was not fitted on");
+        }
+    }
+    Some(words)
 }

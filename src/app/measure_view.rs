@@ -201,6 +201,9 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
             "each segment's start fitted to its own data: how well the dynamics follow the data, not a prediction; what Fit and Diagnose minimise",
         );
     }
+    if let Some(words) = super::cross_validation_view::judged_line(state) {
+        ui.label(egui::RichText::new(words).strong());
+    }
     let t = &record.time_secs;
     let height = (ui.available_height() / 4.2).max(70.0);
     let link = egui::Id::unique("measure_time_axis");

@@ -222,7 +222,7 @@ impl PendulabApp {
         self.inbox.receive_dropped(ui);
         for arrived in self.inbox.take() {
             match arrived {
-                // A saved model (as "Save model" and `pendulab fit --save-model` write it) is
+                // A saved model (as "Save model" and `pendulab fit --save` write it) is
                 // judged on the workspace's record.
                 Ok((name, text))
                     if name.to_ascii_lowercase().ends_with(".json")

@@ -70,6 +70,11 @@ fn a_model_fitted_on_the_first_half_is_saved_and_judged_on_the_second() {
         .ledger()
         .last()
         .is_some_and(|entry| entry.label.starts_with("model pendulab-model.json")));
+    // The figures say what the model is judged on, and that it was not fitted on it.
+    assert!(harness
+        .query_all_by_label_contains("data the model was not fitted on")
+        .next()
+        .is_some());
     // Both figures are shown, named.
     assert!(harness
         .query_all_by_label_contains("judged on its second half: prediction x")

@@ -191,7 +191,17 @@ try {
   const openRealRunMs = await page.evaluate(() => window.wasmBindings.pendulab_open_real_run());
   const opened = await waitIdle('the real run\'s figures', 60000);
   if (!(opened.measure_samples > 20000) || !opened.measure_fits) fail(`the real run did not open: ${JSON.stringify(opened)}`);
-  const realRunIdle = summary(await intervals(2000));
+  // The frames with the 1 kHz record on screen and nothing pending: the plots draw it
+  // decimated (`app::lines`), so a frame costs about what an idle one does.
+  await page.waitForTimeout(1000);
+  const realRunIdle = summary(await intervals(3000));
+  const realRunUpdates = [];
+  for (let k = 0; k < 10; k++) {
+    const u = (await state()).update_ms;
+    if (typeof u === 'number') realRunUpdates.push(u);
+    await page.waitForTimeout(200);
+  }
+  const realRunUpdate = realRunUpdates.length ? summary(realRunUpdates) : null;
   shots.real_run = await view('real-run');
   await page.evaluate(() => window.wasmBindings.pendulab_measure('first_half'));
   const fitStarted = Date.now();
@@ -216,7 +226,11 @@ try {
     fail(`the saved model was not judged on the second half: ${JSON.stringify(crossed)}`);
   }
   shots.cross_validation = await view('cross-validation');
+  // The replay on the rig's stated facts (a model fitted for prediction on half the run may
+  // not balance in a free run: BENCHMARKS.md, "Replaying the real run").
   await page.evaluate(() => window.wasmBindings.pendulab_measure('whole'));
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('white_box'));
+  await waitIdle('the white box on the whole run', 60000);
   const replayStarted = Date.now();
   await page.evaluate(() => window.wasmBindings.pendulab_measure('replay'));
   const replayed = await waitForState((s) => s.replay_fits !== null, 60000);
@@ -224,7 +238,7 @@ try {
   if (!replayed.replay_fits || !(replayed.replay_fits[0] > 50)) fail(`the replay did not run: ${JSON.stringify(replayed)}`);
   shots.replay = await view('replay');
   const realRun = {
-    open_ms_in_wasm: openRealRunMs, frames_idle: realRunIdle, fit_first_half_ms: fitMs,
+    open_ms_in_wasm: openRealRunMs, frames_idle: realRunIdle, update_ms_idle: realRunUpdate, fit_first_half_ms: fitMs,
     held_out_prediction: crossed.measure_fits, held_out_segment_fit: crossed.measure_segment_fits,
     replay_ms: replayMs, replay_fits: replayed.replay_fits, screenshots: shots,
   };

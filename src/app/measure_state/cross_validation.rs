@@ -1,6 +1,6 @@
 //! Cross-validation in the workspace: the stretch of the record the model is judged on (the
 //! whole run, its first half or its second), the fitted model saved as the CLI's model JSON
-//! (`identify::saved`, `pendulab fit --save-model`), and a saved model loaded to be judged on
+//! (`identify::saved`, `pendulab fit --save`), and a saved model loaded to be judged on
 //! the record in use. Fit on the first half, save, take the second half, load: the fits shown
 //! are then of data the model was not fitted on (Ljung 16.4, cross-validation). And the model
 //! handed to the simulator, with its fitted facts marked and the record's controller, to tune
@@ -44,6 +44,15 @@ pub fn span_words(span_secs: Option<(f64, f64)>) -> String {
 }
 
 impl MeasureState {
+    /// The stretch in use, s from the loaded record's first sample (the frame a saved model's
+    /// `fitted_on.span_secs` is in), to its last sample; `None` for the whole record.
+    pub fn stretch_span_secs(&self) -> Option<(f64, f64)> {
+        let whole = self.whole.as_ref()?;
+        let duration_secs = whole.duration_secs();
+        let (from, to) = self.stretch.span_secs(duration_secs)?;
+        Some((from, to.min(duration_secs)))
+    }
+
     /// Judges the model on `stretch` of the loaded record; the model stays as it is.
     pub(super) fn use_stretch(&mut self, stretch: Stretch) {
         let Some(whole) = &self.whole else {

@@ -66,6 +66,8 @@ pub enum MeasureCommand {
     DismissMessage,
     /// Read the files opened from now on on this built-in rig (`thesis`, `enme403`).
     SetRig(String),
+    /// Read the files opened from now on on this rig (a rig file), shown by `name`.
+    UseRig { name: String, rig: Box<Rig> },
     /// The bundled real run, on its rig.
     LoadRealRun,
     /// Replay the record's experiment (its stated gains and reference) on the model.
@@ -165,8 +167,9 @@ pub struct MeasureState {
     /// The black-box comparison of the loaded record, once asked for, at its horizon.
     black_box: Option<OeComparison>,
     message: Option<String>,
-    /// The built-in rig files are read on.
+    /// The rig files are read on (a built-in one, or a rig file), and its name.
     rig_name: String,
+    rig: Rig,
     /// The replay of the record's experiment, once asked for, with the gains it ran.
     replay: Option<(Replay, Vec<StatedGains>)>,
     /// The record as loaded; `record` is the stretch of it in use.
@@ -205,6 +208,7 @@ impl Default for MeasureState {
             black_box: None,
             message: None,
             rig_name: "thesis".into(),
+            rig: Rig::thesis(),
             replay: None,
             whole: None,
             stretch: Stretch::Whole,
@@ -307,7 +311,7 @@ impl MeasureState {
         self.message.as_deref()
     }
 
-    /// The built-in rig files are read on.
+    /// The name of the rig files are read on (a built-in rig's, or a rig file's).
     pub fn rig_name(&self) -> &str {
         &self.rig_name
     }
@@ -369,11 +373,7 @@ impl MeasureState {
                 name,
                 text,
                 mapping,
-            } => match Rig::built_in(&self.rig_name)
-                .map_err(|e| e.to_string())
-                .and_then(|rig| {
-                    Record::from_csv_on(&text, &mapping, &rig).map_err(|e| e.to_string())
-                }) {
+            } => match Record::from_csv_on(&text, &mapping, &self.rig) {
                 Ok(record) => {
                     self.load(record, name);
                     self.mystery = None;
@@ -381,19 +381,28 @@ impl MeasureState {
                 Err(error) => self.message = Some(format!("{name} not loaded: {error}")),
             },
             MeasureCommand::SetRig(name) => match Rig::built_in(&name) {
-                Ok(_) => self.rig_name = name,
+                Ok(rig) => {
+                    self.rig_name = name;
+                    self.rig = rig;
+                }
                 Err(error) => self.message = Some(error.to_string()),
             },
+            MeasureCommand::UseRig { name, rig } => {
+                self.rig_name = name;
+                self.rig = *rig;
+            }
             MeasureCommand::LoadRealRun => {
                 let loaded = Rig::built_in("enme403")
                     .map_err(|e| e.to_string())
                     .and_then(|rig| {
                         Record::from_csv_on(REAL_RUN_CSV, &ColumnMapping::default(), &rig)
+                            .map(|record| (rig, record))
                             .map_err(|e| e.to_string())
                     });
                 match loaded {
-                    Ok(record) => {
+                    Ok((rig, record)) => {
                         self.rig_name = "enme403".into();
+                        self.rig = rig;
                         self.load(record, REAL_RUN_SOURCE.into());
                         self.mystery = None;
                     }

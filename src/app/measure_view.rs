@@ -72,9 +72,15 @@ pub fn controls_ui(
                 for name in crate::rig::Rig::built_in_names() {
                     ui.selectable_value(&mut rig, name.to_string(), name);
                 }
+                let current = state.rig_name();
+                if !crate::rig::Rig::built_in_names().contains(&current) {
+                    ui.selectable_value(&mut rig, current.to_string(), current);
+                }
             })
             .response
-            .on_hover_text("the built-in rig files opened from now on are read on");
+            .on_hover_text(
+                "the rig files opened from now on are read on (a dropped .rig file is added)",
+            );
         if rig != state.rig_name() {
             commands.push(MeasureCommand::SetRig(rig));
         }

@@ -245,14 +245,18 @@ impl PendulabApp {
                             .apply(AppCommand::Report(format!("{name} not loaded: {error}"))),
                     }
                 }
-                // A rig file runs the simulator on its cart.
+                // A rig file runs the simulator on its cart, and the measurement files opened
+                // next are read on it; the workspace shown stays.
                 Ok((name, text)) if name.to_ascii_lowercase().ends_with(".rig") => {
                     match crate::rig::Rig::parse(&text, crate::rig::Origin::RigFile) {
                         Ok(rig) => {
+                            // The measurement files opened next are read on it too.
+                            self.measure.apply(MeasureCommand::UseRig {
+                                name: name.clone(),
+                                rig: Box::new(rig.clone()),
+                            });
                             let choice = rig_state::RigChoice { name, rig };
                             self.state.apply(AppCommand::UseRig(Box::new(choice)));
-                            self.state
-                                .apply(AppCommand::SetWorkspace(Workspace::Simulator));
                         }
                         Err(error) => self
                             .state

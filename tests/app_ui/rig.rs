@@ -177,3 +177,38 @@ fn a_geared_cart_is_drawn_on_a_rack_with_its_pinion() {
     assert!(!texts.iter().any(|t| t.contains("drive, magnified")));
     assert!(!texts.iter().any(|t| t.starts_with("worm: ")));
 }
+
+#[test]
+fn a_dropped_rig_file_is_the_rig_the_next_measurement_is_read_on() {
+    let mut harness = harness();
+    let rig_text =
+        "rig: our bench cart\ncart_mass_kg: 0.9 ±10%\nsample_time_s: 0.02\nstick_length_m: 0.8\n";
+    harness
+        .state()
+        .inbox
+        .push("bench.rig".into(), Ok(rig_text.as_bytes().to_vec()));
+    harness.run_steps(2);
+    assert_eq!(harness.state().measure.rig_name(), "bench.rig");
+    // A run of 8 s at 20 ms that states nothing of its rig.
+    let mut csv = String::from("t,vc,x,phi\n");
+    for k in 0..400 {
+        let t = 0.02 * f64::from(k);
+        let (vc, x, phi) = (0.5 * (3.0 * t).sin(), 0.1 * t.sin(), 0.01 * (2.0 * t).cos());
+        csv.push_str(&format!("{t},{vc},{x},{phi}\n"));
+    }
+    harness
+        .state()
+        .inbox
+        .push("run.csv".into(), Ok(csv.into_bytes()));
+    harness.run_steps(2);
+    let measure = &harness.state().measure;
+    let record = measure
+        .record()
+        .unwrap_or_else(|| panic!("{:?}", measure.message()));
+    assert_eq!(record.sample_time_secs, 0.02);
+    assert_eq!(record.rig.number("cart_mass_kg"), Some(0.9));
+    assert_eq!(
+        record.rig.fact("cart_mass_kg").map(|f| f.origin.clone()),
+        Some(Origin::RigFile)
+    );
+}

@@ -256,6 +256,44 @@ impl Segment {
     }
 }
 
+/// The points of a scatter plot that show in a plot of `cells` (columns, rows) over their
+/// bounding box: the first point of each cell, in order. A plot draws each point as a small
+/// disc of many triangles; a 1 kHz record's 12 000 points in a plot 170 pixels wide land on
+/// far fewer distinct pixels, and a cell of about the disc's radius keeps the cloud's look (an
+/// occupancy grid, as a scatter plot's binning in datashader does). Points that are not
+/// finite are dropped.
+pub fn thin_scatter(points: &[[f64; 2]], cells: (usize, usize)) -> Vec<[f64; 2]> {
+    let finite = || {
+        points
+            .iter()
+            .filter(|p| p[0].is_finite() && p[1].is_finite())
+    };
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in finite() {
+        for axis in 0..2 {
+            lo[axis] = lo[axis].min(p[axis]);
+            hi[axis] = hi[axis].max(p[axis]);
+        }
+    }
+    let (columns, rows) = (cells.0.max(1), cells.1.max(1));
+    let cell_of = |value: f64, axis: usize, count: usize| {
+        let span = hi[axis] - lo[axis];
+        if span > 0.0 {
+            (((value - lo[axis]) / span) * count as f64).min(count as f64 - 1.0) as usize
+        } else {
+            0
+        }
+    };
+    let mut taken = vec![false; columns * rows];
+    finite()
+        .filter(|p| {
+            let cell = cell_of(p[1], 1, rows) * columns + cell_of(p[0], 0, columns);
+            !std::mem::replace(&mut taken[cell], true)
+        })
+        .copied()
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -512,5 +550,27 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_thinned_scatter_keeps_one_point_a_cell_and_the_clouds_extent() {
+        // 12 000 points on a circle: a cloud drawn over a 100 x 50 grid.
+        let points: Vec<[f64; 2]> = (0..12_000)
+            .map(|k| {
+                let a = f64::from(k) * 0.001;
+                [a.cos(), 0.5 * a.sin()]
+            })
+            .chain([[f64::NAN, 0.0]])
+            .collect();
+        let thinned = super::thin_scatter(&points, (100, 50));
+        assert!(thinned.len() < 400, "{} points", thinned.len());
+        assert!(thinned.len() > 100, "{} points", thinned.len());
+        let extent = |axis: usize, pick: fn(f64, f64) -> f64| {
+            thinned.iter().map(|p| p[axis]).fold(thinned[0][axis], pick)
+        };
+        assert!(extent(0, f64::max) > 0.99 && extent(0, f64::min) < -0.99);
+        assert!(extent(1, f64::max) > 0.49 && extent(1, f64::min) < -0.49);
+        assert!(thinned.iter().all(|p| p[0].is_finite()));
+        assert!(super::thin_scatter(&[], (10, 10)).is_empty());
     }
 }

@@ -337,7 +337,11 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     });
 }
 
-/// The x residual against a signal, every other sample.
+/// The scatter's cell, points: about a disc's radius (`radius(1.5)`), see
+/// [`lines::thin_scatter`].
+const SCATTER_CELL_POINTS: f32 = 2.0;
+
+/// The x residual against a signal, its points thinned to those that show.
 fn scatter_ui(
     ui: &mut egui::Ui,
     id: &str,
@@ -352,12 +356,9 @@ fn scatter_ui(
         .x_axis_label(x_label)
         .y_axis_label("x residual (m)")
         .show(ui, |plot| {
-            let points: Vec<[f64; 2]> = x
-                .iter()
-                .zip(residual)
-                .step_by(2)
-                .map(|(u, e)| [*u, *e])
-                .collect();
+            let points: Vec<[f64; 2]> = x.iter().zip(residual).map(|(u, e)| [*u, *e]).collect();
+            let size = plot.transform().frame().size() / SCATTER_CELL_POINTS;
+            let points = lines::thin_scatter(&points, (size.x as usize, size.y as usize));
             plot.points(
                 Points::new(x_label, points)
                     .radius(1.5)

@@ -203,6 +203,22 @@ try {
   }
   const realRunUpdate = realRunUpdates.length ? summary(realRunUpdates) : null;
   shots.real_run = await view('real-run');
+  // Panning the x plot (all the workspace's time plots follow): the frames while dragging.
+  const panFrames = page.evaluate(() => new Promise((resolve) => {
+    const gaps = [];
+    let last = performance.now();
+    const start = last;
+    function tick(now) { gaps.push(now - last); last = now; if (now - start < 2500) requestAnimationFrame(tick); else resolve(gaps); }
+    requestAnimationFrame(tick);
+  }));
+  await page.mouse.move(950, 170);
+  await page.mouse.down();
+  for (let k = 1; k <= 30; k++) {
+    await page.mouse.move(950 - 10 * k, 170);
+    await page.waitForTimeout(50);
+  }
+  await page.mouse.up();
+  const realRunPanning = summary(await panFrames);
   await page.evaluate(() => window.wasmBindings.pendulab_measure('first_half'));
   const fitStarted = Date.now();
   await page.evaluate(() => window.wasmBindings.pendulab_measure('fit'));
@@ -238,7 +254,7 @@ try {
   if (!replayed.replay_fits || !(replayed.replay_fits[0] > 50)) fail(`the replay did not run: ${JSON.stringify(replayed)}`);
   shots.replay = await view('replay');
   const realRun = {
-    open_ms_in_wasm: openRealRunMs, frames_idle: realRunIdle, update_ms_idle: realRunUpdate, fit_first_half_ms: fitMs,
+    open_ms_in_wasm: openRealRunMs, frames_idle: realRunIdle, frames_panning: realRunPanning, update_ms_idle: realRunUpdate, fit_first_half_ms: fitMs,
     held_out_prediction: crossed.measure_fits, held_out_segment_fit: crossed.measure_segment_fits,
     replay_ms: replayMs, replay_fits: replayed.replay_fits, screenshots: shots,
   };

@@ -4,7 +4,7 @@
 //! (BENCHMARKS.md) is this plus the renderer's time. Figures and machine in BENCHMARKS.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use pendulab::app::{AppCommand, MeasureCommand, PendulabApp, Workspace};
+use pendulab::app::{files, AppCommand, MeasureCommand, PendulabApp, Workspace};
 use pendulab::params::Params;
 
 /// A context and the app after a few frames (fonts installed, layout settled) and 60 s run.
@@ -71,7 +71,10 @@ fn real_run(c: &mut Criterion) {
     app.state
         .apply(AppCommand::SetWorkspace(Workspace::Measurement));
     group.bench_function("open", |b| {
-        b.iter(|| app.measure.apply(MeasureCommand::LoadRealRun))
+        b.iter(|| {
+            app.measure
+                .apply(MeasureCommand::LoadRealRun(files::REAL_RUN_CSV.into()))
+        })
     });
     group.bench_function("replay", |b| {
         b.iter(|| app.measure.apply(MeasureCommand::Replay))

@@ -8,6 +8,64 @@ use std::rc::Rc;
 
 use crate::params::Params;
 
+/// The bundled real run: the ENME403 lab cart's closed loop of 2019-05-08 (the test copy, with
+/// the reference and gains its README states), read on the built-in `enme403` rig. Natively
+/// it is part of the program; the web build fetches it ([`REAL_RUN_URL`]), which keeps its
+/// megabyte out of the wasm the page loads first.
+#[cfg(not(target_arch = "wasm32"))]
+pub const REAL_RUN_CSV: &str = include_str!("../../tests/data/ucant_pend_set1.csv");
+
+/// Where the web build serves the bundled real run: beside the page (Trunk copies it,
+/// `web/index.html`).
+pub const REAL_RUN_URL: &str = "ucant_pend_set1.csv";
+
+/// The name the bundled real run arrives under in the [`FileInbox`]: the app loads it as the
+/// real run, on its rig.
+pub const REAL_RUN_FILE: &str = "ucant_pend_set1.csv (the bundled real run)";
+
+/// Puts the bundled real run into `inbox`: at once natively, when the browser has fetched it
+/// in the web build.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn fetch_real_run(inbox: &FileInbox, _ctx: &egui::Context) {
+    inbox.push(REAL_RUN_FILE.into(), Ok(REAL_RUN_CSV.as_bytes().to_vec()));
+}
+
+/// Puts the bundled real run into `inbox`: at once natively, when the browser has fetched it
+/// in the web build.
+#[cfg(target_arch = "wasm32")]
+pub fn fetch_real_run(inbox: &FileInbox, ctx: &egui::Context) {
+    let inbox = inbox.clone();
+    let ctx = ctx.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        let text = fetch_text(REAL_RUN_URL).await;
+        inbox.push(REAL_RUN_FILE.into(), text.map(String::into_bytes));
+        ctx.request_repaint();
+    });
+}
+
+/// The text at `url`, fetched by the browser; an error in words.
+#[cfg(target_arch = "wasm32")]
+async fn fetch_text(url: &str) -> Result<String, String> {
+    use wasm_bindgen::JsCast as _;
+    use wasm_bindgen_futures::JsFuture;
+    let fail = |what: &str| format!("{url} could not be fetched: {what}");
+    let window = web_sys::window().ok_or_else(|| fail("no window"))?;
+    let response = JsFuture::from(window.fetch_with_str(url))
+        .await
+        .map_err(|_| fail("no connection"))?
+        .dyn_into::<web_sys::Response>()
+        .map_err(|_| fail("no response"))?;
+    if !response.ok() {
+        return Err(fail(&format!("HTTP {}", response.status())));
+    }
+    let text = response.text().map_err(|_| fail("no body"))?;
+    JsFuture::from(text)
+        .await
+        .ok()
+        .and_then(|value| value.as_string())
+        .ok_or_else(|| fail("the body is not text"))
+}
+
 /// Where the desktop app puts the files it saves (the browser always offers a download).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum SaveTarget {

@@ -22,9 +22,6 @@ use crate::rig::Rig;
 
 pub mod cross_validation;
 
-/// The bundled real run: the ENME403 lab cart's closed loop of 2019-05-08 (the test copy, with
-/// the reference and gains its README states), read on the built-in `enme403` rig.
-pub const REAL_RUN_CSV: &str = include_str!("../../tests/data/ucant_pend_set1.csv");
 /// Where the bundled real run came from, as the workspace names it.
 pub const REAL_RUN_SOURCE: &str = "ENME403 lab cart, University of Canterbury, 2019-05-08 \
                                    (mcdiarmid/enme403-control-systems-lab)";
@@ -68,8 +65,8 @@ pub enum MeasureCommand {
     SetRig(String),
     /// Read the files opened from now on on this rig (a rig file), shown by `name`.
     UseRig { name: String, rig: Box<Rig> },
-    /// The bundled real run, on its rig.
-    LoadRealRun,
+    /// The bundled real run's text (`files::fetch_real_run`), read on its rig.
+    LoadRealRun(String),
     /// Replay the record's experiment (its stated gains and reference) on the model.
     Replay,
     /// Replay it with these gains in place of the stated ones: what the cart would have done.
@@ -391,11 +388,11 @@ impl MeasureState {
                 self.rig_name = name;
                 self.rig = *rig;
             }
-            MeasureCommand::LoadRealRun => {
+            MeasureCommand::LoadRealRun(text) => {
                 let loaded = Rig::built_in("enme403")
                     .map_err(|e| e.to_string())
                     .and_then(|rig| {
-                        Record::from_csv_on(REAL_RUN_CSV, &ColumnMapping::default(), &rig)
+                        Record::from_csv_on(&text, &ColumnMapping::default(), &rig)
                             .map(|record| (rig, record))
                             .map_err(|e| e.to_string())
                     });

@@ -55,7 +55,7 @@ pub fn controls_ui(
             ))
             .clicked()
         {
-            commands.push(MeasureCommand::LoadRealRun);
+            super::files::fetch_real_run(inbox, ui.ctx());
         }
     });
     ui.horizontal(|ui| {

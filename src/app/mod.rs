@@ -222,6 +222,12 @@ impl PendulabApp {
         self.inbox.receive_dropped(ui);
         for arrived in self.inbox.take() {
             match arrived {
+                // The bundled real run, fetched (`files::fetch_real_run`), on its rig.
+                Ok((name, text)) if name == files::REAL_RUN_FILE => {
+                    self.measure.apply(MeasureCommand::LoadRealRun(text));
+                    self.state
+                        .apply(AppCommand::SetWorkspace(Workspace::Measurement));
+                }
                 // A saved model (as "Save model" and `pendulab fit --save` write it) is
                 // judged on the workspace's record.
                 Ok((name, text))

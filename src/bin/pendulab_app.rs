@@ -212,22 +212,18 @@ mod web {
     }
 
     /// Opens the bundled real run (24.6 s at 1 kHz) in the measurement workspace, as its
-    /// button does; the milliseconds it took (reading, the white box's prediction and
-    /// analysis), measured here in wasm.
+    /// button does: the page fetches it, and the app reads it on its rig when it arrives.
     #[wasm_bindgen]
-    pub fn pendulab_open_real_run() -> f64 {
-        use pendulab::app::{AppCommand, MeasureCommand, Workspace};
+    pub fn pendulab_open_real_run() {
+        use pendulab::app::AppCommand;
         with_app(|app| {
             if app.state.show_rig() {
                 app.state.apply(AppCommand::ToggleRigPanel);
             }
-            app.state
-                .apply(AppCommand::SetWorkspace(Workspace::Measurement));
-            let started = web_time::Instant::now();
-            app.measure.apply(MeasureCommand::LoadRealRun);
-            started.elapsed().as_secs_f64() * 1e3
-        })
-        .unwrap_or(f64::NAN)
+            if let Some(ctx) = &app.egui_ctx {
+                pendulab::app::files::fetch_real_run(&app.inbox, ctx);
+            }
+        });
     }
 
     /// One of the workspace's buttons, by name: `fit`, `whole`, `first_half`, `second_half`,

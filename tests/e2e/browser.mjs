@@ -188,7 +188,12 @@ try {
   if (rigMessage !== 'ok' || onRig.drive !== 'gear') fail(`the lab cart's rig is not in use: ${rigMessage} ${JSON.stringify(onRig)}`);
   await page.evaluate(() => window.wasmBindings.pendulab_run_secs(2));
   const shots = { rig_panel: await view('rig-panel') };
-  const openRealRunMs = await page.evaluate(() => window.wasmBindings.pendulab_open_real_run());
+  // Opening it: the page fetches the CSV, the app reads it (24 589 rows), predicts it with the
+  // white box and analyses the residuals; timed from the button to the record in the state.
+  const openStarted = Date.now();
+  await page.evaluate(() => window.wasmBindings.pendulab_open_real_run());
+  await waitForState((s) => s.measure_samples > 20000, 30000);
+  const openRealRunMs = Date.now() - openStarted;
   const opened = await waitIdle('the real run\'s figures', 60000);
   if (!(opened.measure_samples > 20000) || !opened.measure_fits) fail(`the real run did not open: ${JSON.stringify(opened)}`);
   // The frames with the 1 kHz record on screen and nothing pending: the plots draw it
@@ -254,7 +259,7 @@ try {
   if (!replayed.replay_fits || !(replayed.replay_fits[0] > 50)) fail(`the replay did not run: ${JSON.stringify(replayed)}`);
   shots.replay = await view('replay');
   const realRun = {
-    open_ms_in_wasm: openRealRunMs, frames_idle: realRunIdle, frames_panning: realRunPanning, update_ms_idle: realRunUpdate, fit_first_half_ms: fitMs,
+    open_ms: openRealRunMs, frames_idle: realRunIdle, frames_panning: realRunPanning, update_ms_idle: realRunUpdate, fit_first_half_ms: fitMs,
     held_out_prediction: crossed.measure_fits, held_out_segment_fit: crossed.measure_segment_fits,
     replay_ms: replayMs, replay_fits: replayed.replay_fits, screenshots: shots,
   };

@@ -172,6 +172,14 @@ try {
   // second half, and the lab's experiment replayed; each view screenshotted into
   // target/e2e/ (checked not blank) for a reader to look at.
   mkdirSync(shotsDir, { recursive: true });
+  // The workspace's controls scroll (egui's scroll area, by the mouse wheel over them): to
+  // the top, then down by `down` points, before a screenshot.
+  const scrollControls = async (down) => {
+    await page.mouse.move(250, 500);
+    await page.mouse.wheel(0, -5000);
+    await page.waitForTimeout(300);
+    if (down > 0) await page.mouse.wheel(0, down);
+  };
   const view = async (name) => {
     await page.waitForTimeout(400);
     const png = await page.screenshot({ path: join(shotsDir, `${name}.png`) });
@@ -246,7 +254,9 @@ try {
   if (crossed.measure_loaded_model !== 'pendulab-model.json' || crossed.measure_stretch !== 'SecondHalf') {
     fail(`the saved model was not judged on the second half: ${JSON.stringify(crossed)}`);
   }
+  await scrollControls(5000);
   shots.cross_validation = await view('cross-validation');
+  await scrollControls(0);
   // The replay on the rig's stated facts (a model fitted for prediction on half the run may
   // not balance in a free run: BENCHMARKS.md, "Replaying the real run").
   await page.evaluate(() => window.wasmBindings.pendulab_measure('whole'));
@@ -257,7 +267,9 @@ try {
   const replayed = await waitForState((s) => s.replay_fits !== null, 60000);
   const replayMs = Date.now() - replayStarted;
   if (!replayed.replay_fits || !(replayed.replay_fits[0] > 50)) fail(`the replay did not run: ${JSON.stringify(replayed)}`);
+  await scrollControls(400);
   shots.replay = await view('replay');
+  await scrollControls(0);
   const realRun = {
     open_ms: openRealRunMs, frames_idle: realRunIdle, frames_panning: realRunPanning, update_ms_idle: realRunUpdate, fit_first_half_ms: fitMs,
     held_out_prediction: crossed.measure_fits, held_out_segment_fit: crossed.measure_segment_fits,

@@ -79,6 +79,11 @@ fn real_run(c: &mut Criterion) {
     group.bench_function("replay", |b| {
         b.iter(|| app.measure.apply(MeasureCommand::Replay))
     });
+    // The frame's set-up does not depend on the benches above having run (a filter may skip
+    // them).
+    app.measure
+        .apply(MeasureCommand::LoadRealRun(files::REAL_RUN_CSV.into()));
+    app.measure.apply(MeasureCommand::Replay);
     assert!(
         app.measure.replay().is_some(),
         "{:?}",

@@ -11,6 +11,9 @@ use super::measure_state::{MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
 use super::theme;
 
+/// The height of each of the replay's plots, points.
+const REPLAY_PLOT_HEIGHT: f32 = 90.0;
+
 /// The replay section of the workspace's controls, for a record that states its controller.
 pub fn replay_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<MeasureCommand> {
     let mut commands = Vec::new();
@@ -107,11 +110,21 @@ pub fn replay_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
             "pendulab-replay-vc.png",
         ),
     ] {
+        // Scrolled out of the panel's view, the plot keeps its place but draws no lines: the
+        // simplification of a 1 kHz record's two signals is most of what the plot costs.
+        let place = egui::Rect::from_min_size(
+            ui.cursor().min,
+            egui::vec2(ui.available_width(), REPLAY_PLOT_HEIGHT),
+        );
+        let shown = ui.is_rect_visible(place);
         let figure = theme::small_y_axis(Plot::new(name), y_label)
-            .height(90.0)
+            .height(REPLAY_PLOT_HEIGHT)
             .link_axis(link, [true, false])
             .legend(Legend::default())
             .show(ui, |plot| {
+                if !shown {
+                    return;
+                }
                 let at = *plot.transform();
                 lines::signal("measured", t, measured, &at)
                     .color(theme::MEASURED)

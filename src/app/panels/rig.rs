@@ -12,6 +12,9 @@ use crate::rig::{FactValue, Rig};
 
 use super::{Action, FileAction};
 
+/// The facts that are whole numbers (a count of samples), dragged and typed as such.
+const WHOLE_NUMBER_KEYS: [&str; 1] = ["computation_delay_samples"];
+
 /// The rig's row of the tuning panel: its name, the built-in rigs, a rig file, the facts.
 pub fn rig_choice_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
     let mut actions: Vec<Action> = Vec::new();
@@ -162,16 +165,21 @@ fn value_ui(ui: &mut egui::Ui, row: &RigRow) -> Option<FactValue> {
         FactValue::Number(number) => {
             let mut value = *number;
             let (lo, hi) = row.range.unwrap_or((f64::MIN, f64::MAX));
-            let speed = (value.abs() * 0.005).max(1e-9);
-            let changed = ui
-                .add(
-                    egui::DragValue::new(&mut value)
-                        .range(lo..=hi)
-                        .speed(speed)
-                        .custom_formatter(|v, _| significant(v))
-                        .custom_parser(|text| text.trim().parse().ok()),
-                )
-                .changed();
+            let drag = if WHOLE_NUMBER_KEYS.contains(&row.key) {
+                egui::DragValue::new(&mut value)
+                    .speed(0.05)
+                    .fixed_decimals(0)
+            } else {
+                let speed = (value.abs() * 0.005).max(1e-9);
+                egui::DragValue::new(&mut value)
+                    .speed(speed)
+                    .custom_formatter(|v, _| significant(v))
+                    .custom_parser(|text| text.trim().parse().ok())
+            };
+            let changed = ui.add(drag.range(lo..=hi)).changed();
+            if WHOLE_NUMBER_KEYS.contains(&row.key) {
+                value = value.round();
+            }
             (changed && value != *number).then_some(FactValue::Number(value))
         }
         FactValue::Drive(drive) => {

@@ -227,7 +227,7 @@ mod web {
     }
 
     /// One of the workspace's buttons, by name: `fit`, `whole`, `first_half`, `second_half`,
-    /// `white_box`, `save_model`, `replay`.
+    /// `white_box`, `save_model`, `replay`, or `add:ID` to tick the effect `ID` in the ledger.
     #[wasm_bindgen]
     pub fn pendulab_measure(what: String) -> String {
         use pendulab::app::measure_state::Stretch;
@@ -240,7 +240,14 @@ mod web {
             "white_box" => MeasureCommand::ResetModel,
             "save_model" => MeasureCommand::SaveModel,
             "replay" => MeasureCommand::Replay,
-            other => return format!("no workspace button `{other}`"),
+            other => match other
+                .strip_prefix("add:")
+                .map(pendulab::effects::EffectId::from_id)
+            {
+                Some(Ok(effect)) => MeasureCommand::SetEffect(effect, true),
+                Some(Err(error)) => return error.to_string(),
+                None => return format!("no workspace button `{other}`"),
+            },
         };
         with_app(|app| {
             app.measure.apply(command);

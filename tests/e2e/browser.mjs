@@ -239,6 +239,13 @@ try {
   const fitMs = Date.now() - fitStarted;
   if (!fitted.measure_has_fitted) fail(`the first half was not fitted: ${JSON.stringify(fitted)}`);
   shots.fitted = await view('fitted-first-half');
+  // An effect added to the ledger: the residual plot keeps its scale and shows the last
+  // model's residual behind the new one (screenshots before, above, and after).
+  const added = await page.evaluate(() => window.wasmBindings.pendulab_measure('add:constant_force'));
+  if (added !== 'ok') fail(`the effect was not added: ${added}`);
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('fit'));
+  await waitIdle('the fit with the constant force', 180000);
+  shots.effect_added = await view('effect-added');
   const [modelDownload] = await Promise.all([
     page.waitForEvent('download', { timeout: 30000 }),
     page.evaluate(() => window.wasmBindings.pendulab_measure('save_model')),

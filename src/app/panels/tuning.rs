@@ -8,6 +8,10 @@ use crate::params::{StickMaterial, StickParams};
 
 use super::Action;
 
+/// The thesis cart's command limit, V (its DAC's ±1.5 V, section 2.4): the gains' slider
+/// ranges are sized for it.
+const THESIS_CONTROL_LIMIT_V: f64 = 1.5;
+
 /// The tuning panel: the labs, the controller's gains for its law, the stick and cart, the
 /// effects and their parameters. The sliders move a copy of the parameters; a change is one
 /// [`AppCommand::SetParams`].
@@ -32,23 +36,32 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
                 ui.selectable_value(&mut params.controller.mode, mode, mode_label(mode));
             }
         });
+    // The voltage gains' ranges follow the rig's command: a ±12 V command takes gains eight
+    // times the thesis's ±1.5 V before it saturates as often (a rig's gains beyond even that
+    // are held, `holding`).
+    let volts = (params.interface.control_range_v / THESIS_CONTROL_LIMIT_V).max(1.0);
     let c = &mut params.controller;
     // Only the gains the chosen law uses (control::Controller::output).
     if matches!(
         c.mode,
         ControllerMode::Pid | ControllerMode::PidPosition | ControllerMode::ZeroShift
     ) {
-        ui.add(egui::Slider::new(&mut c.pid.kp_v_per_rad, 0.0..=80.0).text("kp (V/rad)"));
+        let pid = &mut c.pid;
+        let kp = holding(pid.kp_v_per_rad, 0.0, 80.0 * volts);
+        ui.add(egui::Slider::new(&mut pid.kp_v_per_rad, kp).text("kp (V/rad)"));
         // Up to twice `thesis-1m`'s 20: P-only position control needs the integral.
-        ui.add(egui::Slider::new(&mut c.pid.ki_v_per_rad_secs, 0.0..=40.0).text("ki (V/(rad s))"));
-        ui.add(egui::Slider::new(&mut c.pid.kd_v_secs_per_rad, 0.0..=8.0).text("kd (V s/rad)"));
+        let ki = holding(pid.ki_v_per_rad_secs, 0.0, 40.0 * volts);
+        ui.add(egui::Slider::new(&mut pid.ki_v_per_rad_secs, ki).text("ki (V/(rad s))"));
+        let kd = holding(pid.kd_v_secs_per_rad, 0.0, 8.0 * volts);
+        ui.add(egui::Slider::new(&mut pid.kd_v_secs_per_rad, kd).text("kd (V s/rad)"));
     }
     match c.mode {
         ControllerMode::PidPosition => {
-            ui.add(egui::Slider::new(&mut c.position.kx_v_per_m, 0.0..=6.0).text("kx (V/m)"));
-            ui.add(
-                egui::Slider::new(&mut c.position.kxd_v_secs_per_m, 0.0..=6.0).text("kxd (V s/m)"),
-            );
+            let p = &mut c.position;
+            let kx = holding(p.kx_v_per_m, 0.0, 6.0 * volts);
+            ui.add(egui::Slider::new(&mut p.kx_v_per_m, kx).text("kx (V/m)"));
+            let kxd = holding(p.kxd_v_secs_per_m, 0.0, 6.0 * volts);
+            ui.add(egui::Slider::new(&mut p.kxd_v_secs_per_m, kxd).text("kxd (V s/m)"));
         }
         ControllerMode::ZeroShift => {
             let z = &mut c.zero_shift;
@@ -264,5 +277,17 @@ fn mode_label(mode: ControllerMode) -> &'static str {
         ControllerMode::Lqr => "LQR",
         ControllerMode::StateFeedback => "state feedback",
         ControllerMode::Off => "off",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_gains_ranges_are_sized_for_the_thesis_carts_command() {
+        let thesis = crate::params::Params::default();
+        assert_eq!(
+            super::THESIS_CONTROL_LIMIT_V,
+            thesis.interface.control_range_v
+        );
     }
 }

@@ -93,9 +93,6 @@ pub fn cross_validation_ui(
         None => "model: the white box, not fitted".to_string(),
     };
     ui.label(model_line);
-    if let Some(words) = judged_line(state) {
-        ui.label(words);
-    }
     let figures = |fits: Option<crate::identify::predict::Fits>| {
         fits.map_or("–".to_string(), |f| {
             format!("x {:.1} %, φ {:.1} %", f.fit_x, f.fit_phi)

@@ -18,6 +18,8 @@ use crate::sim::{Command, Sample, Simulation};
 use super::labs::Lab;
 use super::rig_state::RigChoice;
 
+mod rig_commands;
+
 /// How many seconds of trace are kept (a ring buffer: memory stays bounded).
 pub const TRACE_SECS: f64 = 60.0;
 
@@ -300,11 +302,8 @@ impl AppState {
             AppCommand::LoadPreset(name) => match presets::find(&name) {
                 Ok(params) => match Simulation::new(params, self.seed) {
                     Ok(sim) => {
-                        self.rig = RigChoice::nearest_built_in(sim.params());
-                        self.simulation = sim;
-                        self.trace.clear();
-                        self.accumulator_secs = 0.0;
-                        self.preset = Some(name);
+                        let rig = RigChoice::nearest_built_in(sim.params());
+                        self.start_over(sim, rig, Some(name));
                         Ok(())
                     }
                     Err(e) => Err(e.to_string()),
@@ -313,11 +312,8 @@ impl AppState {
             },
             AppCommand::LoadParams(params) => match Simulation::new(*params, self.seed) {
                 Ok(sim) => {
-                    self.rig = RigChoice::nearest_built_in(sim.params());
-                    self.simulation = sim;
-                    self.trace.clear();
-                    self.accumulator_secs = 0.0;
-                    self.preset = None;
+                    let rig = RigChoice::nearest_built_in(sim.params());
+                    self.start_over(sim, rig, None);
                     self.playing = true;
                     Ok(())
                 }
@@ -330,43 +326,13 @@ impl AppState {
                     .map_err(|e| e.to_string())
                     .map(|()| self.follow_params())
             }
-            AppCommand::UseRig(choice) => {
-                match super::rig_state::params_on(&choice.rig, self.params()).and_then(|params| {
-                    Simulation::new(params, self.seed).map_err(|e| e.to_string())
-                }) {
-                    Ok(sim) => {
-                        self.simulation = sim;
-                        self.rig = *choice;
-                        self.trace.clear();
-                        self.accumulator_secs = 0.0;
-                        self.preset = None;
-                        Ok(())
-                    }
-                    Err(e) => Err(format!("rig not used: {e}")),
-                }
-            }
+            AppCommand::UseRig(choice) => self.use_rig(*choice),
             AppCommand::SetRigFact { key, value } => self.set_rig_fact(&key, value),
             AppCommand::UseModel {
                 choice,
-                mut params,
+                params,
                 keep_controller,
-            } => {
-                if keep_controller {
-                    params.controller = self.params().controller.clone();
-                }
-                match Simulation::new(*params, self.seed) {
-                    Ok(sim) => {
-                        self.simulation = sim;
-                        self.rig = *choice;
-                        self.trace.clear();
-                        self.accumulator_secs = 0.0;
-                        self.preset = None;
-                        self.playing = true;
-                        Ok(())
-                    }
-                    Err(e) => Err(format!("model not run: {e}")),
-                }
-            }
+            } => self.use_model(*choice, *params, keep_controller),
             AppCommand::SetEffect(effect, enabled) => {
                 let mut params = self.params().clone();
                 params.effects.set_enabled(effect, enabled);
@@ -425,35 +391,14 @@ impl AppState {
         self.message = result.err();
     }
 
-    /// The rig states what the parameters now hold where they differ from its model (a slider
-    /// moved the stick's length, a dragged pole the computation delay).
-    fn follow_params(&mut self) {
-        let params = self.simulation.params().clone();
-        self.rig.rig.follow(&params, crate::rig::Origin::Edited);
-    }
-
-    /// One fact of the rig edited: the model is rebuilt on the changed rig and applied live
-    /// (a new sample time or drive starts the run over). A value the vocabulary refuses, or a
-    /// rig that no longer makes a cart, changes nothing.
-    fn set_rig_fact(&mut self, key: &str, value: crate::rig::FactValue) -> Result<(), String> {
-        let mut rig = self.rig.rig.clone();
-        rig.set(key, value, crate::rig::Origin::Edited)
-            .map_err(|e| e.to_string())?;
-        let params = super::rig_state::params_on(&rig, self.params())?;
-        let live = params.interface.sample_time_secs == self.params().interface.sample_time_secs
-            && params.motor.drive == self.params().motor.drive;
-        if live {
-            self.simulation
-                .apply(Command::SetParams(Box::new(params)))
-                .map_err(|e| e.to_string())?;
-        } else {
-            self.simulation = Simulation::new(params, self.seed).map_err(|e| e.to_string())?;
-            self.trace.clear();
-            self.accumulator_secs = 0.0;
-        }
-        self.rig.rig = rig;
-        self.preset = None;
-        Ok(())
+    /// Starts the run over on `simulation`, which runs on `rig`: the trace and the clock's
+    /// remainder go, and the preset loaded is `preset`.
+    fn start_over(&mut self, simulation: Simulation, rig: RigChoice, preset: Option<String>) {
+        self.simulation = simulation;
+        self.rig = rig;
+        self.trace.clear();
+        self.accumulator_secs = 0.0;
+        self.preset = preset;
     }
 
     /// The locus parameter's value that puts a pole at `re + j im`, applied (see

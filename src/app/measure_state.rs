@@ -9,9 +9,7 @@ use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
 use crate::identify::fit::{effect_free_on, white_box_free, FitOptions, FitSession, FittedParam};
 use crate::identify::generate::{generate, MysteryCart};
 use crate::identify::oe::{compare_oe, OeComparison};
-use crate::identify::predict::{
-    fit_by_horizon, horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS,
-};
+use crate::identify::predict::{horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS};
 use crate::identify::replay::{replay, Replay};
 use crate::identify::residuals::{analyse, ResidualAnalysis};
 use crate::identify::segment::segment_predict;
@@ -21,6 +19,7 @@ use crate::params::Params;
 use crate::rig::Rig;
 
 pub mod cross_validation;
+mod work;
 
 /// Where the bundled real run came from, as the workspace names it.
 pub const REAL_RUN_SOURCE: &str = "ENME403 lab cart, University of Canterbury, 2019-05-08 \
@@ -505,19 +504,26 @@ impl MeasureState {
         self.stretch = Stretch::Whole;
         self.fitted.clear();
         self.loaded_model = None;
-        self.analysis = None;
-        self.ghost_residual = None;
-        self.residual_scale_rad = None;
         self.source = name;
-        self.job = None;
-        self.diagnosis = None;
+        self.forget_results();
         self.lab_verdict = None;
-        self.black_box = None;
-        self.replay = None;
         self.ledger.clear();
         self.message = None;
         self.refresh();
         self.push_ledger("white box (chapter 4)".into());
+    }
+
+    /// Forgets what was worked out on the record in use (for a new record or stretch): the
+    /// running job, the diagnosis, the black boxes, the replay, and the residual analysis with
+    /// its scale and ghost.
+    fn forget_results(&mut self) {
+        self.job = None;
+        self.diagnosis = None;
+        self.black_box = None;
+        self.replay = None;
+        self.analysis = None;
+        self.ghost_residual = None;
+        self.residual_scale_rad = None;
     }
 
     /// Replays the record's experiment on the model with `gains` in place of the stated ones
@@ -592,107 +598,6 @@ impl MeasureState {
         // The curve is six more predictions: they follow in the next frames.
         self.by_horizon.clear();
         self.curve_pending = CURVE_HORIZONS_SECS.iter().rev().copied().collect();
-    }
-
-    /// Predicts the next horizon of the fit-by-horizon curve.
-    fn extend_curve(&mut self) {
-        let (Some(record), Some(horizon_secs)) = (&self.record, self.curve_pending.pop()) else {
-            return;
-        };
-        match fit_by_horizon(&self.model, record, &[horizon_secs]) {
-            Ok(point) => self.by_horizon.extend(point),
-            Err(_) => self.curve_pending.clear(),
-        }
-    }
-
-    /// Advances the fit-by-horizon curve, then the running job, for at most `budget_secs` of
-    /// this frame (see [`super::frame_budget::frame_budget_secs`]): a horizon of the curve or
-    /// a step of the job (a millisecond or a few) at a time.
-    pub fn tick(&mut self, budget_secs: f64) {
-        let started = web_time::Instant::now();
-        while self.has_pending_work() {
-            let step_started = web_time::Instant::now();
-            // The curve first: it is a frame's work, and the model's figures are incomplete
-            // without it.
-            if self.curve_pending.is_empty() {
-                self.tick_once();
-            } else {
-                self.extend_curve();
-            }
-            // Another step only when one more like the last still fits in the budget: a frame
-            // keeps to it unless its first step alone is longer.
-            let step = step_started.elapsed().as_secs_f64();
-            if started.elapsed().as_secs_f64() + step > budget_secs {
-                break;
-            }
-        }
-        // The segment fit follows a running fit at its current parameters; the prediction
-        // is recomputed when the fit ends.
-        if let (Some(Job::Fit(session)), Some(record)) = (&self.job, &self.record) {
-            if let Some(segments) = session.prediction() {
-                self.segment_fits = Some(segments.fits(record));
-            }
-        }
-    }
-
-    fn tick_once(&mut self) {
-        let Some(job) = self.job.take() else {
-            return;
-        };
-        match job {
-            Job::Fit(mut session) => {
-                if session.step() {
-                    self.job = Some(Job::Fit(session));
-                    return;
-                }
-                match session.result() {
-                    Ok(result) => {
-                        self.model = result.params;
-                        self.fitted = result.fitted;
-                        self.loaded_model = None;
-                        self.refresh();
-                        let effects: Vec<&str> = CANDIDATES
-                            .iter()
-                            .filter(|e| self.model.effects.is_enabled(**e))
-                            .map(|e| e.label())
-                            .collect();
-                        let with = if effects.is_empty() {
-                            "white box".to_string()
-                        } else {
-                            effects.join(" + ")
-                        };
-                        self.push_ledger(format!("fit: {with}"));
-                        if !result.converged {
-                            self.message = Some(format!("the fit {}", result.termination));
-                        }
-                    }
-                    Err(error) => self.message = Some(format!("the fit failed: {error}")),
-                }
-            }
-            Job::Diagnose(mut session) => match session.step() {
-                Ok(true) => self.job = Some(Job::Diagnose(session)),
-                Ok(false) => self.diagnosis = session.diagnosis().cloned(),
-                Err(error) => self.message = Some(format!("the diagnosis failed: {error}")),
-            },
-        }
-    }
-
-    /// The running job's progress: a sentence and the history of mean fits it has made.
-    pub fn progress(&self) -> Option<(String, Vec<f64>)> {
-        match self.job.as_ref()? {
-            Job::Fit(session) => Some((
-                format!("fitting: iteration {}", session.iterations()),
-                session.history().to_vec(),
-            )),
-            Job::Diagnose(session) => {
-                let (words, _) = session.progress();
-                let done = session.candidates().len();
-                Some((
-                    format!("diagnosing: {words} ({done} of the candidates fitted)"),
-                    session.candidates().iter().map(|c| c.fits.mean()).collect(),
-                ))
-            }
-        }
     }
 }
 

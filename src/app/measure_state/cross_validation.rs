@@ -71,13 +71,7 @@ impl MeasureState {
         };
         self.record = Some(record);
         self.stretch = stretch;
-        self.job = None;
-        self.diagnosis = None;
-        self.black_box = None;
-        self.replay = None;
-        self.residual_scale_rad = None;
-        self.ghost_residual = None;
-        self.analysis = None;
+        self.forget_results();
         self.refresh();
         self.push_ledger(format!("judged on {}", stretch.label()));
     }

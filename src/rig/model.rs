@@ -153,21 +153,27 @@ impl Rig {
     /// fact changed, not two. A rig that makes no model, or a value the vocabulary refuses,
     /// leaves the rest as it is.
     pub fn follow(&mut self, params: &Params, origin: Origin) {
+        // The model is built again only after a fact changed (the next keys are compared
+        // with the model as it now is): once per call when nothing did, as on most of a
+        // slider's frames.
+        let Ok(mut model) = self.model() else {
+            return;
+        };
         for spec in KEYS {
             if matches!(spec.kind, KeyKind::Text) {
                 continue;
             }
-            let Ok(model) = self.model() else {
-                return;
-            };
             let (Some(now), Some(was)) = (value_in(params, spec.key), value_in(&model, spec.key))
             else {
                 continue;
             };
-            if !same_value(&now, &was) {
-                // Out of the vocabulary's range (a slider pushed past any lab's cart): the
-                // fact stays as stated.
-                let _ = self.set(spec.key, now, origin.clone());
+            // Out of the vocabulary's range (a slider pushed past any lab's cart): the fact
+            // stays as stated.
+            if !same_value(&now, &was) && self.set(spec.key, now, origin.clone()).is_ok() {
+                let Ok(changed) = self.model() else {
+                    return;
+                };
+                model = changed;
             }
         }
     }

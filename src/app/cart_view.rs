@@ -94,7 +94,15 @@ pub fn cart_ui(
     let figure = drive_view::DriveFigure::of(plant, params);
     let geared = params.motor.drive == DriveKind::Gear;
     if geared {
-        rack_and_pinion(&painter, &to_screen, x, wheel_m, half_track_m, &figure);
+        rack_and_pinion(
+            &painter,
+            &to_screen,
+            scale,
+            x,
+            wheel_m,
+            half_track_m,
+            &figure,
+        );
     }
     for dx in [-0.07, 0.07].into_iter().filter(|_| !geared) {
         let centre = to_screen(DVec2::new(x + dx, wheel_m));
@@ -227,10 +235,11 @@ const PINION_TEETH: u32 = 12;
 
 /// A geared cart (`drive: gear`, `plant::gear`): the rack along the track and the pinion under
 /// the cart's middle, meshing with it, turned by the cart's travel (θ = x / r: the teeth cannot
-/// slip); the cart rides on idler wheels, drawn plain.
+/// slip); the cart rides on idler wheels, drawn plain. `points_per_m` is `to_screen`'s scale.
 fn rack_and_pinion(
     painter: &egui::Painter,
     to_screen: &impl Fn(DVec2) -> Pos2,
+    points_per_m: f32,
     cart_m: f64,
     pinion_m: f64,
     half_track_m: f64,
@@ -251,17 +260,14 @@ fn rack_and_pinion(
             rack,
         );
     }
+    let idler_radius = 0.7 * pinion_m as f32 * points_per_m;
     for dx in [-0.07, 0.07] {
         let centre = to_screen(DVec2::new(cart_m + dx, pinion_m));
-        let radius = (to_screen(DVec2::new(0.0, 0.0)).y
-            - to_screen(DVec2::new(0.0, 0.7 * pinion_m)).y)
-            .abs();
-        painter.circle_stroke(centre, radius, Stroke::new(1.5, theme::WHEEL));
+        painter.circle_stroke(centre, idler_radius, Stroke::new(1.5, theme::WHEEL));
     }
     let centre_m = DVec2::new(cart_m, pinion_m + tooth_m);
     let centre = to_screen(centre_m);
-    let radius = (centre.y - to_screen(centre_m + DVec2::new(0.0, pinion_m)).y).abs();
-    painter.circle_filled(centre, radius, theme::WHEEL);
+    painter.circle_filled(centre, pinion_m as f32 * points_per_m, theme::WHEEL);
     for k in 0..PINION_TEETH {
         let turn =
             figure.wheel_turn_rad + std::f64::consts::TAU * f64::from(k) / f64::from(PINION_TEETH);

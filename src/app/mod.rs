@@ -256,7 +256,6 @@ impl PendulabApp {
                 Ok((name, text)) if name.to_ascii_lowercase().ends_with(".rig") => {
                     match crate::rig::Rig::parse(&text, crate::rig::Origin::RigFile) {
                         Ok(rig) => {
-                            // The measurement files opened next are read on it too.
                             self.measure.apply(MeasureCommand::UseRig {
                                 name: name.clone(),
                                 rig: Box::new(rig.clone()),

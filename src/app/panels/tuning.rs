@@ -8,10 +8,6 @@ use crate::params::{StickMaterial, StickParams};
 
 use super::Action;
 
-/// The thesis cart's command limit, V (its DAC's ±1.5 V, section 2.4): the gains' slider
-/// ranges are sized for it.
-const THESIS_CONTROL_LIMIT_V: f64 = 1.5;
-
 /// The tuning panel: the labs, the controller's gains for its law, the stick and cart, the
 /// effects and their parameters. The sliders move a copy of the parameters; a change is one
 /// [`AppCommand::SetParams`].
@@ -39,7 +35,9 @@ pub fn tuning_ui(ui: &mut egui::Ui, state: &AppState) -> Vec<Action> {
     // The voltage gains' ranges follow the rig's command: a ±12 V command takes gains eight
     // times the thesis's ±1.5 V before it saturates as often (a rig's gains beyond even that
     // are held, `holding`).
-    let volts = (params.interface.control_range_v / THESIS_CONTROL_LIMIT_V).max(1.0);
+    // The thesis cart's limit is its DAC's ±1.5 V (section 2.4), the default interface's.
+    let thesis_limit_v = crate::params::InterfaceParams::default().control_range_v;
+    let volts = (params.interface.control_range_v / thesis_limit_v).max(1.0);
     let c = &mut params.controller;
     // Only the gains the chosen law uses (control::Controller::output).
     if matches!(
@@ -277,17 +275,5 @@ fn mode_label(mode: ControllerMode) -> &'static str {
         ControllerMode::Lqr => "LQR",
         ControllerMode::StateFeedback => "state feedback",
         ControllerMode::Off => "off",
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn the_gains_ranges_are_sized_for_the_thesis_carts_command() {
-        let thesis = crate::params::Params::default();
-        assert_eq!(
-            super::THESIS_CONTROL_LIMIT_V,
-            thesis.interface.control_range_v
-        );
     }
 }

@@ -4,16 +4,21 @@
 use super::support::*;
 use pendulab::app::files::SaveTarget;
 
+/// The workspace's tab, then the button that opens a record (a mystery cart, the real run).
+fn open_in_workspace(harness: &mut Harness<'static, PendulabApp>, button: &str) {
+    harness.get_by_label("Model vs measurement").click();
+    harness.run_steps(2);
+    harness.get_by_label(button).click();
+    harness.run_steps(2);
+}
+
 #[test]
 fn a_model_fitted_on_the_first_half_is_saved_and_judged_on_the_second() {
     let folder = scratch_folder("cross-validation");
     // Tall enough that the workspace's controls need no scrolling.
     let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
     harness.state_mut().save_target = SaveTarget::Folder(folder.clone());
-    harness.get_by_label("Model vs measurement").click();
-    harness.run_steps(2);
-    harness.get_by_label("#12").click();
-    harness.run_steps(2);
+    open_in_workspace(&mut harness, "#12");
     run_until_idle(&mut harness, 20);
     let whole_len = harness.state().measure.record().expect("loaded").len();
 
@@ -86,10 +91,7 @@ fn a_model_fitted_on_the_first_half_is_saved_and_judged_on_the_second() {
 #[test]
 fn a_model_of_another_cart_is_refused_and_changes_nothing() {
     let mut harness = harness();
-    harness.get_by_label("Model vs measurement").click();
-    harness.run_steps(2);
-    harness.get_by_label("#12").click();
-    harness.run_steps(2);
+    open_in_workspace(&mut harness, "#12");
     run_until_idle(&mut harness, 20);
     let before = harness.state().measure.model().clone();
     let rig = pendulab::rig::Rig::built_in("enme403").expect("built in");
@@ -121,10 +123,7 @@ fn a_model_of_another_cart_is_refused_and_changes_nothing() {
 #[test]
 fn the_real_runs_rig_shows_which_facts_its_header_and_its_rig_gave() {
     let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
-    harness.get_by_label("Model vs measurement").click();
-    harness.run_steps(2);
-    harness.get_by_label("ENME403 lab cart").click();
-    harness.run_steps(2);
+    open_in_workspace(&mut harness, "ENME403 lab cart");
     let header = harness
         .state()
         .measure
@@ -150,10 +149,7 @@ fn the_real_runs_rig_shows_which_facts_its_header_and_its_rig_gave() {
 #[test]
 fn the_fitted_model_runs_in_the_simulator_with_its_fitted_facts_marked() {
     let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
-    harness.get_by_label("Model vs measurement").click();
-    harness.run_steps(2);
-    harness.get_by_label("#12").click();
-    harness.run_steps(2);
+    open_in_workspace(&mut harness, "#12");
     run_until_idle(&mut harness, 20);
     let controller = harness.state().state.params().controller.clone();
     harness.get_by_label("Fit").click();
@@ -185,10 +181,7 @@ fn the_fitted_model_runs_in_the_simulator_with_its_fitted_facts_marked() {
 #[test]
 fn the_real_run_goes_to_the_simulator_under_its_stated_gains() {
     let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
-    harness.get_by_label("Model vs measurement").click();
-    harness.run_steps(2);
-    harness.get_by_label("ENME403 lab cart").click();
-    harness.run_steps(2);
+    open_in_workspace(&mut harness, "ENME403 lab cart");
     harness.get_by_label("Run in the simulator").click();
     harness.run_steps(2);
     let state = &harness.state().state;

@@ -7,6 +7,17 @@ use pendulab::app::AppCommand;
 use pendulab::params::DriveKind;
 use pendulab::rig::{FactValue, Origin, Rig};
 
+/// Where the simulator's rig fact `key` came from.
+fn origin(harness: &Harness<'static, PendulabApp>, key: &str) -> Option<Origin> {
+    harness
+        .state()
+        .state
+        .rig()
+        .rig
+        .fact(key)
+        .map(|f| f.origin.clone())
+}
+
 /// Whether a widget labelled exactly `label` is shown.
 fn shown(harness: &Harness<'static, PendulabApp>, label: &str) -> bool {
     harness.query_all_by_label(label).next().is_some()
@@ -77,14 +88,7 @@ fn an_edited_fact_is_marked_and_the_model_follows_it_live() {
         state.simulation().time_secs() >= time_before,
         "the run went on"
     );
-    assert_eq!(
-        state
-            .rig()
-            .rig
-            .fact("cart_mass_kg")
-            .map(|f| f.origin.clone()),
-        Some(Origin::Edited)
-    );
+    assert_eq!(origin(&harness, "cart_mass_kg"), Some(Origin::Edited));
     assert!(shown(&harness, "edited"));
     // A value no cart has is refused with the key, and nothing changes.
     harness.state_mut().state.apply(AppCommand::SetRigFact {
@@ -114,13 +118,10 @@ fn a_slider_moved_is_an_edited_fact_and_the_weighted_pendulum_scales_whole() {
         .apply(AppCommand::SetParams(Box::new(params)));
     let rig = &harness.state().state.rig().rig;
     assert_eq!(rig.number("stick_length_m"), Some(0.5));
-    assert_eq!(
-        rig.fact("stick_length_m").map(|f| f.origin.clone()),
-        Some(Origin::Edited)
-    );
+    assert_eq!(origin(&harness, "stick_length_m"), Some(Origin::Edited));
     assert_eq!(rig.number("stick_mass_kg"), Some(before.mass_kg));
     assert_eq!(
-        rig.fact("stick_mass_kg").map(|f| f.origin.clone()),
+        origin(&harness, "stick_mass_kg"),
         Some(Origin::BuiltIn("enme403".into()))
     );
 }
@@ -138,14 +139,7 @@ fn a_dropped_rig_file_runs_its_cart_and_a_bad_one_changes_nothing() {
     assert_eq!(state.rig().name, "bench.rig");
     assert_eq!(state.params().motor.drive, DriveKind::Gear);
     assert_eq!(state.params().cart.mass_kg, 0.9);
-    assert_eq!(
-        state
-            .rig()
-            .rig
-            .fact("cart_mass_kg")
-            .map(|f| f.origin.clone()),
-        Some(Origin::RigFile)
-    );
+    assert_eq!(origin(&harness, "cart_mass_kg"), Some(Origin::RigFile));
     harness
         .state()
         .inbox

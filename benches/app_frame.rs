@@ -28,11 +28,23 @@ fn frame(
     time_secs: &mut f64,
     screen: egui::Rect,
 ) -> usize {
+    frame_with(ctx, app, time_secs, screen, Vec::new())
+}
+
+/// [`frame`] with the pointer's `events` in its input.
+fn frame_with(
+    ctx: &egui::Context,
+    app: &mut PendulabApp,
+    time_secs: &mut f64,
+    screen: egui::Rect,
+    events: Vec<egui::Event>,
+) -> usize {
     *time_secs += 1.0 / 60.0;
     let input = egui::RawInput {
         screen_rect: Some(screen),
         time: Some(*time_secs),
         predicted_dt: 1.0 / 60.0,
+        events,
         ..Default::default()
     };
     let output = ctx.run_ui(input, |ui| app.show(ui));
@@ -62,8 +74,8 @@ fn bench(c: &mut Criterion) {
 }
 
 /// The workspace with the real 1 kHz run (24 589 samples): opening it (parse, the white box's
-/// prediction and segment fit), replaying its experiment, and a frame of the workspace with the
-/// run and its replay drawn.
+/// prediction and segment fit), replaying its experiment, a frame of the workspace with the
+/// run and its replay drawn, and a frame while its plots are dragged or zoomed.
 fn real_run(c: &mut Criterion) {
     let mut group = c.benchmark_group("real_run_workspace");
     group.sample_size(10);
@@ -97,6 +109,54 @@ fn real_run(c: &mut Criterion) {
     }
     group.bench_function("frame 1280x800", |b| {
         b.iter(|| frame(&ctx, &mut app, &mut time_secs, screen))
+    });
+    // Panning: the pointer pressed on the x plot (where the browser test drags it) and moved
+    // 2 points a frame, 100 frames one way and 100 back, so the record stays in view.
+    let press = egui::pos2(950.0, 170.0);
+    let pointer = |pos: egui::Pos2, pressed: Option<bool>| {
+        let moved = egui::Event::PointerMoved(pos);
+        let button = pressed.map(|pressed| egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        std::iter::once(moved).chain(button).collect::<Vec<_>>()
+    };
+    frame_with(
+        &ctx,
+        &mut app,
+        &mut time_secs,
+        screen,
+        pointer(press, Some(true)),
+    );
+    let mut step = 0_u32;
+    group.bench_function("pan 1280x800", |b| {
+        b.iter(|| {
+            step += 1;
+            let along = f32::from((step % 200) as u16);
+            let offset = if along < 100.0 { along } else { 200.0 - along };
+            let at = press - egui::vec2(2.0 * offset, 0.0);
+            frame_with(&ctx, &mut app, &mut time_secs, screen, pointer(at, None))
+        })
+    });
+    frame_with(
+        &ctx,
+        &mut app,
+        &mut time_secs,
+        screen,
+        pointer(press, Some(false)),
+    );
+    // Zooming with the pointer on the x plot: a zoom event a frame, 10 in and 10 out. Each
+    // frame is a new scale, so every line in view is simplified anew (`app::lines::memory`
+    // keeps a line only while its scale stays).
+    group.bench_function("zoom 1280x800", |b| {
+        b.iter(|| {
+            step += 1;
+            let factor = if step % 20 < 10 { 1.05 } else { 1.0 / 1.05 };
+            let events = vec![egui::Event::PointerMoved(press), egui::Event::Zoom(factor)];
+            frame_with(&ctx, &mut app, &mut time_secs, screen, events)
+        })
     });
     group.finish();
 }

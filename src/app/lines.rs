@@ -12,8 +12,13 @@
 //! time series data aggregation", VLDB 2014), so the search is bounded by the plot's width.
 //! [`line()`] then draws the runs whose points fill every pixel column (a noisy trace) as a band
 //! from each column's lowest to its highest point, and the rest as a polyline ([`pieces`]).
+//! A recorded signal that does not change from frame to frame is simplified once per scale and
+//! kept across frames ([`memory`]): panning does not change the scale, so a pan frame draws
+//! from memory what a 1 kHz record's 24 589 samples gave.
 
-use egui_plot::{Line, PlotPoint, PlotPoints, PlotTransform};
+pub mod memory;
+
+use egui_plot::{Line, PlotPoints, PlotTransform};
 
 /// Largest distance, in points (logical pixels), of a dropped sample from the drawn line: a
 /// quarter of a 1-point line's width, under what the eye can see.
@@ -33,18 +38,17 @@ pub const TOLERANCE_PX: f32 = 0.25;
 /// segments over each other: in a software renderer that fills every pixel on the CPU, the
 /// polyline of a noisy 60 s trace covered its plot several times over.
 pub fn line(name: &str, points: &[[f64; 2]], transform: &PlotTransform) -> Drawn {
+    drawn(name, &simplify(points, transform, TOLERANCE_PX))
+}
+
+/// The pieces of `simplified` ([`pieces`]) as the lines that draw them, named `name`.
+pub fn drawn(name: &str, simplified: &Simplified) -> Drawn {
     Drawn(
-        pieces(&simplify(points, transform, TOLERANCE_PX))
+        pieces(simplified)
             .into_iter()
             .map(|(piece, band)| Line::new(name, PlotPoints::from(piece)).allow_band(band))
             .collect(),
     )
-}
-
-/// [`line()`] of `y` against `t`: a signal over time.
-pub fn signal(name: &str, t: &[f64], y: &[f64], transform: &PlotTransform) -> Drawn {
-    let points: Vec<[f64; 2]> = t.iter().zip(y).map(|(t, y)| [*t, *y]).collect();
-    line(name, &points, transform)
 }
 
 /// The pieces of one line, all named alike (egui_plot gives them one legend entry and
@@ -119,8 +123,8 @@ pub fn pieces(line: &Simplified) -> Vec<(Vec<[f64; 2]>, bool)> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Simplified {
     pub points: Vec<[f64; 2]>,
-    /// Each point's x on the screen, points (logical pixels); `None` where the line was not
-    /// mapped to the screen and is drawn in full.
+    /// Each point's x on the screen, points (logical pixels) from the first point's; `None`
+    /// where the line was not mapped to the screen and is drawn in full.
     pub screen_x: Option<Vec<f32>>,
 }
 
@@ -136,19 +140,16 @@ pub fn simplify(points: &[[f64; 2]], transform: &PlotTransform, tolerance_px: f3
             screen_x: None,
         };
     }
-    // The plot's transform is affine: screen = reference + (value - value at reference) *
-    // dpos/dvalue. Taking the first point as the reference keeps the f32 screen coordinates
-    // small however long the run; this is `position_from_point` without a division per point.
+    // The plot's transform is affine: screen = screen of the first point + (value - first
+    // value) * dpos/dvalue. The points are placed relative to the first one, and the pixel
+    // columns counted from it, so the result depends on the scale alone: a pan, which moves
+    // the plot's bounds and keeps the scale, leaves it as it is ([`memory`] keeps it). The
+    // columns are then off the screen's by a fraction of a pixel, so a column's extreme can be
+    // drawn in its neighbour: within a pixel. Small f32 coordinates however long the run.
     let [x0, y0] = points[0];
-    let reference = transform.position_from_point(&PlotPoint::new(x0, y0));
     let all: Vec<egui::Pos2> = points
         .iter()
-        .map(|p| {
-            egui::pos2(
-                reference.x + ((p[0] - x0) * dx) as f32,
-                reference.y + ((p[1] - y0) * dy) as f32,
-            )
-        })
+        .map(|p| egui::pos2(((p[0] - x0) * dx) as f32, ((p[1] - y0) * dy) as f32))
         .collect();
     let chosen = if points.windows(2).all(|w| w[0][0] <= w[1][0]) {
         column_extremes(&all)
@@ -297,7 +298,7 @@ pub fn thin_scatter(points: &[[f64; 2]], cells: (usize, usize)) -> Vec<[f64; 2]>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use egui_plot::PlotBounds;
+    use egui_plot::{PlotBounds, PlotPoint};
 
     fn transform() -> PlotTransform {
         // 0..60 s across 600 points, -1..1 across 200 points.

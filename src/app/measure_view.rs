@@ -239,9 +239,10 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
             .height(height)
             .legend(Legend::default())
             .show(ui, |plot| {
-                let at = *plot.transform();
                 for (line_name, y, color) in lines {
-                    lines::signal(line_name, t, y, &at).color(color).draw(plot);
+                    lines::memory::signal(plot, line_name, t, y)
+                        .color(color)
+                        .draw(plot);
                 }
             });
         snapshot::offer_png(&figure.response, shots, png);
@@ -260,7 +261,6 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     .height(height)
     .legend(Legend::default())
     .show(ui, |plot| {
-        let at = *plot.transform();
         for segment in &analysis.phi.failing {
             plot.span(
                 Span::new(
@@ -273,11 +273,11 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         // The residual before the last change of the model, behind the present one, on the
         // scale of the record's first analysis: the error's fall shows at a glance.
         if let Some(ghost) = state.ghost_residual() {
-            lines::signal("before the last change", t, ghost, &at)
+            lines::memory::signal(plot, "before the last change", t, ghost)
                 .color(theme::GRID)
                 .draw(plot);
         }
-        lines::signal("φ residual", t, &analysis.phi.residual, &at)
+        lines::memory::signal(plot, "φ residual", t, &analysis.phi.residual)
             .color(theme::CONTROL)
             .draw(plot);
         if let Some(scale) = state.residual_scale_rad() {
@@ -338,7 +338,7 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
 }
 
 /// The scatter's cell, points: about a disc's radius (`radius(1.5)`), see
-/// [`lines::thin_scatter`].
+/// [`lines::thin_scatter`] (kept across frames by [`lines::memory::scatter`]).
 const SCATTER_CELL_POINTS: f32 = 2.0;
 
 /// The x residual against a signal, its points thinned to those that show.
@@ -356,9 +356,9 @@ fn scatter_ui(
         .x_axis_label(x_label)
         .y_axis_label("x residual (m)")
         .show(ui, |plot| {
-            let points: Vec<[f64; 2]> = x.iter().zip(residual).map(|(u, e)| [*u, *e]).collect();
             let size = plot.transform().frame().size() / SCATTER_CELL_POINTS;
-            let points = lines::thin_scatter(&points, (size.x as usize, size.y as usize));
+            let cells = (size.x as usize, size.y as usize);
+            let points = lines::memory::scatter(plot, x_label, x, residual, cells);
             plot.points(
                 Points::new(x_label, points)
                     .radius(1.5)

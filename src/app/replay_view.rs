@@ -125,11 +125,10 @@ pub fn replay_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
                 if !shown {
                     return;
                 }
-                let at = *plot.transform();
-                lines::signal("measured", t, measured, &at)
+                lines::memory::signal(plot, "measured", t, measured)
                     .color(theme::MEASURED)
                     .draw(plot);
-                lines::signal("replayed", t, model, &at)
+                lines::memory::signal(plot, "replayed", t, model)
                     .color(theme::TRUE)
                     .draw(plot);
             });

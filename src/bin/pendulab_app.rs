@@ -141,6 +141,21 @@ mod web {
         })
     }
 
+    /// The app's CPU time in the last frame it drew, ms (its update and painting, as eframe
+    /// measures it; NaN before the first): read in each animation frame by the browser test
+    /// while it pans a plot, where the whole state's JSON would cost a frame's time itself.
+    #[wasm_bindgen]
+    pub fn pendulab_update_ms() -> f64 {
+        RUNNER.with(|r| {
+            let runner = r.borrow();
+            runner
+                .as_ref()
+                .and_then(|r| r.app_mut::<PendulabApp>())
+                .and_then(|app| app.last_update_secs)
+                .map_or(f64::NAN, |secs| f64::from(secs) * 1e3)
+        })
+    }
+
     /// Runs the simulation on by `secs` of simulated time at once, for the frame-rate
     /// measurement with full traces (60 s) in the browser test and the web bench.
     #[wasm_bindgen]

@@ -216,22 +216,57 @@ try {
   }
   const realRunUpdate = realRunUpdates.length ? summary(realRunUpdates) : null;
   shots.real_run = await view('real-run');
-  // Panning the x plot (all the workspace's time plots follow): the frames while dragging.
-  const panFrames = page.evaluate(() => new Promise((resolve) => {
+  // Panning the x plot (all the workspace's time plots follow): the frames' intervals while
+  // dragging, and the app's CPU time in each (its update and painting, as eframe measures it;
+  // the rest of an interval is the browser's renderer).
+  const framesAndUpdates = () => page.evaluate(() => new Promise((resolve) => {
     const gaps = [];
+    const updates = [];
     let last = performance.now();
     const start = last;
-    function tick(now) { gaps.push(now - last); last = now; if (now - start < 2500) requestAnimationFrame(tick); else resolve(gaps); }
+    function tick(now) {
+      gaps.push(now - last);
+      last = now;
+      const u = window.wasmBindings.pendulab_update_ms();
+      if (Number.isFinite(u)) updates.push(u);
+      if (now - start < 2500) requestAnimationFrame(tick); else resolve({ gaps, updates });
+    }
     requestAnimationFrame(tick);
   }));
+  // Zooming into the x plot and out again (Ctrl and the wheel): each step a new scale, so
+  // each frame simplifies every line anew (`app::lines::memory` keeps them only while the
+  // scale stays).
+  const zoomFrames = framesAndUpdates();
   await page.mouse.move(950, 170);
-  await page.mouse.down();
+  await page.keyboard.down('Control');
   for (let k = 1; k <= 30; k++) {
-    await page.mouse.move(950 - 10 * k, 170);
+    await page.mouse.wheel(0, k <= 15 ? -60 : 60);
     await page.waitForTimeout(50);
   }
-  await page.mouse.up();
-  const realRunPanning = summary(await panFrames);
+  await page.keyboard.up('Control');
+  const zoomed = await zoomFrames;
+  // Dragging the x plot `pixels` a step, 30 steps, from (x, y).
+  const pan = async (x, y, pixels) => {
+    const frames = framesAndUpdates();
+    await page.mouse.move(x, y);
+    await page.mouse.down();
+    for (let k = 1; k <= 30; k++) {
+      await page.mouse.move(x - pixels * k, y);
+      await page.waitForTimeout(50);
+    }
+    await page.mouse.up();
+    return frames;
+  };
+  const panned = await pan(950, 170, 10);
+  const realRunPanning = summary(panned.gaps);
+  const realRunPanningUpdate = summary(panned.updates);
+  // The same pan in a window of a quarter of the pixels: what the renderer's share of a frame
+  // is (it fills every pixel on the CPU here), against the app's, which hardly changes.
+  await page.setViewportSize({ width: 640, height: 400 });
+  await page.waitForTimeout(500);
+  const pannedSmall = await pan(475, 85, 5);
+  await page.setViewportSize({ width: 1280, height: 800 });
+  await page.waitForTimeout(500);
   await page.evaluate(() => window.wasmBindings.pendulab_measure('first_half'));
   const fitStarted = Date.now();
   await page.evaluate(() => window.wasmBindings.pendulab_measure('fit'));
@@ -278,7 +313,9 @@ try {
   shots.replay = await view('replay');
   await scrollControls(0);
   const realRun = {
-    open_ms: openRealRunMs, frames_idle: realRunIdle, frames_panning: realRunPanning, update_ms_idle: realRunUpdate, fit_first_half_ms: fitMs,
+    open_ms: openRealRunMs, frames_idle: realRunIdle, frames_panning: realRunPanning, update_ms_panning: realRunPanningUpdate,
+    frames_panning_640x400: summary(pannedSmall.gaps), update_ms_panning_640x400: summary(pannedSmall.updates),
+    frames_zooming: summary(zoomed.gaps), update_ms_zooming: summary(zoomed.updates), update_ms_idle: realRunUpdate, fit_first_half_ms: fitMs,
     held_out_prediction: crossed.measure_fits, held_out_segment_fit: crossed.measure_segment_fits,
     replay_ms: replayMs, replay_fits: replayed.replay_fits, screenshots: shots,
   };

@@ -4,6 +4,7 @@
 #![cfg(not(target_arch = "wasm32"))]
 
 use pendulab::effects::EffectId;
+use pendulab::identify::design::{design_between, DesignSearch};
 use pendulab::identify::diagnose::{diagnose, Candidate, DiagnoseSession, Diagnosis};
 use pendulab::identify::fit::FitOptions;
 use pendulab::identify::generate::{generate, generate_hiding};
@@ -179,4 +180,79 @@ fn no_design_is_offered_for_models_that_cannot_stay_up() {
         error.to_string().contains("keeps both models balanced"),
         "{error}"
     );
+}
+
+#[test]
+fn models_a_step_cannot_tell_apart_are_rebuilt_and_an_experiment_separates_them() {
+    // A short record of a cart whose battery sags: the step that adds the sag cannot tell it
+    // from the look-alikes it names.
+    let (_, record) = generate(Some(EffectId::BatterySag), 4, 4.0).expect("a run");
+    let model = white_box_model(&record);
+    let diagnosis = diagnose(&model, &record, &FitOptions::default()).expect("runs");
+    let (step, chosen) = diagnosis
+        .steps
+        .iter()
+        .enumerate()
+        .find(|(_, s)| !s.cannot_tell_from.is_empty())
+        .expect("a step that cannot tell its candidates apart");
+    let models = diagnosis
+        .alike_models(step, &model, &record)
+        .expect("the models");
+    assert_eq!(models.len(), 1 + chosen.cannot_tell_from.len());
+    assert_eq!(models[0].0, chosen.effect);
+    for (k, (effect, params)) in models.iter().enumerate() {
+        // Each has its own effect and those found before the step on, no other.
+        for candidate in CANDIDATES {
+            let expected = candidate == *effect || diagnosis.effects[..step].contains(&candidate);
+            assert_eq!(
+                params.effects.is_enabled(candidate),
+                expected,
+                "{effect}: {candidate}"
+            );
+        }
+        // Its strength is the one fitted.
+        let fitted = if k == 0 {
+            &chosen.params
+        } else {
+            &chosen
+                .runners_up
+                .iter()
+                .find(|c| c.effect == *effect)
+                .expect("a runner-up")
+                .params
+        };
+        let strength = effect.spec().strength.expect("a strength").param;
+        assert_eq!(fitted[0].path, strength.path);
+        assert_eq!(
+            (strength.read)(&params.effects),
+            fitted[0].value,
+            "{effect}"
+        );
+    }
+    // The stepped search between the first two: the same as the search at once, and their
+    // runs under the designed excitation, full length, differ as it says.
+    let (first, second) = (&models[0].1, &models[1].1);
+    let at_once = design_between(first, second, 4.0, 1).expect("a design");
+    let mut search = DesignSearch::new(first, second, 4.0, 1);
+    let mut steps = 0;
+    while search.step() {
+        steps += 1;
+    }
+    let (tried, total) = search.progress();
+    assert_eq!(tried, total);
+    assert!(steps > total, "{steps} steps for {total} excitations");
+    let found = search.finish().expect("a design");
+    assert_eq!(
+        found.best.difference_in_noise,
+        at_once.0.difference_in_noise
+    );
+    assert!(found.best.difference_in_noise >= found.own.map_or(0.0, |o| o.difference_in_noise));
+    let [one, two] = &found.runs;
+    assert_eq!(one.time_secs.len(), 400);
+    assert_eq!(two.angle_rad.len(), 400);
+    let rms = (one.position_m.iter().zip(&two.position_m))
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / 400.0;
+    assert!((rms.sqrt() - found.best.difference_x_m).abs() < 1e-12);
 }

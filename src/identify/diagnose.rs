@@ -430,6 +430,7 @@ impl DiagnoseSession {
                 .map(|(c, _, _)| c.clone())
                 .collect(),
             cannot_tell_from: alike(&best, candidates.iter().skip(1).map(|(c, _, _)| c)),
+            params: best.params.clone(),
         });
         let more = self.steps.len() < MAX_EFFECTS && candidates.len() > 1;
         if !more {

@@ -56,6 +56,10 @@ pub struct SelectionStep {
     /// [`ALIKE_SCORE`] of its score. The step adds the best of them, and says so.
     #[serde(default)]
     pub cannot_tell_from: Vec<EffectId>,
+    /// The fitted values of the model with the effect (its strength first, then the white-box
+    /// ones and the strengths of the effects found before it), as a candidate's.
+    #[serde(default)]
+    pub params: Vec<FittedParam>,
 }
 
 /// Score over which a candidate is named: a BIC difference of 10 ("very strong" evidence,
@@ -181,25 +185,66 @@ impl Diagnosis {
         model: &Params,
         record: &Record,
     ) -> Result<(Params, Vec<FittedParam>), IdentifyError> {
-        let mut params = model.clone();
-        let mut free = white_box_free(&record.rig);
-        for effect in &self.effects {
-            params.effects.set_enabled(*effect, true);
-            free.extend(effect_free_on(*effect, model)?);
-        }
         let fitted = if self.final_params.is_empty() {
             self.baseline_params.clone()
         } else {
             self.final_params.clone()
         };
-        for value in &fitted {
-            if let Some(param) = free.iter().find(|p| p.path == value.path) {
-                param.set(&mut params, value.value);
-            }
-        }
-        params.validate()?;
+        let params = with_fitted(model, record, &self.effects, &fitted)?;
         Ok((params, fitted))
     }
+
+    /// The models a step could not tell apart: the effect it added and each runner-up in
+    /// [`SelectionStep::cannot_tell_from`], each as `model` with the effects found before the
+    /// step, its own, and its fitted values. Empty for a step that told its candidates apart
+    /// (or one that does not exist).
+    pub fn alike_models(
+        &self,
+        step: usize,
+        model: &Params,
+        record: &Record,
+    ) -> Result<Vec<(EffectId, Params)>, IdentifyError> {
+        let Some(chosen) = self.steps.get(step) else {
+            return Ok(Vec::new());
+        };
+        if chosen.cannot_tell_from.is_empty() {
+            return Ok(Vec::new());
+        }
+        let before = &self.effects[..step.min(self.effects.len())];
+        let model_of = |effect: EffectId, fitted: &[FittedParam]| {
+            let effects: Vec<EffectId> = before.iter().copied().chain([effect]).collect();
+            with_fitted(model, record, &effects, fitted).map(|params| (effect, params))
+        };
+        let mut models = vec![model_of(chosen.effect, &chosen.params)?];
+        for other in &chosen.cannot_tell_from {
+            if let Some(candidate) = chosen.runners_up.iter().find(|c| c.effect == *other) {
+                models.push(model_of(*other, &candidate.params)?);
+            }
+        }
+        Ok(models)
+    }
+}
+
+/// `model` with `effects` on and the `fitted` values of the parameters a fit of them frees.
+fn with_fitted(
+    model: &Params,
+    record: &Record,
+    effects: &[EffectId],
+    fitted: &[FittedParam],
+) -> Result<Params, IdentifyError> {
+    let mut params = model.clone();
+    let mut free = white_box_free(&record.rig);
+    for effect in effects {
+        params.effects.set_enabled(*effect, true);
+        free.extend(effect_free_on(*effect, model)?);
+    }
+    for value in fitted {
+        if let Some(param) = free.iter().find(|p| p.path == value.path) {
+            param.set(&mut params, value.value);
+        }
+    }
+    params.validate()?;
+    Ok(params)
 }
 
 /// What a verdict adds when its strength ended on the bound of its search.

@@ -1,14 +1,16 @@
 //! The effect ledger of the model-versus-measurement workspace: the candidate effects ticked
 //! into the model with their fitted strengths, Fit, Diagnose, Stop and White box, the fit's
 //! progress, the history of mean fits after each step, and the diagnosis with its
-//! explanations. Reads the workspace's state and returns [`MeasureCommand`]s.
+//! explanations and the experiment designed between two look-alikes. Reads the workspace's
+//! state and returns [`MeasureCommand`]s.
 
 use egui_plot::{Bar, BarChart, Line, Plot};
 
 use crate::identify::fit::effect_free;
 use crate::identify::CANDIDATES;
 
-use super::measure_state::{MeasureCommand, MeasureState};
+use super::lines;
+use super::measure_state::{DesignOutcome, MeasureCommand, MeasureState};
 use super::snapshot::{self, Shots};
 use super::theme;
 
@@ -64,8 +66,10 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
             commands.push(MeasureCommand::ResetModel);
         }
     });
-    if let Some((words, history)) = state.progress() {
+    if let Some((words, _)) = state.progress() {
         ui.label(words);
+    }
+    if let Some(history) = state.progress().map(|(_, h)| h).filter(|h| !h.is_empty()) {
         let figure = theme::small_y_axis(Plot::new("fit_progress"), "mean fit (%)")
             .height(110.0)
             .show(ui, |plot| {
@@ -107,7 +111,9 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
         ui.separator();
         ui.heading("Diagnosis");
         ui.label(&diagnosis.summary);
-        // The forward selection's steps: each effect found, and the fits it raised.
+        // The forward selection's steps: each effect found, and the fits it raised; where
+        // the step could not tell its effect from others, a button per look-alike designs the
+        // experiment that would.
         for (i, step) in diagnosis.steps.iter().enumerate() {
             ui.strong(format!(
                 "Step {}: + {}   x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
@@ -118,6 +124,32 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
                 step.before.fit_phi,
                 step.after.fit_phi
             ));
+            if step.cannot_tell_from.is_empty() {
+                continue;
+            }
+            ui.horizontal_wrapped(|ui| {
+                ui.label("Cannot tell it from:");
+                for other in &step.cannot_tell_from {
+                    let button = egui::Button::new(format!("{}: design the test", other.label()));
+                    if ui
+                        .add_enabled(!busy, button)
+                        .on_hover_text(format!(
+                            "search the excitation under which the model with {} and the model with {} differ most (pendulab design)",
+                            step.effect.label(),
+                            other.label()
+                        ))
+                        .clicked()
+                    {
+                        commands.push(MeasureCommand::Design {
+                            step: i,
+                            other: *other,
+                        });
+                    }
+                }
+            });
+        }
+        if let Some(outcome) = state.design() {
+            design_ui(ui, outcome, busy, shots, &mut commands);
         }
         for candidate in diagnosis.candidates.iter().take(4) {
             ui.collapsing(
@@ -138,4 +170,73 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
         }
     }
     commands
+}
+
+/// Height of each of the designed experiment's two plots, points.
+const DESIGN_PLOT_HEIGHT: f32 = 90.0;
+
+/// The experiment designed between two look-alike models: what to add to the command, how
+/// much the models' runs then differ (and under the record's own excitation), the two runs'
+/// x and φ overlaid where they differ, and the button that runs it in the simulator.
+fn design_ui(
+    ui: &mut egui::Ui,
+    outcome: &DesignOutcome,
+    busy: bool,
+    shots: &Shots,
+    commands: &mut Vec<MeasureCommand>,
+) {
+    let [first, second] = outcome.pair.effects;
+    let best = &outcome.found.best;
+    let e = &best.excitation;
+    ui.strong(format!(
+        "To tell {} from {}: add a random binary command of ±{:.3} V, each level held {:.2} s, from {:.1} s",
+        first.label(),
+        second.label(),
+        e.amplitude_v,
+        e.hold_secs,
+        e.start_secs
+    ));
+    let own = outcome.found.own.as_ref().map_or(
+        "under the record's own excitation one of them does not stay balanced".to_string(),
+        |own| {
+            format!(
+                "under the record's own excitation {:.1} times",
+                own.difference_in_noise
+            )
+        },
+    );
+    ui.label(format!(
+        "The two fitted models' runs then differ by {:.1} times the sensors' noise ({own}); one fits the other at x {:.1} %, φ {:.1} %.",
+        best.difference_in_noise, best.fit_between.fit_x, best.fit_between.fit_phi
+    ));
+    let [one, two] = &outcome.found.runs;
+    let link = egui::Id::unique("design_time_axis");
+    for (name, y_label, a, b) in [
+        ("design_x", "x (m)", &one.position_m, &two.position_m),
+        ("design_phi", "φ (rad)", &one.angle_rad, &two.angle_rad),
+    ] {
+        let figure = theme::small_y_axis(Plot::new(name), y_label)
+            .height(DESIGN_PLOT_HEIGHT)
+            .link_axis(link, [true, false])
+            .legend(egui_plot::Legend::default())
+            .show(ui, |plot| {
+                lines::memory::signal(plot, first.label(), &one.time_secs, a)
+                    .color(theme::TRUE)
+                    .draw(plot);
+                lines::memory::signal(plot, second.label(), &two.time_secs, b)
+                    .color(theme::MEASURED)
+                    .draw(plot);
+            });
+        snapshot::offer_png(&figure.response, shots, &format!("pendulab-{name}.png"));
+    }
+    if ui
+        .add_enabled(!busy, egui::Button::new("Run it in the simulator"))
+        .on_hover_text(format!(
+            "the model with {} under this excitation and its controller",
+            first.label()
+        ))
+        .clicked()
+    {
+        commands.push(MeasureCommand::DesignInSimulator);
+    }
 }

@@ -1,10 +1,11 @@
 //! The model-versus-measurement workspace's model (no egui): the loaded record, the model as
 //! it grows effect by effect, the comparison, the residual analysis, the effect ledger with its
-//! history, the running fit or diagnosis (stepped within a frame budget), the mystery-cart
+//! history, the running fit, diagnosis or design (stepped within a frame budget), the mystery-cart
 //! lab, the rig files are read on, and the replay of a record's own experiment.
 
 use crate::control::StatedGains;
 use crate::effects::EffectId;
+use crate::identify::design::{DesignSearch, Found};
 use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
 use crate::identify::fit::{effect_free_on, white_box_free, FitOptions, FitSession, FittedParam};
 use crate::identify::generate::{generate, MysteryCart};
@@ -19,6 +20,7 @@ use crate::params::Params;
 use crate::rig::Rig;
 
 pub mod cross_validation;
+mod design;
 mod work;
 
 /// Where the bundled real run came from, as the workspace names it.
@@ -78,6 +80,11 @@ pub enum MeasureCommand {
     LoadModel { name: String, text: String },
     /// Hand the model to the simulator, under the record's stated controller when it has one.
     RunInSimulator,
+    /// Search the experiment that tells the effect a diagnosis step added from `other`, one
+    /// it could not tell it from (`pendulab design`).
+    Design { step: usize, other: EffectId },
+    /// Hand the first of the two models, under the designed excitation, to the simulator.
+    DesignInSimulator,
 }
 
 /// The workspace's model made ready for the simulator ([`MeasureCommand::RunInSimulator`]):
@@ -130,6 +137,22 @@ pub struct LedgerEntry {
 pub enum Job {
     Fit(Box<FitSession>),
     Diagnose(Box<DiagnoseSession>),
+    /// The search for the experiment that tells two models apart, and what they are.
+    Design(Box<(DesignSearch, DesignPair)>),
+}
+
+/// The two models a design tells apart: each effect and its model, the step's first.
+#[derive(Clone, Debug)]
+pub struct DesignPair {
+    pub effects: [EffectId; 2],
+    pub first_model: Params,
+}
+
+/// A finished design: the two models and what the search found.
+#[derive(Clone, Debug)]
+pub struct DesignOutcome {
+    pub pair: DesignPair,
+    pub found: Found,
 }
 
 /// The workspace. Read through its accessors; changed only by [`MeasureState::apply`] (and
@@ -157,6 +180,10 @@ pub struct MeasureState {
     ledger: Vec<LedgerEntry>,
     job: Option<Job>,
     diagnosis: Option<Diagnosis>,
+    /// The model the last diagnosis started from (its steps add effects to it).
+    diagnosed_from: Option<Params>,
+    /// The last experiment designed between two models a diagnosis could not tell apart.
+    design: Option<DesignOutcome>,
     /// The loaded mystery cart's secret, for the lab's check.
     mystery: Option<MysteryCart>,
     lab_verdict: Option<String>,
@@ -199,6 +226,8 @@ impl Default for MeasureState {
             ledger: Vec::new(),
             job: None,
             diagnosis: None,
+            diagnosed_from: None,
+            design: None,
             mystery: None,
             lab_verdict: None,
             black_box: None,
@@ -285,6 +314,11 @@ impl MeasureState {
     /// The last diagnosis.
     pub fn diagnosis(&self) -> Option<&Diagnosis> {
         self.diagnosis.as_ref()
+    }
+
+    /// The last experiment designed to tell two look-alike models apart.
+    pub fn design(&self) -> Option<&DesignOutcome> {
+        self.design.as_ref()
     }
 
     /// The loaded mystery cart's secret.
@@ -418,6 +452,8 @@ impl MeasureState {
             MeasureCommand::SaveModel => self.prepare_model_file(),
             MeasureCommand::LoadModel { name, text } => self.load_model(name, &text),
             MeasureCommand::RunInSimulator => self.prepare_for_simulator(),
+            MeasureCommand::Design { step, other } => self.start_design(step, other),
+            MeasureCommand::DesignInSimulator => self.prepare_design_for_simulator(),
             MeasureCommand::LoadMystery { hidden, seed } => {
                 match generate(hidden, seed, MYSTERY_SECONDS) {
                     Ok((cart, record)) => {
@@ -443,6 +479,8 @@ impl MeasureState {
                 Some(record) => match DiagnoseSession::new(&self.model, record, &self.options()) {
                     Ok(session) => {
                         self.diagnosis = None;
+                        self.design = None;
+                        self.diagnosed_from = Some(self.model.clone());
                         self.job = Some(Job::Diagnose(Box::new(session)));
                     }
                     Err(error) => self.message = Some(format!("cannot diagnose: {error}")),
@@ -514,11 +552,12 @@ impl MeasureState {
     }
 
     /// Forgets what was worked out on the record in use (for a new record or stretch): the
-    /// running job, the diagnosis, the black boxes, the replay, and the residual analysis with
+    /// running job, the diagnosis and its design, the black boxes, the replay, and the residual analysis with
     /// its scale and ghost.
     fn forget_results(&mut self) {
         self.job = None;
         self.diagnosis = None;
+        self.design = None;
         self.black_box = None;
         self.replay = None;
         self.analysis = None;

@@ -93,3 +93,69 @@ fn the_workspace_diagnoses_over_frames() {
         .expect("a diagnosis");
     assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
 }
+
+#[test]
+fn a_step_that_cannot_tell_two_effects_apart_designs_the_test_and_runs_it_in_the_simulator() {
+    // A short record of a cart whose battery sags: the diagnosis cannot tell the sag from
+    // its look-alikes (as in tests/diagnosis_selection.rs).
+    let (_, record) = pendulab::identify::generate::generate(Some(EffectId::BatterySag), 4, 4.0)
+        .expect("a record");
+    let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
+    harness
+        .state()
+        .inbox
+        .push("sagging.csv".into(), Ok(record.to_csv().into_bytes()));
+    harness.run_steps(2);
+    harness.get_by_label("Diagnose").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 50_000);
+    harness.run_steps(2);
+    let diagnosis = harness
+        .state()
+        .measure
+        .diagnosis()
+        .cloned()
+        .expect("a diagnosis");
+    let step = diagnosis
+        .steps
+        .iter()
+        .find(|s| !s.cannot_tell_from.is_empty())
+        .expect("a step with look-alikes");
+    let other = step.cannot_tell_from[0];
+    harness
+        .get_by_label(&format!("{}: design the test", other.label()))
+        .click();
+    harness.run_steps(2);
+    assert!(
+        harness.state().measure.is_busy(),
+        "the search runs over frames"
+    );
+    run_until_idle(&mut harness, 50_000);
+    harness.run_steps(2);
+    let outcome = harness.state().measure.design().cloned().expect("a design");
+    assert_eq!(outcome.pair.effects, [step.effect, other]);
+    let texts = painted_texts(&harness);
+    assert!(
+        texts.iter().any(|t| t.starts_with(&format!(
+            "To tell {} from {}",
+            step.effect.label(),
+            other.label()
+        ))),
+        "{texts:?}"
+    );
+    // The designed excitation's runs are drawn, both models' in each of the two plots.
+    for name in [step.effect.label(), other.label()] {
+        assert!(
+            texts.iter().filter(|t| t.as_str() == name).count() >= 2,
+            "{name}"
+        );
+    }
+    harness.get_by_label("Run it in the simulator").click();
+    harness.run_steps(2);
+    let app = harness.state();
+    assert_eq!(app.state.workspace(), pendulab::app::Workspace::Simulator);
+    let params = app.state.simulation().params();
+    assert_eq!(params.excitation, outcome.found.best.excitation);
+    assert!(params.effects.is_enabled(step.effect));
+    assert!(!params.effects.is_enabled(other));
+}

@@ -5,7 +5,7 @@
 use crate::identify::predict::fit_by_horizon;
 use crate::identify::CANDIDATES;
 
-use super::{Job, MeasureState};
+use super::{DesignOutcome, Job, MeasureState};
 
 impl MeasureState {
     /// Predicts the next horizon of the fit-by-horizon curve.
@@ -88,6 +88,17 @@ impl MeasureState {
                 Ok(false) => self.diagnosis = session.diagnosis().cloned(),
                 Err(error) => self.message = Some(format!("the diagnosis failed: {error}")),
             },
+            Job::Design(mut design) => {
+                if design.0.step() {
+                    self.job = Some(Job::Design(design));
+                    return;
+                }
+                let (search, pair) = *design;
+                match search.finish() {
+                    Ok(found) => self.design = Some(DesignOutcome { pair, found }),
+                    Err(error) => self.message = Some(format!("no experiment designed: {error}")),
+                }
+            }
         }
     }
 
@@ -104,6 +115,18 @@ impl MeasureState {
                 Some((
                     format!("diagnosing: {words} ({done} of the candidates fitted)"),
                     session.candidates().iter().map(|c| c.fits.mean()).collect(),
+                ))
+            }
+            Job::Design(design) => {
+                let (tried, total) = design.0.progress();
+                let [first, second] = design.1.effects;
+                Some((
+                    format!(
+                        "designing the experiment between {} and {}: {tried} of {total} excitations tried",
+                        first.label(),
+                        second.label()
+                    ),
+                    Vec::new(),
                 ))
             }
         }

@@ -6,6 +6,7 @@
 
 use egui_plot::{Bar, BarChart, Line, Plot};
 
+use crate::identify::diagnose::Diagnosis;
 use crate::identify::fit::effect_free;
 use crate::identify::CANDIDATES;
 
@@ -239,4 +240,55 @@ fn design_ui(
     {
         commands.push(MeasureCommand::DesignInSimulator);
     }
+}
+
+/// The diagnosis at a glance, for the top of the figures (visible at 1280 x 800 without
+/// scrolling): what the record lacks for a fit, each effect found with the fits it raised,
+/// the look-alikes a step could not tell apart, and what the model still leaves against the
+/// sensors' floor ("something else is missing" or not). The ledger has the whole of it.
+pub fn diagnosis_glance(ui: &mut egui::Ui, diagnosis: &Diagnosis) {
+    let mut lines = Vec::new();
+    for shortfall in &diagnosis.shortfalls {
+        lines.push(format!("⚠ {}", shortfall.words()));
+    }
+    if diagnosis.steps.is_empty() && diagnosis.shortfalls.is_empty() {
+        lines.push("no missing effect the data show over the noise".to_string());
+    }
+    for step in &diagnosis.steps {
+        let mut line = format!(
+            "+ {}: x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
+            step.effect.label(),
+            step.before.fit_x,
+            step.after.fit_x,
+            step.before.fit_phi,
+            step.after.fit_phi
+        );
+        if !step.cannot_tell_from.is_empty() {
+            let others: Vec<&str> = step.cannot_tell_from.iter().map(|e| e.label()).collect();
+            line.push_str(&format!(
+                "; cannot tell it from {} (the ledger designs the test)",
+                others.join(", ")
+            ));
+        }
+        lines.push(line);
+    }
+    if let Some(remaining) = &diagnosis.remaining {
+        let verdict = if remaining.something_else {
+            "something else is missing"
+        } else {
+            "within the sensors' reach"
+        };
+        lines.push(format!(
+            "left: {:.1} (x), {:.1} (φ) times the sensors' floor: {verdict}",
+            remaining.error_over_floor_x, remaining.error_over_floor_phi
+        ));
+    }
+    egui::Frame::group(ui.style()).show(ui, |ui| {
+        ui.horizontal_wrapped(|ui| {
+            ui.strong("Diagnosis");
+            ui.label(lines.join("\n"));
+        })
+        .response
+        .on_hover_text(&diagnosis.summary);
+    });
 }

@@ -210,6 +210,9 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
     if let Some(words) = super::cross_validation_view::judged_line(state) {
         ui.label(egui::RichText::new(words).strong());
     }
+    if let Some(diagnosis) = state.diagnosis() {
+        super::ledger_view::diagnosis_glance(ui, diagnosis);
+    }
     let t = &record.time_secs;
     let height = (ui.available_height() / 4.2).max(70.0);
     let link = egui::Id::unique("measure_time_axis");

@@ -98,18 +98,7 @@ fn the_workspace_diagnoses_over_frames() {
 fn a_step_that_cannot_tell_two_effects_apart_designs_the_test_and_runs_it_in_the_simulator() {
     // A short record of a cart whose battery sags: the diagnosis cannot tell the sag from
     // its look-alikes (as in tests/diagnosis_selection.rs).
-    let (_, record) = pendulab::identify::generate::generate(Some(EffectId::BatterySag), 4, 4.0)
-        .expect("a record");
-    let mut harness = harness_of_size(egui::vec2(1400.0, 1800.0));
-    harness
-        .state()
-        .inbox
-        .push("sagging.csv".into(), Ok(record.to_csv().into_bytes()));
-    harness.run_steps(2);
-    harness.get_by_label("Diagnose").click();
-    harness.run_steps(2);
-    run_until_idle(&mut harness, 50_000);
-    harness.run_steps(2);
+    let mut harness = diagnosed_sagging_cart(egui::vec2(1400.0, 1800.0));
     let diagnosis = harness
         .state()
         .measure
@@ -158,4 +147,60 @@ fn a_step_that_cannot_tell_two_effects_apart_designs_the_test_and_runs_it_in_the
     assert_eq!(params.excitation, outcome.found.best.excitation);
     assert!(params.effects.is_enabled(step.effect));
     assert!(!params.effects.is_enabled(other));
+}
+
+/// The app of `size` with a short record of a cart whose battery sags loaded and diagnosed:
+/// the diagnosis cannot tell the sag from its look-alikes (as in
+/// tests/diagnosis_selection.rs).
+fn diagnosed_sagging_cart(size: egui::Vec2) -> Harness<'static, PendulabApp> {
+    let (_, record) = pendulab::identify::generate::generate(Some(EffectId::BatterySag), 4, 4.0)
+        .expect("a record");
+    let mut harness = harness_of_size(size);
+    harness
+        .state()
+        .inbox
+        .push("sagging.csv".into(), Ok(record.to_csv().into_bytes()));
+    harness.run_steps(2);
+    harness.get_by_label("Diagnose").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 50_000);
+    harness.run_steps(2);
+    harness
+}
+
+#[test]
+fn the_diagnosis_with_its_look_alikes_and_what_is_left_shows_without_scrolling_at_1280_by_800() {
+    let harness = diagnosed_sagging_cart(egui::vec2(1280.0, 800.0));
+    let diagnosis = harness
+        .state()
+        .measure
+        .diagnosis()
+        .cloned()
+        .expect("a diagnosis");
+    let step = &diagnosis.steps[0];
+    let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1280.0, 800.0));
+    // The glance's text, drawn where it is not clipped away, inside the window.
+    let shown: Vec<String> = harness
+        .output()
+        .shapes
+        .iter()
+        .filter_map(|clipped| match &clipped.shape {
+            egui::Shape::Text(text)
+                if clipped.clip_rect.contains_rect(text.visual_bounding_rect())
+                    && screen.contains_rect(text.visual_bounding_rect()) =>
+            {
+                Some(text.galley.text().to_owned())
+            }
+            _ => None,
+        })
+        .collect();
+    let glance = shown
+        .iter()
+        .find(|t| t.contains(&format!("+ {}:", step.effect.label())))
+        .unwrap_or_else(|| panic!("the diagnosis is not in view: {shown:?}"));
+    assert!(glance.contains("cannot tell it from"), "{glance}");
+    for other in &step.cannot_tell_from {
+        assert!(glance.contains(other.label()), "{glance}");
+    }
+    assert!(glance.contains("times the sensors' floor"), "{glance}");
 }

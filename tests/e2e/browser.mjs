@@ -155,6 +155,10 @@ try {
   }
   if (!diagnosed.measure_fits || !(diagnosed.measure_fits.fit_x > 50)) fail(`no fit shown: ${JSON.stringify(diagnosed)}`);
   const diagnosing = summary(during);
+  // The diagnosis at a glance, above the figures, in view at 1280 x 800.
+  mkdirSync(shotsDir, { recursive: true });
+  await page.waitForTimeout(400);
+  const diagnosisShot = (await page.screenshot({ path: join(shotsDir, 'diagnosis.png') })).length;
   // The app's own CPU per frame while it diagnoses (its share of the frame interval; the
   // rest is the software renderer): the work a frame takes is bounded by its budget (8 to
   // 24 ms, from the idle time of the frame before: `frame_budget::frame_budget_secs`).
@@ -171,7 +175,6 @@ try {
   // fitted on its first half, the model saved (a download) and loaded back against the
   // second half, and the lab's experiment replayed; each view screenshotted into
   // target/e2e/ (checked not blank) for a reader to look at.
-  mkdirSync(shotsDir, { recursive: true });
   // The workspace's controls scroll (egui's scroll area, by the mouse wheel over them): to
   // the top, then down by `down` points, before a screenshot.
   const scrollControls = async (down) => {
@@ -195,7 +198,7 @@ try {
   const onRig = await waitForState((s) => s.rig === 'enme403', 5000);
   if (rigMessage !== 'ok' || onRig.drive !== 'gear') fail(`the lab cart's rig is not in use: ${rigMessage} ${JSON.stringify(onRig)}`);
   await page.evaluate(() => window.wasmBindings.pendulab_run_secs(2));
-  const shots = { rig_panel: await view('rig-panel') };
+  const shots = { diagnosis: diagnosisShot, rig_panel: await view('rig-panel') };
   // Opening it: the page fetches the CSV, the app reads it (24 589 rows), predicts it with the
   // white box and analyses the residuals; timed from the button to the record in the state.
   const openStarted = Date.now();

@@ -133,8 +133,10 @@ fn all_effects() -> Params {
         params.effects.set_enabled(effect, true);
     }
     // Every effect the thesis meets: a constant force on the cart is a rig's (a rail not
-    // level), not the thesis cart's.
+    // level), not the thesis cart's, and its battery is behind its linear driver, not a PWM
+    // chopper (switching the linear one on sets the driver back).
     params.effects.set_enabled(EffectId::ConstantForce, false);
+    params.effects.set_enabled(EffectId::BatterySag, true);
     // With backlash, drive friction and the delay on top, the position loop needs more damping:
     // 1.2 V s/m leaves the track at 29 s, 2.0 V s/m balances (measured, seeds 1 and 2).
     params.controller.position.kxd_v_secs_per_m = 2.0;

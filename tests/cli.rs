@@ -167,6 +167,7 @@ fn lists_name_every_preset_and_effect() {
             "pivot_friction",
             "angle_offset",
             "battery_sag",
+            "battery_sag_pwm",
             "quantization",
             "sensor_noise",
             "input_delay",

@@ -256,3 +256,25 @@ fn models_a_step_cannot_tell_apart_are_rebuilt_and_an_experiment_separates_them(
         / 400.0;
     assert!((rms.sqrt() - found.best.difference_x_m).abs() < 1e-12);
 }
+
+#[test]
+fn a_sagging_battery_is_named_with_the_kind_of_driver_that_passes_its_sag() {
+    // The same carts and batteries (the seed draws the same internal resistance) behind a
+    // linear driver, whose sag shows only near the command's ceiling, and behind a PWM
+    // chopper, whose sag shows at every command: each is named with its own driver. Before
+    // the PWM candidate existed, three of these four PWM carts went unnamed (the linear
+    // candidate scored under 10 on them).
+    for seed in 1..=4 {
+        for hidden in [EffectId::BatterySag, EffectId::BatterySagPwm] {
+            let (_, record) = generate(Some(hidden), seed, 20.0).expect("a run");
+            let diagnosis =
+                diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
+            assert_eq!(
+                diagnosis.effects.first(),
+                Some(&hidden),
+                "seed {seed}: {}",
+                diagnosis.summary
+            );
+        }
+    }
+}

@@ -414,8 +414,8 @@ fn strengths_half_and_twice_the_typical_are_recovered_within_the_same_tolerances
     let mut report = Vec::new();
     let mut failures = Vec::new();
     for (effect, tolerance) in IDENTIFIED.into_iter().filter(|(_, t)| t.is_finite()) {
-        for factor in [0.5, 2.0] {
-            let (cart, record) = match generate_scaled(effect, 3, 20.0, factor) {
+        for (seed, factor) in [(3, 0.5), (3, 2.0), (4, 0.5), (4, 1.0), (4, 2.0)] {
+            let (cart, record) = match generate_scaled(effect, seed, 20.0, factor) {
                 Ok(run) => run,
                 Err(error) => {
                     failures.push(format!("{effect} x{factor}: {error}"));
@@ -435,9 +435,12 @@ fn strengths_half_and_twice_the_typical_are_recovered_within_the_same_tolerances
                 .expect("fitted strength");
             let error = (fitted.value - truth).abs() / truth.abs();
             report.push(format!(
-                "{effect} x{factor}: {truth:.4e} -> {:.4e} ({:.0} % off)",
+                "{effect} x{factor}: {truth:.4e} -> {:.4e} ({:.0} % off) std {:?} bound {} z {:.1}",
                 fitted.value,
-                100.0 * error
+                100.0 * error,
+                fitted.std,
+                fitted.at_bound,
+                (fitted.value - truth).abs() / fitted.std.unwrap_or(f64::NAN)
             ));
             if error >= tolerance {
                 failures.push(format!(

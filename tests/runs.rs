@@ -13,6 +13,8 @@ fn all_effects() -> Params {
     for effect in EffectId::ALL {
         params.effects.set_enabled(effect, true);
     }
+    // The battery behind the thesis's linear driver (the PWM one, last on, replaced it).
+    params.effects.set_enabled(EffectId::BatterySag, true);
     params.controller.dead_zone_compensation.enabled = true;
     params
 }

@@ -249,7 +249,7 @@ fn design_ui(
 pub fn diagnosis_glance(ui: &mut egui::Ui, diagnosis: &Diagnosis) {
     let mut lines = Vec::new();
     for shortfall in &diagnosis.shortfalls {
-        lines.push(format!("⚠ {}", shortfall.words()));
+        lines.push(format!("warning: {}", shortfall.words()));
     }
     if diagnosis.steps.is_empty() && diagnosis.shortfalls.is_empty() {
         lines.push("no missing effect the data show over the noise".to_string());

@@ -5,8 +5,8 @@
 
 use egui_plot::{Bar, BarChart, HLine, Legend, Line, Plot, Points, Span};
 
+use crate::effects::MYSTERY_SECRETS;
 use crate::identify::generate::{mystery_hidden, MYSTERY_SEEDS};
-use crate::identify::CANDIDATES;
 
 use super::files::{pick_file, FileInbox};
 use super::ledger_view;
@@ -139,7 +139,8 @@ pub fn controls_ui(
             if ui.button("answer: none").clicked() {
                 commands.push(MeasureCommand::Guess(None));
             }
-            for effect in CANDIDATES {
+            // The effects a bundled mystery cart may hide.
+            for effect in MYSTERY_SECRETS {
                 if ui.button(format!("answer: {}", effect.label())).clicked() {
                     commands.push(MeasureCommand::Guess(Some(effect)));
                 }

@@ -14,6 +14,7 @@ pub enum EffectId {
     PivotFriction,
     AngleOffset,
     BatterySag,
+    BatterySagPwm,
     Quantization,
     SensorNoise,
     InputDelay,
@@ -22,7 +23,7 @@ pub enum EffectId {
 
 impl EffectId {
     /// Every effect, in the order the thesis meets them.
-    pub const ALL: [EffectId; 12] = [
+    pub const ALL: [EffectId; 13] = [
         EffectId::DeadZone,
         EffectId::Backlash,
         EffectId::WormSelfLocking,
@@ -31,6 +32,7 @@ impl EffectId {
         EffectId::PivotFriction,
         EffectId::AngleOffset,
         EffectId::BatterySag,
+        EffectId::BatterySagPwm,
         EffectId::Quantization,
         EffectId::SensorNoise,
         EffectId::InputDelay,

@@ -48,7 +48,12 @@ impl Effects {
             EffectId::CoulombFriction => self.coulomb_friction.enabled,
             EffectId::PivotFriction => self.pivot_friction.enabled,
             EffectId::AngleOffset => self.angle_offset.enabled,
-            EffectId::BatterySag => self.battery_sag.enabled,
+            EffectId::BatterySag => {
+                self.battery_sag.enabled && self.battery_sag.driver == BatteryDriver::Linear
+            }
+            EffectId::BatterySagPwm => {
+                self.battery_sag.enabled && self.battery_sag.driver == BatteryDriver::Pwm
+            }
             EffectId::Quantization => self.quantization.enabled,
             EffectId::SensorNoise => self.sensor_noise.enabled,
             EffectId::InputDelay => self.input_delay.enabled,
@@ -56,8 +61,24 @@ impl Effects {
         }
     }
 
-    /// Switches an effect on or off, keeping its parameters.
+    /// Switches an effect on or off, keeping its parameters. The two battery sags are one
+    /// battery behind two kinds of driver: switching one on sets the driver's kind (and so
+    /// switches the other off); switching one off that is not on changes nothing.
     pub fn set_enabled(&mut self, effect: EffectId, enabled: bool) {
+        let battery_driver = match effect {
+            EffectId::BatterySag => Some(BatteryDriver::Linear),
+            EffectId::BatterySagPwm => Some(BatteryDriver::Pwm),
+            _ => None,
+        };
+        if let Some(driver) = battery_driver {
+            let battery = &mut self.battery_sag;
+            if enabled {
+                (battery.enabled, battery.driver) = (true, driver);
+            } else if battery.driver == driver {
+                battery.enabled = false;
+            }
+            return;
+        }
         let flag = match effect {
             EffectId::DeadZone => &mut self.dead_zone.enabled,
             EffectId::Backlash => &mut self.backlash.enabled,
@@ -66,7 +87,7 @@ impl Effects {
             EffectId::CoulombFriction => &mut self.coulomb_friction.enabled,
             EffectId::PivotFriction => &mut self.pivot_friction.enabled,
             EffectId::AngleOffset => &mut self.angle_offset.enabled,
-            EffectId::BatterySag => &mut self.battery_sag.enabled,
+            EffectId::BatterySag | EffectId::BatterySagPwm => &mut self.battery_sag.enabled,
             EffectId::Quantization => &mut self.quantization.enabled,
             EffectId::SensorNoise => &mut self.sensor_noise.enabled,
             EffectId::InputDelay => &mut self.input_delay.enabled,
@@ -390,8 +411,11 @@ impl Default for AngleOffset {
     }
 }
 
-/// `battery_sag`: supply from batteries with internal resistance (section 9.2). The driver's
-/// ceiling becomes E - R_i |i_m| instead of V_dd.
+/// `battery_sag` and `battery_sag_pwm`: supply from batteries with internal resistance
+/// (section 9.2), behind one of two kinds of motor driver ([`BatteryDriver`]), which pass the
+/// battery's sag to the motor differently. Left out: the drop with the charge drawn over a
+/// run (an alkaline pack of 2 Ah loses about 2.5e-4 V per coulomb, 5 mV over 20 s at 1 A),
+/// the chopper's ripple and dead time, and the driver's own resistance.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BatterySag {
@@ -401,6 +425,26 @@ pub struct BatterySag {
     pub emf_v: f64,
     /// Internal resistance R_i, Ω. Default 1.2 Ω: six alkaline AA cells of about 0.2 Ω each.
     pub internal_resistance_ohm: f64,
+    /// The motor driver between the battery and the motor. Default linear (the thesis's
+    /// amplifier, section 2.3).
+    pub driver: BatteryDriver,
+}
+
+/// How a motor driver passes its supply to the motor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BatteryDriver {
+    /// A linear amplifier: the motor gets the commanded voltage while the battery can give it,
+    /// the battery's terminal voltage E - R_i |i_m| at most. The sag shows only near the
+    /// command's ceiling.
+    #[default]
+    Linear,
+    /// A PWM chopper (an H-bridge): the command sets the duty cycle d = V/E, calibrated on the
+    /// open-circuit voltage, and the motor gets d times the battery's terminal voltage, whose
+    /// average current is d i_m: u_m = d E - R_i d² i_m. The sag shows at every command, in
+    /// proportion to d² and the current; current driven back into the bridge charges the
+    /// battery.
+    Pwm,
 }
 
 impl Default for BatterySag {
@@ -409,6 +453,7 @@ impl Default for BatterySag {
             enabled: false,
             emf_v: 9.0,
             internal_resistance_ohm: 1.2,
+            driver: BatteryDriver::Linear,
         }
     }
 }

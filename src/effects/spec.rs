@@ -117,7 +117,7 @@ const CONSTANT_FORCE: ParamSpec = param!("effects.constant_force.force_n", "N", 
     .force_n);
 
 /// Every effect, in the order of [`EffectId::ALL`].
-pub const SPECS: [EffectSpec; 12] = [
+pub const SPECS: [EffectSpec; 13] = [
     EffectSpec {
         effect: EffectId::DeadZone,
         id: "dead_zone",
@@ -304,9 +304,10 @@ pub const SPECS: [EffectSpec; 12] = [
     EffectSpec {
         effect: EffectId::BatterySag,
         id: "battery_sag",
-        label: "battery sag",
-        physics: "batteries with internal resistance: the motor voltage drops with current \
-                  (section 9.2)",
+        label: "battery sag (linear)",
+        physics: "batteries with internal resistance behind a linear driver: the motor gets \
+                  the command while the battery's terminal voltage E - R_i |i| allows, so the \
+                  drop shows near the command's ceiling (section 9.2)",
         strength: Some(Strength {
             param: param!("effects.battery_sag.internal_resistance_ohm", "Ω", |e| e
                 .battery_sag
@@ -316,6 +317,25 @@ pub const SPECS: [EffectSpec; 12] = [
             fit_bounds: (0.05, 10.0),
             fit_log: true,
             mystery: true,
+        }),
+        sliders: &[],
+    },
+    EffectSpec {
+        effect: EffectId::BatterySagPwm,
+        id: "battery_sag_pwm",
+        label: "battery sag (PWM)",
+        physics: "batteries with internal resistance behind a PWM chopper: the motor gets the \
+                  duty cycle times the sagging battery voltage, u = d E - R_i d² i, so the \
+                  drop shows at every command, not only at the ceiling (section 9.2)",
+        strength: Some(Strength {
+            param: param!("effects.battery_sag.internal_resistance_ohm", "Ω", |e| e
+                .battery_sag
+                .internal_resistance_ohm),
+            typical: (1.5, 4.0),
+            signed: false,
+            fit_bounds: (0.05, 10.0),
+            fit_log: true,
+            mystery: false,
         }),
         sliders: &[],
     },
@@ -530,17 +550,19 @@ mod tests {
 
     #[test]
     fn the_candidates_are_the_effects_with_a_strength() {
-        assert_eq!(CANDIDATES.len(), 10);
+        assert_eq!(CANDIDATES.len(), 11);
         assert!(!CANDIDATES.contains(&EffectId::Quantization));
         assert!(!CANDIDATES.contains(&EffectId::SensorNoise));
     }
 
     #[test]
     fn a_mystery_cart_hides_a_candidate_of_the_thesis_cart() {
-        // Every candidate but the constant force, a rig's effect: the bundled carts keep the
-        // secrets they had before it was added.
-        assert_eq!(MYSTERY_SECRETS.len(), CANDIDATES.len() - 1);
+        // Every candidate but the constant force, a rig's effect, and the battery behind a
+        // PWM chopper (the thesis's driver is linear): the bundled carts keep the secrets they
+        // had before those were added.
+        assert_eq!(MYSTERY_SECRETS.len(), CANDIDATES.len() - 2);
         assert!(MYSTERY_SECRETS.iter().all(|e| CANDIDATES.contains(e)));
         assert!(!MYSTERY_SECRETS.contains(&EffectId::ConstantForce));
+        assert!(!MYSTERY_SECRETS.contains(&EffectId::BatterySagPwm));
     }
 }

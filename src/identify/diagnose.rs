@@ -125,6 +125,21 @@ enum Stage {
     Done,
 }
 
+/// Whether adding `effect` to `model` extends it: the drive has the effect, it is not on
+/// yet, and switching it on switches nothing else off (a battery's PWM sag would replace its
+/// linear one: a candidate that contains the baseline, not one that swaps part of it).
+fn extends(model: &Params, effect: EffectId) -> bool {
+    if model.effects.is_enabled(effect) || !model.motor.drive.has(effect) {
+        return false;
+    }
+    let mut with = model.effects.clone();
+    with.set_enabled(effect, true);
+    model
+        .effects
+        .enabled_ids()
+        .into_iter()
+        .all(|on| with.is_enabled(on))
+}
 /// The candidates of `others` the data cannot tell from `best`: significant against the
 /// baseline too, and scoring within [`ALIKE_SCORE`] of it.
 fn alike<'a>(best: &Candidate, others: impl Iterator<Item = &'a Candidate>) -> Vec<EffectId> {
@@ -279,7 +294,7 @@ impl DiagnoseSession {
         let model = &result.params;
         self.pending = CANDIDATES
             .into_iter()
-            .filter(|e| !model.effects.is_enabled(*e) && model.motor.drive.has(*e))
+            .filter(|e| extends(model, *e))
             .rev()
             .collect();
         self.candidates.clear();

@@ -361,7 +361,7 @@ pub(crate) fn signature_words(effect: EffectId, s: &Signatures) -> String {
              the worm's lock and Coulomb friction all act when the drive reverses)",
             s.x_at_reversal_ratio
         ),
-        EffectId::TireSlip | EffectId::BatterySag => format!(
+        EffectId::TireSlip | EffectId::BatterySag | EffectId::BatterySagPwm => format!(
             "position error at the largest 10 % of |V_c| is {:.2} times that elsewhere \
              (slip and the battery's voltage drop grow with the drive's effort)",
             s.x_large_input_ratio

@@ -4,7 +4,8 @@ use super::support::*;
 
 #[test]
 fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
-    let mut harness = harness();
+    // Tall enough that the lab's answers, below the ledger's eleven effects, are in view.
+    let mut harness = harness_of_size(egui::vec2(1400.0, 1100.0));
     harness.get_by_label("Model vs measurement").click();
     harness.run_steps(2);
     harness.get_by_label("#12").click();

@@ -401,13 +401,16 @@ fn uniform_sequence(seed: u64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The fit with the right effect, from the white box, on carts whose hidden strength is half
-/// and twice one drawn from its typical range (seed 3, 20 s), against the tolerances of
-/// [`IDENTIFIED`], stated for typical strengths. A measurement, run by hand (`cargo test
-/// --release --test identify -- --ignored --nocapture`), not yet a requirement: on
-/// 2026-12-18, 14 of 16 held; Coulomb friction at half was 41 % off (tolerance 40 %, fitted
-/// high: it trades with the motor's viscous friction) and pivot friction at half 94 % off (the
-/// stick's stiction at half strength hardly holds it in 20 s).
+/// The fit with the right effect, from the white box, on carts whose hidden strength is half,
+/// once and twice one drawn from its typical range (seeds 3 and 4, 20 s), against the
+/// tolerances of [`IDENTIFIED`], stated for typical strengths; the report gives each fitted
+/// strength's standard deviation and its error in those (z). A measurement, run by hand
+/// (`cargo test --release --test identify -- --ignored --nocapture`), not yet a requirement:
+/// on 2026-12-21, 35 of 40 held. Coulomb friction at half was 41 % and 47 % off (tolerance
+/// 40 %, fitted high: it trades with the motor's viscous friction). Pivot friction is fitted
+/// low at every strength, 47 % to 99 % (at typical strength on seed 4 too, 91 %), with a
+/// deviation far under its error (z 7 to 16): a bias of the model or of the fit, not noise;
+/// the next thing to look into for strength recovery.
 #[test]
 #[ignore]
 fn strengths_half_and_twice_the_typical_are_recovered_within_the_same_tolerances() {

@@ -117,7 +117,7 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
         // experiment that would.
         for (i, step) in diagnosis.steps.iter().enumerate() {
             ui.strong(format!(
-                "Step {}: + {}   x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
+                "Step {}: + {}   segment fit x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
                 i + 1,
                 step.effect.label(),
                 step.before.fit_x,
@@ -256,7 +256,7 @@ pub fn diagnosis_glance(ui: &mut egui::Ui, diagnosis: &Diagnosis) {
     }
     for step in &diagnosis.steps {
         let mut line = format!(
-            "+ {}: x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
+            "+ {}: segment fit x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
             step.effect.label(),
             step.before.fit_x,
             step.after.fit_x,

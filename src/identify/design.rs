@@ -57,13 +57,14 @@ pub fn design_between(
     search.finish().map(|found| (found.best, found.own))
 }
 
-/// Simulated time each [`DesignSearch::step`] runs both models on by, s: about a
-/// millisecond of work for a 10 ms cart natively, so that an app can spread the search over
+/// Simulated time each [`DesignSearch::step`] runs both models on by, s: 200 closed-loop
+/// steps for a 10 ms cart, under a millisecond even in the browser (which runs 10 s of the
+/// closed loop in 2.5 to 3.8 ms in the e2e test), so that an app can spread the search over
 /// frames.
 const STEP_SECS: f64 = 1.0;
 
 /// The search of [`design_between`], stepped: each step runs the two models of one excitation
-/// on by [`STEP_SECS`]; the excitations of the grid come first, then the first model's own.
+/// on by a second of simulated time; the excitations of the grid come first, then the first model's own.
 pub struct DesignSearch {
     models: [Params; 2],
     duration_secs: f64,
@@ -140,7 +141,7 @@ impl DesignSearch {
         (self.tried, self.total)
     }
 
-    /// Runs the current excitation's two models on by [`STEP_SECS`] (starting the next
+    /// Runs the current excitation's two models on by a second (starting the next
     /// excitation when none is running); `false` when every excitation has been tried.
     pub fn step(&mut self) -> bool {
         let Some(mut trial) = self.trial.take().or_else(|| self.start_next()) else {

@@ -6,7 +6,7 @@
 
 use egui_plot::{Bar, BarChart, Line, Plot};
 
-use crate::identify::diagnose::Diagnosis;
+use crate::identify::diagnose::{Diagnosis, SelectionStep};
 use crate::identify::fit::effect_free;
 use crate::identify::CANDIDATES;
 
@@ -67,10 +67,12 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
             commands.push(MeasureCommand::ResetModel);
         }
     });
-    if let Some((words, _)) = state.progress() {
+    let (words, history) = state.progress().unzip();
+    if let Some(words) = words {
         ui.label(words);
     }
-    if let Some(history) = state.progress().map(|(_, h)| h).filter(|h| !h.is_empty()) {
+    // A fit's or a diagnosis's mean fits so far (a design has none).
+    if let Some(history) = history.filter(|h| !h.is_empty()) {
         let figure = theme::small_y_axis(Plot::new("fit_progress"), "mean fit (%)")
             .height(110.0)
             .show(ui, |plot| {
@@ -117,13 +119,10 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
         // experiment that would.
         for (i, step) in diagnosis.steps.iter().enumerate() {
             ui.strong(format!(
-                "Step {}: + {}   segment fit x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
+                "Step {}: + {}   {}",
                 i + 1,
                 step.effect.label(),
-                step.before.fit_x,
-                step.after.fit_x,
-                step.before.fit_phi,
-                step.after.fit_phi
+                raised(step)
             ));
             if step.cannot_tell_from.is_empty() {
                 continue;
@@ -171,6 +170,14 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
         }
     }
     commands
+}
+
+/// The segment fits a diagnosis step raised, in words: the ledger's steps and the glance.
+fn raised(step: &SelectionStep) -> String {
+    format!(
+        "segment fit x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
+        step.before.fit_x, step.after.fit_x, step.before.fit_phi, step.after.fit_phi
+    )
 }
 
 /// Height of each of the designed experiment's two plots, points.
@@ -255,14 +262,7 @@ pub fn diagnosis_glance(ui: &mut egui::Ui, diagnosis: &Diagnosis) {
         lines.push("no missing effect the data show over the noise".to_string());
     }
     for step in &diagnosis.steps {
-        let mut line = format!(
-            "+ {}: segment fit x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
-            step.effect.label(),
-            step.before.fit_x,
-            step.after.fit_x,
-            step.before.fit_phi,
-            step.after.fit_phi
-        );
+        let mut line = format!("+ {}: {}", step.effect.label(), raised(step));
         if !step.cannot_tell_from.is_empty() {
             let others: Vec<&str> = step.cannot_tell_from.iter().map(|e| e.label()).collect();
             line.push_str(&format!(

@@ -106,6 +106,13 @@ const ANGLE_OFFSET: ParamSpec = param!("effects.angle_offset.offset_rad", "rad",
     .angle_offset
     .offset_rad);
 
+/// effects.battery_sag.internal_resistance_ohm: the strength of the battery's sag behind
+/// either kind of driver (one battery, `battery_sag` and `battery_sag_pwm`).
+const BATTERY_RESISTANCE: ParamSpec =
+    param!("effects.battery_sag.internal_resistance_ohm", "Ω", |e| e
+        .battery_sag
+        .internal_resistance_ohm);
+
 /// effects.input_delay.delay_secs, a strength and a slider alike.
 const INPUT_DELAY: ParamSpec = param!("effects.input_delay.delay_secs", "s", |e| e
     .input_delay
@@ -309,9 +316,7 @@ pub const SPECS: [EffectSpec; 13] = [
                   the command while the battery's terminal voltage E - R_i |i| allows, so the \
                   drop shows near the command's ceiling (section 9.2)",
         strength: Some(Strength {
-            param: param!("effects.battery_sag.internal_resistance_ohm", "Ω", |e| e
-                .battery_sag
-                .internal_resistance_ohm),
+            param: BATTERY_RESISTANCE,
             typical: (1.5, 4.0),
             signed: false,
             fit_bounds: (0.05, 10.0),
@@ -328,9 +333,7 @@ pub const SPECS: [EffectSpec; 13] = [
                   duty cycle times the sagging battery voltage, u = d E - R_i d² i, so the \
                   drop shows at every command, not only at the ceiling (section 9.2)",
         strength: Some(Strength {
-            param: param!("effects.battery_sag.internal_resistance_ohm", "Ω", |e| e
-                .battery_sag
-                .internal_resistance_ohm),
+            param: BATTERY_RESISTANCE,
             typical: (1.5, 4.0),
             signed: false,
             fit_bounds: (0.05, 10.0),

@@ -1,5 +1,5 @@
 //! The workspace's pending work, stepped within each frame's budget: the fit-by-horizon curve
-//! a horizon at a time, then the running fit or diagnosis a step at a time
+//! a horizon at a time, then the running fit, diagnosis or design a step at a time
 //! ([`MeasureState::tick`]), and the job's progress for the ledger.
 
 use crate::identify::predict::fit_by_horizon;

@@ -6,11 +6,14 @@
 
 use pendulab::effects::EffectId;
 use pendulab::identify::diagnose::{diagnose, DiagnoseSession};
-use pendulab::identify::fit::{effect_free_on, fit, white_box_free, FitOptions, STEP_SAMPLE_RUNS};
+use pendulab::identify::fit::{
+    effect_free_on, fit, white_box_free, FitOptions, FitResult, STEP_SAMPLE_RUNS,
+};
 use pendulab::identify::generate::{generate, generate_scaled};
 use pendulab::identify::predict::{fit_percent, horizon_samples, predict};
 use pendulab::identify::residuals::{autocorrelation, correlation_time_samples};
 use pendulab::identify::segment::{segment_predict, segment_predict_reusing, SegmentRun};
+use pendulab::identify::starts::fit_for_prediction;
 use pendulab::identify::white_box_model;
 
 /// Effects the diagnosis names on 20 s mystery carts, and the relative error within which it
@@ -401,60 +404,103 @@ fn uniform_sequence(seed: u64, n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// How close the prediction-error fit brings an effect's strength, as a share of the truth:
+/// [`strengths_half_and_twice_the_typical_are_recovered_by_the_prediction_error_fit`] asks for
+/// this, or an error within [`RECOVERY_DEVIATIONS`] of the fit's own standard deviation (a weak
+/// effect's strength is uncertain, and the fit says so).
+const RECOVERY_TOLERANCE: f64 = 0.20;
+/// See [`RECOVERY_TOLERANCE`].
+const RECOVERY_DEVIATIONS: f64 = 3.0;
+
 /// The fit with the right effect, from the white box, on carts whose hidden strength is half,
-/// once and twice one drawn from its typical range (seeds 3 and 4, 20 s), against the
-/// tolerances of [`IDENTIFIED`], stated for typical strengths; the report gives each fitted
-/// strength's standard deviation and its error in those (z). A measurement, run by hand
-/// (`cargo test --release --test identify -- --ignored --nocapture`), not yet a requirement:
-/// on 2026-12-21, 35 of 40 held. Coulomb friction at half was 41 % and 47 % off (tolerance
-/// 40 %, fitted high: it trades with the motor's viscous friction). Pivot friction is fitted
-/// low at every strength, 47 % to 99 % (at typical strength on seed 4 too, 91 %), with a
-/// deviation far under its error (z 7 to 16): a bias of the model or of the fit, not noise;
-/// the next thing to look into for strength recovery.
+/// once and twice one drawn from its typical range (seeds 3 and 4, 20 s): by the
+/// prediction-error fit the gray-box fits for predicting (`fit_for_prediction`: the segment
+/// fit, the observer's noise levels, then the true prediction 0.1 s ahead, from four starts),
+/// each strength is within [`RECOVERY_TOLERANCE`] of the truth or within
+/// [`RECOVERY_DEVIATIONS`] of its standard deviation. The report gives the segment fit's
+/// strength beside it.
+///
+/// Measured on 2026-12-21 (eight effects, 48 carts; the worm's back-drive efficiency, which
+/// the data do not determine, left out; 95 s on two cores): by the prediction-error fit 44 of
+/// the 48 within 10 % of the truth; the largest errors the battery's resistance at half
+/// strength on seed 4 (26 %, 1.3 deviations), backlash at half on seed 3 (15 %), the constant
+/// force at twice on seed 3 (15 %, 6.7 deviations) and Coulomb friction at half on seed 3
+/// (13 %). The segment fit alone (the diagnosis's search) fits pivot friction 47 % to 99 % low
+/// at every strength: each segment's start state, fitted to that segment's own data, takes up
+/// what the pivot's stick-slip does to the angle (on seed 4 at typical strength the true
+/// model's segment fit of φ is 83.1 % and that of the fitted white box without pivot friction
+/// 83.4 %, while the prediction-error fits, 0.1 s ahead, reach φ 79.4 % without the effect and
+/// 82.5 % with it). It fits the constant force at half 62 % strong,
+/// Coulomb friction at half 41 % and 47 % and the battery's resistance 29 to 40 % off.
 #[test]
-#[ignore]
-fn strengths_half_and_twice_the_typical_are_recovered_within_the_same_tolerances() {
-    let mut report = Vec::new();
+fn strengths_half_and_twice_the_typical_are_recovered_by_the_prediction_error_fit() {
+    let cases: Vec<(EffectId, u64, f64)> = IDENTIFIED
+        .into_iter()
+        .filter(|(_, tolerance)| tolerance.is_finite())
+        .flat_map(|(effect, _)| {
+            [(3, 0.5), (3, 1.0), (3, 2.0), (4, 0.5), (4, 1.0), (4, 2.0)]
+                .map(|(seed, factor)| (effect, seed, factor))
+        })
+        .collect();
+    // The fits are independent: both cores share them.
+    let outcomes: Vec<Result<String, String>> = std::thread::scope(|scope| {
+        let halves: Vec<_> = cases
+            .chunks(cases.len().div_ceil(2))
+            .map(|half| scope.spawn(move || half.iter().map(recovery).collect::<Vec<_>>()))
+            .collect();
+        halves
+            .into_iter()
+            .flat_map(|half| half.join().expect("a fit thread"))
+            .collect()
+    });
     let mut failures = Vec::new();
-    for (effect, tolerance) in IDENTIFIED.into_iter().filter(|(_, t)| t.is_finite()) {
-        for (seed, factor) in [(3, 0.5), (3, 2.0), (4, 0.5), (4, 1.0), (4, 2.0)] {
-            let (cart, record) = match generate_scaled(effect, seed, 20.0, factor) {
-                Ok(run) => run,
-                Err(error) => {
-                    failures.push(format!("{effect} x{factor}: {error}"));
-                    continue;
-                }
-            };
-            let mut model = white_box_model(&record);
-            model.effects.set_enabled(effect, true);
-            let mut free = effect_free_on(effect, &model).expect("a candidate");
-            free.extend(white_box_free(&record.rig));
-            let result = fit(&model, &free, &record, &FitOptions::default()).expect("fits");
-            let (path, truth) = cart.strength.clone().expect("a strength");
-            let fitted = result
-                .fitted
-                .iter()
-                .find(|p| p.path == path)
-                .expect("fitted strength");
-            let error = (fitted.value - truth).abs() / truth.abs();
-            report.push(format!(
-                "{effect} x{factor}: {truth:.4e} -> {:.4e} ({:.0} % off) std {:?} bound {} z {:.1}",
-                fitted.value,
-                100.0 * error,
-                fitted.std,
-                fitted.at_bound,
-                (fitted.value - truth).abs() / fitted.std.unwrap_or(f64::NAN)
-            ));
-            if error >= tolerance {
-                failures.push(format!(
-                    "{effect} x{factor}: fitted {} for {truth} ({:.0} % off, tolerance {:.0} %)",
-                    fitted.value,
-                    100.0 * error,
-                    100.0 * tolerance
-                ));
+    for outcome in outcomes {
+        match outcome {
+            Ok(line) => println!("{line}"),
+            Err(line) => {
+                println!("{line}");
+                failures.push(line);
             }
         }
     }
-    println!("{}", report.join("\n"));
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// One case of [`strengths_half_and_twice_the_typical_are_recovered_by_the_prediction_error_fit`]:
+/// its report line, an error where the strength is not recovered.
+fn recovery(&(effect, seed, factor): &(EffectId, u64, f64)) -> Result<String, String> {
+    let name = format!("{effect} x{factor} seed {seed}");
+    let (cart, record) =
+        generate_scaled(effect, seed, 20.0, factor).map_err(|error| format!("{name}: {error}"))?;
+    let mut model = white_box_model(&record);
+    model.effects.set_enabled(effect, true);
+    let mut free = effect_free_on(effect, &model).expect("a candidate");
+    free.extend(white_box_free(&record.rig));
+    let (path, truth) = cart.strength.clone().expect("a strength");
+    let strength = |result: &FitResult| {
+        let fitted = result
+            .fitted
+            .iter()
+            .find(|p| p.path == path)
+            .expect("fitted strength");
+        (fitted.value, fitted.std)
+    };
+    let segment = fit(&model, &free, &record, &FitOptions::default()).expect("fits");
+    let (segment_value, _) = strength(&segment);
+    let predicting = fit_for_prediction(&model, &free, &record, &FitOptions::default())
+        .map_err(|error| format!("{name}: {error}"))?;
+    let (value, std) = strength(&predicting);
+    let error = (value - truth).abs() / truth.abs();
+    let deviations = (value - truth).abs() / std.unwrap_or(f64::NAN);
+    let line = format!(
+        "{name}: {truth:.4e} -> {value:.4e} ({:.0} % off, {deviations:.1} deviations); \
+         the segment fit's {segment_value:.4e} ({:.0} % off)",
+        100.0 * error,
+        100.0 * (segment_value - truth).abs() / truth.abs()
+    );
+    if error < RECOVERY_TOLERANCE || deviations < RECOVERY_DEVIATIONS {
+        Ok(line)
+    } else {
+        Err(line)
+    }
 }

@@ -401,6 +401,13 @@ fn generate_then_compare_fit_and_diagnose_speak_json() {
     let diagnosis = stdout_json(&["diagnose", path, "--json"]);
     assert_eq!(diagnosis["verdict"], "dead_zone", "{diagnosis}");
     assert!(diagnosis["baseline"]["fit_x"].as_f64().is_some());
+    // The strength found, fitted again by the true prediction, with its deviation.
+    let refined = &diagnosis["prediction_fit"]["params"]["effects.dead_zone.threshold_v"];
+    assert!(
+        refined["value"].as_f64().is_some_and(|v| v > 0.0),
+        "{diagnosis}"
+    );
+    assert!(refined["std"].as_f64().is_some(), "{diagnosis}");
     let candidates = diagnosis["candidates"].as_array().expect("candidates");
     // Every candidate on the thesis's drive, which has the worm and the tyres.
     assert_eq!(candidates.len(), pendulab::effects::CANDIDATES.len());

@@ -120,52 +120,127 @@ fn two_effects_hidden_at_once_are_found_in_turn() {
     }
 }
 
-/// The set of effects named against the set hidden, over carts hiding one, two and three
-/// effects at once (`cargo test --release --test diagnosis_selection -- --ignored
-/// --nocapture`: minutes; its figures are in BENCHMARKS.md).
+/// The set of effects named against the set hidden, over 60 of our generator's carts hiding
+/// one, two and three effects at once (20 files each) at strengths 0.5 to 2 times one drawn
+/// from each effect's typical range (log-uniform), on sticks of 0.3 to 1.2 m (aluminium
+/// tubes, so the mass follows the length), each balanced by the LQR designed for its own
+/// stick (the mystery carts' PD gains are the 1 m stick's). A measurement (`cargo test
+/// --release --test diagnosis_selection -- --ignored --nocapture`: minutes on two cores; its
+/// figures are in BENCHMARKS.md), not yet the requirement the issue asks for.
 #[test]
 #[ignore]
 fn the_rate_of_naming_the_set_hidden() {
-    use pendulab::effects::MYSTERY_SECRETS;
-    let secrets: Vec<EffectId> = MYSTERY_SECRETS.to_vec();
-    let mut right = 0;
-    let mut total = 0;
-    for files in 0..24_u64 {
-        let count = 1 + (files % 3) as usize;
-        let seed = 200 + files;
-        let mut hidden = Vec::new();
-        let mut pick = seed.wrapping_mul(2654435761);
-        while hidden.len() < count {
-            let effect = secrets[(pick >> 7) as usize % secrets.len()];
-            if !hidden.contains(&effect) {
-                hidden.push(effect);
-            }
-            pick = pick
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+    let files: Vec<u64> = (0..60).collect();
+    let lines: Vec<(usize, bool, String)> = std::thread::scope(|scope| {
+        let halves: Vec<_> = files
+            .chunks(files.len().div_ceil(2))
+            .map(|half| {
+                scope.spawn(move || {
+                    half.iter()
+                        .filter_map(|&f| named_set(f))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        halves
+            .into_iter()
+            .flat_map(|half| half.join().expect("a diagnosis thread"))
+            .collect()
+    });
+    let mut right = [0; 3];
+    let mut total = [0; 3];
+    for (count, exact, line) in &lines {
+        println!("{line}");
+        total[count - 1] += 1;
+        if *exact {
+            right[count - 1] += 1;
         }
-        let Ok((_, record)) = generate_hiding(&hidden, seed, 20.0) else {
-            println!("seed {seed} {hidden:?}: the cart did not stay balanced");
-            continue;
-        };
-        let diagnosis =
-            diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
-        let mut found = diagnosis.effects.clone();
-        found.sort();
-        let mut expected = hidden.clone();
-        expected.sort();
-        total += 1;
-        if found == expected {
-            right += 1;
-        }
+    }
+    for count in 1..=3 {
         println!(
-            "seed {seed}: hidden {:?} found {:?} {}",
-            hidden,
-            diagnosis.effects,
-            if found == expected { "right" } else { "WRONG" }
+            "{count} hidden: {} of {} sets named exactly",
+            right[count - 1],
+            total[count - 1]
         );
     }
-    println!("{right} of {total} sets named exactly");
+    println!(
+        "{} of {} sets named exactly",
+        right.iter().sum::<usize>(),
+        total.iter().sum::<usize>()
+    );
+}
+
+/// One file of [`the_rate_of_naming_the_set_hidden`]: how many effects it hides, whether the
+/// diagnosis named exactly that set, and a report line; `None` for a cart that could not be
+/// recorded balanced.
+fn named_set(file: u64) -> Option<(usize, bool, String)> {
+    use pendulab::control::ControllerMode;
+    use pendulab::effects::MYSTERY_SECRETS;
+    use pendulab::identify::generate::{mystery_params_hiding, record_run};
+    use pendulab::params::{StickMaterial, StickParams};
+    let seed = 300 + file;
+    let count = 1 + (file % 3) as usize;
+    let mut draw = {
+        let mut state = seed.wrapping_mul(2654435761).wrapping_add(1);
+        move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    };
+    let mut hidden = Vec::new();
+    while hidden.len() < count {
+        let effect = MYSTERY_SECRETS[(draw() * MYSTERY_SECRETS.len() as f64) as usize];
+        if !hidden.contains(&effect) {
+            hidden.push(effect);
+        }
+    }
+    let mut cart = mystery_params_hiding(&hidden, seed).expect("a cart");
+    let mut factors = Vec::new();
+    for effect in &hidden {
+        let factor = 0.5 * 4f64.powf(draw());
+        let param = effect.spec().strength.expect("a strength").param;
+        let value = (param.read)(&cart.params.effects) * factor;
+        (param.write)(&mut cart.params.effects, value);
+        factors.push(factor);
+    }
+    let length_m = 0.3 + 0.9 * draw();
+    cart.params.stick = StickParams::of(StickMaterial::Aluminium, length_m);
+    cart.params.controller.mode = ControllerMode::Lqr;
+    let mut record = None;
+    for _ in 0..8 {
+        match record_run(&cart, seed, 20.0) {
+            Ok(run) => {
+                record = Some(run);
+                break;
+            }
+            Err(_) => cart.params.excitation.amplitude_v *= 0.8,
+        }
+    }
+    let hidden_words = hidden
+        .iter()
+        .zip(&factors)
+        .map(|(effect, factor)| format!("{effect} x{factor:.2}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let Some(record) = record else {
+        println!("seed {seed} ({length_m:.2} m; {hidden_words}): not balanced");
+        return None;
+    };
+    let diagnosis =
+        diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
+    let mut found = diagnosis.effects.clone();
+    found.sort();
+    let mut expected = hidden.clone();
+    expected.sort();
+    let exact = found == expected;
+    let line = format!(
+        "seed {seed} ({length_m:.2} m): hidden {hidden_words}; found {:?} {}",
+        diagnosis.effects,
+        if exact { "right" } else { "WRONG" }
+    );
+    Some((count, exact, line))
 }
 
 #[test]

@@ -16,18 +16,19 @@ use pendulab::identify::segment::{segment_predict, segment_predict_reusing, Segm
 use pendulab::identify::starts::fit_for_prediction;
 use pendulab::identify::white_box_model;
 
-/// Effects the diagnosis names on 20 s mystery carts, and the relative error within which it
-/// recovers their strength (as measured on these seeds: dead zone within 6 %, the delay within
-/// 8 %, backlash within 9 %, the zero error within 10 %, Coulomb friction within 23 %). Two
-/// strengths come out biased low, and their tolerance says how far: the battery's internal
-/// resistance at 39 to 67 % of the truth (it shows only where the driver nears its supply and
-/// trades with the fitted driver gain), pivot friction's torque at 30 to 40 % (the stick's
-/// stiction and the fitted motor parameters trade). The worm's back-drive efficiency is not
-/// identifiable: once the worm locks, how strongly it would resist does not show in the data
-/// (seed 1: -0.28 ± 0.61 against the true -0.56), so only the verdict is checked. A constant force on the cart comes out 24 to 57 % too
-/// strong (it trades with the fitted driver gain: a force is a voltage offset times the force
-/// per volt). Tire slip needs longer records: see
-/// [`tire_slip_is_named_on_a_minute_of_data`].
+/// Effects the diagnosis names on 20 s mystery carts, and the relative error within which its
+/// selection's segment fit recovers their strength (as measured on these seeds: dead zone
+/// within 6 %, the delay within 8 %, backlash within 9 %, the zero error within 10 %, Coulomb
+/// friction within 23 %). Three come out biased, and their tolerance says how far: the
+/// battery's internal resistance at 39 to 67 % of the truth, pivot friction's torque at 30 to
+/// 40 % (the segment's fitted start state takes up part of the stick's stick-slip), a constant
+/// force on the cart 24 to 57 % too strong (it trades with the fitted driver gain: a force is
+/// a voltage offset times the force per volt). The strengths the diagnosis reports are its
+/// prediction-error fit's, which must come within [`RECOVERY_TOLERANCE`] of the truth (or
+/// [`RECOVERY_DEVIATIONS`] of their deviation) for every effect. The worm's back-drive
+/// efficiency is not identifiable: once the worm locks, how strongly it would resist does not
+/// show in the data (seed 1: -0.28 ± 0.61 against the true -0.56), so only the verdict is
+/// checked. Tire slip needs longer records: see [`tire_slip_is_named_on_a_minute_of_data`].
 const IDENTIFIED: [(EffectId, f64); 9] = [
     (EffectId::DeadZone, 0.10),
     (EffectId::Backlash, 0.15),
@@ -87,18 +88,38 @@ fn diagnose_names_the_hidden_effect_and_recovers_its_strength() {
                 .find(|p| p.path == path)
                 .expect("fitted strength");
             let error = (fitted.value - truth).abs() / truth.abs();
+            // The strength the diagnosis reports: its prediction-error fit's.
+            let refined = diagnosis
+                .prediction_fit
+                .as_ref()
+                .and_then(|refined| refined.params.iter().find(|p| p.path == path))
+                .expect("the prediction-error fit of the effect found");
+            let refined_error = (refined.value - truth).abs() / truth.abs();
+            let deviations = (refined.value - truth).abs() / refined.std.unwrap_or(f64::NAN);
             report.push(format!(
-                "{effect} seed {seed}: {truth:.4e} -> {:.4e}, mean fit {:.2} -> {:.2} %, score {:.0}",
+                "{effect} seed {seed}: {truth:.4e} -> segment fit {:.4e}, prediction-error fit \
+                 {:.4e} ({:.0} % off, {deviations:.1} deviations), mean fit {:.2} -> {:.2} %, \
+                 score {:.0}",
                 fitted.value,
+                refined.value,
+                100.0 * refined_error,
                 diagnosis.baseline.mean(),
                 best.fits.mean(),
                 best.score
             ));
             if error >= tolerance {
                 failures.push(format!(
-                    "{effect} seed {seed}: fitted {} for {truth} ({:.0} % off)",
+                    "{effect} seed {seed}: the segment fit's {} for {truth} ({:.0} % off)",
                     fitted.value,
                     100.0 * error
+                ));
+            }
+            if tolerance.is_finite() && !recovered(refined_error, deviations) {
+                failures.push(format!(
+                    "{effect} seed {seed}: the prediction-error fit's {} for {truth} ({:.0} % \
+                     off, {deviations:.1} deviations)",
+                    refined.value,
+                    100.0 * refined_error
                 ));
             }
         }
@@ -355,9 +376,10 @@ fn a_prediction_spread_over_calls_is_the_prediction_made_at_once() {
 }
 
 /// The diagnosis's steps are small pieces of work, so that the app's frames stay short: no
-/// step integrates more than [`STEP_SAMPLE_RUNS`] and the rest of its last segment (before,
-/// the step that ended a candidate's strength grid and started its fit did up to ten
-/// predictions of the record).
+/// step of the selection integrates more than [`STEP_SAMPLE_RUNS`] and the rest of its last
+/// segment (before, the step that ended a candidate's strength grid and started its fit did up
+/// to ten predictions of the record), and no step of the prediction-error fit after it more
+/// than one prediction of the record (its observer runs along the whole record at once).
 #[test]
 fn no_diagnosis_step_does_more_than_its_share_of_work() {
     let (_, record) = generate(Some(EffectId::TireSlip), 12, 20.0).expect("a balanced run");
@@ -366,15 +388,33 @@ fn no_diagnosis_step_does_more_than_its_share_of_work() {
     let limit = STEP_SAMPLE_RUNS + 5 * horizon;
     let mut session =
         DiagnoseSession::new(&white_box_model(&record), &record, &options).expect("session");
-    let (mut steps, mut largest, mut before) = (0, 0, session.sample_runs());
-    while session.step().expect("a step") {
+    let (mut steps, mut largest, mut largest_refining, mut before) =
+        (0, 0, 0, session.sample_runs());
+    loop {
+        let (words, _) = session.progress();
+        let more = session.step().expect("a step");
         let work = session.sample_runs() - before;
-        largest = largest.max(work);
+        if words.contains("prediction-error") {
+            largest_refining = largest_refining.max(work);
+        } else {
+            largest = largest.max(work);
+        }
         before = session.sample_runs();
         steps += 1;
+        if !more {
+            break;
+        }
     }
-    println!("{steps} steps, the largest {largest} sample-runs (limit {limit})");
+    println!(
+        "{steps} steps, the largest {largest} sample-runs (limit {limit}), of the \
+         prediction-error fit {largest_refining} (limit {})",
+        record.len()
+    );
     assert!(largest <= limit, "a step did {largest} sample-runs");
+    assert!(
+        (1..=record.len()).contains(&largest_refining),
+        "a step of the prediction-error fit did {largest_refining} sample-runs"
+    );
     // All the work counted: on average, steps are most of their share.
     assert!(session.sample_runs() >= steps * STEP_SAMPLE_RUNS / 2);
     assert_eq!(
@@ -411,6 +451,12 @@ fn uniform_sequence(seed: u64, n: usize) -> Vec<f64> {
 const RECOVERY_TOLERANCE: f64 = 0.20;
 /// See [`RECOVERY_TOLERANCE`].
 const RECOVERY_DEVIATIONS: f64 = 3.0;
+
+/// Whether a strength `error` off the truth (a share of it), `deviations` of its standard
+/// deviation (not a number where the fit gives none), counts as recovered.
+fn recovered(error: f64, deviations: f64) -> bool {
+    error < RECOVERY_TOLERANCE || deviations < RECOVERY_DEVIATIONS
+}
 
 /// The fit with the right effect, from the white box, on carts whose hidden strength is half,
 /// once and twice one drawn from its typical range (seeds 3 and 4, 20 s): by the
@@ -498,7 +544,7 @@ fn recovery(&(effect, seed, factor): &(EffectId, u64, f64)) -> Result<String, St
         100.0 * error,
         100.0 * (segment_value - truth).abs() / truth.abs()
     );
-    if error < RECOVERY_TOLERANCE || deviations < RECOVERY_DEVIATIONS {
+    if recovered(error, deviations) {
         Ok(line)
     } else {
         Err(line)

@@ -263,6 +263,14 @@ pub fn diagnosis_glance(ui: &mut egui::Ui, diagnosis: &Diagnosis) {
     }
     for step in &diagnosis.steps {
         let mut line = format!("+ {}: {}", step.effect.label(), raised(step));
+        if let Some(strength) = diagnosis.strength(step.effect) {
+            let by = if diagnosis.prediction_fit.is_some() {
+                "by the prediction-error fit"
+            } else {
+                "by the segment fit"
+            };
+            line.push_str(&format!("; {:.3e} {} {by}", strength.value, strength.unit));
+        }
         if !step.cannot_tell_from.is_empty() {
             let others: Vec<&str> = step.cannot_tell_from.iter().map(|e| e.label()).collect();
             line.push_str(&format!(

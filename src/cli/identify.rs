@@ -495,6 +495,13 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
                 "effective_samples": diagnosis.effective_samples,
                 "horizon_secs": diagnosis.horizon_secs,
                 "shortfalls": diagnosis.shortfalls,
+                "prediction_fit": diagnosis.prediction_fit.as_ref().map(|refined| json!({
+                    "fit_x": refined.fits.fit_x,
+                    "fit_phi": refined.fits.fit_phi,
+                    "horizon_secs": refined.horizon_secs,
+                    "converged": refined.converged,
+                    "params": refined.params.iter().map(|p| (p.path.clone(), json!({"value": p.value, "std": p.std, "unit": p.unit}))).collect::<serde_json::Map<_, _>>(),
+                })),
                 "summary": diagnosis.summary,
             }),
         );

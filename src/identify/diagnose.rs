@@ -21,25 +21,35 @@
 //! one valley). A candidate never scores a lower fit than its baseline: one whose searches
 //! ended above the baseline's cost is reported at the limit of its strength off
 //! ([`Candidate::at_off`]).
+//!
+//! Once the selection has named effects, the model with them is fitted again by the true
+//! prediction (the prediction-error method: the observer's noise levels on their grid, then
+//! the physics, the strengths and the noise levels together, [`PREDICTION_FIT_HORIZON_SECS`]
+//! ahead; [`PredictionFit`]): the segment fit ranks nested candidates robustly, but its start
+//! states, fitted to each segment's own data, take up part of some effects (a pivot's
+//! stick-slip most: its torque comes out 47 to 99 % low, `tests/identify.rs`), so the
+//! strengths the diagnosis reports are the prediction-error fit's.
 
 use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
 pub use super::diagnosis::{
-    Candidate, Diagnosis, Remaining, SelectionStep, ALIKE_SCORE, SOMETHING_ELSE_RATIO,
-    VERDICT_SCORE,
+    Candidate, Diagnosis, PredictionFit, Remaining, SelectionStep, ALIKE_SCORE,
+    SOMETHING_ELSE_RATIO, VERDICT_SCORE,
 };
 
 use super::candidate::CandidateFit;
 use super::diagnosis::{signature_words, summary};
 use super::fit::{
-    effect_free_on, white_box_free, FitOptions, FitResult, FitSession, FittedParam, FreeParam,
+    effect_free_on, observer_noise_free, white_box_free, Criterion, FitOptions, FitResult,
+    FitSession, FittedParam, FreeParam,
 };
 use super::information::Shortfall;
-use super::predict::{horizon_samples, Fits, Prediction};
+use super::predict::{horizon_samples, Fits, NoiseFit, Prediction};
 use super::residuals::{analyse, Signatures};
 use super::segment::segment_predict;
+use super::starts::PREDICTION_FIT_HORIZON_SECS;
 use super::{IdentifyError, CANDIDATES};
 
 /// The most effects a diagnosis adds: the independent cart's files hide up to three.
@@ -122,6 +132,17 @@ enum Stage {
     Baseline(Box<FitSession>),
     /// A candidate of the step being fitted.
     Candidate(Box<CandidateFit>),
+    /// The selection has ended with `last` (the model with every effect found): the
+    /// observer's noise levels for its prediction-error fit.
+    Noise {
+        search: Box<NoiseFit>,
+        last: Box<FitResult>,
+    },
+    /// Then the prediction-error fit of that model.
+    Predicting {
+        session: Box<FitSession>,
+        last: Box<FitResult>,
+    },
     Done,
 }
 
@@ -208,6 +229,14 @@ impl DiagnoseSession {
                 let (words, fits) = fit.progress();
                 (format!("{words}{step}"), fits)
             }
+            Stage::Noise { .. } => (
+                "the observer's noise for the prediction-error fit".into(),
+                None,
+            ),
+            Stage::Predicting { session, .. } => (
+                "the prediction-error fit of the effects found".into(),
+                session.fits().map(|f| f.mean()),
+            ),
             Stage::Done => ("done".into(), None),
         }
     }
@@ -219,6 +248,8 @@ impl DiagnoseSession {
             + match &self.stage {
                 Stage::Baseline(session) => session.sample_runs(),
                 Stage::Candidate(fit) => fit.sample_runs(),
+                Stage::Noise { search, .. } => search.sample_runs(),
+                Stage::Predicting { session, .. } => session.sample_runs(),
                 Stage::Done => 0,
             }
     }
@@ -280,9 +311,76 @@ impl DiagnoseSession {
                     self.next_candidate()?
                 }
             }
+            Stage::Noise { mut search, last } => {
+                if search.step(&self.record)? {
+                    Stage::Noise { search, last }
+                } else {
+                    self.sample_runs += search.sample_runs();
+                    self.prediction_fit(&search.params(), last)?
+                }
+            }
+            Stage::Predicting { mut session, last } => {
+                if session.step() {
+                    Stage::Predicting { session, last }
+                } else {
+                    self.sample_runs += session.sample_runs();
+                    // A refinement: where it fails, the selection's own fit stands.
+                    let refined = session.result().ok().map(|result| PredictionFit {
+                        params: result.fitted,
+                        fits: result.fits,
+                        horizon_secs: PREDICTION_FIT_HORIZON_SECS,
+                        converged: result.converged,
+                    });
+                    self.finish(&last, refined);
+                    Stage::Done
+                }
+            }
             Stage::Done => Stage::Done,
         };
         Ok(!matches!(self.stage, Stage::Done))
+    }
+
+    /// The selection has ended with `last`, the model with every effect found: with effects
+    /// found, their prediction-error fit follows; without, the diagnosis is done.
+    fn end_selection(&mut self, last: FitResult) -> Stage {
+        if self.steps.is_empty() {
+            self.finish(&last, None);
+            return Stage::Done;
+        }
+        Stage::Noise {
+            search: Box::new(NoiseFit::new(&last.params, &self.record)),
+            last: Box::new(last),
+        }
+    }
+
+    /// The prediction-error fit of `last`'s model from `start` (its noise levels fitted):
+    /// the white-box parameters, every effect's strength and the noise levels.
+    fn prediction_fit(
+        &mut self,
+        start: &Params,
+        last: Box<FitResult>,
+    ) -> Result<Stage, IdentifyError> {
+        let mut free = Vec::new();
+        for step in &self.steps {
+            free.extend(effect_free_on(step.effect, &self.model)?);
+        }
+        free.extend(white_box_free(&self.record.rig));
+        free.extend(observer_noise_free(&self.model));
+        let options = FitOptions {
+            criterion: Criterion::Prediction,
+            horizon_secs: PREDICTION_FIT_HORIZON_SECS,
+            ..self.options.clone()
+        };
+        match FitSession::new(start, &free, &self.record, &options) {
+            Ok(session) => Ok(Stage::Predicting {
+                session: Box::new(session),
+                last,
+            }),
+            Err(_) => {
+                self.finish(&last, None);
+                Ok(Stage::Done)
+            }
+        }
     }
 
     /// Makes `result` (with its `prediction`) the step's baseline and queues the candidates it
@@ -341,8 +439,8 @@ impl DiagnoseSession {
             let first = match stage {
                 Stage::Candidate(fit) => *fit,
                 Stage::Done => return Ok(()),
-                baseline @ Stage::Baseline(_) => {
-                    self.stage = baseline;
+                one_at_a_time => {
+                    self.stage = one_at_a_time;
                     self.step()?;
                     continue;
                 }
@@ -430,8 +528,7 @@ impl DiagnoseSession {
             .first()
             .filter(|(c, _, _)| informative && c.score > VERDICT_SCORE && !c.at_off);
         let Some((best, result, prediction)) = winner.cloned() else {
-            self.finish(&baseline.result);
-            return Ok(Stage::Done);
+            return Ok(self.end_selection(baseline.result));
         };
         self.steps.push(SelectionStep {
             effect: best.effect,
@@ -449,8 +546,7 @@ impl DiagnoseSession {
         });
         let more = self.steps.len() < MAX_EFFECTS && candidates.len() > 1;
         if !more {
-            self.finish(&result);
-            return Ok(Stage::Done);
+            return Ok(self.end_selection(result));
         }
         let mut free = effect_free_on(best.effect, &self.model)?;
         free.extend(self.free.iter().copied());
@@ -478,8 +574,8 @@ impl DiagnoseSession {
     }
 
     /// The diagnosis, once the selection has stopped with `last` (the model with every effect
-    /// found) as its last baseline.
-    fn finish(&mut self, last: &FitResult) {
+    /// found) as its last baseline, and that model's prediction-error fit.
+    fn finish(&mut self, last: &FitResult, prediction_fit: Option<PredictionFit>) {
         let Some((base, base_params, n_eff)) = self.first_baseline.clone() else {
             return;
         };
@@ -506,6 +602,10 @@ impl DiagnoseSession {
             Some(remaining) if self.is_informative() => format!("{summary}. {}", remaining.words()),
             _ => summary,
         };
+        let summary = match &prediction_fit {
+            Some(refined) => format!("{summary}. {}", refined.words(&effects, &last.fitted)),
+            None => summary,
+        };
         self.diagnosis = Some(Diagnosis {
             baseline: base,
             baseline_params: base_params,
@@ -514,6 +614,7 @@ impl DiagnoseSession {
             effects,
             steps: self.steps.clone(),
             final_params: last.fitted.clone(),
+            prediction_fit,
             effective_samples: n_eff,
             horizon_secs: self.options.horizon_secs,
             verdict_on_bound: on_bound.is_some(),

@@ -7,7 +7,7 @@ use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
-use super::fit::{effect_free_on, white_box_free, FittedParam};
+use super::fit::{effect_free_on, observer_noise_free, white_box_free, FittedParam};
 use super::information::Shortfall;
 use super::predict::Fits;
 use super::residuals::Signatures;
@@ -108,8 +108,64 @@ pub struct Diagnosis {
     /// would.
     #[serde(default)]
     pub remaining: Option<Remaining>,
+    /// The model with every effect found fitted again by the true prediction; `None` when
+    /// none was found (or that fit could not start).
+    #[serde(default)]
+    pub prediction_fit: Option<PredictionFit>,
     /// The verdict in a sentence.
     pub summary: String,
+}
+
+/// The model with every effect a diagnosis found, fitted again by the true prediction
+/// (the prediction-error method, [`super::fit::Criterion::Prediction`]; Ljung, *System
+/// Identification*, 2nd ed., section 7.2): each segment predicted from the observer's state on
+/// the data before it, the observer's noise levels fitted with the physics. Its strengths are
+/// the ones to read: the segment fit's start states take up part of some effects.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PredictionFit {
+    /// The fitted values: the effects' strengths, the white-box parameters and the observer's
+    /// noise levels.
+    pub params: Vec<FittedParam>,
+    /// The true prediction's fits over `horizon_secs`, percent.
+    pub fits: Fits,
+    pub horizon_secs: f64,
+    pub converged: bool,
+}
+
+impl PredictionFit {
+    /// The strength of each of `effects` in words, beside the segment fit's (`segment`).
+    pub fn words(&self, effects: &[EffectId], segment: &[FittedParam]) -> String {
+        let strengths: Vec<String> = effects
+            .iter()
+            .filter_map(|effect| {
+                let path = effect.spec().strength?.param.path;
+                let fitted = self.params.iter().find(|p| p.path == path)?;
+                let deviation = fitted
+                    .std
+                    .map(|std| format!(" ± {std:.2e}"))
+                    .unwrap_or_default();
+                let beside = segment
+                    .iter()
+                    .find(|p| p.path == path)
+                    .map(|p| format!(" (the segment fit's {:.3e})", p.value))
+                    .unwrap_or_default();
+                Some(format!(
+                    "{} {:.3e}{deviation} {}{beside}",
+                    effect.label(),
+                    fitted.value,
+                    fitted.unit
+                ))
+            })
+            .collect();
+        format!(
+            "By the prediction-error fit (the true prediction {:.1} s ahead, the observer's \
+             noise fitted with it: x {:.1} %, φ {:.1} %): {}",
+            self.horizon_secs,
+            self.fits.fit_x,
+            self.fits.fit_phi,
+            strengths.join(", ")
+        )
+    }
 }
 
 /// The error a model leaves against the noise floor: what the sensors' steps and noise alone
@@ -178,17 +234,30 @@ impl Remaining {
 }
 
 impl Diagnosis {
+    /// The fitted strength of `effect`, one the diagnosis found: its prediction-error fit's,
+    /// or the selection step's where that fit is missing; `None` for an effect not found (or
+    /// one without a strength).
+    pub fn strength(&self, effect: EffectId) -> Option<&FittedParam> {
+        let path = effect.spec().strength?.param.path;
+        let step = self.steps.iter().find(|s| s.effect == effect)?;
+        self.prediction_fit
+            .as_ref()
+            .and_then(|refined| refined.params.iter().find(|p| p.path == path))
+            .or_else(|| step.params.iter().find(|p| p.path == path))
+    }
+
     /// The model the diagnosis ends with: `model` with every effect found and the fitted
-    /// values of the last step (the baseline's fit when none was found), and those values.
+    /// values of its prediction-error fit (the last step's where there is none, the baseline's
+    /// fit when no effect was found), and those values.
     pub fn model_with_effects(
         &self,
         model: &Params,
         record: &Record,
     ) -> Result<(Params, Vec<FittedParam>), IdentifyError> {
-        let fitted = if self.final_params.is_empty() {
-            self.baseline_params.clone()
-        } else {
-            self.final_params.clone()
+        let fitted = match &self.prediction_fit {
+            Some(refined) => refined.params.clone(),
+            None if self.final_params.is_empty() => self.baseline_params.clone(),
+            None => self.final_params.clone(),
         };
         let params = with_fitted(model, record, &self.effects, &fitted)?;
         Ok((params, fitted))
@@ -234,6 +303,7 @@ fn with_fitted(
 ) -> Result<Params, IdentifyError> {
     let mut params = model.clone();
     let mut free = white_box_free(&record.rig);
+    free.extend(observer_noise_free(model));
     for effect in effects {
         params.effects.set_enabled(*effect, true);
         free.extend(effect_free_on(*effect, model)?);

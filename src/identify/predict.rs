@@ -275,35 +275,93 @@ const NOISE_FACTORS: [f64; 13] = [
 /// then the torque's with that force, then the force's again with that torque. Fitted with
 /// the model on the same record; a held-out record judges the result.
 pub fn fit_noise(params: &Params, record: &Record) -> Result<Params, IdentifyError> {
-    let (force_n, torque_nm) = super::observer::process_noise_levels(params);
-    let horizon = horizon_samples(record, NOISE_FIT_HORIZON_SECS);
-    let score = |force: f64, torque: f64| -> Result<f64, IdentifyError> {
-        let mut trial = params.clone();
-        trial.estimation.cart_force_noise_n = Some(force);
-        trial.estimation.pivot_torque_noise_nm = Some(torque);
-        let fits = predict(&trial, record, horizon)?.fits(record);
+    let mut search = NoiseFit::new(params, record);
+    while search.step(record)? {}
+    Ok(search.params())
+}
+
+/// [`fit_noise`] one prediction at a time, for a caller that must return between them (the
+/// app's frames).
+#[derive(Clone, Debug)]
+pub struct NoiseFit {
+    params: Params,
+    /// The stated levels (force N, torque N m) the factors multiply.
+    stated: (f64, f64),
+    horizon: usize,
+    /// 0: the force's factor, 1: the torque's, 2: the force's again; 3: done.
+    pass: usize,
+    /// The factor of [`NOISE_FACTORS`] tried next.
+    index: usize,
+    /// The levels the passes so far chose.
+    levels: (f64, f64),
+    /// This pass's best levels so far and their mean fit.
+    best: Option<((f64, f64), f64)>,
+    sample_runs: usize,
+}
+
+impl NoiseFit {
+    /// The search over the noise levels of `params` on `record`, nothing predicted yet.
+    pub fn new(params: &Params, record: &Record) -> Self {
+        let stated = super::observer::process_noise_levels(params);
+        Self {
+            params: params.clone(),
+            stated,
+            horizon: horizon_samples(record, NOISE_FIT_HORIZON_SECS),
+            pass: 0,
+            index: 0,
+            levels: stated,
+            best: None,
+            sample_runs: 0,
+        }
+    }
+
+    /// One prediction of `record` (the one [`NoiseFit::new`] was given). Returns whether
+    /// more remains.
+    pub fn step(&mut self, record: &Record) -> Result<bool, IdentifyError> {
+        if self.pass >= 3 {
+            return Ok(false);
+        }
+        let factor = NOISE_FACTORS[self.index];
+        let levels = match self.pass {
+            1 => (self.levels.0, factor * self.stated.1),
+            _ => (factor * self.stated.0, self.levels.1),
+        };
+        let fits = predict(&self.with(levels), record, self.horizon)?.fits(record);
+        self.sample_runs += record.len();
         let mean = fits.mean();
-        Ok(if mean.is_finite() {
+        let value = if mean.is_finite() {
             mean
         } else {
             f64::NEG_INFINITY
-        })
-    };
-    let best_of = |candidates: &mut dyn Iterator<Item = (f64, f64)>| {
-        let mut best: Option<((f64, f64), f64)> = None;
-        for (force, torque) in candidates {
-            let value = score(force, torque)?;
-            if best.is_none_or(|(_, b)| value > b) {
-                best = Some(((force, torque), value));
-            }
+        };
+        if self.best.is_none_or(|(_, b)| value > b) {
+            self.best = Some((levels, value));
         }
-        Ok::<_, IdentifyError>(best.map_or((force_n, torque_nm), |(levels, _)| levels))
-    };
-    let (force, _) = best_of(&mut NOISE_FACTORS.iter().map(|f| (f * force_n, torque_nm)))?;
-    let (_, torque) = best_of(&mut NOISE_FACTORS.iter().map(|f| (force, f * torque_nm)))?;
-    let (force, torque) = best_of(&mut NOISE_FACTORS.iter().map(|f| (f * force_n, torque)))?;
-    let mut fitted = params.clone();
-    fitted.estimation.cart_force_noise_n = Some(force);
-    fitted.estimation.pivot_torque_noise_nm = Some(torque);
-    Ok(fitted)
+        self.index += 1;
+        if self.index == NOISE_FACTORS.len() {
+            if let Some((best, _)) = self.best.take() {
+                self.levels = best;
+            }
+            self.index = 0;
+            self.pass += 1;
+        }
+        Ok(self.pass < 3)
+    }
+
+    /// The parameters with the levels chosen so far (the search's result once done).
+    pub fn params(&self) -> Params {
+        self.with(self.levels)
+    }
+
+    /// Samples predicted so far.
+    pub fn sample_runs(&self) -> usize {
+        self.sample_runs
+    }
+
+    fn with(&self, (force_n, torque_nm): (f64, f64)) -> Params {
+        let mut trial = self.params.clone();
+        trial.estimation.cart_force_noise_n = Some(force_n);
+        trial.estimation.pivot_torque_noise_nm = Some(torque_nm);
+        trial
+    }
 }

@@ -447,6 +447,16 @@ fn identification_commands_refuse_bad_files_clearly() {
     let output = pendulab(&["generate", "--hidden", "gremlins", "--out", "x.csv"]);
     assert!(!output.status.success());
     assert!(String::from_utf8_lossy(&output.stderr).contains("gremlins"));
+    // A diagnosis ranks by the segment fit or the prediction, not by a replay.
+    let output = pendulab(&[
+        "diagnose",
+        bad.to_str().expect("path"),
+        "--rank-by",
+        "replay",
+    ]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("segment_fit` or `prediction"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -5,7 +5,9 @@
 
 use pendulab::effects::EffectId;
 use pendulab::identify::design::{design_between, DesignSearch};
-use pendulab::identify::diagnose::{diagnose, Candidate, DiagnoseSession, Diagnosis};
+use pendulab::identify::diagnose::{
+    diagnose, ranking_by_prediction, Candidate, DiagnoseSession, Diagnosis,
+};
 use pendulab::identify::fit::FitOptions;
 use pendulab::identify::generate::{generate, generate_hiding};
 use pendulab::identify::predict::Fits;
@@ -124,12 +126,37 @@ fn two_effects_hidden_at_once_are_found_in_turn() {
 /// one, two and three effects at once (20 files each) at strengths 0.5 to 2 times one drawn
 /// from each effect's typical range (log-uniform), on sticks of 0.3 to 1.2 m (aluminium
 /// tubes, so the mass follows the length), each balanced by the LQR designed for its own
-/// stick (the mystery carts' PD gains are the 1 m stick's). A measurement (`cargo test
-/// --release --test diagnosis_selection -- --ignored --nocapture`: minutes on two cores; its
-/// figures are in BENCHMARKS.md), not yet the requirement the issue asks for.
+/// stick (the mystery carts' PD gains are the 1 m stick's), ranked by the segment fit. A
+/// measurement (`cargo test --release --test diagnosis_selection -- --ignored --nocapture`:
+/// minutes on two cores; its figures are in BENCHMARKS.md), not yet the requirement the issue
+/// asks for.
 #[test]
 #[ignore]
 fn the_rate_of_naming_the_set_hidden() {
+    rate_of_naming_the_set_hidden(&FitOptions::default());
+}
+
+/// [`the_rate_of_naming_the_set_hidden`] with the candidates ranked by the true prediction
+/// ([`ranking_by_prediction`]).
+#[test]
+#[ignore]
+fn the_rate_of_naming_the_set_hidden_ranked_by_prediction() {
+    rate_of_naming_the_set_hidden(&ranking_by_prediction());
+}
+
+/// Two of the carts of [`the_rate_of_naming_the_set_hidden`] whose hidden Coulomb friction
+/// the segment fit's ranking missed (beside a delay; beside a zero error, named a dead zone
+/// instead): ranked by the true prediction, each set is named exactly.
+#[test]
+fn coulomb_friction_beside_another_effect_is_named_when_ranked_by_prediction() {
+    for file in [52, 43] {
+        let (_, exact, line) = named_set(file, &ranking_by_prediction()).expect("balanced");
+        println!("{line}");
+        assert!(exact, "{line}");
+    }
+}
+
+fn rate_of_naming_the_set_hidden(options: &FitOptions) {
     let files: Vec<u64> = (0..60).collect();
     let lines: Vec<(usize, bool, String)> = std::thread::scope(|scope| {
         let halves: Vec<_> = files
@@ -137,7 +164,7 @@ fn the_rate_of_naming_the_set_hidden() {
             .map(|half| {
                 scope.spawn(move || {
                     half.iter()
-                        .filter_map(|&f| named_set(f))
+                        .filter_map(|&f| named_set(f, options))
                         .collect::<Vec<_>>()
                 })
             })
@@ -173,7 +200,7 @@ fn the_rate_of_naming_the_set_hidden() {
 /// One file of [`the_rate_of_naming_the_set_hidden`]: how many effects it hides, whether the
 /// diagnosis named exactly that set, and a report line; `None` for a cart that could not be
 /// recorded balanced.
-fn named_set(file: u64) -> Option<(usize, bool, String)> {
+fn named_set(file: u64, options: &FitOptions) -> Option<(usize, bool, String)> {
     use pendulab::control::ControllerMode;
     use pendulab::effects::MYSTERY_SECRETS;
     use pendulab::identify::generate::{mystery_params_hiding, record_run};
@@ -224,19 +251,27 @@ fn named_set(file: u64) -> Option<(usize, bool, String)> {
         .map(|(effect, factor)| format!("{effect} x{factor:.2}"))
         .collect::<Vec<_>>()
         .join(", ");
+    if std::env::var("DUMP").is_ok() {
+        if let Some(r) = &record {
+            std::fs::write(format!("/tmp/s{seed}.csv"), r.to_csv()).ok();
+        }
+        println!("seed {seed}: {hidden_words}");
+        return None;
+    }
     let Some(record) = record else {
         println!("seed {seed} ({length_m:.2} m; {hidden_words}): not balanced");
         return None;
     };
-    let diagnosis =
-        diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
+    let started = std::time::Instant::now();
+    let diagnosis = diagnose(&white_box_model(&record), &record, options).expect("runs");
+    let secs = started.elapsed().as_secs_f64();
     let mut found = diagnosis.effects.clone();
     found.sort();
     let mut expected = hidden.clone();
     expected.sort();
     let exact = found == expected;
     let line = format!(
-        "seed {seed} ({length_m:.2} m): hidden {hidden_words}; found {:?} {}",
+        "seed {seed} ({length_m:.2} m): hidden {hidden_words}; found {:?} {} ({secs:.1} s)",
         diagnosis.effects,
         if exact { "right" } else { "WRONG" }
     );

@@ -95,6 +95,19 @@ pub struct DiagnoseArgs {
     /// Save the model with the effect found (the baseline when none) here (JSON).
     #[arg(long)]
     pub save: Option<PathBuf>,
+    /// What ranks the candidates: `segment_fit` (each segment from a start fitted to its own
+    /// data, over `--horizon-secs`) or `prediction` (the true prediction 0.1 s ahead, from
+    /// the model's observer: finds frictions the segment fit's start states take up, in about
+    /// twice the time).
+    #[arg(long, default_value = "segment_fit", value_parser = parse_ranking)]
+    pub rank_by: Criterion,
+}
+
+fn parse_ranking(text: &str) -> Result<Criterion, String> {
+    match parse_criterion(text)? {
+        Criterion::Replay => Err("a diagnosis ranks by `segment_fit` or `prediction`".into()),
+        criterion => Ok(criterion),
+    }
 }
 
 /// `FROM:TO` in seconds.
@@ -456,8 +469,14 @@ fn save_model(
 /// `pendulab diagnose`.
 pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let save = &args.save;
+    let rank_by = args.rank_by;
     let args = &args.record;
     let (record, model, options) = load(args)?;
+    let options = match rank_by {
+        // Its own horizon: the prediction-error fit's.
+        Criterion::Prediction => crate::identify::diagnose::ranking_by_prediction(),
+        _ => options,
+    };
     let diagnosis = diagnose(&model, &record, &options)?;
     if let Some(path) = save {
         let (params, fitted) = diagnosis.model_with_effects(&model, &record)?;

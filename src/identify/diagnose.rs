@@ -61,6 +61,23 @@ pub const MAX_EFFECTS: usize = 3;
 /// (25 ms and longer) span many samples there.
 pub const FIT_SAMPLE_TIME_SECS: f64 = 0.01;
 
+/// The options of a diagnosis that ranks its candidates by the true prediction
+/// [`PREDICTION_FIT_HORIZON_SECS`] ahead ([`Criterion::Prediction`], the observer at its
+/// stated noise levels) instead of the segment fit: the baseline and every candidate fitted by
+/// the prediction-error method (each candidate's strength still started from the segment
+/// fit's grid). The segment fit's start states take up part of the frictions' effect on each
+/// segment, the prediction's cannot: over the 52 carts of `the_rate_of_naming_the_set_hidden`
+/// (`tests/diagnosis_selection.rs`: one to three effects at random strengths, sticks of 0.3 to
+/// 1.2 m) this ranking named the set hidden exactly on 38, the segment fit's on 23, in about
+/// twice the time (BENCHMARKS.md).
+pub fn ranking_by_prediction() -> FitOptions {
+    FitOptions {
+        criterion: Criterion::Prediction,
+        horizon_secs: PREDICTION_FIT_HORIZON_SECS,
+        ..FitOptions::default()
+    }
+}
+
 /// The decimation a diagnosis of `record` fits at: the largest whole factor whose coarse
 /// sample time is at most [`FIT_SAMPLE_TIME_SECS`] (10 for a 1 kHz record, 1 at 10 ms and
 /// slower). The fits and scores are those of the coarse record; `compare` judges the

@@ -57,6 +57,21 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
         {
             commands.push(MeasureCommand::Diagnose);
         }
+        let mut by_prediction = state.rank_by_prediction();
+        if ui
+            .add_enabled(
+                !busy,
+                egui::Checkbox::new(&mut by_prediction, "by prediction"),
+            )
+            .on_hover_text(
+                "rank the candidates by the true prediction 0.1 s ahead instead of the segment \
+                 fit: about twice as slow, but it finds frictions the segment fit's start \
+                 states take up",
+            )
+            .changed()
+        {
+            commands.push(MeasureCommand::RankByPrediction(by_prediction));
+        }
         if ui.add_enabled(busy, egui::Button::new("Stop")).clicked() {
             commands.push(MeasureCommand::Cancel);
         }
@@ -122,7 +137,7 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
                 "Step {}: + {}   {}",
                 i + 1,
                 step.effect.label(),
-                raised(step)
+                raised(step, &diagnosis.fits_are())
             ));
             if step.cannot_tell_from.is_empty() {
                 continue;
@@ -172,10 +187,11 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
     commands
 }
 
-/// The segment fits a diagnosis step raised, in words: the ledger's steps and the glance.
-fn raised(step: &SelectionStep) -> String {
+/// The fits a diagnosis step raised, in words (`fits_are`: which fits): the ledger's steps and
+/// the glance.
+fn raised(step: &SelectionStep, fits_are: &str) -> String {
     format!(
-        "segment fit x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
+        "{fits_are} x {:.1} → {:.1} %, φ {:.1} → {:.1} %",
         step.before.fit_x, step.after.fit_x, step.before.fit_phi, step.after.fit_phi
     )
 }
@@ -262,7 +278,11 @@ pub fn diagnosis_glance(ui: &mut egui::Ui, diagnosis: &Diagnosis) {
         lines.push("no missing effect the data show over the noise".to_string());
     }
     for step in &diagnosis.steps {
-        let mut line = format!("+ {}: {}", step.effect.label(), raised(step));
+        let mut line = format!(
+            "+ {}: {}",
+            step.effect.label(),
+            raised(step, &diagnosis.fits_are())
+        );
         if let Some(strength) = diagnosis.strength(step.effect) {
             let by = if diagnosis.prediction_fit.is_some() {
                 "by the prediction-error fit"

@@ -6,7 +6,7 @@
 use crate::control::StatedGains;
 use crate::effects::EffectId;
 use crate::identify::design::{DesignSearch, Found};
-use crate::identify::diagnose::{DiagnoseSession, Diagnosis};
+use crate::identify::diagnose::{ranking_by_prediction, DiagnoseSession, Diagnosis};
 use crate::identify::fit::{effect_free_on, white_box_free, FitOptions, FitSession, FittedParam};
 use crate::identify::generate::{generate, MysteryCart};
 use crate::identify::oe::{compare_oe, OeComparison};
@@ -48,6 +48,8 @@ pub enum MeasureCommand {
     Fit,
     /// Rank the effects the model lacks.
     Diagnose,
+    /// Rank a diagnosis's candidates by the true prediction (`true`) or the segment fit.
+    RankByPrediction(bool),
     /// Stop the running fit or diagnosis (the model keeps its last values).
     Cancel,
     /// Prediction horizon, s.
@@ -162,6 +164,8 @@ pub struct MeasureState {
     source: String,
     model: Params,
     horizon_secs: f64,
+    /// Whether the next diagnosis ranks by the true prediction ([`ranking_by_prediction`]).
+    rank_by_prediction: bool,
     prediction: Option<Prediction>,
     analysis: Option<ResidualAnalysis>,
     /// The φ residual of the model before its last change, drawn behind the present one.
@@ -215,6 +219,7 @@ impl Default for MeasureState {
             source: String::new(),
             model: Params::default(),
             horizon_secs: FitOptions::default().horizon_secs,
+            rank_by_prediction: false,
             prediction: None,
             analysis: None,
             ghost_residual: None,
@@ -264,6 +269,11 @@ impl MeasureState {
     /// The prediction horizon, s.
     pub fn horizon_secs(&self) -> f64 {
         self.horizon_secs
+    }
+
+    /// Whether the next diagnosis ranks by the true prediction.
+    pub fn rank_by_prediction(&self) -> bool {
+        self.rank_by_prediction
     }
 
     /// The model's prediction of the record at the horizon.
@@ -475,8 +485,15 @@ impl MeasureState {
                 self.push_ledger(format!("{sign} {}", effect.label()));
             }
             MeasureCommand::Fit => self.start_fit(),
+            MeasureCommand::RankByPrediction(on) => self.rank_by_prediction = on,
             MeasureCommand::Diagnose => match &self.record {
-                Some(record) => match DiagnoseSession::new(&self.model, record, &self.options()) {
+                Some(record) => match DiagnoseSession::new(&self.model, record, &{
+                    if self.rank_by_prediction {
+                        ranking_by_prediction()
+                    } else {
+                        self.options()
+                    }
+                }) {
                     Ok(session) => {
                         self.diagnosis = None;
                         self.design = None;

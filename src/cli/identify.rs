@@ -514,6 +514,7 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
                 "effective_samples": diagnosis.effective_samples,
                 "horizon_secs": diagnosis.horizon_secs,
                 "shortfalls": diagnosis.shortfalls,
+                "ranked_by": diagnosis.ranked_by,
                 "prediction_fit": diagnosis.prediction_fit.as_ref().map(|refined| json!({
                     "fit_x": refined.fits.fit_x,
                     "fit_phi": refined.fits.fit_phi,
@@ -535,8 +536,10 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
     }
     writeln!(
         out,
-        "baseline: x {:.1} %, phi {:.1} %",
-        diagnosis.baseline.fit_x, diagnosis.baseline.fit_phi
+        "baseline ({}): x {:.1} %, phi {:.1} %",
+        diagnosis.fits_are(),
+        diagnosis.baseline.fit_x,
+        diagnosis.baseline.fit_phi
     )?;
     for c in &diagnosis.candidates {
         writeln!(

@@ -634,6 +634,7 @@ impl DiagnoseSession {
             prediction_fit,
             effective_samples: n_eff,
             horizon_secs: self.options.horizon_secs,
+            ranked_by: self.options.criterion,
             verdict_on_bound: on_bound.is_some(),
             fit_sample_time_secs: self.record.sample_time_secs,
             shortfalls: self.shortfalls.clone(),

@@ -7,7 +7,7 @@ use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
-use super::fit::{effect_free_on, observer_noise_free, white_box_free, FittedParam};
+use super::fit::{effect_free_on, observer_noise_free, white_box_free, Criterion, FittedParam};
 use super::information::Shortfall;
 use super::predict::Fits;
 use super::residuals::Signatures;
@@ -92,6 +92,11 @@ pub struct Diagnosis {
     /// Effective number of independent residuals the scores use.
     pub effective_samples: f64,
     pub horizon_secs: f64,
+    /// The error the candidates were fitted and ranked by: the segment fit's, or the true
+    /// prediction's ([`super::diagnose::ranking_by_prediction`]); the fits of the baseline,
+    /// the candidates and the steps are of that kind.
+    #[serde(default)]
+    pub ranked_by: Criterion,
     /// The sample time the fits ran at, s: the record's, or a multiple of it
     /// ([`super::diagnose::fit_decimation`]).
     #[serde(default)]
@@ -234,6 +239,15 @@ impl Remaining {
 }
 
 impl Diagnosis {
+    /// What the fits of the baseline, the candidates and the steps are, in words: "segment
+    /// fit" or "prediction 0.1 s ahead".
+    pub fn fits_are(&self) -> String {
+        match self.ranked_by {
+            Criterion::SegmentFit => "segment fit".into(),
+            _ => format!("prediction {:.1} s ahead", self.horizon_secs),
+        }
+    }
+
     /// The fitted strength of `effect`, one the diagnosis found: its prediction-error fit's,
     /// or the selection step's where that fit is missing; `None` for an effect not found (or
     /// one without a strength).

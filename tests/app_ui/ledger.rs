@@ -96,6 +96,59 @@ fn the_workspace_diagnoses_over_frames() {
 }
 
 #[test]
+fn ticked_by_prediction_the_diagnosis_ranks_by_the_true_prediction_and_says_so() {
+    let mut harness = harness();
+    harness
+        .state_mut()
+        .state
+        .apply(pendulab::app::AppCommand::SetWorkspace(
+            pendulab::app::Workspace::Measurement,
+        ));
+    harness
+        .state_mut()
+        .measure
+        .apply(pendulab::app::MeasureCommand::LoadMystery {
+            hidden: Some(EffectId::DeadZone),
+            seed: 1,
+        });
+    harness.run_steps(2);
+    assert!(!harness.state().measure.rank_by_prediction());
+    harness.get_by_label("by prediction").click();
+    harness.run_steps(2);
+    assert!(harness.state().measure.rank_by_prediction());
+    harness.get_by_label("Diagnose").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 50_000);
+    harness.run_steps(2);
+    let diagnosis = harness
+        .state()
+        .measure
+        .diagnosis()
+        .cloned()
+        .expect("a diagnosis");
+    assert_eq!(
+        diagnosis.ranked_by,
+        pendulab::identify::fit::Criterion::Prediction
+    );
+    assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
+    // The glance names its fits for what they are, and the strength the refit's.
+    let glance = harness
+        .output()
+        .shapes
+        .iter()
+        .find_map(|clipped| match &clipped.shape {
+            egui::Shape::Text(text) if text.galley.text().contains("+ dead zone:") => {
+                Some(text.galley.text().to_owned())
+            }
+            _ => None,
+        })
+        .expect("the diagnosis at a glance");
+    assert!(glance.contains("prediction 0.1 s ahead x"), "{glance}");
+    assert!(!glance.contains("segment fit"), "{glance}");
+    assert!(glance.contains("by the prediction-error fit"), "{glance}");
+}
+
+#[test]
 fn a_step_that_cannot_tell_two_effects_apart_designs_the_test_and_runs_it_in_the_simulator() {
     // A short record of a cart whose battery sags: the diagnosis cannot tell the sag from
     // its look-alikes (as in tests/diagnosis_selection.rs).

@@ -42,8 +42,8 @@ pub use super::diagnosis::{
 use super::candidate::CandidateFit;
 use super::diagnosis::{signature_words, summary};
 use super::fit::{
-    effect_free_on, observer_noise_free, white_box_free, Criterion, FitOptions, FitResult,
-    FitSession, FittedParam, FreeParam,
+    effect_free_on, white_box_free, Criterion, FitOptions, FitResult, FitSession, FittedParam,
+    FreeParam,
 };
 use super::information::Shortfall;
 use super::predict::{horizon_samples, Fits, NoiseFit, Prediction};
@@ -51,6 +51,8 @@ use super::residuals::{analyse, Signatures};
 use super::segment::segment_predict;
 use super::starts::PREDICTION_FIT_HORIZON_SECS;
 use super::{IdentifyError, CANDIDATES};
+
+mod refit;
 
 /// The most effects a diagnosis adds: the independent cart's files hide up to three.
 pub const MAX_EFFECTS: usize = 3;
@@ -328,76 +330,11 @@ impl DiagnoseSession {
                     self.next_candidate()?
                 }
             }
-            Stage::Noise { mut search, last } => {
-                if search.step(&self.record)? {
-                    Stage::Noise { search, last }
-                } else {
-                    self.sample_runs += search.sample_runs();
-                    self.prediction_fit(&search.params(), last)?
-                }
-            }
-            Stage::Predicting { mut session, last } => {
-                if session.step() {
-                    Stage::Predicting { session, last }
-                } else {
-                    self.sample_runs += session.sample_runs();
-                    // A refinement: where it fails, the selection's own fit stands.
-                    let refined = session.result().ok().map(|result| PredictionFit {
-                        params: result.fitted,
-                        fits: result.fits,
-                        horizon_secs: PREDICTION_FIT_HORIZON_SECS,
-                        converged: result.converged,
-                    });
-                    self.finish(&last, refined);
-                    Stage::Done
-                }
-            }
+            Stage::Noise { search, last } => self.step_noise(search, last)?,
+            Stage::Predicting { session, last } => self.step_predicting(session, last),
             Stage::Done => Stage::Done,
         };
         Ok(!matches!(self.stage, Stage::Done))
-    }
-
-    /// The selection has ended with `last`, the model with every effect found: with effects
-    /// found, their prediction-error fit follows; without, the diagnosis is done.
-    fn end_selection(&mut self, last: FitResult) -> Stage {
-        if self.steps.is_empty() {
-            self.finish(&last, None);
-            return Stage::Done;
-        }
-        Stage::Noise {
-            search: Box::new(NoiseFit::new(&last.params, &self.record)),
-            last: Box::new(last),
-        }
-    }
-
-    /// The prediction-error fit of `last`'s model from `start` (its noise levels fitted):
-    /// the white-box parameters, every effect's strength and the noise levels.
-    fn prediction_fit(
-        &mut self,
-        start: &Params,
-        last: Box<FitResult>,
-    ) -> Result<Stage, IdentifyError> {
-        let mut free = Vec::new();
-        for step in &self.steps {
-            free.extend(effect_free_on(step.effect, &self.model)?);
-        }
-        free.extend(white_box_free(&self.record.rig));
-        free.extend(observer_noise_free(&self.model));
-        let options = FitOptions {
-            criterion: Criterion::Prediction,
-            horizon_secs: PREDICTION_FIT_HORIZON_SECS,
-            ..self.options.clone()
-        };
-        match FitSession::new(start, &free, &self.record, &options) {
-            Ok(session) => Ok(Stage::Predicting {
-                session: Box::new(session),
-                last,
-            }),
-            Err(_) => {
-                self.finish(&last, None);
-                Ok(Stage::Done)
-            }
-        }
     }
 
     /// Makes `result` (with its `prediction`) the step's baseline and queues the candidates it

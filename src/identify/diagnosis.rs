@@ -7,7 +7,7 @@ use crate::effects::EffectId;
 use crate::measurement::Record;
 use crate::params::Params;
 
-use super::fit::{effect_free_on, observer_noise_free, white_box_free, Criterion, FittedParam};
+use super::fit::{observer_noise_free, with_effects, Criterion, FittedParam};
 use super::information::Shortfall;
 use super::predict::Fits;
 use super::residuals::Signatures;
@@ -315,13 +315,8 @@ fn with_fitted(
     effects: &[EffectId],
     fitted: &[FittedParam],
 ) -> Result<Params, IdentifyError> {
-    let mut params = model.clone();
-    let mut free = white_box_free(&record.rig);
+    let (mut params, mut free) = with_effects(model, effects, &record.rig)?;
     free.extend(observer_noise_free(model));
-    for effect in effects {
-        params.effects.set_enabled(*effect, true);
-        free.extend(effect_free_on(*effect, model)?);
-    }
     for value in fitted {
         if let Some(param) = free.iter().find(|p| p.path == value.path) {
             param.set(&mut params, value.value);

@@ -62,8 +62,9 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     assert!(verdict.starts_with("Right"), "{verdict}");
 }
 
-#[test]
-fn the_workspace_diagnoses_over_frames() {
+/// The app in the measurement workspace with the mystery cart of seed 1 hiding a dead zone
+/// loaded.
+fn workspace_with_dead_zone_cart() -> Harness<'static, PendulabApp> {
     let mut harness = harness();
     harness
         .state_mut()
@@ -79,6 +80,12 @@ fn the_workspace_diagnoses_over_frames() {
             seed: 1,
         });
     harness.run_steps(2);
+    harness
+}
+
+#[test]
+fn the_workspace_diagnoses_over_frames() {
+    let mut harness = workspace_with_dead_zone_cart();
     harness.get_by_label("Diagnose").click();
     harness.run_steps(3);
     assert!(harness.state().measure.is_busy());
@@ -97,21 +104,7 @@ fn the_workspace_diagnoses_over_frames() {
 
 #[test]
 fn ticked_by_prediction_the_diagnosis_ranks_by_the_true_prediction_and_says_so() {
-    let mut harness = harness();
-    harness
-        .state_mut()
-        .state
-        .apply(pendulab::app::AppCommand::SetWorkspace(
-            pendulab::app::Workspace::Measurement,
-        ));
-    harness
-        .state_mut()
-        .measure
-        .apply(pendulab::app::MeasureCommand::LoadMystery {
-            hidden: Some(EffectId::DeadZone),
-            seed: 1,
-        });
-    harness.run_steps(2);
+    let mut harness = workspace_with_dead_zone_cart();
     assert!(!harness.state().measure.rank_by_prediction());
     harness.get_by_label("by prediction").click();
     harness.run_steps(2);

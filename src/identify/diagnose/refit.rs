@@ -1,0 +1,92 @@
+//! The diagnosis's last stage: once the selection has named effects, the model with them
+//! fitted again by the true prediction (the observer's noise levels on their grid, then the
+//! physics, the strengths and the noise levels together, [`PREDICTION_FIT_HORIZON_SECS`]
+//! ahead), a prediction of the record a step; its strengths are the ones the diagnosis
+//! reports ([`PredictionFit`]).
+
+use crate::params::Params;
+
+use super::{DiagnoseSession, PredictionFit, Stage};
+use crate::identify::fit::{
+    observer_noise_free, with_effects, Criterion, FitOptions, FitResult, FitSession,
+};
+use crate::identify::predict::NoiseFit;
+use crate::identify::starts::PREDICTION_FIT_HORIZON_SECS;
+use crate::identify::IdentifyError;
+
+impl DiagnoseSession {
+    /// The selection has ended with `last`, the model with every effect found: with effects
+    /// found, their prediction-error fit follows; without, the diagnosis is done.
+    pub(super) fn end_selection(&mut self, last: FitResult) -> Stage {
+        if self.steps.is_empty() {
+            self.finish(&last, None);
+            return Stage::Done;
+        }
+        Stage::Noise {
+            search: Box::new(NoiseFit::new(&last.params, &self.record)),
+            last: Box::new(last),
+        }
+    }
+
+    /// One prediction of the noise levels' search; once done, the prediction-error fit starts
+    /// from the levels found.
+    pub(super) fn step_noise(
+        &mut self,
+        mut search: Box<NoiseFit>,
+        last: Box<FitResult>,
+    ) -> Result<Stage, IdentifyError> {
+        if search.step(&self.record)? {
+            return Ok(Stage::Noise { search, last });
+        }
+        self.sample_runs += search.sample_runs();
+        self.prediction_fit(&search.params(), last)
+    }
+
+    /// One step of the prediction-error fit; once done, the diagnosis with it.
+    pub(super) fn step_predicting(
+        &mut self,
+        mut session: Box<FitSession>,
+        last: Box<FitResult>,
+    ) -> Stage {
+        if session.step() {
+            return Stage::Predicting { session, last };
+        }
+        self.sample_runs += session.sample_runs();
+        // A refinement: where it fails, the selection's own fit stands.
+        let refined = session.result().ok().map(|result| PredictionFit {
+            params: result.fitted,
+            fits: result.fits,
+            horizon_secs: PREDICTION_FIT_HORIZON_SECS,
+            converged: result.converged,
+        });
+        self.finish(&last, refined);
+        Stage::Done
+    }
+
+    /// The prediction-error fit of `last`'s model from `start` (its noise levels fitted):
+    /// the white-box parameters, every effect's strength and the noise levels.
+    fn prediction_fit(
+        &mut self,
+        start: &Params,
+        last: Box<FitResult>,
+    ) -> Result<Stage, IdentifyError> {
+        let effects: Vec<_> = self.steps.iter().map(|step| step.effect).collect();
+        let (_, mut free) = with_effects(&self.model, &effects, &self.record.rig)?;
+        free.extend(observer_noise_free(&self.model));
+        let options = FitOptions {
+            criterion: Criterion::Prediction,
+            horizon_secs: PREDICTION_FIT_HORIZON_SECS,
+            ..self.options.clone()
+        };
+        match FitSession::new(start, &free, &self.record, &options) {
+            Ok(session) => Ok(Stage::Predicting {
+                session: Box::new(session),
+                last,
+            }),
+            Err(_) => {
+                self.finish(&last, None);
+                Ok(Stage::Done)
+            }
+        }
+    }
+}

@@ -376,10 +376,11 @@ fn a_prediction_spread_over_calls_is_the_prediction_made_at_once() {
 }
 
 /// The diagnosis's steps are small pieces of work, so that the app's frames stay short: no
-/// step of the selection integrates more than [`STEP_SAMPLE_RUNS`] and the rest of its last
-/// segment (before, the step that ended a candidate's strength grid and started its fit did up
-/// to ten predictions of the record), and no step of the prediction-error fit after it more
-/// than one prediction of the record (its observer runs along the whole record at once).
+/// step, of the selection or of the prediction-error fit after it, integrates more than
+/// [`STEP_SAMPLE_RUNS`] and the rest of its last segment (before, the step that ended a
+/// candidate's strength grid and started its fit did up to ten predictions of the record, and
+/// a step of the prediction-error fit one whole prediction, its observer along the record and
+/// every segment after).
 #[test]
 fn no_diagnosis_step_does_more_than_its_share_of_work() {
     let (_, record) = generate(Some(EffectId::TireSlip), 12, 20.0).expect("a balanced run");
@@ -407,12 +408,11 @@ fn no_diagnosis_step_does_more_than_its_share_of_work() {
     }
     println!(
         "{steps} steps, the largest {largest} sample-runs (limit {limit}), of the \
-         prediction-error fit {largest_refining} (limit {})",
-        record.len()
+         prediction-error fit {largest_refining}"
     );
     assert!(largest <= limit, "a step did {largest} sample-runs");
     assert!(
-        (1..=record.len()).contains(&largest_refining),
+        (1..=limit).contains(&largest_refining),
         "a step of the prediction-error fit did {largest_refining} sample-runs"
     );
     // All the work counted: on average, steps are most of their share.

@@ -28,7 +28,7 @@ use crate::params::Params;
 use super::least_squares::{
     JacobianSource, LeastSquares, LeastSquaresOptions, Progress, Purpose, Request, SearchState,
 };
-use super::predict::{horizon_samples, Fits, Prediction};
+use super::predict::{horizon_samples, Fits, Prediction, PredictionRun};
 use super::residuals::correlation_time_samples;
 use super::segment::SegmentRun;
 use super::IdentifyError;
@@ -213,8 +213,10 @@ pub struct FitSession {
     /// The prediction at the search's current point, once the first prediction is done (its
     /// residuals are the search's).
     current: Option<Prediction>,
-    /// The prediction under way, of the point the phase is at.
+    /// The segment fit's prediction under way, of the point the phase is at.
     in_flight: Option<SegmentRun>,
+    /// The true prediction under way, of the point the phase is at.
+    predicting: Option<PredictionRun>,
     /// Standard deviations in u, once the search has ended (NaN where undetermined).
     std_u: Option<Vec<f64>>,
     /// Work of the predictions finished so far, sample-runs (see [`SegmentRun::sample_runs`]).
@@ -307,6 +309,7 @@ impl FitSession {
             search,
             current: None,
             in_flight: start,
+            predicting: None,
             std_u: None,
             sample_runs: 0,
             history: Vec::new(),
@@ -355,16 +358,26 @@ impl FitSession {
         }
     }
 
-    /// The true prediction at `u` and its residuals, in one go.
+    /// Advances the true prediction at `u` (the one in flight, or a new one) by
+    /// [`STEP_SAMPLE_RUNS`] of work.
     fn evaluate_prediction(&mut self, u: &DVector<f64>) -> Evaluation {
-        let Ok(prediction) = super::predict::predict(
-            &apply(&self.base, &self.free, u),
-            &self.record,
-            self.horizon,
-        ) else {
-            return Evaluation::Failed;
+        let mut run = match self.predicting.take() {
+            Some(run) => run,
+            None => match PredictionRun::new(
+                &apply(&self.base, &self.free, u),
+                &self.record,
+                self.horizon,
+            ) {
+                Ok(run) => run,
+                Err(_) => return Evaluation::Failed,
+            },
         };
-        self.sample_runs += self.record.len();
+        if !run.advance(&self.record, STEP_SAMPLE_RUNS) {
+            self.predicting = Some(run);
+            return Evaluation::Running;
+        }
+        self.sample_runs += run.sample_runs();
+        let prediction = run.finish();
         let r = self.weighting.residuals_of(&prediction, &self.record);
         if r.iter().all(|v| v.is_finite()) {
             Evaluation::Done(Evaluated { r, prediction })
@@ -420,7 +433,12 @@ impl FitSession {
     /// Work done so far, sample-runs: samples integrated by the predictions, each run of the
     /// numerical sensitivities counted (one plain prediction of the record is its length).
     pub fn sample_runs(&self) -> usize {
-        self.sample_runs + self.in_flight.as_ref().map_or(0, SegmentRun::sample_runs)
+        self.sample_runs
+            + self.in_flight.as_ref().map_or(0, SegmentRun::sample_runs)
+            + self
+                .predicting
+                .as_ref()
+                .map_or(0, PredictionRun::sample_runs)
     }
 
     /// Iterations done.

@@ -156,16 +156,38 @@ impl Observer {
         plant: &Plant,
         record: &Record,
     ) -> Result<Vec<PlantState>, IdentifyError> {
-        let stepper = Stepper::new(plant, params, record);
-        let n = record.len();
-        let mut states = Vec::with_capacity(n);
-        if n == 0 {
-            return Ok(states);
+        let mut states = Vec::with_capacity(record.len());
+        self.filter_until(params, plant, record, &mut states, record.len());
+        Ok(states)
+    }
+
+    /// Extends `states`, the filtered states of the record's first `states.len()` samples
+    /// (none at first), to its first `until` (at most the record's length): [`Observer::filter`]
+    /// a piece at a time.
+    pub fn filter_until(
+        &self,
+        params: &Params,
+        plant: &Plant,
+        record: &Record,
+        states: &mut Vec<PlantState>,
+        until: usize,
+    ) {
+        let until = until.min(record.len());
+        if until == 0 {
+            return;
         }
-        let first_angle = record.angle_rad[0] - angle_offset_rad(params, record.time_secs[0]);
-        let mut state = plant.initial_state(record.position_m[0], first_angle);
-        states.push(state.clone());
-        for k in 0..n - 1 {
+        let stepper = Stepper::new(plant, params, record);
+        let mut state = match states.last() {
+            Some(last) => last.clone(),
+            None => {
+                let first_angle =
+                    record.angle_rad[0] - angle_offset_rad(params, record.time_secs[0]);
+                let first = plant.initial_state(record.position_m[0], first_angle);
+                states.push(first.clone());
+                first
+            }
+        };
+        for k in states.len() - 1..until - 1 {
             if stepper.advance(&mut state, k).is_err() || !state_is_finite(&state) {
                 // The model could not follow the record (a singular contact solve, a blow-up):
                 // restart from the measurement, which is what the data alone say.
@@ -186,7 +208,6 @@ impl Observer {
             correct(plant, &mut state, &(gain * innovation));
             states.push(state.clone());
         }
-        Ok(states)
     }
 }
 

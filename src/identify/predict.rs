@@ -126,7 +126,9 @@ pub fn predict(
     record: &Record,
     horizon_samples: usize,
 ) -> Result<Prediction, IdentifyError> {
-    Ok(Predictor::new(params, record)?.predict(record, horizon_samples))
+    let mut run = PredictionRun::new(params, record, horizon_samples)?;
+    while !run.advance(record, usize::MAX) {}
+    Ok(run.finish())
 }
 
 /// The model and its observer's states along a record: the part of [`predict`] that does not
@@ -167,28 +169,83 @@ impl Predictor {
 
     /// [`predict`] of the record the predictor was made for.
     pub fn predict(&self, record: &Record, horizon_samples: usize) -> Prediction {
-        let (params, plant, filtered) = (&self.params, &self.plant, &self.filtered);
-        let n = record.len().min(filtered.len());
+        let n = record.len().min(self.filtered.len());
         let horizon = horizon_samples.clamp(1, n.max(1));
+        let mut segments = Segments::new(n);
+        segments.advance(
+            &self.params,
+            &self.plant,
+            &self.filtered,
+            record,
+            horizon,
+            usize::MAX,
+        );
+        segments.into_prediction(horizon)
+    }
+}
+
+/// The predicted outputs so far, a segment at a time: what [`Predictor::predict`] and
+/// [`PredictionRun`] share.
+#[derive(Clone, Debug)]
+struct Segments {
+    position_m: Vec<f64>,
+    angle_rad: Vec<f64>,
+    failed_segments: usize,
+    /// The next segment's first sample.
+    start: usize,
+    upright_run: Option<bool>,
+}
+
+impl Segments {
+    fn new(n: usize) -> Self {
+        Self {
+            position_m: Vec::with_capacity(n),
+            angle_rad: Vec::with_capacity(n),
+            failed_segments: 0,
+            start: 0,
+            upright_run: None,
+        }
+    }
+
+    fn is_done(&self, record: &Record) -> bool {
+        self.start >= record.len()
+    }
+
+    /// Predicts whole segments until at least `budget_samples` samples are predicted, the
+    /// record is done or the next segment needs a filtered state beyond `filtered`. Returns
+    /// the samples predicted.
+    fn advance(
+        &mut self,
+        params: &Params,
+        plant: &Plant,
+        filtered: &[PlantState],
+        record: &Record,
+        horizon: usize,
+        budget_samples: usize,
+    ) -> usize {
+        let n = record.len();
+        let upright_run = *self
+            .upright_run
+            .get_or_insert_with(|| stays_upright(record));
         let stepper = Stepper::new(plant, params, record);
-        let upright_run = stays_upright(record);
-        let mut position_m = Vec::with_capacity(n);
-        let mut angle_rad = Vec::with_capacity(n);
-        let mut failed_segments = 0;
         let output = |state: &PlantState, k: usize| {
             (
                 state.wheel_travel_m,
                 state.angle_rad + angle_offset_rad(params, record.time_secs[k]),
             )
         };
-        for start in (0..n).step_by(horizon) {
+        let mut done = 0;
+        // A segment starts from the filtered state of the sample before it (the first from the
+        // first sample's).
+        while self.start < n && done < budget_samples && filtered.len() >= self.start.max(1) {
+            let start = self.start;
             let end = (start + horizon).min(n);
             // The segment's first sample is predicted from the estimate one sample before (the
             // first of the record is the first measurement itself).
             let (mut state, mut k) = if start == 0 {
                 let (x, phi) = output(&filtered[0], 0);
-                position_m.push(x);
-                angle_rad.push(phi);
+                self.position_m.push(x);
+                self.angle_rad.push(phi);
                 (filtered[0].clone(), 0)
             } else {
                 (filtered[start - 1].clone(), start - 1)
@@ -214,20 +271,112 @@ impl Predictor {
                 }
                 k += 1;
                 let (x, phi) = output(&state, k);
-                position_m.push(x);
-                angle_rad.push(phi);
+                self.position_m.push(x);
+                self.angle_rad.push(phi);
             }
             if failed {
-                failed_segments += 1;
+                self.failed_segments += 1;
             }
+            done += end - start;
+            self.start = end;
         }
+        done
+    }
+
+    fn into_prediction(self, horizon: usize) -> Prediction {
         Prediction {
-            position_m,
-            angle_rad,
+            position_m: self.position_m,
+            angle_rad: self.angle_rad,
             horizon_samples: horizon,
-            failed_segments,
+            failed_segments: self.failed_segments,
             sensitivities: None,
         }
+    }
+}
+
+/// [`predict`] a piece of work at a time, for a caller that must return between pieces (a
+/// fit's steps, the app's frames): first the observer along the record, then the segments
+/// from its states. Each sample filtered or predicted is one sample-run of work.
+#[derive(Clone, Debug)]
+pub struct PredictionRun {
+    params: Params,
+    plant: Plant,
+    observer: Observer,
+    horizon: usize,
+    /// The observer's state at each sample filtered so far.
+    filtered: Vec<PlantState>,
+    segments: Segments,
+    sample_runs: usize,
+}
+
+impl PredictionRun {
+    /// Sets up the prediction of `record` by `params` (with the record's sample time),
+    /// `horizon_samples` ahead: the observer's gains, nothing integrated yet.
+    pub fn new(
+        params: &Params,
+        record: &Record,
+        horizon_samples: usize,
+    ) -> Result<Self, IdentifyError> {
+        let mut params = params.clone();
+        params.interface.sample_time_secs = record.sample_time_secs;
+        params.validate()?;
+        let plant = Plant::new(&params);
+        let observer = Observer::new(&params, record.sample_time_secs)?;
+        let n = record.len();
+        Ok(Self {
+            params,
+            plant,
+            observer,
+            horizon: horizon_samples.clamp(1, n.max(1)),
+            filtered: Vec::with_capacity(n),
+            segments: Segments::new(n),
+            sample_runs: 0,
+        })
+    }
+
+    /// About `budget_sample_runs` more of the prediction of `record` (the one
+    /// [`PredictionRun::new`] was given; a segment, once started, is finished). Returns whether
+    /// the prediction is complete.
+    pub fn advance(&mut self, record: &Record, budget_sample_runs: usize) -> bool {
+        let n = record.len();
+        let mut budget = budget_sample_runs.max(1);
+        if self.filtered.len() < n {
+            let before = self.filtered.len();
+            let until = before.saturating_add(budget).min(n);
+            self.observer.filter_until(
+                &self.params,
+                &self.plant,
+                record,
+                &mut self.filtered,
+                until,
+            );
+            let filtered = self.filtered.len() - before;
+            self.sample_runs += filtered;
+            budget = budget.saturating_sub(filtered);
+            if budget == 0 && self.filtered.len() < n {
+                return false;
+            }
+        }
+        let predicted = self.segments.advance(
+            &self.params,
+            &self.plant,
+            &self.filtered,
+            record,
+            self.horizon,
+            budget.max(1),
+        );
+        self.sample_runs += predicted;
+        self.segments.is_done(record)
+    }
+
+    /// Work done so far, sample-runs: samples filtered and samples predicted.
+    pub fn sample_runs(&self) -> usize {
+        self.sample_runs
+    }
+
+    /// The prediction (complete once [`PredictionRun::advance`] has reported done).
+    pub fn finish(self) -> Prediction {
+        self.segments.into_prediction(self.horizon)
     }
 }
 
@@ -276,12 +425,12 @@ const NOISE_FACTORS: [f64; 13] = [
 /// the model on the same record; a held-out record judges the result.
 pub fn fit_noise(params: &Params, record: &Record) -> Result<Params, IdentifyError> {
     let mut search = NoiseFit::new(params, record);
-    while search.step(record)? {}
+    while search.step(record, usize::MAX)? {}
     Ok(search.params())
 }
 
-/// [`fit_noise`] one prediction at a time, for a caller that must return between them (the
-/// app's frames).
+/// [`fit_noise`] a piece of work at a time, for a caller that must return between pieces
+/// (the app's frames).
 #[derive(Clone, Debug)]
 pub struct NoiseFit {
     params: Params,
@@ -296,6 +445,8 @@ pub struct NoiseFit {
     levels: (f64, f64),
     /// This pass's best levels so far and their mean fit.
     best: Option<((f64, f64), f64)>,
+    /// The prediction of the factor being tried, under way.
+    running: Option<PredictionRun>,
     sample_runs: usize,
 }
 
@@ -311,24 +462,32 @@ impl NoiseFit {
             index: 0,
             levels: stated,
             best: None,
+            running: None,
             sample_runs: 0,
         }
     }
 
-    /// One prediction of `record` (the one [`NoiseFit::new`] was given). Returns whether
-    /// more remains.
-    pub fn step(&mut self, record: &Record) -> Result<bool, IdentifyError> {
+    /// About `budget_sample_runs` of predicting `record` (the one [`NoiseFit::new`] was
+    /// given). Returns whether more remains.
+    pub fn step(
+        &mut self,
+        record: &Record,
+        budget_sample_runs: usize,
+    ) -> Result<bool, IdentifyError> {
         if self.pass >= 3 {
             return Ok(false);
         }
-        let factor = NOISE_FACTORS[self.index];
-        let levels = match self.pass {
-            1 => (self.levels.0, factor * self.stated.1),
-            _ => (factor * self.stated.0, self.levels.1),
+        let levels = self.trial_levels();
+        let mut run = match self.running.take() {
+            Some(run) => run,
+            None => PredictionRun::new(&self.with(levels), record, self.horizon)?,
         };
-        let fits = predict(&self.with(levels), record, self.horizon)?.fits(record);
-        self.sample_runs += record.len();
-        let mean = fits.mean();
+        if !run.advance(record, budget_sample_runs) {
+            self.running = Some(run);
+            return Ok(true);
+        }
+        self.sample_runs += run.sample_runs();
+        let mean = run.finish().fits(record).mean();
         let value = if mean.is_finite() {
             mean
         } else {
@@ -348,14 +507,23 @@ impl NoiseFit {
         Ok(self.pass < 3)
     }
 
+    /// The levels of the factor tried now.
+    fn trial_levels(&self) -> (f64, f64) {
+        let factor = NOISE_FACTORS[self.index];
+        match self.pass {
+            1 => (self.levels.0, factor * self.stated.1),
+            _ => (factor * self.stated.0, self.levels.1),
+        }
+    }
+
     /// The parameters with the levels chosen so far (the search's result once done).
     pub fn params(&self) -> Params {
         self.with(self.levels)
     }
 
-    /// Samples predicted so far.
+    /// Samples filtered and predicted so far (see [`PredictionRun::sample_runs`]).
     pub fn sample_runs(&self) -> usize {
-        self.sample_runs
+        self.sample_runs + self.running.as_ref().map_or(0, PredictionRun::sample_runs)
     }
 
     fn with(&self, (force_n, torque_nm): (f64, f64)) -> Params {

@@ -1,7 +1,7 @@
 //! The diagnosis's last stage: once the selection has named effects, the model with them
 //! fitted again by the true prediction (the observer's noise levels on their grid, then the
 //! physics, the strengths and the noise levels together, [`PREDICTION_FIT_HORIZON_SECS`]
-//! ahead), a prediction of the record a step; its strengths are the ones the diagnosis
+//! ahead), [`crate::identify::fit::STEP_SAMPLE_RUNS`] of predicting a step; its strengths are the ones the diagnosis
 //! reports ([`PredictionFit`]).
 
 use crate::params::Params;
@@ -9,6 +9,7 @@ use crate::params::Params;
 use super::{DiagnoseSession, PredictionFit, Stage};
 use crate::identify::fit::{
     observer_noise_free, with_effects, Criterion, FitOptions, FitResult, FitSession,
+    STEP_SAMPLE_RUNS,
 };
 use crate::identify::predict::NoiseFit;
 use crate::identify::starts::PREDICTION_FIT_HORIZON_SECS;
@@ -35,7 +36,7 @@ impl DiagnoseSession {
         mut search: Box<NoiseFit>,
         last: Box<FitResult>,
     ) -> Result<Stage, IdentifyError> {
-        if search.step(&self.record)? {
+        if search.step(&self.record, STEP_SAMPLE_RUNS)? {
             return Ok(Stage::Noise { search, last });
         }
         self.sample_runs += search.sample_runs();

@@ -40,7 +40,7 @@ pub use super::diagnosis::{
 };
 
 use super::candidate::CandidateFit;
-use super::diagnosis::{signature_words, summary};
+use super::diagnosis::{fits_are, signature_words, summary};
 use super::fit::{
     effect_free_on, white_box_free, Criterion, FitOptions, FitResult, FitSession, FittedParam,
     FreeParam,
@@ -557,7 +557,14 @@ impl DiagnoseSession {
             _ => summary,
         };
         let summary = match &prediction_fit {
-            Some(refined) => format!("{summary}. {}", refined.words(&effects, &last.fitted)),
+            Some(refined) => format!(
+                "{summary}. {}",
+                refined.words(
+                    &effects,
+                    &last.fitted,
+                    &fits_are(self.options.criterion, self.options.horizon_secs),
+                )
+            ),
             None => summary,
         };
         self.diagnosis = Some(Diagnosis {

@@ -137,9 +137,24 @@ pub struct PredictionFit {
     pub converged: bool,
 }
 
+/// What fits by `criterion` over `horizon_secs` are, in words (see [`Diagnosis::fits_are`]).
+pub(crate) fn fits_are(criterion: Criterion, horizon_secs: f64) -> String {
+    match criterion {
+        Criterion::SegmentFit => "segment fit".into(),
+        _ => format!("prediction {horizon_secs:.1} s ahead"),
+    }
+}
+
 impl PredictionFit {
-    /// The strength of each of `effects` in words, beside the segment fit's (`segment`).
-    pub fn words(&self, effects: &[EffectId], segment: &[FittedParam]) -> String {
+    /// The strength of each of `effects` in words, beside the selection's (`selection`, the
+    /// fitted values of the fit that ranked, named by `ranked_by`: "segment fit" or
+    /// "prediction 0.1 s ahead", [`Diagnosis::fits_are`]).
+    pub fn words(
+        &self,
+        effects: &[EffectId],
+        selection: &[FittedParam],
+        ranked_by: &str,
+    ) -> String {
         let strengths: Vec<String> = effects
             .iter()
             .filter_map(|effect| {
@@ -149,10 +164,10 @@ impl PredictionFit {
                     .std
                     .map(|std| format!(" ± {std:.2e}"))
                     .unwrap_or_default();
-                let beside = segment
+                let beside = selection
                     .iter()
                     .find(|p| p.path == path)
-                    .map(|p| format!(" (the segment fit's {:.3e})", p.value))
+                    .map(|p| format!(" (by the {ranked_by}: {:.3e})", p.value))
                     .unwrap_or_default();
                 Some(format!(
                     "{} {:.3e}{deviation} {}{beside}",
@@ -242,10 +257,7 @@ impl Diagnosis {
     /// What the fits of the baseline, the candidates and the steps are, in words: "segment
     /// fit" or "prediction 0.1 s ahead".
     pub fn fits_are(&self) -> String {
-        match self.ranked_by {
-            Criterion::SegmentFit => "segment fit".into(),
-            _ => format!("prediction {:.1} s ahead", self.horizon_secs),
-        }
+        fits_are(self.ranked_by, self.horizon_secs)
     }
 
     /// The fitted strength of `effect`, one the diagnosis found: its prediction-error fit's,

@@ -282,37 +282,56 @@ fn process_noise(params: &Params, angle_rad: f64, ts: f64) -> Result<Matrix4<f64
 }
 
 /// The steady-state Kalman gain of x⁺ = A x + w, y = C x + v (C picks x and φ), cov w = Q,
-/// cov v = R: the filter Riccati equation iterated to its fixed point from P = Q (Anderson and
-/// Moore, *Optimal Filtering*, section 4.4). Written here, not taken from a crate: nalgebra
-/// has no Riccati solver and the Rust control crates we know solve the continuous case only;
-/// the iteration is a few lines on 4 x 4 matrices and converges for the detectable (A, C)
-/// of a cart whose position and angle are both measured.
+/// cov v = R: K = P Cᵀ (C P Cᵀ + R)⁻¹ from the fixed point P of the filter Riccati equation
+/// P = A P Aᵀ - A P Cᵀ (C P Cᵀ + R)⁻¹ C P Aᵀ + Q (Anderson and Moore, *Optimal Filtering*,
+/// section 4.4), solved by the structure-preserving doubling algorithm (Chu, Fan and Lin,
+/// "A structure-preserving doubling algorithm for discrete-time algebraic Riccati equations",
+/// *Linear Algebra Appl.* 396, 2005) on its control form (A -> Aᵀ, B -> Cᵀ):
+///
+/// A₀ = Aᵀ, G₀ = Cᵀ R⁻¹ C, H₀ = Q; W = (I + G_k H_k)⁻¹,
+/// A_{k+1} = A_k W A_k, G_{k+1} = G_k + A_k W G_k A_kᵀ, H_{k+1} = H_k + A_kᵀ H_k W A_k,
+///
+/// with H_k -> P. Step k of the doubling is step 2^k of the plain recursion from P = Q, so it
+/// converges in a few dozen steps where the recursion, for a process noise a thousandth of
+/// the stated one, took up to 10^5 (18 ms natively per filter, most of a diagnosis step).
+/// Written here, not taken from a crate: nalgebra has no Riccati solver and the Rust control
+/// crates we know solve the continuous case only; it is a few lines on 4 x 4 matrices, and
+/// converges for the detectable (A, C) of a cart whose position and angle are both measured.
 fn steady_state_gain(a: &Matrix4<f64>, q: &Matrix4<f64>, r: &Matrix2<f64>) -> Matrix4x2<f64> {
-    let c = nalgebra::Matrix2x4::from_rows(&[
-        RowVector4::new(1.0, 0.0, 0.0, 0.0),
-        RowVector4::new(0.0, 0.0, 1.0, 0.0),
-    ]);
-    // P is the prior covariance; K = P Cᵀ (C P Cᵀ + R)⁻¹ is the filtered (a posteriori) gain.
-    let mut p = *q;
-    let mut gain = Matrix4x2::zeros();
-    for iteration in 0..100_000 {
-        let s = c * p * c.transpose() + r;
-        let Some(s_inverse) = s.try_inverse() else {
+    let c = measured_outputs();
+    let gain_of = |p: &Matrix4<f64>| {
+        (c * p * c.transpose() + r)
+            .try_inverse()
+            .map_or_else(Matrix4x2::zeros, |s_inverse| p * c.transpose() * s_inverse)
+    };
+    let Some(r_inverse) = r.try_inverse() else {
+        return Matrix4x2::zeros();
+    };
+    let (mut a_k, mut g_k, mut h_k) = (a.transpose(), c.transpose() * r_inverse * c, *q);
+    for _ in 0..64 {
+        let Some(w) = (Matrix4::identity() + g_k * h_k).try_inverse() else {
             break;
         };
-        let next_gain = p * c.transpose() * s_inverse;
-        let posterior = (Matrix4::identity() - next_gain * c) * p;
-        let next_p = a * posterior * a.transpose() + q;
-        let change = (next_p - p).abs().max() / next_p.abs().max().max(f64::MIN_POSITIVE);
-        gain = next_gain;
-        p = 0.5 * (next_p + next_p.transpose());
-        // The first steps carry the process noise from the velocities to the measured
-        // positions; the fixed point is reached when the covariance stops changing.
-        if iteration > 4 && change < 1e-13 {
+        let next_h = h_k + a_k.transpose() * h_k * w * a_k;
+        let next_g = g_k + a_k * w * g_k * a_k.transpose();
+        let next_a = a_k * w * a_k;
+        let change = (next_h - h_k).abs().max() / next_h.abs().max().max(f64::MIN_POSITIVE);
+        h_k = 0.5 * (next_h + next_h.transpose());
+        g_k = 0.5 * (next_g + next_g.transpose());
+        a_k = next_a;
+        if change < 1e-14 || !h_k.iter().all(|v| v.is_finite()) {
             break;
         }
     }
-    gain
+    gain_of(&h_k)
+}
+
+/// C: the position and the angle of (x, ẋ, φ, φ̇).
+fn measured_outputs() -> nalgebra::Matrix2x4<f64> {
+    nalgebra::Matrix2x4::from_rows(&[
+        RowVector4::new(1.0, 0.0, 0.0, 0.0),
+        RowVector4::new(0.0, 0.0, 1.0, 0.0),
+    ])
 }
 
 #[cfg(test)]
@@ -334,5 +353,54 @@ mod tests {
         assert!((gain[(0, 0)] - golden).abs() < 1e-9, "{gain}");
         assert!((gain[(2, 1)] - golden).abs() < 1e-9, "{gain}");
         assert!(gain[(0, 1)].abs() < 1e-12);
+    }
+
+    /// The filter Riccati recursion from P = Q, step by step to its fixed point (Anderson and
+    /// Moore, section 4.4): what the doubling must agree with.
+    fn gain_by_recursion(a: &Matrix4<f64>, q: &Matrix4<f64>, r: &Matrix2<f64>) -> Matrix4x2<f64> {
+        let c = measured_outputs();
+        let mut p = *q;
+        for _ in 0..1_000_000 {
+            let s_inverse = (c * p * c.transpose() + r)
+                .try_inverse()
+                .expect("invertible");
+            let posterior = (Matrix4::identity() - p * c.transpose() * s_inverse * c) * p;
+            let next = a * posterior * a.transpose() + q;
+            let change = (next - p).abs().max() / next.abs().max();
+            p = 0.5 * (next + next.transpose());
+            if change < 1e-15 {
+                break;
+            }
+        }
+        p * c.transpose()
+            * (c * p * c.transpose() + r)
+                .try_inverse()
+                .expect("invertible")
+    }
+
+    #[test]
+    fn the_doubling_agrees_with_the_riccati_recursion_upright_and_hanging() {
+        // The thesis cart linearized at upright (one unstable pole) and hanging, sampled at
+        // 10 ms, with its process noise at a hundredth, once and a hundred times the stated
+        // level (a thousandth takes the recursion 10^5 steps).
+        let params = Params::default();
+        let (sigma_x, sigma_phi) = sensor_noise(&params);
+        let r = Matrix2::new(sigma_x * sigma_x, 0.0, 0.0, sigma_phi * sigma_phi);
+        for angle_rad in [0.0, std::f64::consts::PI] {
+            let discrete = crate::linear::linearize_at(&params, angle_rad)
+                .expect("a linearization")
+                .discretize(0.01);
+            for factor in [0.01, 1.0, 100.0] {
+                let mut noisy = params.clone();
+                let (force_n, torque_nm) = process_noise_levels(&params);
+                noisy.estimation.cart_force_noise_n = Some(factor * force_n);
+                noisy.estimation.pivot_torque_noise_nm = Some(factor * torque_nm);
+                let q = process_noise(&noisy, angle_rad, 0.01).expect("a process noise");
+                let doubled = steady_state_gain(&discrete.a, &q, &r);
+                let recursed = gain_by_recursion(&discrete.a, &q, &r);
+                let error = (doubled - recursed).abs().max() / recursed.abs().max();
+                assert!(error < 1e-9, "at {angle_rad} rad, x{factor}: {error:e}");
+            }
+        }
     }
 }

@@ -55,6 +55,8 @@ try {
       // Where they fall: frame numbers from the start of the diagnosis.
       frames_over_50_ms: gaps.flatMap((g, i) => (g > 50 ? [i] : [])),
       longest_update_ms: done.longest_working_update_ms,
+      // The slowest of them, each with what the diagnosis was doing when its frame began.
+      slowest_updates: done.slowest_working_updates,
     }));
   } else {
     if (lecture) {

@@ -71,8 +71,12 @@ pub struct PendulabApp {
     /// The longest such time of a frame that advanced the workspace's pending work (a fit, a
     /// diagnosis, the fit-by-horizon curve), s: what the frame budget holds to.
     pub longest_working_update_secs: f32,
-    /// Whether the previous frame advanced pending work.
-    previous_frame_worked: bool,
+    /// The [`SLOWEST_KEPT`] longest of those times, longest first, each with what the work
+    /// was doing when its frame began (the job's progress in words): where a slow frame comes
+    /// from.
+    pub slowest_working_updates: Vec<(f32, String)>,
+    /// What the previous frame's pending work was doing, when it had any.
+    previous_frame_work: Option<String>,
     /// The egui context, for asking for a frame from outside one (the web hooks).
     pub egui_ctx: Option<egui::Context>,
     last_frame_secs: Option<f64>,
@@ -92,7 +96,8 @@ impl PendulabApp {
             save_target: files::SaveTarget::default(),
             last_update_secs: None,
             longest_working_update_secs: 0.0,
-            previous_frame_worked: false,
+            slowest_working_updates: Vec::new(),
+            previous_frame_work: None,
             egui_ctx: None,
             last_frame_secs: None,
             fonts_installed: false,
@@ -384,13 +389,31 @@ fn page_url() -> Option<String> {
     }
 }
 
+/// How many of the slowest working frames the app keeps.
+pub const SLOWEST_KEPT: usize = 5;
+
+/// Puts (`secs`, `work`) into `slowest`, longest first, keeping [`SLOWEST_KEPT`].
+fn keep_slowest(slowest: &mut Vec<(f32, String)>, secs: f32, work: String) {
+    let at = slowest.partition_point(|(s, _)| *s >= secs);
+    if at < SLOWEST_KEPT {
+        slowest.insert(at, (secs, work));
+        slowest.truncate(SLOWEST_KEPT);
+    }
+}
+
 impl eframe::App for PendulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.last_update_secs = frame.info().cpu_usage;
-        if let (true, Some(secs)) = (self.previous_frame_worked, self.last_update_secs) {
+        if let (Some(work), Some(secs)) = (self.previous_frame_work.take(), self.last_update_secs) {
             self.longest_working_update_secs = self.longest_working_update_secs.max(secs);
+            keep_slowest(&mut self.slowest_working_updates, secs, work);
         }
-        self.previous_frame_worked = self.measure.has_pending_work();
+        self.previous_frame_work = self.measure.has_pending_work().then(|| {
+            self.measure.progress().map_or_else(
+                || "the fit-by-horizon curve".to_string(),
+                |(words, _)| words,
+            )
+        });
         self.show(ui);
     }
 
@@ -409,5 +432,32 @@ impl eframe::App for PendulabApp {
     #[cfg(target_arch = "wasm32")]
     fn as_any_mut(&mut self) -> Option<&mut dyn std::any::Any> {
         Some(&mut *self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slowest_working_frames_are_kept_longest_first() {
+        let mut slowest = Vec::new();
+        for (i, secs) in [0.010_f32, 0.030, 0.005, 0.050, 0.020, 0.040, 0.001, 0.030]
+            .into_iter()
+            .enumerate()
+        {
+            keep_slowest(&mut slowest, secs, format!("frame {i}"));
+        }
+        let kept: Vec<(f32, &str)> = slowest.iter().map(|(s, w)| (*s, w.as_str())).collect();
+        assert_eq!(
+            kept,
+            [
+                (0.050, "frame 3"),
+                (0.040, "frame 5"),
+                (0.030, "frame 1"),
+                (0.030, "frame 7"),
+                (0.020, "frame 4"),
+            ]
+        );
     }
 }

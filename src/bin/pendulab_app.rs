@@ -126,6 +126,11 @@ mod web {
                 "measure_fits": app.measure.fits(),
                 "update_ms": app.last_update_secs.map(|s| f64::from(s) * 1e3),
                 "longest_working_update_ms": f64::from(app.longest_working_update_secs) * 1e3,
+                "slowest_working_updates": app
+                    .slowest_working_updates
+                    .iter()
+                    .map(|(secs, work)| serde_json::json!({"ms": f64::from(*secs) * 1e3, "work": work}))
+                    .collect::<Vec<_>>(),
                 "verdict": app.measure.diagnosis().map(|d| d.verdict.map(|e| e.id())),
                 "rig": app.state.rig().name,
                 "drive": sim.params().motor.drive.id(),

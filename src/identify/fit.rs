@@ -350,12 +350,7 @@ impl FitSession {
         }
         self.sample_runs += run.sample_runs();
         let prediction = run.finish();
-        let r = self.weighting.residuals_of(&prediction, &self.record);
-        if r.iter().all(|v| v.is_finite()) {
-            Evaluation::Done(Evaluated { r, prediction })
-        } else {
-            Evaluation::Failed
-        }
+        self.evaluated(prediction)
     }
 
     /// Advances the true prediction at `u` (the one in flight, or a new one) by
@@ -378,12 +373,7 @@ impl FitSession {
         }
         self.sample_runs += run.sample_runs();
         let prediction = run.finish();
-        let r = self.weighting.residuals_of(&prediction, &self.record);
-        if r.iter().all(|v| v.is_finite()) {
-            Evaluation::Done(Evaluated { r, prediction })
-        } else {
-            Evaluation::Failed
-        }
+        self.evaluated(prediction)
     }
 
     /// The replay at `u` and its residuals, in one go; a replay whose run ended early counts
@@ -402,6 +392,11 @@ impl FitSession {
             failed_segments: usize::from(replayed.status.ended_at_secs().is_some()),
             sensitivities: None,
         };
+        self.evaluated(prediction)
+    }
+
+    /// A finished prediction and its weighted residuals; failed where they are not finite.
+    fn evaluated(&self, prediction: Prediction) -> Evaluation {
         let r = self.weighting.residuals_of(&prediction, &self.record);
         if r.iter().all(|v| v.is_finite()) {
             Evaluation::Done(Evaluated { r, prediction })

@@ -30,6 +30,19 @@ pub(crate) fn stays_upright(record: &Record) -> bool {
     record.angle_rad.iter().all(|a| a.abs() < FALLEN_ANGLE_RAD)
 }
 
+/// `params` at the record's sample time, checked, and its plant: what every prediction of a
+/// record starts from.
+pub(crate) fn model_at_rate_of(
+    params: &Params,
+    record: &Record,
+) -> Result<(Params, Plant), IdentifyError> {
+    let mut params = params.clone();
+    params.interface.sample_time_secs = record.sample_time_secs;
+    params.validate()?;
+    let plant = Plant::new(&params);
+    Ok((params, plant))
+}
+
 /// The model's outputs along a record.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Prediction {
@@ -143,10 +156,7 @@ pub struct Predictor {
 impl Predictor {
     /// Runs the observer of `params` (with the record's sample time) along `record`.
     pub fn new(params: &Params, record: &Record) -> Result<Self, IdentifyError> {
-        let mut params = params.clone();
-        params.interface.sample_time_secs = record.sample_time_secs;
-        params.validate()?;
-        let plant = Plant::new(&params);
+        let (params, plant) = model_at_rate_of(params, record)?;
         let filtered =
             Observer::new(&params, record.sample_time_secs)?.filter(&params, &plant, record)?;
         Ok(Self {
@@ -171,7 +181,7 @@ impl Predictor {
     pub fn predict(&self, record: &Record, horizon_samples: usize) -> Prediction {
         let n = record.len().min(self.filtered.len());
         let horizon = horizon_samples.clamp(1, n.max(1));
-        let mut segments = Segments::new(n);
+        let mut segments = Segments::new(record);
         segments.advance(
             &self.params,
             &self.plant,
@@ -193,17 +203,19 @@ struct Segments {
     failed_segments: usize,
     /// The next segment's first sample.
     start: usize,
-    upright_run: Option<bool>,
+    /// Whether the record is meant to stay upright ([`stays_upright`]).
+    upright_run: bool,
 }
 
 impl Segments {
-    fn new(n: usize) -> Self {
+    fn new(record: &Record) -> Self {
+        let n = record.len();
         Self {
             position_m: Vec::with_capacity(n),
             angle_rad: Vec::with_capacity(n),
             failed_segments: 0,
             start: 0,
-            upright_run: None,
+            upright_run: stays_upright(record),
         }
     }
 
@@ -224,9 +236,7 @@ impl Segments {
         budget_samples: usize,
     ) -> usize {
         let n = record.len();
-        let upright_run = *self
-            .upright_run
-            .get_or_insert_with(|| stays_upright(record));
+        let upright_run = self.upright_run;
         let stepper = Stepper::new(plant, params, record);
         let output = |state: &PlantState, k: usize| {
             (
@@ -317,10 +327,7 @@ impl PredictionRun {
         record: &Record,
         horizon_samples: usize,
     ) -> Result<Self, IdentifyError> {
-        let mut params = params.clone();
-        params.interface.sample_time_secs = record.sample_time_secs;
-        params.validate()?;
-        let plant = Plant::new(&params);
+        let (params, plant) = model_at_rate_of(params, record)?;
         let observer = Observer::new(&params, record.sample_time_secs)?;
         let n = record.len();
         Ok(Self {
@@ -329,7 +336,7 @@ impl PredictionRun {
             observer,
             horizon: horizon_samples.clamp(1, n.max(1)),
             filtered: Vec::with_capacity(n),
-            segments: Segments::new(n),
+            segments: Segments::new(record),
             sample_runs: 0,
         })
     }

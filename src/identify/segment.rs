@@ -21,7 +21,9 @@ use crate::params::Params;
 use crate::plant::{Contact, Mesh, Plant, PlantState};
 
 use super::observer::{angle_offset_rad, sensor_noise, Stepper};
-use super::predict::{stays_upright, Prediction, Sensitivities, FALLEN_ANGLE_RAD};
+use super::predict::{
+    model_at_rate_of, stays_upright, Prediction, Sensitivities, FALLEN_ANGLE_RAD,
+};
 use super::IdentifyError;
 
 /// Half-width of the local fit for the position's value and slope, s: ±0.15 s (15 samples
@@ -169,10 +171,7 @@ impl SegmentRun {
         record: &Record,
         horizon_samples: usize,
     ) -> Result<Self, IdentifyError> {
-        let mut params = params.clone();
-        params.interface.sample_time_secs = record.sample_time_secs;
-        params.validate()?;
-        let plant = Plant::new(&params);
+        let (params, plant) = model_at_rate_of(params, record)?;
         let noise = sensor_noise(&params);
         let ts = record.sample_time_secs;
         let n = record.len();

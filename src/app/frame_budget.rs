@@ -18,8 +18,9 @@ pub const MAX_FRAME_BUDGET_SECS: f64 = 0.024;
 /// next frame adds to [`FRAME_BUDGET_SECS`].
 pub const IDLE_SHARE: f64 = 0.5;
 
-/// The time this frame gives pending work, s, from the previous frame's interval and the app's
-/// CPU time in it (eframe's `cpu_usage`; `None` where eframe does not measure it, as in tests).
+/// The time this frame gives pending work, s, from the previous frame: its interval, the
+/// app's CPU time in it (eframe's `cpu_usage`; `None` where eframe does not measure it, as in
+/// tests) and whether it advanced pending work too.
 ///
 /// Where the display's refresh sets the pace, the app keeps most of each frame and this is
 /// [`FRAME_BUDGET_SECS`]. Where something outside the app does (a software renderer, which
@@ -30,9 +31,15 @@ pub const IDLE_SHARE: f64 = 0.5;
 /// budget settles where `budget = FRAME_BUDGET_SECS + IDLE_SHARE (interval - drawing -
 /// budget)`: 25 ms for a 67 ms interval and 7 ms of drawing, so the most. BENCHMARKS.md, "In
 /// the browser while it diagnoses".
-pub fn frame_budget_secs(interval_secs: f64, cpu_secs: Option<f64>) -> f64 {
+///
+/// The first frame of a job (the previous one did no work) gets the least: the idle time
+/// before it was the app at rest, not the renderer's pace, and the frame also draws the
+/// workspace the job opened for the first time (its text laid out anew: 30 to 33 ms of the
+/// first frame's 49 to 52 ms in headless Chromium, with 16 to 19 ms of work, when it took the
+/// most).
+pub fn frame_budget_secs(interval_secs: f64, cpu_secs: Option<f64>, previous_worked: bool) -> f64 {
     let idle_secs = match cpu_secs {
-        Some(cpu_secs) if interval_secs.is_finite() && cpu_secs.is_finite() => {
+        Some(cpu_secs) if previous_worked && interval_secs.is_finite() && cpu_secs.is_finite() => {
             (interval_secs - cpu_secs).max(0.0)
         }
         _ => 0.0,
@@ -47,25 +54,39 @@ mod tests {
     #[test]
     fn a_frame_paced_by_the_display_keeps_the_least_budget() {
         // Unmeasured (tests, native without a measure): the least budget.
-        assert_eq!(frame_budget_secs(0.0167, None), FRAME_BUDGET_SECS);
+        assert_eq!(frame_budget_secs(0.0167, None, true), FRAME_BUDGET_SECS);
         // 60 Hz with 15 ms of update: under a millisecond more.
-        let budget = frame_budget_secs(1.0 / 60.0, Some(0.015));
+        let budget = frame_budget_secs(1.0 / 60.0, Some(0.015), true);
         assert!(budget > FRAME_BUDGET_SECS && budget < FRAME_BUDGET_SECS + 0.001);
         // An update longer than its interval (a measure's jitter) is no idle time.
-        assert_eq!(frame_budget_secs(0.010, Some(0.020)), FRAME_BUDGET_SECS);
-        assert_eq!(frame_budget_secs(f64::NAN, Some(0.020)), FRAME_BUDGET_SECS);
+        assert_eq!(
+            frame_budget_secs(0.010, Some(0.020), true),
+            FRAME_BUDGET_SECS
+        );
+        assert_eq!(
+            frame_budget_secs(f64::NAN, Some(0.020), true),
+            FRAME_BUDGET_SECS
+        );
     }
 
     #[test]
     fn idle_time_goes_to_the_work_up_to_the_most_budget() {
-        // The first frame after the app slept (2 s): no more than the most.
-        assert_eq!(frame_budget_secs(2.0, Some(0.005)), MAX_FRAME_BUDGET_SECS);
+        // A working frame after a long one (2 s): no more than the most.
+        assert_eq!(
+            frame_budget_secs(2.0, Some(0.005), true),
+            MAX_FRAME_BUDGET_SECS
+        );
+        // The first frame of a job, after the app rested (2 s): the least.
+        assert_eq!(
+            frame_budget_secs(2.0, Some(0.005), false),
+            FRAME_BUDGET_SECS
+        );
         // A renderer-bound 67 ms frame with 7 ms of drawing and the budget spent: the budget
         // settles between the least and the most, and the update stays under the interval.
         let (interval_secs, drawing_secs) = (0.067, 0.007);
         let mut budget = FRAME_BUDGET_SECS;
         for _ in 0..50 {
-            budget = frame_budget_secs(interval_secs, Some(drawing_secs + budget));
+            budget = frame_budget_secs(interval_secs, Some(drawing_secs + budget), true);
         }
         let settled = FRAME_BUDGET_SECS + IDLE_SHARE * (interval_secs - drawing_secs - budget);
         assert!(

@@ -71,12 +71,16 @@ pub struct PendulabApp {
     /// The longest such time of a frame that advanced the workspace's pending work (a fit, a
     /// diagnosis, the fit-by-horizon curve), s: what the frame budget holds to.
     pub longest_working_update_secs: f32,
-    /// The [`SLOWEST_KEPT`] longest of those times, longest first, each with what the work
-    /// was doing when its frame began (the job's progress in words): where a slow frame comes
-    /// from.
-    pub slowest_working_updates: Vec<(f32, String)>,
-    /// What the previous frame's pending work was doing, when it had any.
-    previous_frame_work: Option<String>,
+    /// The [`SLOWEST_KEPT`] frames with the longest of those times, longest first: where a
+    /// slow frame comes from.
+    pub slowest_working_updates: Vec<SlowFrame>,
+    /// What the previous frame's pending work was doing, when it had any, and the time its
+    /// steps took, s.
+    previous_frame_work: Option<(String, f32)>,
+    /// Whether the previous frame advanced pending work (the frame budget's feedback).
+    previous_frame_worked: bool,
+    /// The time the workspace's pending work took in this frame ([`MeasureState::tick`]), s.
+    work_secs: f32,
     /// The egui context, for asking for a frame from outside one (the web hooks).
     pub egui_ctx: Option<egui::Context>,
     last_frame_secs: Option<f64>,
@@ -98,6 +102,8 @@ impl PendulabApp {
             longest_working_update_secs: 0.0,
             slowest_working_updates: Vec::new(),
             previous_frame_work: None,
+            previous_frame_worked: false,
+            work_secs: 0.0,
             egui_ctx: None,
             last_frame_secs: None,
             fonts_installed: false,
@@ -295,9 +301,14 @@ impl PendulabApp {
         }
         // The previous frame's interval and the app's CPU time in it set this frame's budget.
         let interval_secs = f64::from(ui.input(|i| i.unstable_dt));
-        let budget_secs =
-            frame_budget::frame_budget_secs(interval_secs, self.last_update_secs.map(f64::from));
+        let budget_secs = frame_budget::frame_budget_secs(
+            interval_secs,
+            self.last_update_secs.map(f64::from),
+            self.previous_frame_worked,
+        );
+        let work_started = web_time::Instant::now();
         self.measure.tick(budget_secs);
+        self.work_secs = work_started.elapsed().as_secs_f32();
         for file in self.shots.take_files() {
             let result = file.and_then(|(name, bytes)| {
                 files::save_file(&self.save_target, &name, "image/png", &bytes)
@@ -392,11 +403,23 @@ fn page_url() -> Option<String> {
 /// How many of the slowest working frames the app keeps.
 pub const SLOWEST_KEPT: usize = 5;
 
-/// Puts (`secs`, `work`) into `slowest`, longest first, keeping [`SLOWEST_KEPT`].
-fn keep_slowest(slowest: &mut Vec<(f32, String)>, secs: f32, work: String) {
-    let at = slowest.partition_point(|(s, _)| *s >= secs);
+/// A frame that advanced the workspace's pending work, as the app keeps its slowest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlowFrame {
+    /// The app's CPU time in the frame (eframe's `cpu_usage`), s.
+    pub update_secs: f32,
+    /// Of that, the time the pending work's steps took ([`MeasureState::tick`]), s; the rest
+    /// is the frame's layout and tessellation.
+    pub work_secs: f32,
+    /// What the work was doing when the frame began (the job's progress in words).
+    pub work: String,
+}
+
+/// Puts `frame` into `slowest`, longest update first, keeping [`SLOWEST_KEPT`].
+fn keep_slowest(slowest: &mut Vec<SlowFrame>, frame: SlowFrame) {
+    let at = slowest.partition_point(|kept| kept.update_secs >= frame.update_secs);
     if at < SLOWEST_KEPT {
-        slowest.insert(at, (secs, work));
+        slowest.insert(at, frame);
         slowest.truncate(SLOWEST_KEPT);
     }
 }
@@ -404,17 +427,27 @@ fn keep_slowest(slowest: &mut Vec<(f32, String)>, secs: f32, work: String) {
 impl eframe::App for PendulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.last_update_secs = frame.info().cpu_usage;
-        if let (Some(work), Some(secs)) = (self.previous_frame_work.take(), self.last_update_secs) {
-            self.longest_working_update_secs = self.longest_working_update_secs.max(secs);
-            keep_slowest(&mut self.slowest_working_updates, secs, work);
+        self.previous_frame_worked = self.previous_frame_work.is_some();
+        if let (Some((work, work_secs)), Some(update_secs)) =
+            (self.previous_frame_work.take(), self.last_update_secs)
+        {
+            self.longest_working_update_secs = self.longest_working_update_secs.max(update_secs);
+            let frame = SlowFrame {
+                update_secs,
+                work_secs,
+                work,
+            };
+            keep_slowest(&mut self.slowest_working_updates, frame);
         }
-        self.previous_frame_work = self.measure.has_pending_work().then(|| {
+        let work = self.measure.has_pending_work().then(|| {
             self.measure.progress().map_or_else(
                 || "the fit-by-horizon curve".to_string(),
                 |(words, _)| words,
             )
         });
+        self.work_secs = 0.0;
         self.show(ui);
+        self.previous_frame_work = work.map(|work| (work, self.work_secs));
     }
 
     /// The panels' fill: the panels themselves paint none (`theme::unfilled`).
@@ -446,9 +479,17 @@ mod tests {
             .into_iter()
             .enumerate()
         {
-            keep_slowest(&mut slowest, secs, format!("frame {i}"));
+            let frame = SlowFrame {
+                update_secs: secs,
+                work_secs: secs / 2.0,
+                work: format!("frame {i}"),
+            };
+            keep_slowest(&mut slowest, frame);
         }
-        let kept: Vec<(f32, &str)> = slowest.iter().map(|(s, w)| (*s, w.as_str())).collect();
+        let kept: Vec<(f32, &str)> = slowest
+            .iter()
+            .map(|f| (f.update_secs, f.work.as_str()))
+            .collect();
         assert_eq!(
             kept,
             [

@@ -129,7 +129,11 @@ mod web {
                 "slowest_working_updates": app
                     .slowest_working_updates
                     .iter()
-                    .map(|(secs, work)| serde_json::json!({"ms": f64::from(*secs) * 1e3, "work": work}))
+                    .map(|f| serde_json::json!({
+                        "ms": f64::from(f.update_secs) * 1e3,
+                        "work_ms": f64::from(f.work_secs) * 1e3,
+                        "work": f.work,
+                    }))
                     .collect::<Vec<_>>(),
                 "verdict": app.measure.diagnosis().map(|d| d.verdict.map(|e| e.id())),
                 "rig": app.state.rig().name,

@@ -6,8 +6,7 @@
 use pendulab::effects::EffectId;
 use pendulab::identify::design::{design_between, DesignSearch};
 use pendulab::identify::diagnose::{
-    diagnose, diagnose_by, ranking_by_prediction, ranking_on_two_time_scales, Candidate,
-    DiagnoseSession, Diagnosis,
+    diagnose, ranking_by_prediction, Candidate, DiagnoseSession, Diagnosis,
 };
 use pendulab::identify::fit::FitOptions;
 use pendulab::identify::generate::{generate, generate_hiding};
@@ -134,7 +133,7 @@ fn two_effects_hidden_at_once_are_found_in_turn() {
 #[test]
 #[ignore]
 fn the_rate_of_naming_the_set_hidden() {
-    rate_of_naming_the_set_hidden(&[FitOptions::default()]);
+    rate_of_naming_the_set_hidden(&FitOptions::default());
 }
 
 /// [`the_rate_of_naming_the_set_hidden`] with the candidates ranked by the true prediction
@@ -142,15 +141,7 @@ fn the_rate_of_naming_the_set_hidden() {
 #[test]
 #[ignore]
 fn the_rate_of_naming_the_set_hidden_ranked_by_prediction() {
-    rate_of_naming_the_set_hidden(&[ranking_by_prediction()]);
-}
-
-/// [`the_rate_of_naming_the_set_hidden`] on two time scales
-/// ([`ranking_on_two_time_scales`]).
-#[test]
-#[ignore]
-fn the_rate_of_naming_the_set_hidden_on_two_time_scales() {
-    rate_of_naming_the_set_hidden(&ranking_on_two_time_scales());
+    rate_of_naming_the_set_hidden(&ranking_by_prediction());
 }
 
 /// Two of the carts of [`the_rate_of_naming_the_set_hidden`] whose hidden Coulomb friction
@@ -159,13 +150,13 @@ fn the_rate_of_naming_the_set_hidden_on_two_time_scales() {
 #[test]
 fn coulomb_friction_beside_another_effect_is_named_when_ranked_by_prediction() {
     for file in [52, 43] {
-        let (_, exact, line) = named_set(file, &[ranking_by_prediction()]).expect("balanced");
+        let (_, exact, line) = named_set(file, &ranking_by_prediction()).expect("balanced");
         println!("{line}");
         assert!(exact, "{line}");
     }
 }
 
-fn rate_of_naming_the_set_hidden(options: &[FitOptions]) {
+fn rate_of_naming_the_set_hidden(options: &FitOptions) {
     let files: Vec<u64> = (0..60).collect();
     let lines: Vec<(usize, bool, String)> = std::thread::scope(|scope| {
         let halves: Vec<_> = files
@@ -209,7 +200,7 @@ fn rate_of_naming_the_set_hidden(options: &[FitOptions]) {
 /// One file of [`the_rate_of_naming_the_set_hidden`]: how many effects it hides, whether the
 /// diagnosis named exactly that set, and a report line; `None` for a cart that could not be
 /// recorded balanced.
-fn named_set(file: u64, options: &[FitOptions]) -> Option<(usize, bool, String)> {
+fn named_set(file: u64, options: &FitOptions) -> Option<(usize, bool, String)> {
     use pendulab::control::ControllerMode;
     use pendulab::effects::MYSTERY_SECRETS;
     use pendulab::identify::generate::{mystery_params_hiding, record_run};
@@ -272,18 +263,16 @@ fn named_set(file: u64, options: &[FitOptions]) -> Option<(usize, bool, String)>
         return None;
     };
     let started = std::time::Instant::now();
-    let diagnosis = diagnose_by(&white_box_model(&record), &record, options).expect("runs");
+    let diagnosis = diagnose(&white_box_model(&record), &record, options).expect("runs");
     let secs = started.elapsed().as_secs_f64();
     let mut found = diagnosis.effects.clone();
     found.sort();
     let mut expected = hidden.clone();
     expected.sort();
     let exact = found == expected;
-    let line =
-        format!(
-        "seed {seed} ({length_m:.2} m): hidden {hidden_words}; found {:?} by {:?} {} ({secs:.1} s)",
+    let line = format!(
+        "seed {seed} ({length_m:.2} m): hidden {hidden_words}; found {:?} {} ({secs:.1} s)",
         diagnosis.effects,
-        diagnosis.steps.iter().map(|s| s.ranked_by).collect::<Vec<_>>(),
         if exact { "right" } else { "WRONG" }
     );
     Some((count, exact, line))

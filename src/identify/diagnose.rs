@@ -83,16 +83,6 @@ pub fn ranking_by_prediction() -> FitOptions {
     }
 }
 
-/// The rankings of a diagnosis that looks on two time scales: each step ranks its candidates
-/// by the true prediction 0.1 s ahead ([`ranking_by_prediction`]), which sees what acts within
-/// a fraction of a second (frictions, play and delays at each reversal); when no candidate is
-/// significant there, by the segment fit, whose segments (0.5 s) see what an observer 0.1 s
-/// behind follows and so hides: a slow change such as a battery's sag. A step found by either
-/// is added, and the next step starts again from the prediction.
-pub fn ranking_on_two_time_scales() -> Vec<FitOptions> {
-    vec![ranking_by_prediction(), FitOptions::default()]
-}
-
 /// The decimation a diagnosis of `record` fits at: the largest whole factor whose coarse
 /// sample time is at most [`FIT_SAMPLE_TIME_SECS`] (10 for a 1 kHz record, 1 at 10 ms and
 /// slower). The fits and scores are those of the coarse record; `compare` judges the
@@ -115,20 +105,7 @@ pub fn diagnose(
     record: &Record,
     options: &FitOptions,
 ) -> Result<Diagnosis, IdentifyError> {
-    diagnose_by(model, record, std::slice::from_ref(options))
-}
-
-/// [`diagnose`] whose steps rank by each of `rankings` in turn until one finds a significant
-/// candidate ([`DiagnoseSession::falling_back_to`]); the first is `rankings[0]`.
-pub fn diagnose_by(
-    model: &Params,
-    record: &Record,
-    rankings: &[FitOptions],
-) -> Result<Diagnosis, IdentifyError> {
-    let (first, fallbacks) = rankings
-        .split_first()
-        .ok_or_else(|| IdentifyError::Model("a diagnosis needs a ranking".into()))?;
-    let mut session = DiagnoseSession::new(model, record, first)?.falling_back_to(fallbacks);
+    let mut session = DiagnoseSession::new(model, record, options)?;
     #[cfg(not(target_arch = "wasm32"))]
     session.run_on_threads(std::thread::available_parallelism().map_or(1, |n| n.get()))?;
     while session.step()? {}
@@ -147,18 +124,12 @@ pub struct DiagnoseSession {
     /// ([`white_box_free`]) and the strengths of the effects found so far.
     free: Vec<FreeParam>,
     record: Record,
-    /// The ranking of the step in progress: `rankings[ranking]`.
     options: FitOptions,
-    /// The rankings each step tries in turn, the first given to [`DiagnoseSession::new`].
-    rankings: Vec<FitOptions>,
-    ranking: usize,
     stage: Stage,
     /// The step's baseline: the fitted model, then the model with the effects found so far.
     baseline: Option<Baseline>,
-    /// The first step's baseline, for the diagnosis's report, and the ranking that fitted it
-    /// (the one that decided the first step).
+    /// The first step's baseline, for the diagnosis's report.
     first_baseline: Option<(Fits, Vec<FittedParam>, f64)>,
-    first_ranking: FitOptions,
     pending: Vec<EffectId>,
     /// The step's candidates so far, with their fits (for the next step's baseline).
     candidates: Vec<(Candidate, FitResult, Option<Prediction>)>,
@@ -251,12 +222,9 @@ impl DiagnoseSession {
             free,
             record: record.clone(),
             options: options.clone(),
-            rankings: vec![options.clone()],
-            ranking: 0,
             stage: Stage::Baseline(Box::new(baseline)),
             baseline: None,
             first_baseline: None,
-            first_ranking: options.clone(),
             pending: Vec::new(),
             candidates: Vec::new(),
             first_candidates: Vec::new(),
@@ -265,16 +233,6 @@ impl DiagnoseSession {
             shortfalls,
             sample_runs: 0,
         })
-    }
-
-    /// The session whose steps, when no candidate is significant under its ranking, rank
-    /// them again by each of `fallbacks` in turn (the step's baseline refitted by each), and
-    /// add the first significant one ([`ranking_on_two_time_scales`]). A step's
-    /// [`SelectionStep::ranked_by`] says which found it.
-    pub fn falling_back_to(mut self, fallbacks: &[FitOptions]) -> Self {
-        self.rankings.truncate(1);
-        self.rankings.extend(fallbacks.iter().cloned());
-        self
     }
 
     /// What runs now, in words, and the mean fit of the model being fitted.
@@ -355,13 +313,10 @@ impl DiagnoseSession {
                         .cloned()
                         .ok_or_else(|| IdentifyError::NotConverged(result.termination.clone()))?;
                     self.start_step(result, &prediction);
-                    if self.steps.is_empty() {
-                        self.first_baseline = self
-                            .baseline
-                            .as_ref()
-                            .map(|b| (b.result.fits, b.result.fitted.clone(), b.n_eff));
-                        self.first_ranking = self.options.clone();
-                    }
+                    self.first_baseline = self
+                        .baseline
+                        .as_ref()
+                        .map(|b| (b.result.fits, b.result.fitted.clone(), b.n_eff));
                     self.next_candidate()?
                 }
             }
@@ -530,11 +485,9 @@ impl DiagnoseSession {
             .first()
             .filter(|(c, _, _)| informative && c.score > VERDICT_SCORE && !c.at_off);
         let Some((best, result, prediction)) = winner.cloned() else {
-            return self.next_ranking(baseline.result);
+            return Ok(self.end_selection(baseline.result));
         };
         self.steps.push(SelectionStep {
-            ranked_by: self.options.criterion,
-            horizon_secs: self.options.horizon_secs,
             effect: best.effect,
             before: baseline.result.fits,
             after: best.fits,
@@ -555,10 +508,6 @@ impl DiagnoseSession {
         let mut free = effect_free_on(best.effect, &self.model)?;
         free.extend(self.free.iter().copied());
         self.free = free;
-        if self.ranking > 0 {
-            // The next step starts again from the first ranking, its baseline refitted by it.
-            return self.rank_by(0, &result.params);
-        }
         let prediction = match prediction {
             Some(prediction) => prediction,
             None => segment_predict(
@@ -569,29 +518,6 @@ impl DiagnoseSession {
         };
         self.start_step(result, &prediction);
         self.next_candidate()
-    }
-
-    /// The step found nothing significant under its ranking: the same step by the next
-    /// ranking, its baseline (`last`, the model with the effects found so far) refitted by
-    /// it, or the end of the selection after the last.
-    fn next_ranking(&mut self, last: FitResult) -> Result<Stage, IdentifyError> {
-        if self.ranking + 1 >= self.rankings.len() || !self.is_informative() {
-            return Ok(self.end_selection(last));
-        }
-        if self.steps.is_empty() {
-            // The first step's candidates and baseline reported are the ranking's that decided
-            // it.
-            self.first_candidates.clear();
-        }
-        self.rank_by(self.ranking + 1, &last.params)
-    }
-
-    /// The step's baseline fit from `start` by ranking `index`.
-    fn rank_by(&mut self, index: usize, start: &Params) -> Result<Stage, IdentifyError> {
-        self.ranking = index;
-        self.options = self.rankings[index].clone();
-        let session = FitSession::new(start, &self.free, &self.record, &self.options)?;
-        Ok(Stage::Baseline(Box::new(session)))
     }
 
     /// Whether the record can show a missing effect at all: a command that moves, and a cart
@@ -654,8 +580,8 @@ impl DiagnoseSession {
             final_params: last.fitted.clone(),
             prediction_fit,
             effective_samples: n_eff,
-            horizon_secs: self.first_ranking.horizon_secs,
-            ranked_by: self.first_ranking.criterion,
+            horizon_secs: self.options.horizon_secs,
+            ranked_by: self.options.criterion,
             verdict_on_bound: on_bound.is_some(),
             fit_sample_time_secs: self.record.sample_time_secs,
             shortfalls: self.shortfalls.clone(),

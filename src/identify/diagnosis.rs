@@ -41,14 +41,6 @@ pub struct Candidate {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SelectionStep {
     pub effect: EffectId,
-    /// The error the step's candidates were fitted and ranked by, its fits' kind: the
-    /// diagnosis's [`Diagnosis::ranked_by`], or the ranking a step fell back to when nothing
-    /// was significant under the first ([`super::diagnose::DiagnoseSession::falling_back_to`]).
-    #[serde(default)]
-    pub ranked_by: Criterion,
-    /// The horizon of that ranking, s.
-    #[serde(default)]
-    pub horizon_secs: f64,
     /// The fits of the model before the step (the baseline, then the model with the effects
     /// found so far).
     pub before: Fits,
@@ -377,15 +369,14 @@ pub(crate) fn summary(
     let mut summary = match (first, candidates.first()) {
         (Some(step), _) => format!(
             "missing: {} ({}): adding it raises the fit from {:.1} % to {:.1} % (x) \
-             and from {:.1} % to {:.1} % (φ), BIC score {:.0}{}",
+             and from {:.1} % to {:.1} % (φ), BIC score {:.0}",
             step.effect.label(),
             step.effect,
             step.before.fit_x,
             step.after.fit_x,
             step.before.fit_phi,
             step.after.fit_phi,
-            step.score,
-            found_by(step, steps)
+            step.score
         ),
         (None, Some(_)) if !informative => {
             "no verdict: the record cannot show a missing effect".into()
@@ -423,7 +414,7 @@ pub(crate) fn summary(
     }
     for step in steps.iter().skip(1) {
         summary.push_str(&format!(
-            "; then {} ({}): x {:.1} → {:.1} %, φ {:.1} → {:.1} %, score {:.0}{}{}",
+            "; then {} ({}): x {:.1} → {:.1} %, φ {:.1} → {:.1} %, score {:.0}{}",
             step.effect.label(),
             step.effect,
             step.before.fit_x,
@@ -431,7 +422,6 @@ pub(crate) fn summary(
             step.before.fit_phi,
             step.after.fit_phi,
             step.score,
-            found_by(step, steps),
             if step.on_bound {
                 " (its strength on a bound)"
             } else {
@@ -447,16 +437,6 @@ pub(crate) fn summary(
         );
     }
     summary
-}
-
-/// Which ranking found `step`, in words, where the `steps` were not all ranked alike (a
-/// step fell back to another ranking, [`super::diagnose::ranking_on_two_time_scales`]); empty
-/// where they were.
-fn found_by(step: &SelectionStep, steps: &[SelectionStep]) -> String {
-    if steps.iter().all(|s| s.ranked_by == step.ranked_by) {
-        return String::new();
-    }
-    format!(" (by the {})", fits_are(step.ranked_by, step.horizon_secs))
 }
 
 /// Where the thesis describes each candidate, and which signature in the residuals points to it.

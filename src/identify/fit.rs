@@ -213,16 +213,31 @@ pub struct FitSession {
     /// The prediction at the search's current point, once the first prediction is done (its
     /// residuals are the search's).
     current: Option<Prediction>,
-    /// The segment fit's prediction under way, of the point the phase is at.
-    in_flight: Option<SegmentRun>,
-    /// The true prediction under way, of the point the phase is at.
-    predicting: Option<PredictionRun>,
+    /// The prediction under way, of the point the phase is at.
+    in_flight: Option<InFlight>,
     /// Standard deviations in u, once the search has ended (NaN where undetermined).
     std_u: Option<Vec<f64>>,
     /// Work of the predictions finished so far, sample-runs (see [`SegmentRun::sample_runs`]).
     sample_runs: usize,
     history: Vec<f64>,
     phase: Phase,
+}
+
+/// A prediction under way, of the kind the criterion asks for: one at a time.
+enum InFlight {
+    /// The segment fit's.
+    Segments(SegmentRun),
+    /// The true prediction's.
+    True(PredictionRun),
+}
+
+impl InFlight {
+    fn sample_runs(&self) -> usize {
+        match self {
+            InFlight::Segments(run) => run.sample_runs(),
+            InFlight::True(run) => run.sample_runs(),
+        }
+    }
 }
 
 /// A prediction at a point of the search and its weighted residuals.
@@ -308,8 +323,7 @@ impl FitSession {
             criterion: options.criterion,
             search,
             current: None,
-            in_flight: start,
-            predicting: None,
+            in_flight: start.map(InFlight::Segments),
             std_u: None,
             sample_runs: 0,
             history: Vec::new(),
@@ -327,8 +341,8 @@ impl FitSession {
             Criterion::SegmentFit => {}
         }
         let mut run = match self.in_flight.take() {
-            Some(run) => run,
-            None => {
+            Some(InFlight::Segments(run)) => run,
+            _ => {
                 match SegmentRun::new(
                     &apply(&self.base, &self.free, u),
                     &self.record,
@@ -345,7 +359,7 @@ impl FitSession {
             .and_then(|c| c.sensitivities.as_ref())
             .filter(|_| reuse);
         if !run.advance(&self.record, reused, STEP_SAMPLE_RUNS) {
-            self.in_flight = Some(run);
+            self.in_flight = Some(InFlight::Segments(run));
             return Evaluation::Running;
         }
         self.sample_runs += run.sample_runs();
@@ -356,9 +370,9 @@ impl FitSession {
     /// Advances the true prediction at `u` (the one in flight, or a new one) by
     /// [`STEP_SAMPLE_RUNS`] of work.
     fn evaluate_prediction(&mut self, u: &DVector<f64>) -> Evaluation {
-        let mut run = match self.predicting.take() {
-            Some(run) => run,
-            None => match PredictionRun::new(
+        let mut run = match self.in_flight.take() {
+            Some(InFlight::True(run)) => run,
+            _ => match PredictionRun::new(
                 &apply(&self.base, &self.free, u),
                 &self.record,
                 self.horizon,
@@ -368,7 +382,7 @@ impl FitSession {
             },
         };
         if !run.advance(&self.record, STEP_SAMPLE_RUNS) {
-            self.predicting = Some(run);
+            self.in_flight = Some(InFlight::True(run));
             return Evaluation::Running;
         }
         self.sample_runs += run.sample_runs();
@@ -428,12 +442,7 @@ impl FitSession {
     /// Work done so far, sample-runs: samples integrated by the predictions, each run of the
     /// numerical sensitivities counted (one plain prediction of the record is its length).
     pub fn sample_runs(&self) -> usize {
-        self.sample_runs
-            + self.in_flight.as_ref().map_or(0, SegmentRun::sample_runs)
-            + self
-                .predicting
-                .as_ref()
-                .map_or(0, PredictionRun::sample_runs)
+        self.sample_runs + self.in_flight.as_ref().map_or(0, InFlight::sample_runs)
     }
 
     /// Iterations done.

@@ -165,6 +165,8 @@ try {
   const diagnosingUpdate = updateDiagnosingMs.length ? summary(updateDiagnosingMs) : null;
   // And the longest of them over every frame of the diagnosis (the app keeps it).
   const longestDiagnosingUpdateMs = diagnosed.longest_working_update_ms;
+  // The slowest of them, each with the time its work's steps took and what they were doing.
+  const slowestDiagnosingUpdates = diagnosed.slowest_working_updates;
 
   // The closed-loop and diagnose bench workloads in wasm, for the ratio to native.
   const wasmClosedLoopMs = await page.evaluate(() => window.wasmBindings.pendulab_bench_closed_loop(5));
@@ -350,6 +352,7 @@ try {
     wasm_closed_loop_10s_ms: wasmClosedLoopMs, wasm_diagnose_ms: wasmDiagnoseMs,
     diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, frames_idle: idle, frames_diagnosing: diagnosing,
     update_ms_diagnosing: diagnosingUpdate, longest_update_ms_diagnosing: longestDiagnosingUpdateMs,
+    slowest_updates_diagnosing: slowestDiagnosingUpdates,
     real_run: realRun,
   }));
 } finally {

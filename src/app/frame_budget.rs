@@ -34,8 +34,8 @@ pub const IDLE_SHARE: f64 = 0.5;
 ///
 /// The first frame of a job (the previous one did no work) gets the least: the idle time
 /// before it was the app at rest, not the renderer's pace, and the frame also draws the
-/// workspace the job opened for the first time (its text laid out anew: 30 to 33 ms of the
-/// first frame's 49 to 52 ms in headless Chromium, with 16 to 19 ms of work, when it took the
+/// workspace the job opened for the first time (33 ms of the first frame's 49 and 52 ms in
+/// headless Chromium at 640 x 400 and 1280 x 800, with 16 and 19 ms of work, when it took the
 /// most).
 pub fn frame_budget_secs(interval_secs: f64, cpu_secs: Option<f64>, previous_worked: bool) -> f64 {
     let idle_secs = match cpu_secs {

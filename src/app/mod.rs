@@ -75,10 +75,9 @@ pub struct PendulabApp {
     /// slow frame comes from.
     pub slowest_working_updates: Vec<SlowFrame>,
     /// What the previous frame's pending work was doing, when it had any, and the time its
-    /// steps took, s.
+    /// steps took, s (replaced after each frame's drawing, so the frame budget reads the
+    /// previous frame's).
     previous_frame_work: Option<(String, f32)>,
-    /// Whether the previous frame advanced pending work (the frame budget's feedback).
-    previous_frame_worked: bool,
     /// The time the workspace's pending work took in this frame ([`MeasureState::tick`]), s.
     work_secs: f32,
     /// The egui context, for asking for a frame from outside one (the web hooks).
@@ -102,7 +101,6 @@ impl PendulabApp {
             longest_working_update_secs: 0.0,
             slowest_working_updates: Vec::new(),
             previous_frame_work: None,
-            previous_frame_worked: false,
             work_secs: 0.0,
             egui_ctx: None,
             last_frame_secs: None,
@@ -304,7 +302,7 @@ impl PendulabApp {
         let budget_secs = frame_budget::frame_budget_secs(
             interval_secs,
             self.last_update_secs.map(f64::from),
-            self.previous_frame_worked,
+            self.previous_frame_work.is_some(),
         );
         let work_started = web_time::Instant::now();
         self.measure.tick(budget_secs);
@@ -409,7 +407,7 @@ pub struct SlowFrame {
     /// The app's CPU time in the frame (eframe's `cpu_usage`), s.
     pub update_secs: f32,
     /// Of that, the time the pending work's steps took ([`MeasureState::tick`]), s; the rest
-    /// is the frame's layout and tessellation.
+    /// is the frame's drawing (layout, tessellation and, in the browser, painting).
     pub work_secs: f32,
     /// What the work was doing when the frame began (the job's progress in words).
     pub work: String,
@@ -427,15 +425,14 @@ fn keep_slowest(slowest: &mut Vec<SlowFrame>, frame: SlowFrame) {
 impl eframe::App for PendulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.last_update_secs = frame.info().cpu_usage;
-        self.previous_frame_worked = self.previous_frame_work.is_some();
         if let (Some((work, work_secs)), Some(update_secs)) =
-            (self.previous_frame_work.take(), self.last_update_secs)
+            (&self.previous_frame_work, self.last_update_secs)
         {
             self.longest_working_update_secs = self.longest_working_update_secs.max(update_secs);
             let frame = SlowFrame {
                 update_secs,
-                work_secs,
-                work,
+                work_secs: *work_secs,
+                work: work.clone(),
             };
             keep_slowest(&mut self.slowest_working_updates, frame);
         }

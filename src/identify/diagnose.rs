@@ -68,10 +68,10 @@ pub const FIT_SAMPLE_TIME_SECS: f64 = 0.01;
 /// stated noise levels) instead of the segment fit: the baseline and every candidate fitted by
 /// the prediction-error method (each candidate's strength still started from the segment
 /// fit's grid). The segment fit's start states take up part of the frictions' effect on each
-/// segment, the prediction's cannot: over the 52 carts of `the_rate_of_naming_the_set_hidden`
-/// (`tests/diagnosis_selection.rs`: one to three effects at random strengths, sticks of 0.3 to
-/// 1.2 m) this ranking named the set hidden exactly on 38, the segment fit's on 23, in about
-/// twice the time (BENCHMARKS.md). It is not the default: under it, the diagnosis tests that
+/// segment, the prediction's cannot: over our generator's carts of `tests/diagnosis_rate.rs`
+/// (one to three effects at random strengths, sticks of 0.3 to 1.2 m) this ranking named the
+/// set hidden exactly on 38 of 52, the segment fit's on 23, in about three times the time
+/// (BENCHMARKS.md). It is not the default: under it, the diagnosis tests that
 /// pass with the segment fit's ranking lose the battery's sag on seed 2 (nothing named; the
 /// observer a prediction 0.1 s ahead starts from follows a slow sag) and tire slip on seed 1
 /// of a minute's record (input delay best, under the verdict's score).

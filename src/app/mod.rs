@@ -302,7 +302,9 @@ impl PendulabApp {
         let budget_secs = frame_budget::frame_budget_secs(
             interval_secs,
             self.last_update_secs.map(f64::from),
-            self.previous_frame_work.is_some(),
+            self.previous_frame_work
+                .as_ref()
+                .map(|(_, work_secs)| f64::from(*work_secs)),
         );
         let work_started = web_time::Instant::now();
         self.measure.tick(budget_secs);

@@ -10,20 +10,24 @@ use pendulab::control::ControllerMode;
 use pendulab::effects::{EffectId, MYSTERY_SECRETS};
 use pendulab::identify::diagnose::{diagnose, ranking_by_prediction};
 use pendulab::identify::fit::FitOptions;
-use pendulab::identify::generate::{mystery_params_hiding, record_run};
+use pendulab::identify::generate::{mystery_params_hiding, record_turning_down, scale_strength};
 use pendulab::identify::white_box_model;
 use pendulab::measurement::Record;
 use pendulab::params::{StickMaterial, StickParams};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
+/// The stream of a file's seed that draws what it hides, how strong, and its stick.
+const DRAW_STREAM: u64 = 9;
 /// The files drawn: enough that at least [`BALANCED_AT_LEAST`] stay balanced.
 const FILES: Range<u64> = 0..70;
 /// The files a rate is stated over, at least: the issue asks for 60.
 const BALANCED_AT_LEAST: usize = 60;
-/// Sets named exactly the test requires, of the balanced files: 28 of 60 were when it was set
-/// (17 of 20 single effects, 6 of 21 pairs, 5 of 19 triples; BENCHMARKS.md), less two.
-const REQUIRED_EXACT: usize = 26;
-/// Single effects named exactly the test requires: 17 of 20 were, less one.
-const REQUIRED_EXACT_ONE: usize = 16;
+/// Sets named exactly the test requires, of the balanced files: 31 of 64 were when it was set
+/// (14 of 23 single effects, 9 of 19 pairs, 8 of 22 triples; BENCHMARKS.md), less two.
+const REQUIRED_EXACT: usize = 29;
+/// Single effects named exactly the test requires: 14 of 23 were, less one.
+const REQUIRED_EXACT_ONE: usize = 13;
 
 /// One of the carts: what it hides, and its record (`None` if it could not be recorded
 /// balanced).
@@ -37,60 +41,51 @@ struct Cart {
 }
 
 /// File `file`: seed 300 + `file`, hiding 1 + `file` mod 3 distinct mystery effects, each at
-/// 0.5 to 2 times its typical strength (log-uniform), on an aluminium tube of 0.3 to 1.2 m,
-/// balanced by the LQR designed for its own stick (the mystery carts' PD gains are the 1 m
-/// stick's), 20 s at 100 Hz; the excitation is lowered by a fifth up to eight times until the
-/// cart stays up.
+/// 0.5 to 2 times its typical strength (log-uniform), on an aluminium tube of 0.3 to 1.2 m
+/// ([`cart_hiding`]), drawn from the seed's own stream.
 fn cart(file: u64) -> Cart {
     let seed = 300 + file;
     let count = 1 + (file % 3) as usize;
-    let mut draw = {
-        let mut state = seed.wrapping_mul(2654435761).wrapping_add(1);
-        move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        }
-    };
-    let mut hidden = Vec::new();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // Apart from the streams the generator draws the cart's parameters from.
+    rng.set_stream(DRAW_STREAM);
+    let mut hidden: Vec<(EffectId, f64)> = Vec::new();
     while hidden.len() < count {
-        let effect = MYSTERY_SECRETS[(draw() * MYSTERY_SECRETS.len() as f64) as usize];
-        if !hidden.contains(&effect) {
-            hidden.push(effect);
+        let effect = MYSTERY_SECRETS[rng.random_range(0..MYSTERY_SECRETS.len())];
+        if hidden.iter().all(|(e, _)| *e != effect) {
+            hidden.push((effect, 0.0));
         }
     }
-    let mut mystery = mystery_params_hiding(&hidden, seed).expect("a cart");
-    let mut factors = Vec::new();
-    for effect in &hidden {
-        let factor = 0.5 * 4f64.powf(draw());
-        let param = effect.spec().strength.expect("a strength").param;
-        let value = (param.read)(&mystery.params.effects) * factor;
-        (param.write)(&mut mystery.params.effects, value);
-        factors.push(factor);
+    for (_, factor) in &mut hidden {
+        *factor = 0.5 * 4f64.powf(rng.random_range(0.0..1.0));
     }
-    let length_m = 0.3 + 0.9 * draw();
+    let length_m = rng.random_range(0.3..1.2);
+    cart_hiding(seed, &hidden, length_m)
+}
+
+/// The cart of `seed` hiding each effect of `hidden` at its factor times the strength
+/// drawn ([`scale_strength`]), on an aluminium tube of `length_m`, balanced by the LQR
+/// designed for its own stick (the mystery carts' PD gains are the 1 m stick's), 20 s at
+/// 100 Hz, the excitation turned down until the cart stays up ([`record_turning_down`]).
+fn cart_hiding(seed: u64, hidden: &[(EffectId, f64)], length_m: f64) -> Cart {
+    let effects: Vec<EffectId> = hidden.iter().map(|(e, _)| *e).collect();
+    let mut mystery = mystery_params_hiding(&effects, seed).expect("a cart");
+    for &(effect, factor) in hidden {
+        scale_strength(&mut mystery, effect, factor).expect("a strength");
+    }
     mystery.params.stick = StickParams::of(StickMaterial::Aluminium, length_m);
     mystery.params.controller.mode = ControllerMode::Lqr;
-    let mut record = None;
-    for _ in 0..8 {
-        match record_run(&mystery, seed, 20.0) {
-            Ok(run) => {
-                record = Some(run);
-                break;
-            }
-            Err(_) => mystery.params.excitation.amplitude_v *= 0.8,
-        }
-    }
+    let record = record_turning_down(mystery, seed, 20.0)
+        .ok()
+        .map(|(_, record)| record);
     let hidden_words = hidden
         .iter()
-        .zip(&factors)
         .map(|(effect, factor)| format!("{effect} x{factor:.2}"))
         .collect::<Vec<_>>()
         .join(", ");
     Cart {
         seed,
-        hidden,
+        hidden: effects,
         hidden_words,
         length_m,
         record,
@@ -105,10 +100,9 @@ struct Judged {
     line: String,
 }
 
-/// The diagnosis of `file` under `options`; `None` for a cart that could not be recorded
+/// The diagnosis of `cart` under `options`; `None` for a cart that could not be recorded
 /// balanced.
-fn judged(file: u64, options: &FitOptions) -> Option<Judged> {
-    let cart = cart(file);
+fn judged(cart: &Cart, options: &FitOptions) -> Option<Judged> {
     let (seed, length_m, words) = (cart.seed, cart.length_m, &cart.hidden_words);
     let Some(record) = &cart.record else {
         println!("seed {seed} ({length_m:.2} m; {words}): not balanced");
@@ -146,7 +140,7 @@ fn tally(options: &FitOptions) -> [(usize, usize); 3] {
             .map(|half| {
                 scope.spawn(move || {
                     half.iter()
-                        .filter_map(|&f| judged(f, options))
+                        .filter_map(|&f| judged(&cart(f), options))
                         .collect::<Vec<_>>()
                 })
             })
@@ -210,13 +204,34 @@ fn the_rate_of_naming_the_set_hidden_ranked_by_prediction() {
     tally(&ranking_by_prediction());
 }
 
-/// Two of the carts whose hidden Coulomb friction the segment fit's ranking misses (beside a
-/// delay; beside a zero error, named a dead zone instead): ranked by the true prediction,
-/// each set is named exactly.
+/// Two carts whose hidden Coulomb friction the segment fit's ranking missed (beside a delay;
+/// beside a zero error, named a dead zone instead), as first drawn for this test's rate
+/// (files 52 and 43 of an earlier draw): ranked by the true prediction, each set is named
+/// exactly.
 #[test]
 fn coulomb_friction_beside_another_effect_is_named_when_ranked_by_prediction() {
-    for file in [52, 43] {
-        let judged = judged(file, &ranking_by_prediction()).expect("balanced");
+    use EffectId::{AngleOffset, CoulombFriction, InputDelay};
+    let carts = [
+        (
+            352,
+            [
+                (CoulombFriction, 1.443_139_910_901_669_4),
+                (InputDelay, 1.123_681_840_892_193_1),
+            ],
+            1.139_968_801_484_784_6,
+        ),
+        (
+            343,
+            [
+                (CoulombFriction, 1.530_683_341_490_257_9),
+                (AngleOffset, 0.792_028_395_524_938_4),
+            ],
+            1.026_853_482_040_439_6,
+        ),
+    ];
+    for (seed, hidden, length_m) in carts {
+        let cart = cart_hiding(seed, &hidden, length_m);
+        let judged = judged(&cart, &ranking_by_prediction()).expect("balanced");
         println!("{}", judged.line);
         assert!(judged.exact, "{}", judged.line);
     }

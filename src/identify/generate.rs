@@ -286,14 +286,32 @@ pub fn generate_scaled(
     factor: f64,
 ) -> Result<(MysteryCart, Record), IdentifyError> {
     let mut cart = mystery_params(Some(hidden), seed)?;
-    let Some(strength) = hidden.spec().strength else {
-        return Err(IdentifyError::NotACandidate(hidden.id().into()));
+    scale_strength(&mut cart, hidden, factor)?;
+    record_turning_down(cart, seed, duration_secs)
+}
+
+/// Multiplies the strength parameter of `effect`, one that `cart` hides, by `factor` (its
+/// partners stay as drawn), and the cart's answer ([`MysteryCart::strength`] or
+/// [`MysteryCart::also_hidden`]) with it.
+pub fn scale_strength(
+    cart: &mut MysteryCart,
+    effect: EffectId,
+    factor: f64,
+) -> Result<(), IdentifyError> {
+    let Some(strength) = effect.spec().strength else {
+        return Err(IdentifyError::NotACandidate(effect.id().into()));
     };
     let param = strength.param;
     let value = (param.read)(&cart.params.effects) * factor;
     (param.write)(&mut cart.params.effects, value);
-    cart.strength = Some((param.path.to_string(), (param.read)(&cart.params.effects)));
-    record_turning_down(cart, seed, duration_secs)
+    let value = (param.read)(&cart.params.effects);
+    if cart.hidden == Some(effect) {
+        cart.strength = Some((param.path.to_string(), value));
+    }
+    for (_, _, also) in cart.also_hidden.iter_mut().filter(|(e, _, _)| *e == effect) {
+        *also = value;
+    }
+    Ok(())
 }
 
 /// [`generate`] of a cart hiding every effect of `hidden` ([`mystery_params_hiding`]).
@@ -305,8 +323,9 @@ pub fn generate_hiding(
     record_turning_down(mystery_params_hiding(hidden, seed)?, seed, duration_secs)
 }
 
-/// Records `cart`, turning its excitation down while it does not stay balanced.
-fn record_turning_down(
+/// Records `cart` for `duration_secs`, turning its excitation down by a fifth (up to eight
+/// times) while it does not stay balanced; the cart as recorded, or the last attempt's error.
+pub fn record_turning_down(
     mut cart: MysteryCart,
     seed: u64,
     duration_secs: f64,

@@ -291,7 +291,8 @@ pub fn generate_scaled(
 }
 
 /// Multiplies the strength parameter of `effect`, one that `cart` hides, by `factor` (its
-/// partners stay as drawn), and the cart's answer ([`MysteryCart::strength`] or
+/// partners following at the default ratio, as the strength's `write` moves them), and the
+/// cart's answer ([`MysteryCart::strength`] or
 /// [`MysteryCart::also_hidden`]) with it.
 pub fn scale_strength(
     cart: &mut MysteryCart,

@@ -49,16 +49,17 @@ fn cart(file: u64) -> Cart {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // Apart from the streams the generator draws the cart's parameters from.
     rng.set_stream(DRAW_STREAM);
-    let mut hidden: Vec<(EffectId, f64)> = Vec::new();
-    while hidden.len() < count {
+    let mut effects = Vec::new();
+    while effects.len() < count {
         let effect = MYSTERY_SECRETS[rng.random_range(0..MYSTERY_SECRETS.len())];
-        if hidden.iter().all(|(e, _)| *e != effect) {
-            hidden.push((effect, 0.0));
+        if !effects.contains(&effect) {
+            effects.push(effect);
         }
     }
-    for (_, factor) in &mut hidden {
-        *factor = 0.5 * 4f64.powf(rng.random_range(0.0..1.0));
-    }
+    let hidden: Vec<(EffectId, f64)> = effects
+        .into_iter()
+        .map(|effect| (effect, 0.5 * 4f64.powf(rng.random_range(0.0..1.0))))
+        .collect();
     let length_m = rng.random_range(0.3..1.2);
     cart_hiding(seed, &hidden, length_m)
 }

@@ -189,7 +189,11 @@ impl DriveKind {
     /// are the worm-and-tyre drive's; a gear drive ignores them (`plant::gear`).
     pub fn has(self, effect: crate::effects::EffectId) -> bool {
         use crate::effects::EffectId;
-        !(self == Self::Gear && matches!(effect, EffectId::TireSlip | EffectId::WormSelfLocking))
+        !(self == Self::Gear
+            && matches!(
+                effect,
+                EffectId::TireSlip | EffectId::WormSelfLocking | EffectId::BacklashBeforeWorm
+            ))
     }
 }
 

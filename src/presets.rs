@@ -133,10 +133,12 @@ fn all_effects() -> Params {
         params.effects.set_enabled(effect, true);
     }
     // Every effect the thesis meets: a constant force on the cart is a rig's (a rail not
-    // level), not the thesis cart's, and its battery is behind its linear driver, not a PWM
-    // chopper (switching the linear one on sets the driver back).
+    // level), not the thesis cart's, its battery is behind its linear driver, not a PWM
+    // chopper, and its play is at the worm's mesh, not before the worm (switching the
+    // thesis's kind on sets it back).
     params.effects.set_enabled(EffectId::ConstantForce, false);
     params.effects.set_enabled(EffectId::BatterySag, true);
+    params.effects.set_enabled(EffectId::Backlash, true);
     // With backlash, drive friction and the delay on top, the position loop needs more damping:
     // 1.2 V s/m leaves the track at 29 s, 2.0 V s/m balances (measured, seeds 1 and 2).
     params.controller.position.kxd_v_secs_per_m = 2.0;

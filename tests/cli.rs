@@ -161,6 +161,7 @@ fn lists_name_every_preset_and_effect() {
         [
             "dead_zone",
             "backlash",
+            "backlash_before_worm",
             "worm_self_locking",
             "tire_slip",
             "coulomb_friction",
@@ -174,7 +175,7 @@ fn lists_name_every_preset_and_effect() {
             "constant_force"
         ]
     );
-    let slip = &effects[3]["parameters"];
+    let slip = &effects[4]["parameters"];
     assert!(slip
         .as_array()
         .expect("parameters")
@@ -409,8 +410,13 @@ fn generate_then_compare_fit_and_diagnose_speak_json() {
     );
     assert!(refined["std"].as_f64().is_some(), "{diagnosis}");
     let candidates = diagnosis["candidates"].as_array().expect("candidates");
-    // Every candidate on the thesis's drive, which has the worm and the tyres.
-    assert_eq!(candidates.len(), pendulab::effects::CANDIDATES.len());
+    // Every candidate on the thesis's drive, which has the worm and the tyres, but the play
+    // before the worm, which the white box's worm (not self-locking) cannot tell from the
+    // play after it.
+    assert_eq!(candidates.len(), pendulab::effects::CANDIDATES.len() - 1);
+    assert!(candidates
+        .iter()
+        .all(|c| c["effect"] != "backlash_before_worm"));
     let scores: Vec<f64> = candidates
         .iter()
         .filter_map(|c| c["score"].as_f64())

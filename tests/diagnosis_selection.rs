@@ -40,18 +40,38 @@ fn below_their_baseline(diagnosis: &Diagnosis) -> Vec<String> {
 #[test]
 fn no_candidate_of_any_effect_fits_worse_than_the_baseline_it_extends() {
     // A cart with nothing hidden and one with backlash: every candidate effect of the thesis's
-    // drive is fitted on each, nested in the baseline.
+    // drive is fitted on each, nested in the baseline, but the play before the worm, which
+    // without a self-locking worm would fit as the play after it.
     for hidden in [None, Some(EffectId::Backlash)] {
         let (_, record) = generate(hidden, 3, 12.0).expect("a run");
         let diagnosis =
             diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
         let fitted: Vec<EffectId> = diagnosis.candidates.iter().map(|c| c.effect).collect();
         for effect in CANDIDATES {
-            assert!(fitted.contains(&effect), "{effect} not fitted: {fitted:?}");
+            let expected = effect != EffectId::BacklashBeforeWorm;
+            assert_eq!(fitted.contains(&effect), expected, "{effect}: {fitted:?}");
         }
         let worse = below_their_baseline(&diagnosis);
         assert!(worse.is_empty(), "{hidden:?}: {worse:?}");
     }
+    // A model whose worm self-locks: the play before the worm is a candidate of its own, with
+    // its second start, and loses nothing either.
+    let (_, record) = generate_hiding(
+        &[EffectId::WormSelfLocking, EffectId::BacklashBeforeWorm],
+        3,
+        12.0,
+    )
+    .expect("a run");
+    let mut model = white_box_model(&record);
+    model.effects.set_enabled(EffectId::WormSelfLocking, true);
+    let diagnosis = diagnose(&model, &record, &FitOptions::default()).expect("runs");
+    let fitted: Vec<EffectId> = diagnosis.candidates.iter().map(|c| c.effect).collect();
+    for effect in CANDIDATES {
+        let expected = effect != EffectId::WormSelfLocking;
+        assert_eq!(fitted.contains(&effect), expected, "{effect}: {fitted:?}");
+    }
+    let worse = below_their_baseline(&diagnosis);
+    assert!(worse.is_empty(), "self-locking: {worse:?}");
 }
 
 proptest! {

@@ -136,6 +136,85 @@ fn self_locking_worm_stops_the_wheels_abruptly() {
     );
 }
 
+/// A self-locking worm with 2 mm of play at `play`'s place, the motor off and a push of 1 N
+/// on the cart toward the open side of the play: the cart's travel over 0.5 s, m, and
+/// whether the wheel stood still whenever the play was open.
+fn pushed_across_the_play(play: EffectId, self_locking: bool) -> (f64, bool) {
+    let mut effects = vec![play, EffectId::ConstantForce];
+    if self_locking {
+        effects.push(EffectId::WormSelfLocking);
+    }
+    let (mut params, _) = plant_with(&effects);
+    params.effects.backlash.play_m = 2e-3;
+    params.effects.constant_force.force_n = 1.0;
+    let plant = Plant::new(&params);
+    // At rest, the motor pressed against the play's forward flank: the open side is toward
+    // +x, where the push goes.
+    let mut state = plant.initial_state(0.0, 0.0);
+    let mut held_while_open = true;
+    drive(&plant, &mut state, 0.0, 0.5, |s, _| {
+        if s.modes.mesh == Mesh::Free {
+            held_while_open &= s.wheel_velocity_m_per_s == 0.0;
+        }
+    });
+    (state.cart_position_m, held_while_open)
+}
+
+#[test]
+fn a_self_locking_worm_holds_the_cart_across_a_play_before_it_not_after_it() {
+    // After the worm (the thesis's play, section 3.6) the push carries the wheel and the cart
+    // across the play until the far flank strikes the locked worm.
+    let (after_m, _) = pushed_across_the_play(EffectId::Backlash, true);
+    assert!(
+        (after_m - 2e-3).abs() < 0.1e-3,
+        "the cart should cross the 2 mm play and stop: {after_m} m"
+    );
+    // Before the worm, the worm stays in the gear and the gear cannot turn it.
+    let (before_m, held) = pushed_across_the_play(EffectId::BacklashBeforeWorm, true);
+    assert!(
+        held,
+        "the wheel moved while the play before the worm was open"
+    );
+    assert!(before_m.abs() < 1e-9, "the cart moved by {before_m} m");
+    // With a worm that does not lock, the two places are the same play: the push drives the
+    // motor back, and both runs are the same run.
+    let (reversible_after_m, _) = pushed_across_the_play(EffectId::Backlash, false);
+    let (reversible_before_m, _) = pushed_across_the_play(EffectId::BacklashBeforeWorm, false);
+    assert!(reversible_after_m > 2e-3, "{reversible_after_m} m");
+    assert_eq!(reversible_after_m, reversible_before_m);
+}
+
+#[test]
+fn before_a_self_locking_worm_the_wheel_stops_whenever_the_motor_lets_go() {
+    let (mut params, _) = plant_with(&[EffectId::BacklashBeforeWorm, EffectId::WormSelfLocking]);
+    params.effects.backlash.play_m = 2e-3;
+    let plant = Plant::new(&params);
+    let mut state = plant.initial_state(0.0, 0.0);
+    let (mut open_steps, mut moving_while_open) = (0, 0);
+    // Reversals of ±0.4 V every 0.1 s: the motor crosses the play at each.
+    for k in 0..10 {
+        let control_v = if k % 2 == 0 { 0.4 } else { -0.4 };
+        drive(&plant, &mut state, control_v, 0.1, |s, _| {
+            if s.modes.mesh == Mesh::Free {
+                open_steps += 1;
+                // The impulse that stops them leaves rounding, 1e-15 m/s.
+                let moving = |v: f64| v.abs() > 1e-12;
+                if moving(s.wheel_velocity_m_per_s) || moving(s.cart_velocity_m_per_s) {
+                    moving_while_open += 1;
+                }
+            }
+        });
+    }
+    assert!(
+        open_steps >= 10,
+        "the play should open at the reversals: {open_steps} steps"
+    );
+    assert_eq!(
+        moving_while_open, 0,
+        "of {open_steps} steps with the play open"
+    );
+}
+
 #[test]
 fn slip_lowers_the_mean_acceleration_and_the_encoder_leaves_the_true_position() {
     // Figure 3.4: a voltage that reverses every 0.1 s.

@@ -46,11 +46,18 @@ fn energy_is_conserved_with_motor_friction_and_effects_off() {
 
 #[test]
 fn switching_contacts_never_add_energy() {
-    // Backlash, slip and the self-locking worm switch modes; with the motor off they can only
-    // dissipate. The drive starts spinning against the resting cart to make them switch.
+    // Backlash (at either place), slip and the self-locking worm switch modes; with the motor
+    // off they can only dissipate. The drive starts spinning against the resting cart to make
+    // them switch.
+    for play in [EffectId::Backlash, EffectId::BacklashBeforeWorm] {
+        contacts_dissipate_with(play);
+    }
+}
+
+fn contacts_dissipate_with(play: EffectId) {
     let mut params = conservative_params();
     for effect in [
-        EffectId::Backlash,
+        play,
         EffectId::TireSlip,
         EffectId::WormSelfLocking,
         EffectId::CoulombFriction,
@@ -73,13 +80,13 @@ fn switching_contacts_never_add_energy() {
         let energy_j = plant.energy_j(&state);
         assert!(
             energy_j <= previous_j + 1e-9,
-            "energy rose from {previous_j} J to {energy_j} J at step {step}"
+            "{play}: energy rose from {previous_j} J to {energy_j} J at step {step}"
         );
         previous_j = energy_j;
     }
     assert!(
         events > 0,
-        "the contacts should have switched at least once"
+        "{play}: the contacts should have switched at least once"
     );
 }
 

@@ -10,7 +10,7 @@ use crate::effects::EffectId;
 use crate::identify::arx::{best_arx, compare_arx};
 use crate::identify::diagnose::diagnose;
 use crate::identify::fit::{fit, with_effects, Criterion, FitOptions};
-use crate::identify::generate::generate;
+use crate::identify::generate::{generate, generate_hiding};
 use crate::identify::oe::compare_oe;
 use crate::identify::predict::{hold_last_value, horizon_samples, Predictor, CURVE_HORIZONS_SECS};
 use crate::identify::residuals::analyse;
@@ -129,7 +129,7 @@ fn parse_span(text: &str) -> Result<(f64, f64), String> {
 
 #[derive(Debug, Args, Clone)]
 pub struct GenerateArgs {
-    /// The hidden effect's id, or `none`.
+    /// The hidden effect's id, several ids separated by commas (hidden at once), or `none`.
     #[arg(long)]
     pub hidden: String,
     #[arg(long, default_value_t = 1)]
@@ -586,11 +586,16 @@ pub fn generate_command(args: &GenerateArgs, out: &mut dyn Write) -> Result<(), 
     if !(args.seconds.is_finite() && (2.0..=3600.0).contains(&args.seconds)) {
         return Err(CliError::BadDuration(args.seconds));
     }
-    let hidden = match args.hidden.trim() {
-        "none" => None,
-        id => Some(EffectId::from_id(id)?),
+    let (cart, record) = match args.hidden.trim() {
+        "none" => generate(None, args.seed, args.seconds)?,
+        ids => {
+            let hidden = ids
+                .split(',')
+                .map(|id| EffectId::from_id(id.trim()))
+                .collect::<Result<Vec<_>, _>>()?;
+            generate_hiding(&hidden, args.seed, args.seconds)?
+        }
     };
-    let (cart, record) = generate(hidden, args.seed, args.seconds)?;
     std::fs::write(&args.out, record.to_csv()).map_err(|e| io_error(&args.out, e))?;
     if let Some(path) = &args.answer {
         let text = serde_json::to_string_pretty(&cart)?;

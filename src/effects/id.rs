@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 pub enum EffectId {
     DeadZone,
     Backlash,
+    BacklashBeforeWorm,
     WormSelfLocking,
     TireSlip,
     CoulombFriction,
@@ -23,9 +24,10 @@ pub enum EffectId {
 
 impl EffectId {
     /// Every effect, in the order the thesis meets them.
-    pub const ALL: [EffectId; 13] = [
+    pub const ALL: [EffectId; 14] = [
         EffectId::DeadZone,
         EffectId::Backlash,
+        EffectId::BacklashBeforeWorm,
         EffectId::WormSelfLocking,
         EffectId::TireSlip,
         EffectId::CoulombFriction,

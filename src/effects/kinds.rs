@@ -42,7 +42,12 @@ impl Effects {
     pub fn is_enabled(&self, effect: EffectId) -> bool {
         match effect {
             EffectId::DeadZone => self.dead_zone.enabled,
-            EffectId::Backlash => self.backlash.enabled,
+            EffectId::Backlash => {
+                self.backlash.enabled && self.backlash.location == BacklashLocation::AfterWorm
+            }
+            EffectId::BacklashBeforeWorm => {
+                self.backlash.enabled && self.backlash.location == BacklashLocation::BeforeWorm
+            }
             EffectId::WormSelfLocking => self.worm_self_locking.enabled,
             EffectId::TireSlip => self.tire_slip.enabled,
             EffectId::CoulombFriction => self.coulomb_friction.enabled,
@@ -62,26 +67,56 @@ impl Effects {
     }
 
     /// Switches an effect on or off, keeping its parameters. The two battery sags are one
-    /// battery behind two kinds of driver: switching one on sets the driver's kind (and so
-    /// switches the other off); switching one off that is not on changes nothing.
+    /// battery behind two kinds of driver, and the two backlashes one play at two places:
+    /// switching one of such a pair on sets its kind (and so switches the other off);
+    /// switching one off that is not on changes nothing.
     pub fn set_enabled(&mut self, effect: EffectId, enabled: bool) {
-        let battery_driver = match effect {
-            EffectId::BatterySag => Some(BatteryDriver::Linear),
-            EffectId::BatterySagPwm => Some(BatteryDriver::Pwm),
-            _ => None,
-        };
-        if let Some(driver) = battery_driver {
-            let battery = &mut self.battery_sag;
-            if enabled {
-                (battery.enabled, battery.driver) = (true, driver);
-            } else if battery.driver == driver {
-                battery.enabled = false;
+        match effect {
+            EffectId::BatterySag => {
+                let battery = &mut self.battery_sag;
+                set_variant(
+                    &mut battery.enabled,
+                    &mut battery.driver,
+                    BatteryDriver::Linear,
+                    enabled,
+                );
             }
-            return;
+            EffectId::BatterySagPwm => {
+                let battery = &mut self.battery_sag;
+                set_variant(
+                    &mut battery.enabled,
+                    &mut battery.driver,
+                    BatteryDriver::Pwm,
+                    enabled,
+                );
+            }
+            EffectId::Backlash => {
+                let play = &mut self.backlash;
+                set_variant(
+                    &mut play.enabled,
+                    &mut play.location,
+                    BacklashLocation::AfterWorm,
+                    enabled,
+                );
+            }
+            EffectId::BacklashBeforeWorm => {
+                let play = &mut self.backlash;
+                set_variant(
+                    &mut play.enabled,
+                    &mut play.location,
+                    BacklashLocation::BeforeWorm,
+                    enabled,
+                );
+            }
+            _ => *self.flag_mut(effect) = enabled,
         }
-        let flag = match effect {
+    }
+
+    /// The switch of an effect that is one of its own (not a kind of a shared one).
+    fn flag_mut(&mut self, effect: EffectId) -> &mut bool {
+        match effect {
             EffectId::DeadZone => &mut self.dead_zone.enabled,
-            EffectId::Backlash => &mut self.backlash.enabled,
+            EffectId::Backlash | EffectId::BacklashBeforeWorm => &mut self.backlash.enabled,
             EffectId::WormSelfLocking => &mut self.worm_self_locking.enabled,
             EffectId::TireSlip => &mut self.tire_slip.enabled,
             EffectId::CoulombFriction => &mut self.coulomb_friction.enabled,
@@ -92,8 +127,7 @@ impl Effects {
             EffectId::SensorNoise => &mut self.sensor_noise.enabled,
             EffectId::InputDelay => &mut self.input_delay.enabled,
             EffectId::ConstantForce => &mut self.constant_force.enabled,
-        };
-        *flag = enabled;
+        }
     }
 
     /// Every effect off: the ideal rigid model of chapter 4.
@@ -223,6 +257,16 @@ impl Effects {
     }
 }
 
+/// Switches one kind of a shared effect (a battery behind one of its drivers, the play at one
+/// of its places): on sets the kind; off switches the effect off only if it is of that kind.
+fn set_variant<K: PartialEq>(enabled: &mut bool, kind: &mut K, variant: K, on: bool) {
+    if on {
+        (*enabled, *kind) = (true, variant);
+    } else if *kind == variant {
+        *enabled = false;
+    }
+}
+
 /// `dead_zone`: the driver passes nothing below a threshold control voltage (section 3.4):
 /// V_out = sign(V_c) (|V_c| - V_dz) for |V_c| > V_dz, else 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -246,7 +290,8 @@ impl Default for DeadZone {
     }
 }
 
-/// `backlash`: play between the motor shaft and the gear (section 3.6, Figure 3.5).
+/// `backlash` and `backlash_before_worm`: play in the transmission (section 3.6, Figure 3.5),
+/// at one of two places ([`BacklashLocation`]), which a self-locking worm tells apart.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Backlash {
@@ -256,6 +301,27 @@ pub struct Backlash {
     /// sideways by a fraction of a millimetre lets the worm skip about a tenth of a gear tooth
     /// (one tooth is 2π r_w / 19 = 6.8 mm at the wheel), about 0.5 mm of travel.
     pub play_m: f64,
+    /// Where the play is. Default after the worm, at its mesh with the gear (the thesis's).
+    pub location: BacklashLocation,
+}
+
+/// Where in the drive the play is. The two places differ only when the worm self-locks
+/// (`worm_self_locking`); with a reversible worm, or on a drive without one, they are the
+/// same play between the motor and the wheel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BacklashLocation {
+    /// Between the worm and the gear (section 3.6: "the motor shaft can move perpendicular to
+    /// its rotational direction", so the worm leaves the gear's teeth). While the play is
+    /// open nothing holds the gear: the wheels and the cart move freely across it, pushed by
+    /// the stick, until a flank strikes the worm.
+    #[default]
+    AfterWorm,
+    /// Between the motor and the worm (a loose coupling or key on the worm's shaft). The
+    /// worm stays in the gear's teeth, so a self-locking worm holds the wheels while the
+    /// motor crosses the play: a moving wheel stops when the motor lets go of the worm, and
+    /// the cart cannot be pushed across the play.
+    BeforeWorm,
 }
 
 impl Default for Backlash {
@@ -263,6 +329,7 @@ impl Default for Backlash {
         Self {
             enabled: false,
             play_m: 0.5e-3,
+            location: BacklashLocation::AfterWorm,
         }
     }
 }

@@ -11,7 +11,8 @@ pub mod spec;
 
 pub use id::EffectId;
 pub use kinds::{
-    AngleOffset, Backlash, BatteryDriver, BatterySag, ConstantForce, CoulombFriction, DeadZone,
-    Effects, InputDelay, PivotFriction, Quantization, SensorNoise, TireSlip, WormSelfLocking,
+    AngleOffset, Backlash, BacklashLocation, BatteryDriver, BatterySag, ConstantForce,
+    CoulombFriction, DeadZone, Effects, InputDelay, PivotFriction, Quantization, SensorNoise,
+    TireSlip, WormSelfLocking,
 };
 pub use spec::{EffectSpec, ParamSpec, Slider, Strength, CANDIDATES, MYSTERY_SECRETS, SPECS};

@@ -78,6 +78,10 @@ pub struct EffectSpec {
     /// `None` for the interface's known properties (quantization, sensor noise), which are
     /// always in a model and never a diagnosis's candidate.
     pub strength: Option<Strength>,
+    /// For one of two kinds of an effect: the effect without which it behaves as the other
+    /// kind (the play before the worm is the play after it unless the worm self-locks). A
+    /// diagnosis tries it only on a model that has that effect.
+    pub distinct_only_with: Option<EffectId>,
     pub sliders: &'static [Slider],
 }
 
@@ -124,7 +128,7 @@ const CONSTANT_FORCE: ParamSpec = param!("effects.constant_force.force_n", "N", 
     .force_n);
 
 /// Every effect, in the order of [`EffectId::ALL`].
-pub const SPECS: [EffectSpec; 13] = [
+pub const SPECS: [EffectSpec; 14] = [
     EffectSpec {
         effect: EffectId::DeadZone,
         id: "dead_zone",
@@ -138,6 +142,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: true,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[Slider {
             label: "dead zone (V)",
             param: DEAD_ZONE_THRESHOLD,
@@ -148,8 +153,8 @@ pub const SPECS: [EffectSpec; 13] = [
         effect: EffectId::Backlash,
         id: "backlash",
         label: "backlash",
-        physics: "play between motor shaft and gear: the motor runs free on each reversal, then \
-                  the worm strikes the gear with a torque peak (section 3.6, Figure 3.5)",
+        physics: "play between the worm and the gear: the motor runs free on each reversal, \
+                  then the worm strikes the gear with a torque peak (section 3.6, Figure 3.5)",
         strength: Some(Strength {
             param: BACKLASH_PLAY,
             typical: (0.8e-3, 2.5e-3),
@@ -158,11 +163,30 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: true,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[Slider {
             label: "backlash play (m)",
             param: BACKLASH_PLAY,
             range: (0.0, 3e-3),
         }],
+    },
+    EffectSpec {
+        effect: EffectId::BacklashBeforeWorm,
+        id: "backlash_before_worm",
+        label: "backlash before the worm",
+        physics: "play between the motor and a self-locking worm: the worm holds the wheels \
+                  while the motor crosses the play, so the cart stops each time the motor lets \
+                  go and cannot be pushed across the play (section 3.6)",
+        strength: Some(Strength {
+            param: BACKLASH_PLAY,
+            typical: (0.8e-3, 2.5e-3),
+            signed: false,
+            fit_bounds: (5e-5, 5e-3),
+            fit_log: true,
+            mystery: false,
+        }),
+        distinct_only_with: Some(EffectId::WormSelfLocking),
+        sliders: &[],
     },
     EffectSpec {
         effect: EffectId::WormSelfLocking,
@@ -180,6 +204,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: false,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[],
     },
     EffectSpec {
@@ -206,6 +231,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: true,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[Slider {
             label: "tire μ static",
             // The sliding coefficient stays at most the static one.
@@ -245,6 +271,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: true,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[],
     },
     EffectSpec {
@@ -272,6 +299,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: true,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[Slider {
             label: "pivot stiction (N m)",
             // The Coulomb torque stays at most the stiction.
@@ -302,6 +330,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: false,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[Slider {
             label: "angle zero error (rad)",
             param: ANGLE_OFFSET,
@@ -323,6 +352,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: true,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[],
     },
     EffectSpec {
@@ -340,6 +370,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: true,
             mystery: false,
         }),
+        distinct_only_with: None,
         sliders: &[],
     },
     EffectSpec {
@@ -349,6 +380,7 @@ pub const SPECS: [EffectSpec; 13] = [
         physics: "8-bit interface: angle ADC over ±0.349 rad, position counter over ±1 m, control \
                   DAC over ±1.5 V (section 2.4)",
         strength: None,
+        distinct_only_with: None,
         sliders: &[],
     },
     EffectSpec {
@@ -357,6 +389,7 @@ pub const SPECS: [EffectSpec; 13] = [
         label: "sensor noise",
         physics: "white Gaussian noise on the angle signal (section 2.2.1)",
         strength: None,
+        distinct_only_with: None,
         sliders: &[Slider {
             label: "angle noise (rad)",
             param: param!("effects.sensor_noise.angle_std_rad", "rad", |e| e
@@ -378,6 +411,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: true,
             mystery: true,
         }),
+        distinct_only_with: None,
         sliders: &[Slider {
             label: "output delay (s)",
             param: INPUT_DELAY,
@@ -399,6 +433,7 @@ pub const SPECS: [EffectSpec; 13] = [
             fit_log: false,
             mystery: false,
         }),
+        distinct_only_with: None,
         sliders: &[Slider {
             label: "constant force (N)",
             param: CONSTANT_FORCE,
@@ -552,20 +587,32 @@ mod tests {
     }
 
     #[test]
+    fn a_kind_that_differs_only_with_another_effect_names_a_candidate() {
+        for spec in SPECS {
+            if let Some(other) = spec.distinct_only_with {
+                assert!(spec.strength.is_some(), "{}", spec.id);
+                assert!(CANDIDATES.contains(&other), "{}", spec.id);
+            }
+        }
+    }
+
+    #[test]
     fn the_candidates_are_the_effects_with_a_strength() {
-        assert_eq!(CANDIDATES.len(), 11);
+        assert_eq!(CANDIDATES.len(), 12);
         assert!(!CANDIDATES.contains(&EffectId::Quantization));
         assert!(!CANDIDATES.contains(&EffectId::SensorNoise));
     }
 
     #[test]
     fn a_mystery_cart_hides_a_candidate_of_the_thesis_cart() {
-        // Every candidate but the constant force, a rig's effect, and the battery behind a
-        // PWM chopper (the thesis's driver is linear): the bundled carts keep the secrets they
-        // had before those were added.
-        assert_eq!(MYSTERY_SECRETS.len(), CANDIDATES.len() - 2);
+        // Every candidate but the constant force, a rig's effect, the battery behind a PWM
+        // chopper (the thesis's driver is linear) and the play before the worm (the thesis's
+        // is at the worm's mesh): the bundled carts keep the secrets they had before those
+        // were added.
+        assert_eq!(MYSTERY_SECRETS.len(), CANDIDATES.len() - 3);
         assert!(MYSTERY_SECRETS.iter().all(|e| CANDIDATES.contains(e)));
         assert!(!MYSTERY_SECRETS.contains(&EffectId::ConstantForce));
         assert!(!MYSTERY_SECRETS.contains(&EffectId::BatterySagPwm));
+        assert!(!MYSTERY_SECRETS.contains(&EffectId::BacklashBeforeWorm));
     }
 }

@@ -30,7 +30,7 @@
 //! stick-slip most: its torque comes out 47 to 99 % low, `tests/identify.rs`), so the
 //! strengths the diagnosis reports are the prediction-error fit's.
 
-use crate::effects::EffectId;
+use crate::effects::{EffectId, Effects};
 use crate::measurement::Record;
 use crate::params::Params;
 
@@ -169,11 +169,18 @@ enum Stage {
 }
 
 /// Whether adding `effect` to `model` extends it: the drive has the effect, it is not on
-/// yet, and switching it on switches nothing else off (a battery's PWM sag would replace its
-/// linear one: a candidate that contains the baseline, not one that swaps part of it).
+/// yet, switching it on switches nothing else off (a battery's PWM sag would replace its
+/// linear one: a candidate that contains the baseline, not one that swaps part of it), and
+/// the model can tell it from its other kind (the play before the worm only with a worm that
+/// self-locks; without, it would fit exactly as the play after it).
 fn extends(model: &Params, effect: EffectId) -> bool {
     if model.effects.is_enabled(effect) || !model.motor.drive.has(effect) {
         return false;
+    }
+    if let Some(needed) = effect.spec().distinct_only_with {
+        if !model.effects.is_enabled(needed) {
+            return false;
+        }
     }
     let mut with = model.effects.clone();
     with.set_enabled(effect, true);
@@ -369,18 +376,37 @@ impl DiagnoseSession {
     }
 
     /// The fit of candidate `effect` against the step's baseline: from it, and in the first
-    /// step from the model as given too.
+    /// step from the model as given too. A kind that differs from its other kind only with a
+    /// partner effect (the play before a self-locking worm) meets a partner whose strength
+    /// was fitted without it, in a valley of its own (the worm's back-drive efficiency on a
+    /// bound, standing in for the play): its second start is the baseline with the partner's
+    /// strength back at its default.
     fn candidate_fit(&self, effect: EffectId) -> Result<CandidateFit, IdentifyError> {
         let baseline = self
             .baseline
             .as_ref()
             .ok_or_else(|| IdentifyError::NotConverged("no baseline".into()))?;
+        let first_step = self.steps.is_empty();
+        let partner_strength = effect
+            .spec()
+            .distinct_only_with
+            .and_then(|partner| partner.spec().strength)
+            .filter(|_| !first_step);
+        let second_base = match partner_strength {
+            Some(strength) => {
+                let mut base = baseline.result.params.clone();
+                let default = (strength.param.read)(&Effects::default());
+                (strength.param.write)(&mut base.effects, default);
+                base
+            }
+            None => self.model.clone(),
+        };
         CandidateFit::new(
             effect,
             &baseline.result.params,
-            &self.model,
+            &second_base,
             &self.free,
-            self.steps.is_empty(),
+            first_step || partner_strength.is_some(),
             &self.record,
             &self.options,
         )

@@ -447,7 +447,10 @@ pub(crate) fn signature_words(effect: EffectId, s: &Signatures) -> String {
              makes small voltages do nothing)",
             s.x_small_input_ratio
         ),
-        EffectId::Backlash | EffectId::WormSelfLocking | EffectId::CoulombFriction => format!(
+        EffectId::Backlash
+        | EffectId::BacklashBeforeWorm
+        | EffectId::WormSelfLocking
+        | EffectId::CoulombFriction => format!(
             "position error just after a V_c reversal is {:.2} times that elsewhere (play, \
              the worm's lock and Coulomb friction all act when the drive reverses)",
             s.x_at_reversal_ratio

@@ -184,6 +184,9 @@ impl Equations {
             }
             if let Some((_, which)) = worst {
                 self.switch(state, which, forces);
+                if self.is_impact(which) {
+                    self.project_velocities(state).ok()?;
+                }
                 continue;
             }
             // A locked worm that has started moving by its own force brakes from now on.
@@ -196,6 +199,14 @@ impl Equations {
             return Some(evaluation);
         }
         None
+    }
+
+    /// Whether the event enters a holding mode, with the impulse that makes it hold. Before a
+    /// self-locking worm the mesh coming apart is one too: the worm the motor lets go of
+    /// holds the moving wheel.
+    fn is_impact(&self, event: Event) -> bool {
+        event.is_impact()
+            || (event == Event::MeshSeparates && self.drive.transmission.play_before_lock)
     }
 
     /// Whether any contact can change mode (otherwise every contact always holds).
@@ -488,7 +499,7 @@ impl HybridSystem for Equations {
     ) -> Result<Option<Evaluation>, PlantError> {
         let event = Event::ALL[event];
         self.switch(state, event, forces);
-        if event.is_impact() {
+        if self.is_impact(event) {
             let impulse_n_s = self.project_velocities(state)?;
             // An impulse counts as impulse / step in the peak force.
             report.peak_mesh_force_n = report.peak_mesh_force_n.max(impulse_n_s.abs() / step_secs);

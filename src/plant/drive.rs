@@ -12,7 +12,7 @@
 //! grip (the pinion cannot slip on the rack) and a back-drivable spur-gear mesh.
 
 use super::motor::Driver;
-use crate::effects::{CoulombFriction, Effects, TireSlip};
+use crate::effects::{BacklashLocation, CoulombFriction, Effects, TireSlip};
 use crate::params::Params;
 
 /// A kind of drive: it turns the configuration into the plant's view of the drive.
@@ -35,17 +35,25 @@ pub struct Transmission {
     /// The share of the motor's push that reaches the wheel while the motor drives the load
     /// (1: lossless; a worm's mesh friction takes the rest).
     pub forward_efficiency: f64,
+    /// Whether the play is on the motor's side of a self-locking mesh (`backlash_before_worm`):
+    /// while it is open, the mesh holds the wheel at rest.
+    pub play_before_lock: bool,
 }
 
 impl Transmission {
     /// The play of the `backlash` effect, when it is on and not zero, with the drive's own
-    /// back-drive efficiency (`None` for a back-drivable mesh).
+    /// back-drive efficiency (`None` for a back-drivable mesh). A play before the worm counts
+    /// as such only with a self-locking mesh; otherwise it is the same play.
     pub fn with_backlash(effects: &Effects, back_drive_efficiency: Option<f64>) -> Self {
         let backlash = &effects.backlash;
+        let play_m = (backlash.enabled && backlash.play_m > 0.0).then_some(backlash.play_m);
         Self {
-            play_m: (backlash.enabled && backlash.play_m > 0.0).then_some(backlash.play_m),
+            play_m,
             back_drive_efficiency,
             forward_efficiency: 1.0,
+            play_before_lock: play_m.is_some()
+                && back_drive_efficiency.is_some()
+                && backlash.location == BacklashLocation::BeforeWorm,
         }
     }
 }

@@ -133,6 +133,12 @@ impl Equations {
                 Worm::Reversible => [0.0, 0.0, 1.0, -forward_efficiency],
             };
             rows.push(ContactId::Mesh, g, w);
+        } else if self.drive.transmission.play_before_lock {
+            // The play is open on the motor's side of a self-locking worm: the gear cannot
+            // turn the worm, so the mesh holds the wheel at rest (its force on the wheel -λ,
+            // as when engaged).
+            let g = [0.0, 0.0, 0.0, -1.0];
+            rows.push(ContactId::Mesh, g, g);
         }
         if modes.tire.is_holding() {
             let g = [-1.0, 0.0, 0.0, 1.0];
@@ -275,10 +281,12 @@ impl Equations {
         Ok((derivative, forces))
     }
 
-    /// The mesh's force on the wheel, N.
+    /// The mesh's force on the wheel, N: the worm's push, or the self-locking worm's hold
+    /// while the play before it is open.
     pub(super) fn mesh_force_on_wheel_n(&self, modes: &Modes, forces: ContactForces) -> f64 {
         match modes.mesh {
             Mesh::Engaged { .. } => -forces.of(ContactId::Mesh),
+            Mesh::Free if self.drive.transmission.play_before_lock => -forces.of(ContactId::Mesh),
             Mesh::Free => 0.0,
         }
     }
@@ -358,10 +366,7 @@ impl Equations {
         state.angular_velocity_rad_per_s += du[STICK];
         state.motor_velocity_m_per_s += du[MOTOR];
         state.wheel_velocity_m_per_s += du[WHEEL];
-        Ok(match state.modes.mesh {
-            Mesh::Engaged { .. } => -impulses.of(ContactId::Mesh),
-            Mesh::Free => 0.0,
-        })
+        Ok(self.mesh_force_on_wheel_n(&state.modes, impulses))
     }
 }
 

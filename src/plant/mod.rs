@@ -11,7 +11,7 @@
 //!
 //! | contact | holds | slides | effect |
 //! |---|---|---|---|
-//! | worm mesh | v_m = v_w | free in the play gap | `backlash`, `worm_self_locking` |
+//! | worm mesh | v_m = v_w | free in the play gap; with the play before a self-locking worm, v_w = 0 (the worm holds the wheel) | `backlash`, `backlash_before_worm`, `worm_self_locking` |
 //! | tire | v_w = ẋ, \|F\| ≤ μ_p F_z | F = μ_s F_z (eq. 3.3, 3.4) | `tire_slip` |
 //! | drive friction | v_m = 0, \|F\| ≤ F_s | F = F_c | `coulomb_friction` |
 //! | pivot | φ̇ = 0, \|τ\| ≤ τ_s | Stribeck τ (Figure 3.6) | `pivot_friction` |
@@ -24,7 +24,8 @@
 //! (a sliding velocity changing sign, the play gap closing) are checked; the earliest event is
 //! located by the secant, the step is redone up to it, the mode switched, and the rest of the
 //! step integrated. Entering a holding mode applies the inelastic impulse that makes the
-//! constraint hold (the worm striking the gear after the play, Figure 3.5). Holding contacts
+//! constraint hold (the worm striking the gear after the play, Figure 3.5; before a
+//! self-locking worm, also the mesh coming apart, where the worm stops the wheel). Holding contacts
 //! are released only when their force exceeds the limit, so stick-slip does not chatter.
 //! Impulses are inelastic and sliding forces oppose sliding, so the plant never gains energy
 //! beyond the work of the motor and of the `constant_force` on the cart (a rail not level, a

@@ -49,6 +49,9 @@ pub enum WormShown {
     Locked,
     /// Free inside the play, touching neither flank.
     Free,
+    /// Holding the wheel while the motor crosses the play before the worm
+    /// (`backlash_before_worm`): the self-locking worm stays in the wheel's teeth.
+    Holding,
 }
 
 impl WormShown {
@@ -65,6 +68,7 @@ impl WormShown {
             WormShown::Driving => "worm: in mesh",
             WormShown::Locked => "worm: self-locking",
             WormShown::Free => "worm: free in its play",
+            WormShown::Holding => "worm: holds the wheel, motor in its play",
         }
     }
 }
@@ -83,7 +87,8 @@ pub struct DriveFigure {
     /// Wheel surface speed minus cart speed, m/s.
     pub slip_m_per_s: f64,
     /// Where the worm sits in the play: −0.5 against the flank that drives towards −x, +0.5
-    /// against the one that drives towards +x; `None` without backlash (no play).
+    /// against the one that drives towards +x; `None` without backlash (no play) and with
+    /// the play before a self-locking worm, which stays in the wheel's teeth.
     pub play_fraction: Option<f64>,
     pub worm: WormShown,
 }
@@ -93,10 +98,16 @@ impl DriveFigure {
     pub fn of(plant: &PlantState, params: &Params) -> Self {
         let wheel_m = params.motor.wheel_radius_m;
         let backlash = &params.effects.backlash;
-        let play_fraction = (backlash.enabled && backlash.play_m > 0.0)
+        let held_by_worm =
+            params.motor.drive == DriveKind::WormTyre && params.effects.play_held_by_worm();
+        let play_fraction = (backlash.enabled && backlash.play_m > 0.0 && !held_by_worm)
             .then(|| (plant.mesh_gap_m / backlash.play_m).clamp(-0.5, 0.5));
         let worm = if plant.modes.mesh == Mesh::Free {
-            WormShown::Free
+            if held_by_worm {
+                WormShown::Holding
+            } else {
+                WormShown::Free
+            }
         } else if plant.modes.worm.is_locked() {
             WormShown::Locked
         } else {
@@ -256,7 +267,7 @@ fn paint_worm(ink: &Ink<'_>, rect: Rect, figure: &DriveFigure) {
     // half a pitch on, plus the position in the play (with backlash, a narrower tooth).
     let colour = match figure.worm {
         WormShown::Driving => line,
-        WormShown::Locked => theme::WARNING,
+        WormShown::Locked | WormShown::Holding => theme::WARNING,
         WormShown::Free => theme::MEASURED,
     };
     let gap = (1.0 - GEAR_TOOTH_PITCHES) * pitch;
@@ -294,7 +305,7 @@ fn paint_worm(ink: &Ink<'_>, rect: Rect, figure: &DriveFigure) {
     }
     let caption_colour = match figure.worm {
         WormShown::Driving => ink.text,
-        WormShown::Locked | WormShown::Free => colour,
+        WormShown::Locked | WormShown::Free | WormShown::Holding => colour,
     };
     ink.caption(rect, figure.worm.label(DriveKind::WormTyre), caption_colour);
 }
@@ -394,6 +405,17 @@ mod tests {
         );
         let back = reversed.last().and_then(|f| f.play_fraction).expect("play");
         assert!((back + 0.5).abs() < 1e-6, "{back}");
+    }
+
+    #[test]
+    fn before_a_self_locking_worm_the_worm_shows_holding_while_the_motor_crosses_the_play() {
+        let (params, plant, mut state) =
+            plant_with(&[EffectId::BacklashBeforeWorm, EffectId::WormSelfLocking]);
+        let mut figures = drive(&params, &plant, &mut state, 1.0, 0.3);
+        figures.extend(drive(&params, &plant, &mut state, -1.0, 0.3));
+        assert!(figures.iter().all(|f| f.play_fraction.is_none()));
+        assert!(figures.iter().any(|f| f.worm == WormShown::Holding));
+        assert!(figures.iter().all(|f| f.worm != WormShown::Free));
     }
 
     #[test]

@@ -130,6 +130,15 @@ impl Effects {
         }
     }
 
+    /// Whether a self-locking worm holds the wheel while the play is open: the play is before
+    /// the worm (`backlash_before_worm`, not zero) and the worm self-locks. On a drive with a
+    /// worm; a drive without one has no such play.
+    pub fn play_held_by_worm(&self) -> bool {
+        self.is_enabled(EffectId::BacklashBeforeWorm)
+            && self.backlash.play_m > 0.0
+            && self.worm_self_locking.enabled
+    }
+
     /// Every effect off: the ideal rigid model of chapter 4.
     pub fn none() -> Self {
         let mut effects = Self::default();

@@ -12,7 +12,7 @@
 //! grip (the pinion cannot slip on the rack) and a back-drivable spur-gear mesh.
 
 use super::motor::Driver;
-use crate::effects::{BacklashLocation, CoulombFriction, Effects, TireSlip};
+use crate::effects::{CoulombFriction, Effects, TireSlip};
 use crate::params::Params;
 
 /// A kind of drive: it turns the configuration into the plant's view of the drive.
@@ -42,18 +42,15 @@ pub struct Transmission {
 
 impl Transmission {
     /// The play of the `backlash` effect, when it is on and not zero, with the drive's own
-    /// back-drive efficiency (`None` for a back-drivable mesh). A play before the worm counts
-    /// as such only with a self-locking mesh; otherwise it is the same play.
+    /// back-drive efficiency (`None` for a back-drivable mesh), the play on the load's side of
+    /// any lock (a drive with a self-locking worm says otherwise).
     pub fn with_backlash(effects: &Effects, back_drive_efficiency: Option<f64>) -> Self {
         let backlash = &effects.backlash;
-        let play_m = (backlash.enabled && backlash.play_m > 0.0).then_some(backlash.play_m);
         Self {
-            play_m,
+            play_m: (backlash.enabled && backlash.play_m > 0.0).then_some(backlash.play_m),
             back_drive_efficiency,
             forward_efficiency: 1.0,
-            play_before_lock: play_m.is_some()
-                && back_drive_efficiency.is_some()
-                && backlash.location == BacklashLocation::BeforeWorm,
+            play_before_lock: false,
         }
     }
 }

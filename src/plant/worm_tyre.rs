@@ -11,8 +11,9 @@ use crate::params::{Params, GRAVITY_M_PER_S2};
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WormAndTyre;
 
-/// The worm's mesh: with its play, and when it self-locks, its back-drive and forward
-/// efficiencies.
+/// The worm's mesh: with its play (after the worm, or before it, where a self-locking worm
+/// holds the wheel while the play is open), and when it self-locks, its back-drive and
+/// forward efficiencies.
 fn worm_transmission(effects: &Effects) -> Transmission {
     let worm = &effects.worm_self_locking;
     let mut transmission =
@@ -20,6 +21,7 @@ fn worm_transmission(effects: &Effects) -> Transmission {
     if worm.enabled {
         transmission.forward_efficiency = worm.forward_efficiency;
     }
+    transmission.play_before_lock = effects.play_held_by_worm();
     transmission
 }
 

@@ -665,6 +665,50 @@ fn design_proposes_the_experiment_that_tells_two_effects_apart() {
 }
 
 #[test]
+fn the_two_places_of_the_play_are_designed_apart_with_the_worm_s_lock_in_both_models() {
+    let dir = std::env::temp_dir().join(format!("pendulab-places-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let path = dir.join("cart.csv");
+    let path = path.to_str().expect("a path");
+    // Several effects hidden at once, by their ids.
+    let generated = pendulab(&[
+        "generate",
+        "--hidden",
+        "worm_self_locking,backlash_before_worm",
+        "--seed",
+        "1",
+        "--out",
+        path,
+    ]);
+    assert!(generated.status.success(), "{generated:?}");
+    let designed = stdout_json(&[
+        "design",
+        path,
+        "--between",
+        "backlash,backlash_before_worm",
+        "--json",
+    ]);
+    // Without the lock the play before the worm is the play after it: both models get it.
+    assert_eq!(
+        designed["both_with"],
+        serde_json::json!(["worm_self_locking"])
+    );
+    let (after, before) = (&designed["fits"][0], &designed["fits"][1]);
+    let mean = |fits: &serde_json::Value| {
+        fits["fit_x"].as_f64().expect("fit_x") + fits["fit_phi"].as_f64().expect("fit_phi")
+    };
+    assert!(
+        mean(before) > mean(after),
+        "the hidden place fits better: {designed}"
+    );
+    let best = designed["design"]["difference_in_noise"]
+        .as_f64()
+        .expect("a number");
+    assert!(best > 1.0, "{designed}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn replay_json_has_the_fits_and_the_laws_check_and_refuses_a_record_without_a_controller() {
     let replayed = stdout_json(&[
         "replay",

@@ -250,3 +250,68 @@ fn a_sagging_battery_is_named_with_the_kind_of_driver_that_passes_its_sag() {
         }
     }
 }
+
+/// The first step of a diagnosis, from a model whose worm self-locks, of a 20 s cart hiding
+/// the worm's lock and the play at `place`: each place's candidate, its fits and its play.
+fn both_places_fitted(place: EffectId, seed: u64) -> Vec<(EffectId, Fits, f64, f64)> {
+    let (cart, record) =
+        generate_hiding(&[EffectId::WormSelfLocking, place], seed, 20.0).expect("a run");
+    let truth_m = cart.params.effects.backlash.play_m;
+    let mut model = white_box_model(&record);
+    model.effects.set_enabled(EffectId::WormSelfLocking, true);
+    let mut session =
+        DiagnoseSession::new(&model, &record, &FitOptions::default()).expect("a session");
+    while session.steps().is_empty() {
+        assert!(
+            session.step().expect("a step"),
+            "ended before its first step"
+        );
+    }
+    let step = &session.steps()[0];
+    let chosen = (step.effect, step.after, &step.params);
+    std::iter::once(chosen)
+        .chain(
+            step.runners_up
+                .iter()
+                .map(|c| (c.effect, c.fits, &c.params)),
+        )
+        .filter(|(effect, ..)| matches!(effect, EffectId::Backlash | EffectId::BacklashBeforeWorm))
+        .map(|(effect, fits, params)| {
+            let play_m = params
+                .iter()
+                .find(|p| p.path == "effects.backlash.play_m")
+                .expect("the play fitted")
+                .value;
+            (effect, fits, play_m, truth_m)
+        })
+        .collect()
+}
+
+#[test]
+fn the_play_before_a_self_locking_worm_is_told_from_the_play_after_it() {
+    // Seeds whose carts stay balanced (most with the play before the worm fall: the worm
+    // stops the cart each time the motor reverses).
+    for (place, seed) in [(EffectId::BacklashBeforeWorm, 1), (EffectId::Backlash, 3)] {
+        let fitted = both_places_fitted(place, seed);
+        println!("{place} seed {seed}: {fitted:?}");
+        assert_eq!(fitted.len(), 2, "{fitted:?}");
+        let (right, wrong) = if fitted[0].0 == place {
+            (&fitted[0], &fitted[1])
+        } else {
+            (&fitted[1], &fitted[0])
+        };
+        assert!(
+            cost(&right.1) < cost(&wrong.1),
+            "{place} seed {seed}: the other place fits better: {fitted:?}"
+        );
+        // The play is found (not at off, the search's 0.05 mm), but its size is not checked:
+        // before the worm it trades against the worm's back-drive efficiency, which the data
+        // do not fix (seed 1: 2.05 mm for the true 0.90 mm from this model, 0.83 mm in the
+        // white box's second step).
+        let (play_m, truth_m) = (right.2, right.3);
+        assert!(
+            play_m > 0.1 * truth_m,
+            "{place} seed {seed}: play {play_m} m for {truth_m} m"
+        );
+    }
+}

@@ -45,17 +45,35 @@ pub fn design_command(args: &DesignArgs, out: &mut dyn Write) -> Result<(), CliE
             "--seconds must be between 2 and 600, got {seconds}"
         )));
     }
+    // A kind that differs from its other kind only with a partner effect (the play before the
+    // worm, with the worm's lock) is fitted with that partner, in both models alike.
+    let partners: Vec<EffectId> = [first, second]
+        .iter()
+        .filter_map(|e| e.spec().distinct_only_with)
+        .filter(|partner| !model.effects.is_enabled(*partner) && ![first, second].contains(partner))
+        .collect();
     let fitted = |effect: EffectId| -> Result<_, CliError> {
-        let (start, free) = with_effects(&model, &[effect], &record.rig)?;
+        let with: Vec<EffectId> = partners.iter().copied().chain([effect]).collect();
+        let (start, free) = with_effects(&model, &with, &record.rig)?;
         Ok(fit(&start, &free, &record, &options)?)
     };
     let (a, b) = (fitted(first)?, fitted(second)?);
+    let with_partners = if partners.is_empty() {
+        String::new()
+    } else {
+        let ids: Vec<&str> = partners.iter().map(|p| p.id()).collect();
+        format!(
+            " (both with {}, without which one of them fits as the other)",
+            ids.join(", ")
+        )
+    };
     let (design, own) = design_between(&a.params, &b.params, seconds, 1)?;
     if args.record.json {
         return super::identify::json_line(
             out,
             &json!({
                 "between": [first.id(), second.id()],
+                "both_with": partners.iter().map(|p| p.id()).collect::<Vec<_>>(),
                 "fits": [a.fits, b.fits],
                 "design": design,
                 "under_the_models_own_excitation": own,
@@ -64,7 +82,7 @@ pub fn design_command(args: &DesignArgs, out: &mut dyn Write) -> Result<(), CliE
     }
     writeln!(
         out,
-        "fitted on the record: with {first} x {:.1} %, phi {:.1} %; with {second} x {:.1} %, phi {:.1} %",
+        "fitted on the record{with_partners}: with {first} x {:.1} %, phi {:.1} %; with {second} x {:.1} %, phi {:.1} %",
         a.fits.fit_x, a.fits.fit_phi, b.fits.fit_x, b.fits.fit_phi
     )?;
     let e = &design.excitation;

@@ -293,16 +293,21 @@ fn list_effects(json: bool, out: &mut dyn Write) -> Result<(), CliError> {
             .collect();
         writeln!(out, "{}", serde_json::Value::Array(list))?;
     } else {
+        let width = EffectId::ALL
+            .iter()
+            .map(|e| e.id().len())
+            .max()
+            .unwrap_or(0);
         for effect in EffectId::ALL {
-            writeln!(out, "{:<18} {}", effect.id(), effect.physics())?;
+            writeln!(out, "{:<width$} {}", effect.id(), effect.physics())?;
             for (path, value, unit) in effect_parameters(&defaults, effect) {
-                writeln!(out, "{:<18}   {path} = {value} {unit}", "")?;
+                writeln!(out, "{:<width$}   {path} = {value} {unit}", "")?;
             }
             if let Some(s) = effect.spec().strength {
                 let sign = if s.signed { "±" } else { "" };
                 writeln!(
                     out,
-                    "{:<18}   strength {}: typically {sign}{} to {sign}{} {}, fitted within {} to {}",
+                    "{:<width$}   strength {}: typically {sign}{} to {sign}{} {}, fitted within {} to {}",
                     "", s.param.path, s.typical.0, s.typical.1, s.param.unit, s.fit_bounds.0,
                     s.fit_bounds.1
                 )?;

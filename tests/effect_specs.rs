@@ -2,7 +2,8 @@
 //! is the parameter its accessors read and write, with the unit the name carries.
 
 use pendulab::effects::SPECS;
-use pendulab::params::{unit_of, Params};
+use pendulab::params::path::unit_of;
+use pendulab::params::Params;
 
 #[test]
 fn every_path_names_the_parameter_it_reads_and_writes() {

@@ -17,7 +17,8 @@ use crate::effects::EffectId;
 use crate::measurement::trace_csv;
 pub use crate::measurement::TRACE_COLUMNS;
 use crate::metrics;
-use crate::params::{unit_of, Params};
+use crate::params::path::unit_of;
+use crate::params::Params;
 use crate::presets;
 use crate::sim::{Sample, Simulation};
 

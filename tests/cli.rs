@@ -624,24 +624,23 @@ fn a_record_that_never_moves_is_warned_of_and_scores_no_fit() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `pendulab generate --seed 1` with `args` into `cart.csv` of a temporary directory of its
+/// own (`name`): the directory, to remove, and the file's path.
+fn generated_cart(name: &str, args: &[&str]) -> (std::path::PathBuf, String) {
+    let dir = std::env::temp_dir().join(format!("pendulab-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let path = dir.join("cart.csv").to_str().expect("a path").to_string();
+    let mut command = vec!["generate", "--seed", "1", "--out", path.as_str()];
+    command.extend_from_slice(args);
+    let generated = pendulab(&command);
+    assert!(generated.status.success(), "{generated:?}");
+    (dir, path)
+}
+
 #[test]
 fn design_proposes_the_experiment_that_tells_two_effects_apart() {
-    let dir = std::env::temp_dir().join(format!("pendulab-design-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("a temporary directory");
-    let path = dir.join("cart.csv");
-    let path = path.to_str().expect("a path");
-    let generated = pendulab(&[
-        "generate",
-        "--hidden",
-        "backlash",
-        "--seed",
-        "1",
-        "--seconds",
-        "10",
-        "--out",
-        path,
-    ]);
-    assert!(generated.status.success());
+    let (dir, path) = generated_cart("design", &["--hidden", "backlash", "--seconds", "10"]);
+    let path = path.as_str();
     let designed = stdout_json(&[
         "design",
         path,
@@ -666,21 +665,12 @@ fn design_proposes_the_experiment_that_tells_two_effects_apart() {
 
 #[test]
 fn the_two_places_of_the_play_are_designed_apart_with_the_worm_s_lock_in_both_models() {
-    let dir = std::env::temp_dir().join(format!("pendulab-places-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("a temporary directory");
-    let path = dir.join("cart.csv");
-    let path = path.to_str().expect("a path");
     // Several effects hidden at once, by their ids.
-    let generated = pendulab(&[
-        "generate",
-        "--hidden",
-        "worm_self_locking,backlash_before_worm",
-        "--seed",
-        "1",
-        "--out",
-        path,
-    ]);
-    assert!(generated.status.success(), "{generated:?}");
+    let (dir, path) = generated_cart(
+        "places",
+        &["--hidden", "worm_self_locking,backlash_before_worm"],
+    );
+    let path = path.as_str();
     let designed = stdout_json(&[
         "design",
         path,

@@ -37,6 +37,18 @@ fn below_their_baseline(diagnosis: &Diagnosis) -> Vec<String> {
     worse
 }
 
+/// The first step fitted every candidate but `left_out`.
+fn fitted_all_but(diagnosis: &Diagnosis, left_out: EffectId) {
+    let fitted: Vec<EffectId> = diagnosis.candidates.iter().map(|c| c.effect).collect();
+    for effect in CANDIDATES {
+        assert_eq!(
+            fitted.contains(&effect),
+            effect != left_out,
+            "{effect}: {fitted:?}"
+        );
+    }
+}
+
 #[test]
 fn no_candidate_of_any_effect_fits_worse_than_the_baseline_it_extends() {
     // A cart with nothing hidden and one with backlash: every candidate effect of the thesis's
@@ -46,11 +58,7 @@ fn no_candidate_of_any_effect_fits_worse_than_the_baseline_it_extends() {
         let (_, record) = generate(hidden, 3, 12.0).expect("a run");
         let diagnosis =
             diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
-        let fitted: Vec<EffectId> = diagnosis.candidates.iter().map(|c| c.effect).collect();
-        for effect in CANDIDATES {
-            let expected = effect != EffectId::BacklashBeforeWorm;
-            assert_eq!(fitted.contains(&effect), expected, "{effect}: {fitted:?}");
-        }
+        fitted_all_but(&diagnosis, EffectId::BacklashBeforeWorm);
         let worse = below_their_baseline(&diagnosis);
         assert!(worse.is_empty(), "{hidden:?}: {worse:?}");
     }
@@ -65,11 +73,7 @@ fn no_candidate_of_any_effect_fits_worse_than_the_baseline_it_extends() {
     let mut model = white_box_model(&record);
     model.effects.set_enabled(EffectId::WormSelfLocking, true);
     let diagnosis = diagnose(&model, &record, &FitOptions::default()).expect("runs");
-    let fitted: Vec<EffectId> = diagnosis.candidates.iter().map(|c| c.effect).collect();
-    for effect in CANDIDATES {
-        let expected = effect != EffectId::WormSelfLocking;
-        assert_eq!(fitted.contains(&effect), expected, "{effect}: {fitted:?}");
-    }
+    fitted_all_but(&diagnosis, EffectId::WormSelfLocking);
     let worse = below_their_baseline(&diagnosis);
     assert!(worse.is_empty(), "self-locking: {worse:?}");
 }

@@ -72,41 +72,23 @@ impl Effects {
     /// switching one off that is not on changes nothing.
     pub fn set_enabled(&mut self, effect: EffectId, enabled: bool) {
         match effect {
-            EffectId::BatterySag => {
+            EffectId::BatterySag | EffectId::BatterySagPwm => {
+                let driver = if effect == EffectId::BatterySag {
+                    BatteryDriver::Linear
+                } else {
+                    BatteryDriver::Pwm
+                };
                 let battery = &mut self.battery_sag;
-                set_variant(
-                    &mut battery.enabled,
-                    &mut battery.driver,
-                    BatteryDriver::Linear,
-                    enabled,
-                );
+                set_variant(&mut battery.enabled, &mut battery.driver, driver, enabled);
             }
-            EffectId::BatterySagPwm => {
-                let battery = &mut self.battery_sag;
-                set_variant(
-                    &mut battery.enabled,
-                    &mut battery.driver,
-                    BatteryDriver::Pwm,
-                    enabled,
-                );
-            }
-            EffectId::Backlash => {
+            EffectId::Backlash | EffectId::BacklashBeforeWorm => {
+                let location = if effect == EffectId::Backlash {
+                    BacklashLocation::AfterWorm
+                } else {
+                    BacklashLocation::BeforeWorm
+                };
                 let play = &mut self.backlash;
-                set_variant(
-                    &mut play.enabled,
-                    &mut play.location,
-                    BacklashLocation::AfterWorm,
-                    enabled,
-                );
-            }
-            EffectId::BacklashBeforeWorm => {
-                let play = &mut self.backlash;
-                set_variant(
-                    &mut play.enabled,
-                    &mut play.location,
-                    BacklashLocation::BeforeWorm,
-                    enabled,
-                );
+                set_variant(&mut play.enabled, &mut play.location, location, enabled);
             }
             _ => *self.flag_mut(effect) = enabled,
         }

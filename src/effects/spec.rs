@@ -105,6 +105,17 @@ const DEAD_ZONE_THRESHOLD: ParamSpec = param!("effects.dead_zone.threshold_v", "
 /// effects.backlash.play_m, a strength and a slider alike.
 const BACKLASH_PLAY: ParamSpec = param!("effects.backlash.play_m", "m", |e| e.backlash.play_m);
 
+/// The play's strength, the same at either of its places; a bundled mystery cart, of the
+/// thesis's kind, may hide the play at the worm's mesh.
+const BACKLASH_STRENGTH: Strength = Strength {
+    param: BACKLASH_PLAY,
+    typical: (0.8e-3, 2.5e-3),
+    signed: false,
+    fit_bounds: (5e-5, 5e-3),
+    fit_log: true,
+    mystery: true,
+};
+
 /// effects.angle_offset.offset_rad, a strength and a slider alike.
 const ANGLE_OFFSET: ParamSpec = param!("effects.angle_offset.offset_rad", "rad", |e| e
     .angle_offset
@@ -155,14 +166,7 @@ pub const SPECS: [EffectSpec; 14] = [
         label: "backlash",
         physics: "play between the worm and the gear: the motor runs free on each reversal, \
                   then the worm strikes the gear with a torque peak (section 3.6, Figure 3.5)",
-        strength: Some(Strength {
-            param: BACKLASH_PLAY,
-            typical: (0.8e-3, 2.5e-3),
-            signed: false,
-            fit_bounds: (5e-5, 5e-3),
-            fit_log: true,
-            mystery: true,
-        }),
+        strength: Some(BACKLASH_STRENGTH),
         distinct_only_with: None,
         sliders: &[Slider {
             label: "backlash play (m)",
@@ -178,12 +182,8 @@ pub const SPECS: [EffectSpec; 14] = [
                   while the motor crosses the play, so the cart stops each time the motor lets \
                   go and cannot be pushed across the play (section 3.6)",
         strength: Some(Strength {
-            param: BACKLASH_PLAY,
-            typical: (0.8e-3, 2.5e-3),
-            signed: false,
-            fit_bounds: (5e-5, 5e-3),
-            fit_log: true,
             mystery: false,
+            ..BACKLASH_STRENGTH
         }),
         distinct_only_with: Some(EffectId::WormSelfLocking),
         sliders: &[],

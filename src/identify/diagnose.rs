@@ -392,19 +392,21 @@ impl DiagnoseSession {
             .distinct_only_with
             .and_then(|partner| partner.spec().strength)
             .filter(|_| !first_step);
+        let reset_partner;
         let second_base = match partner_strength {
             Some(strength) => {
                 let mut base = baseline.result.params.clone();
                 let default = (strength.param.read)(&Effects::default());
                 (strength.param.write)(&mut base.effects, default);
-                base
+                reset_partner = base;
+                &reset_partner
             }
-            None => self.model.clone(),
+            None => &self.model,
         };
         CandidateFit::new(
             effect,
             &baseline.result.params,
-            &second_base,
+            second_base,
             &self.free,
             first_step || partner_strength.is_some(),
             &self.record,

@@ -6,8 +6,10 @@
 use pendulab::effects::EffectId;
 use pendulab::identify::design::{design_between, DesignSearch};
 use pendulab::identify::diagnose::{diagnose, Candidate, DiagnoseSession, Diagnosis};
-use pendulab::identify::fit::FitOptions;
-use pendulab::identify::generate::{generate, generate_hiding};
+use pendulab::identify::fit::{effect_free_on, FitOptions};
+use pendulab::identify::generate::{
+    generate, generate_hiding, mystery_params, record_turning_down,
+};
 use pendulab::identify::predict::Fits;
 use pendulab::identify::{white_box_model, CANDIDATES};
 use proptest::prelude::*;
@@ -318,4 +320,46 @@ fn the_play_before_a_self_locking_worm_is_told_from_the_play_after_it() {
             "{place} seed {seed}: play {play_m} m for {truth_m} m"
         );
     }
+}
+
+/// A candidate's "off" is where its effect is nearest to absent within its bounds: for tire
+/// slip the most grip searched (the upper bound), not the least. The more grip, the nearer the
+/// run comes to the same cart's run without slip (same seed: the same noise and excitation);
+/// at the least grip the cart cannot even be kept up.
+#[test]
+fn a_tire_at_its_off_grip_runs_nearest_a_cart_without_slip() {
+    let seed = 1;
+    let cart = mystery_params(None, seed).expect("a cart");
+    let (_, without) = record_turning_down(cart.clone(), seed, 10.0).expect("records");
+    let grip = effect_free_on(EffectId::TireSlip, &cart.params).expect("a strength")[0];
+    // The largest position deviation from the cart without slip, m; infinite where the cart
+    // cannot be kept up at all.
+    let deviation = |value: f64| {
+        let mut slipping = cart.clone();
+        slipping
+            .params
+            .effects
+            .set_enabled(EffectId::TireSlip, true);
+        grip.set(&mut slipping.params, value);
+        record_turning_down(slipping, seed, 10.0).map_or(f64::INFINITY, |(_, record)| {
+            record
+                .position_m
+                .iter()
+                .zip(&without.position_m)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        })
+    };
+    assert_eq!(grip.off_value(), grip.hi);
+    let typical = EffectId::TireSlip
+        .spec()
+        .strength
+        .expect("a strength")
+        .typical;
+    let grips = [grip.lo, typical.0, typical.1, grip.off_value()];
+    let deviations = grips.map(deviation);
+    assert!(
+        deviations.windows(2).all(|d| d[1] < d[0]) && deviations[3].is_finite(),
+        "largest position deviations {deviations:?} m at the grips {grips:?}"
+    );
 }

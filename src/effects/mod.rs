@@ -15,4 +15,6 @@ pub use kinds::{
     CoulombFriction, DeadZone, Effects, InputDelay, PivotFriction, Quantization, SensorNoise,
     TireSlip, WormSelfLocking,
 };
-pub use spec::{EffectSpec, ParamSpec, Slider, Strength, CANDIDATES, MYSTERY_SECRETS, SPECS};
+pub use spec::{
+    Absent, EffectSpec, ParamSpec, Slider, Strength, CANDIDATES, MYSTERY_SECRETS, SPECS,
+};

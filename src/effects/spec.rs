@@ -30,6 +30,16 @@ impl std::fmt::Debug for ParamSpec {
     }
 }
 
+/// Where an effect's strength leaves it nearest to absent, within the bounds a fit searches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Absent {
+    /// At zero, or at the bound nearest zero: a play, a friction, a delay, an offset.
+    NearZero,
+    /// At the upper bound: a coefficient of grip, whose effect (the slip) fades as it grows
+    /// and is gone once the grip exceeds what the run ever asks of it.
+    AtUpperBound,
+}
+
 /// The parameter that sets an effect's strength: what a fit estimates and a mystery cart
 /// draws.
 #[derive(Clone, Copy, Debug)]
@@ -48,6 +58,8 @@ pub struct Strength {
     pub fit_log: bool,
     /// Whether a bundled mystery cart, a cart of the thesis's kind, may hide it.
     pub mystery: bool,
+    /// Where in `fit_bounds` the effect is nearest to absent (a diagnosis's "off").
+    pub absent: Absent,
 }
 
 /// A parameter the app offers as a slider.
@@ -114,6 +126,7 @@ const BACKLASH_STRENGTH: Strength = Strength {
     fit_bounds: (5e-5, 5e-3),
     fit_log: true,
     mystery: true,
+    absent: Absent::NearZero,
 };
 
 /// effects.angle_offset.offset_rad, a strength and a slider alike.
@@ -152,6 +165,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (0.005, 0.5),
             fit_log: true,
             mystery: true,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[Slider {
@@ -183,6 +197,7 @@ pub const SPECS: [EffectSpec; 14] = [
                   go and cannot be pushed across the play (section 3.6)",
         strength: Some(Strength {
             mystery: false,
+            absent: Absent::NearZero,
             ..BACKLASH_STRENGTH
         }),
         distinct_only_with: Some(EffectId::WormSelfLocking),
@@ -203,6 +218,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (-0.95, -0.02),
             fit_log: false,
             mystery: true,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[],
@@ -230,6 +246,8 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (0.05, 1.5),
             fit_log: true,
             mystery: true,
+            // The slip fades as the grip grows: off is the most grip searched.
+            absent: Absent::AtUpperBound,
         }),
         distinct_only_with: None,
         sliders: &[Slider {
@@ -270,6 +288,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (0.01, 4.0),
             fit_log: true,
             mystery: true,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[],
@@ -298,6 +317,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (1e-5, 3e-2),
             fit_log: true,
             mystery: true,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[Slider {
@@ -329,6 +349,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (-0.06, 0.06),
             fit_log: false,
             mystery: true,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[Slider {
@@ -351,6 +372,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (0.05, 10.0),
             fit_log: true,
             mystery: true,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[],
@@ -369,6 +391,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (0.05, 10.0),
             fit_log: true,
             mystery: false,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[],
@@ -410,6 +433,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (2e-4, 3e-2),
             fit_log: true,
             mystery: true,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[Slider {
@@ -432,6 +456,7 @@ pub const SPECS: [EffectSpec; 14] = [
             fit_bounds: (-1.0, 1.0),
             fit_log: false,
             mystery: false,
+            absent: Absent::NearZero,
         }),
         distinct_only_with: None,
         sliders: &[Slider {

@@ -17,23 +17,12 @@ use super::IdentifyError;
 /// Grid points over a strength parameter's bounds before the local search.
 const GRID_POINTS: usize = 6;
 
-/// The strength at which an effect is nearest to absent within its search bounds: zero
-/// where the bounds hold it (an offset, a push), else the bound nearest zero.
-pub(crate) fn off_value(strength: &FreeParam) -> f64 {
-    if strength.lo <= 0.0 && strength.hi >= 0.0 {
-        0.0
-    } else if strength.lo.abs() < strength.hi.abs() {
-        strength.lo
-    } else {
-        strength.hi
-    }
-}
-
 /// A candidate's fit, and its prediction at the fitted values (for the next step's signatures).
 pub(crate) type Fitted = (FitResult, Option<Prediction>);
 
 enum Phase {
-    /// Trying strengths on a grid: `point` of [`GRID_POINTS`] and the "off" value last, its
+    /// Trying strengths on a grid: `point` of [`GRID_POINTS`] and the "off" value last (where
+    /// a search can start from it, [`FreeParam::off_is_a_start`]), its
     /// prediction `run` under way, the `best` (cost, strength) so far.
     Grid {
         start: Box<Params>,
@@ -184,10 +173,12 @@ impl CandidateFit {
         mut best: (f64, f64),
     ) -> Result<Phase, IdentifyError> {
         let main = self.free[0];
+        // The off value ends the grid where a search can start from it.
+        let points = GRID_POINTS + usize::from(main.off_is_a_start());
         let value = if point < GRID_POINTS {
             main.at_fraction((point as f64 + 0.5) / GRID_POINTS as f64)
         } else {
-            off_value(&main)
+            main.off_value()
         };
         let run = match run {
             Some(run) => Some(run),
@@ -218,7 +209,7 @@ impl CandidateFit {
                 best = (cost, value);
             }
         }
-        if point < GRID_POINTS {
+        if point + 1 < points {
             return Ok(Phase::Grid {
                 start,
                 point: point + 1,

@@ -460,7 +460,7 @@ impl DiagnoseSession {
         let (fitted, prediction) = if at_off {
             let mut off = baseline.result.clone();
             let main = strength[0];
-            let value = super::candidate::off_value(&main);
+            let value = main.off_value();
             off.fitted.insert(
                 0,
                 FittedParam {

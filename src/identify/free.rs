@@ -4,7 +4,7 @@
 //! estimates), and each effect's strength with the bounds of its specification, widened for a
 //! rig bigger than the thesis's cart ([`effect_free_on`]).
 
-use crate::effects::{EffectId, ParamSpec, Strength};
+use crate::effects::{Absent, EffectId, ParamSpec, Strength};
 use crate::params::Params;
 use crate::rig::Rig;
 
@@ -24,11 +24,11 @@ pub struct FreeParam {
 }
 
 /// Where a free parameter is read and written: in the parameters, or an effect's strength
-/// (with its partners) as its specification says.
+/// (with its partners, and where it leaves the effect absent) as its specification says.
 #[derive(Clone, Copy)]
 enum Access {
     Params(fn(&Params) -> f64, fn(&mut Params, f64)),
-    Effect(ParamSpec),
+    Effect(ParamSpec, Absent),
 }
 
 impl std::fmt::Debug for FreeParam {
@@ -48,19 +48,39 @@ impl FreeParam {
             lo,
             hi,
             log: strength.fit_log,
-            access: Access::Effect(strength.param),
+            access: Access::Effect(strength.param, strength.absent),
         }
     }
 
     /// Whether this is an effect's strength (not a white-box parameter of the rig).
     pub fn is_effect_strength(&self) -> bool {
-        matches!(self.access, Access::Effect(_))
+        matches!(self.access, Access::Effect(..))
+    }
+
+    /// The value at which the effect this strength sets is nearest to absent within the
+    /// bounds: zero where they hold it (an offset, a push), the upper bound for a grip
+    /// ([`Absent::AtUpperBound`]), else the bound nearest zero. A white-box parameter has no
+    /// "off"; its lower bound stands in.
+    pub fn off_value(&self) -> f64 {
+        match self.access {
+            Access::Effect(_, Absent::AtUpperBound) => self.hi,
+            _ if self.lo <= 0.0 && self.hi >= 0.0 => 0.0,
+            _ if self.lo.abs() < self.hi.abs() => self.lo,
+            _ => self.hi,
+        }
+    }
+
+    /// Whether a search can start from [`FreeParam::off_value`]: not where the effect is
+    /// absent over a whole range ([`Absent::AtUpperBound`]: a grip the run never exceeds,
+    /// where the cost is flat in the strength and the search could not leave it).
+    pub fn off_is_a_start(&self) -> bool {
+        !matches!(self.access, Access::Effect(_, Absent::AtUpperBound))
     }
 
     pub fn value(&self, params: &Params) -> f64 {
         match self.access {
             Access::Params(read, _) => read(params),
-            Access::Effect(param) => (param.read)(&params.effects),
+            Access::Effect(param, _) => (param.read)(&params.effects),
         }
     }
 
@@ -68,7 +88,7 @@ impl FreeParam {
         let value = value.clamp(self.lo, self.hi);
         match self.access {
             Access::Params(_, write) => write(params, value),
-            Access::Effect(param) => (param.write)(&mut params.effects, value),
+            Access::Effect(param, _) => (param.write)(&mut params.effects, value),
         }
     }
 

@@ -170,9 +170,9 @@ pub fn record_run(
     let mut simulation = Simulation::new(cart.params.clone(), seed)
         .map_err(|e| IdentifyError::Simulation(e.to_string()))?;
     let samples = simulation.run(duration_secs);
-    if let Some(ended) = simulation.status().ended_at_secs() {
+    if simulation.status().ended_at_secs().is_some() {
         return Err(IdentifyError::Simulation(format!(
-            "the cart did not stay balanced: {} at {ended:.2} s",
+            "the cart did not stay balanced: {}",
             simulation.status()
         )));
     }

@@ -197,7 +197,6 @@ pub const SPECS: [EffectSpec; 14] = [
                   go and cannot be pushed across the play (section 3.6)",
         strength: Some(Strength {
             mystery: false,
-            absent: Absent::NearZero,
             ..BACKLASH_STRENGTH
         }),
         distinct_only_with: Some(EffectId::WormSelfLocking),

@@ -58,9 +58,9 @@ impl FreeParam {
     }
 
     /// The value at which the effect this strength sets is nearest to absent within the
-    /// bounds: zero where they hold it (an offset, a push), the upper bound for a grip
-    /// ([`Absent::AtUpperBound`]), else the bound nearest zero. A white-box parameter has no
-    /// "off"; its lower bound stands in.
+    /// bounds: the upper bound for a grip ([`Absent::AtUpperBound`]), else zero where the
+    /// bounds hold it (an offset, a push), else the bound nearest zero. Meant for a strength;
+    /// a white-box parameter, which has no "off", gets the same zero-or-nearest rule.
     pub fn off_value(&self) -> f64 {
         match self.access {
             Access::Effect(_, Absent::AtUpperBound) => self.hi,

@@ -386,7 +386,7 @@ fn no_diagnosis_step_does_more_than_its_share_of_work() {
     let (_, record) = generate(Some(EffectId::TireSlip), 12, 20.0).expect("a balanced run");
     let options = FitOptions::default();
     let horizon = horizon_samples(&record, options.horizon_secs);
-    let limit = STEP_SAMPLE_RUNS + 5 * horizon;
+    let limit = STEP_SAMPLE_RUNS + 4 * horizon;
     let mut session =
         DiagnoseSession::new(&white_box_model(&record), &record, &options).expect("session");
     let (mut steps, mut largest, mut largest_refining, mut before) =

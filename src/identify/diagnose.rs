@@ -222,6 +222,12 @@ impl DiagnoseSession {
             (model.clone(), record.clone())
         };
         let (model, record) = (&model, &record);
+        // The candidates are ranked by their costs: a search may end within its tolerance
+        // without the retries that could not take it further.
+        let options = &FitOptions {
+            short_retry_ends: true,
+            ..options.clone()
+        };
         let free = white_box_free(&record.rig);
         let baseline = FitSession::new(model, &free, record, options)?;
         Ok(Self {
@@ -416,25 +422,40 @@ impl DiagnoseSession {
 
     /// Runs the session to its end, the candidates of each step on `threads` threads at once
     /// (each candidate's fit is its own; they are told in the order [`DiagnoseSession::step`]
-    /// tells them, so the diagnosis is the same as stepping through it).
+    /// tells them, so the diagnosis is the same as stepping through it), and the baseline's
+    /// fit, the noise levels' search and the prediction-error fit with their independent
+    /// predictions (a Jacobian's columns, a pass's grid) on as many.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn run_on_threads(&mut self, threads: usize) -> Result<(), IdentifyError> {
         loop {
             let stage = std::mem::replace(&mut self.stage, Stage::Done);
             let first = match stage {
                 Stage::Candidate(fit) => *fit,
-                Stage::Done => return Ok(()),
-                one_at_a_time => {
-                    self.stage = one_at_a_time;
+                Stage::Noise { mut search, last } => {
+                    search.run_on_threads(&self.record, threads)?;
+                    self.sample_runs += search.sample_runs();
+                    self.stage = self.prediction_fit(&search.params(), last)?;
+                    continue;
+                }
+                Stage::Baseline(mut session) => {
+                    session.run_on_threads(threads);
+                    self.stage = Stage::Baseline(session);
                     self.step()?;
                     continue;
                 }
+                Stage::Predicting { mut session, last } => {
+                    session.run_on_threads(threads);
+                    self.stage = Stage::Predicting { session, last };
+                    self.step()?;
+                    continue;
+                }
+                Stage::Done => return Ok(()),
             };
             let mut fits = vec![first];
             while let Some(effect) = self.pending.pop() {
                 fits.push(self.candidate_fit(effect)?);
             }
-            for result in run_all(fits, threads.max(1)) {
+            for result in super::map_on_threads(fits, threads, CandidateFit::run) {
                 let (effect, fitted, runs) = result?;
                 self.sample_runs += runs;
                 self.add_candidate(effect, fitted)?;
@@ -617,35 +638,6 @@ impl DiagnoseSession {
             summary,
         });
     }
-}
-
-/// Runs every fit of `fits` to its end on up to `threads` threads, each taking the next fit
-/// not yet taken; the results in the order of `fits`.
-#[cfg(not(target_arch = "wasm32"))]
-fn run_all(
-    fits: Vec<CandidateFit>,
-    threads: usize,
-) -> Vec<Result<(EffectId, super::candidate::Fitted, usize), IdentifyError>> {
-    let count = fits.len();
-    let queue = std::sync::Mutex::new(fits.into_iter().enumerate());
-    let done = std::sync::Mutex::new(Vec::with_capacity(count));
-    std::thread::scope(|scope| {
-        for _ in 0..threads.min(count) {
-            scope.spawn(|| loop {
-                let next = queue.lock().ok().and_then(|mut q| q.next());
-                let Some((index, fit)) = next else {
-                    break;
-                };
-                let result = fit.run();
-                if let Ok(mut done) = done.lock() {
-                    done.push((index, result));
-                }
-            });
-        }
-    });
-    let mut done = done.into_inner().unwrap_or_default();
-    done.sort_by_key(|(index, _)| *index);
-    done.into_iter().map(|(_, result)| result).collect()
 }
 
 #[cfg(test)]

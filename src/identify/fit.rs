@@ -50,6 +50,14 @@ pub struct FitOptions {
     pub tolerance: f64,
     /// The error the fit minimizes. Default the segment fit.
     pub criterion: Criterion,
+    /// Whether a search ends where its retry after a rejected step would move less than the
+    /// tolerance ([`LeastSquaresOptions::short_retry_ends`]: the same point to within the
+    /// tolerance, without the predictions of the retries). Default off: a fit for a model
+    /// takes every retry, because on the closed loop's rough cost the point where one search
+    /// stops decides where the next starts (with the rule, the replay fit of the shared real
+    /// run ended at x 84.0 % and φ 30.8 %, below the 86 % and 37 % `tests/real_replay.rs`
+    /// asks). A diagnosis, which compares its candidates' costs, turns it on.
+    pub short_retry_ends: bool,
 }
 
 /// The error a fit minimizes.
@@ -83,6 +91,7 @@ impl Default for FitOptions {
             max_iterations: 20,
             tolerance: 1e-4,
             criterion: Criterion::SegmentFit,
+            short_retry_ends: false,
         }
     }
 }
@@ -181,7 +190,7 @@ impl Weighting {
 /// Work of one [`FitSession::step`] (and of a diagnosis's), sample-runs (see
 /// [`SegmentRun::sample_runs`]): a quarter of a plain 20 s prediction at 100 Hz, about
 /// 0.5 ms natively and 1 to 3 ms in the browser, so that a frame's budget can be kept to a few
-/// milliseconds whatever the model (a step finishes its last segment, up to 5 x horizon more).
+/// milliseconds whatever the model (a step finishes its last segment, up to 4 x horizon more).
 pub const STEP_SAMPLE_RUNS: usize = 500;
 
 const JACOBIAN_STEP_U: f64 = 0.02;
@@ -312,6 +321,7 @@ impl FitSession {
                         _ => JACOBIAN_STEP_U,
                     },
                 },
+                short_retry_ends: options.short_retry_ends,
             },
         );
         Ok(Self {
@@ -393,20 +403,106 @@ impl FitSession {
     /// The replay at `u` and its residuals, in one go; a replay whose run ended early counts
     /// as one failed segment (its held values still steer the search).
     fn evaluate_replay(&mut self, u: &DVector<f64>) -> Evaluation {
-        let Ok(replayed) =
-            super::replay::replay(&apply(&self.base, &self.free, u), &self.record, 0)
-        else {
+        let Some(prediction) = self.replayed(u) else {
             return Evaluation::Failed;
         };
         self.sample_runs += self.record.len();
-        let prediction = Prediction {
+        self.evaluated(prediction)
+    }
+
+    /// The replay at `u` as a prediction.
+    fn replayed(&self, u: &DVector<f64>) -> Option<Prediction> {
+        let replayed =
+            super::replay::replay(&apply(&self.base, &self.free, u), &self.record, 0).ok()?;
+        Some(Prediction {
             position_m: replayed.position_m,
             angle_rad: replayed.angle_rad,
             horizon_samples: self.record.len(),
             failed_segments: usize::from(replayed.status.ended_at_secs().is_some()),
             sensitivities: None,
+        })
+    }
+
+    /// The prediction at `u` in one go, as [`FitSession::evaluate`] would make it over its
+    /// steps (reusing the current point's sensitivities if `reuse`), and its work in
+    /// sample-runs; `None` where the model cannot predict. Changes nothing, so that several
+    /// points can be predicted at once.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn predicted_whole(&self, u: &DVector<f64>, reuse: bool) -> (Option<Evaluated>, usize) {
+        let params = apply(&self.base, &self.free, u);
+        let (prediction, sample_runs) = match self.criterion {
+            Criterion::SegmentFit => {
+                let Ok(mut run) = SegmentRun::new(&params, &self.record, self.horizon) else {
+                    return (None, 0);
+                };
+                let reused = self
+                    .current
+                    .as_ref()
+                    .and_then(|c| c.sensitivities.as_ref())
+                    .filter(|_| reuse);
+                run.advance(&self.record, reused, usize::MAX);
+                let sample_runs = run.sample_runs();
+                (run.finish(), sample_runs)
+            }
+            Criterion::Prediction => {
+                let Ok(mut run) = PredictionRun::new(&params, &self.record, self.horizon) else {
+                    return (None, 0);
+                };
+                while !run.advance(&self.record, usize::MAX) {}
+                let sample_runs = run.sample_runs();
+                (run.finish(), sample_runs)
+            }
+            Criterion::Replay => match self.replayed(u) {
+                Some(prediction) => (prediction, self.record.len()),
+                None => return (None, 0),
+            },
         };
-        self.evaluated(prediction)
+        match self.evaluated(prediction) {
+            Evaluation::Done(evaluated) => (Some(evaluated), sample_runs),
+            Evaluation::Running | Evaluation::Failed => (None, sample_runs),
+        }
+    }
+
+    /// Runs the session to its end as [`FitSession::step`] does, with the predictions of each
+    /// Jacobian's columns (the search's and the covariance's) made on `threads` threads at
+    /// once: the same fit in less time, natively.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn run_on_threads(&mut self, threads: usize) {
+        loop {
+            let points = match &self.phase {
+                _ if self.in_flight.is_some() => Vec::new(),
+                Phase::Search => self.search.pending_columns(),
+                Phase::Covariance { inside, columns } => inside[columns.len()..]
+                    .iter()
+                    .map(|&i| self.covariance_point(i))
+                    .collect(),
+                Phase::Done => return,
+            };
+            if points.is_empty() {
+                self.step();
+                continue;
+            }
+            let searching = matches!(self.phase, Phase::Search);
+            let predicted =
+                super::map_on_threads(points, threads, |u| self.predicted_whole(&u, true));
+            for (evaluated, sample_runs) in predicted {
+                self.sample_runs += sample_runs;
+                let phase = std::mem::replace(&mut self.phase, Phase::Done);
+                self.phase = match (phase, evaluated) {
+                    (Phase::Search, evaluated) => self.tell_search(evaluated),
+                    (Phase::Covariance { inside, columns }, Some(column)) => {
+                        self.tell_covariance(inside, columns, column)
+                    }
+                    (Phase::Covariance { .. } | Phase::Done, _) => Phase::Done,
+                };
+                // A column the search could not use ends it: the rest are not told.
+                if matches!(self.phase, Phase::Search) != searching
+                    || matches!(self.phase, Phase::Done)
+                {
+                    break;
+                }
+            }
+        }
     }
 
     /// A finished prediction and its weighted residuals; failed where they are not finite.
@@ -479,6 +575,12 @@ impl FitSession {
             Evaluation::Done(evaluated) => Some(evaluated),
             Evaluation::Failed => None,
         };
+        self.tell_search(evaluated)
+    }
+
+    /// Tells the search the prediction it asked for (`None` where the model could not
+    /// predict), and moves on.
+    fn tell_search(&mut self, evaluated: Option<Evaluated>) -> Phase {
         let (residuals, prediction) = match evaluated {
             Some(Evaluated { r, prediction }) => (Some((r, None)), Some(prediction)),
             None => (None, None),
@@ -499,8 +601,9 @@ impl FitSession {
         }
     }
 
-    /// The search has ended: a search that gave up (no lower cost nearby) counts its last
-    /// iteration in the history at the point where it stopped, then the covariance follows.
+    /// The search has ended: a search that gave up (no step taken in its last iteration)
+    /// counts its last iteration in the history at the point where it stopped, then the
+    /// covariance follows.
     fn end_search(&mut self) -> Phase {
         if self.search.gave_up() {
             if let Some(fits) = self.fits() {
@@ -528,36 +631,50 @@ impl FitSession {
         }
     }
 
-    fn step_covariance(&mut self, inside: Vec<usize>, mut columns: Vec<DVector<f64>>) -> Phase {
+    fn step_covariance(&mut self, inside: Vec<usize>, columns: Vec<DVector<f64>>) -> Phase {
+        let shifted = self.covariance_point(inside[columns.len()]);
+        match self.evaluate(&shifted, true) {
+            Evaluation::Running => Phase::Covariance { inside, columns },
+            Evaluation::Failed => Phase::Done,
+            Evaluation::Done(column) => self.tell_covariance(inside, columns, column),
+        }
+    }
+
+    /// The point of the covariance's column for parameter `i`.
+    fn covariance_point(&self, i: usize) -> DVector<f64> {
         let mut shifted = self.search.point().clone();
-        shifted[inside[columns.len()]] += JACOBIAN_STEP_U;
-        let evaluation = self.evaluate(&shifted, true);
+        shifted[i] += JACOBIAN_STEP_U;
+        shifted
+    }
+
+    /// Takes the prediction of the covariance's next column; with the last, the standard
+    /// deviations.
+    fn tell_covariance(
+        &mut self,
+        inside: Vec<usize>,
+        mut columns: Vec<DVector<f64>>,
+        column: Evaluated,
+    ) -> Phase {
         let Some(r0) = self.search.residuals() else {
             return Phase::Done;
         };
-        match evaluation {
-            Evaluation::Running => Phase::Covariance { inside, columns },
-            Evaluation::Failed => Phase::Done,
-            Evaluation::Done(column) => {
-                columns.push((column.r - r0) / JACOBIAN_STEP_U);
-                if columns.len() < inside.len() {
-                    return Phase::Covariance { inside, columns };
-                }
-                let jacobian = DMatrix::from_columns(&columns);
-                if let Some(inverse) = (jacobian.transpose() * &jacobian).try_inverse() {
-                    let n = self.record.len();
-                    let tau = self.correlation_time_samples(r0, n);
-                    let dof = (r0.len().saturating_sub(self.free.len())).max(1) as f64;
-                    let variance = r0.norm_squared() / dof * tau;
-                    let mut std_u = vec![f64::NAN; self.free.len()];
-                    for (row, &i) in inside.iter().enumerate() {
-                        std_u[i] = (inverse[(row, row)] * variance).sqrt();
-                    }
-                    self.std_u = Some(std_u);
-                }
-                Phase::Done
-            }
+        columns.push((column.r - r0) / JACOBIAN_STEP_U);
+        if columns.len() < inside.len() {
+            return Phase::Covariance { inside, columns };
         }
+        let jacobian = DMatrix::from_columns(&columns);
+        if let Some(inverse) = (jacobian.transpose() * &jacobian).try_inverse() {
+            let n = self.record.len();
+            let tau = self.correlation_time_samples(r0, n);
+            let dof = (r0.len().saturating_sub(self.free.len())).max(1) as f64;
+            let variance = r0.norm_squared() / dof * tau;
+            let mut std_u = vec![f64::NAN; self.free.len()];
+            for (row, &i) in inside.iter().enumerate() {
+                std_u[i] = (inverse[(row, row)] * variance).sqrt();
+            }
+            self.std_u = Some(std_u);
+        }
+        Phase::Done
     }
 
     /// The residuals' correlation time, samples: the mean of the two outputs'.
@@ -649,5 +766,9 @@ pub fn fit(
     record: &Record,
     options: &FitOptions,
 ) -> Result<FitResult, IdentifyError> {
-    FitSession::new(params, free, record, options)?.run()
+    let mut session = FitSession::new(params, free, record, options)?;
+    #[cfg(not(target_arch = "wasm32"))]
+    session.run_on_threads(std::thread::available_parallelism().map_or(1, |n| n.get()));
+    while session.step() {}
+    session.result()
 }

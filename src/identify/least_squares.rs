@@ -12,8 +12,13 @@
 //! computed) multiplies λ by 4 and is tried again within the same iteration. Converged when an
 //! iteration lowers the cost by less than `tolerance` relative, or moves the point by less
 //! than `tolerance` relative to |u| + 1, or the cost is zero to rounding (ε² of the
-//! start's); it gives up (converged at the resolution it can see)
-//! when λ passes 10⁸ without a lower cost. Left out: MINPACK's trust-region radius and its
+//! start's). It gives up (converged at the resolution it can see) when λ passes 10⁸ without a
+//! lower cost. Where asked (`short_retry_ends`), a shorter step tried after a rejected one is
+//! first measured: one shorter than `tolerance` relative to |u| + 1 (MINPACK's `xtol` test;
+//! Moré, Garbow and Hillstrom, *User guide for MINPACK-1*, 1980) ends the search converged at
+//! the current point without predicting there, for the retries it skips could only end it
+//! within that distance (taken, such a step meets the step test; rejected, the next is shorter
+//! still), where the damping alone would take up to about 18 more predictions. Left out: MINPACK's trust-region radius and its
 //! QR-based step, which solve badly scaled problems in fewer evaluations; the tests below run
 //! the `levenberg-marquardt` crate's (MINPACK's) test problems and reach the minima it
 //! reports.
@@ -42,6 +47,9 @@ pub struct LeastSquaresOptions {
     /// Relative tolerance on the cost and on the step.
     pub tolerance: f64,
     pub jacobian: JacobianSource,
+    /// Whether a retry shorter than the step tolerance ends the search (see the module's
+    /// text): the same result to within the tolerance, in fewer evaluations.
+    pub short_retry_ends: bool,
 }
 
 /// Why a point's residuals are asked for.
@@ -114,8 +122,11 @@ pub struct LeastSquares {
     damping: f64,
     iterations: usize,
     evaluations: usize,
-    /// Whether the search ended because no damping found a lower cost.
+    /// Whether the search ended in an iteration without a step: no damping found a lower cost,
+    /// or the next step would have been shorter than the tolerance.
     stuck: bool,
+    /// Whether a step of this iteration has been rejected (the next is a shorter retry).
+    retrying: bool,
     /// ||r||² at the start.
     start_cost: f64,
     state: SearchState,
@@ -136,6 +147,7 @@ impl LeastSquares {
             iterations: 0,
             evaluations: 0,
             stuck: false,
+            retrying: false,
             start_cost: f64::INFINITY,
             state: SearchState::Running,
             phase: Phase::Start,
@@ -170,7 +182,8 @@ impl LeastSquares {
         self.evaluations
     }
 
-    /// Whether the search ended because no damping found a lower cost.
+    /// Whether the search ended in an iteration without a step: no damping found a lower cost,
+    /// or the next step would have been shorter than the tolerance.
     pub fn gave_up(&self) -> bool {
         self.stuck
     }
@@ -188,14 +201,10 @@ impl LeastSquares {
             ),
             Phase::Columns { columns } => {
                 let j = columns.len();
-                let mut shifted = self.u.clone();
-                if let JacobianSource::ForwardDifference { step } = self.options.jacobian {
-                    shifted[j] += step;
-                }
                 (
                     Phase::Columns { columns },
                     Request::Residuals {
-                        at: shifted,
+                        at: self.column_point(j),
                         purpose: Purpose::Column(j),
                     },
                 )
@@ -224,8 +233,30 @@ impl LeastSquares {
         request
     }
 
+    /// The point of the Jacobian's column `j`: the current point shifted by the difference
+    /// step in coordinate `j`.
+    fn column_point(&self, j: usize) -> DVector<f64> {
+        let mut shifted = self.u.clone();
+        if let JacobianSource::ForwardDifference { step } = self.options.jacobian {
+            shifted[j] += step;
+        }
+        shifted
+    }
+
+    /// While the search differences its Jacobian: the points of the columns not yet told, in
+    /// the order it asks for them (a caller that can predict several points at once may
+    /// predict them together, then tell them in this order); otherwise none.
+    pub fn pending_columns(&self) -> Vec<DVector<f64>> {
+        match &self.phase {
+            Phase::Columns { columns } => (columns.len()..self.u.len())
+                .map(|j| self.column_point(j))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// The damped step's point, damping more until the damped system can be solved; `None`
-    /// when it gives up.
+    /// when it gives up, or when a retry would be shorter than the step tolerance.
     fn damped_step(&mut self, jtj: &DMatrix<f64>, gradient: &DVector<f64>) -> Option<DVector<f64>> {
         loop {
             let mut damped = jtj.clone();
@@ -233,6 +264,17 @@ impl LeastSquares {
                 damped[(i, i)] += self.damping * jtj[(i, i)].max(1e-12);
             }
             if let Some(step) = damped.cholesky().map(|c| c.solve(&(-gradient))) {
+                if self.options.short_retry_ends
+                    && self.retrying
+                    && step.norm() <= self.options.tolerance * (self.u.norm() + 1.0)
+                {
+                    self.iterations += 1;
+                    self.stuck = true;
+                    self.state = SearchState::Converged(
+                        "converged (the next step would be shorter than the tolerance)".into(),
+                    );
+                    return None;
+                }
                 return Some(&self.u + step);
             }
             self.damping *= 4.0;
@@ -327,6 +369,7 @@ impl LeastSquares {
                 // relative tests.
                 let zero = r.norm_squared() <= f64::EPSILON * f64::EPSILON * self.start_cost;
                 self.u = point;
+                self.retrying = false;
                 self.damping = (self.damping / 3.0).max(1e-12);
                 self.iterations += 1;
                 self.r = Some(r);
@@ -348,6 +391,7 @@ impl LeastSquares {
             // shorter.
             _ => {
                 self.damping *= 4.0;
+                self.retrying = true;
                 if !self.give_up_if_stuck() {
                     self.phase = Phase::Trial {
                         jtj,
@@ -420,11 +464,17 @@ mod tests {
 
     type Problem = fn(&[f64]) -> (Vec<f64>, Vec<Vec<f64>>);
 
-    fn solve(problem: Problem, start: &[f64], source: JacobianSource) -> LeastSquares {
+    fn solve(
+        problem: Problem,
+        start: &[f64],
+        source: JacobianSource,
+        short_retry_ends: bool,
+    ) -> LeastSquares {
         let options = LeastSquaresOptions {
             max_iterations: 2000,
             tolerance: 1e-14,
             jacobian: source,
+            short_retry_ends,
         };
         LeastSquares::new(DVector::from_column_slice(start), options).run(|u| {
             let (r, rows) = problem(u.as_slice());
@@ -433,21 +483,25 @@ mod tests {
         })
     }
 
-    /// The half cost ½||r||² at the end of the search, with either source of the Jacobian.
-    fn half_costs(problem: Problem, start: &[f64]) -> [f64; 2] {
-        [
+    /// The half cost ½||r||² at the end of the search, with either source of the Jacobian,
+    /// with and without the short retry ending the search.
+    fn half_costs(problem: Problem, start: &[f64]) -> Vec<f64> {
+        let mut half_costs = Vec::new();
+        for source in [
             JacobianSource::Supplied,
             JacobianSource::ForwardDifference { step: 1e-7 },
-        ]
-        .map(|source| {
-            let search = solve(problem, start, source);
-            assert!(
-                !matches!(search.state(), SearchState::Stopped(_)),
-                "{:?}",
-                search.state()
-            );
-            0.5 * search.residuals().map_or(f64::NAN, |r| r.norm_squared())
-        })
+        ] {
+            for short_retry_ends in [false, true] {
+                let search = solve(problem, start, source, short_retry_ends);
+                assert!(
+                    !matches!(search.state(), SearchState::Stopped(_)),
+                    "{:?}",
+                    search.state()
+                );
+                half_costs.push(0.5 * search.residuals().map_or(f64::NAN, |r| r.norm_squared()));
+            }
+        }
+        half_costs
     }
 
     fn assert_reaches(problem: Problem, start: &[f64], minpack_half_cost: f64, name: &str) {
@@ -626,11 +680,55 @@ mod tests {
     }
 
     #[test]
+    fn a_search_at_its_minimum_ends_after_one_rejected_step() {
+        // r = (x - 1, x + 1), least cost 2 at x = 0, where the search starts: its first step
+        // cannot lower the cost, and the shorter retry would move less than the tolerance, so
+        // the search ends without predicting there (damping alone up to 10⁸ would have taken
+        // about 18 more evaluations).
+        let options = LeastSquaresOptions {
+            max_iterations: 100,
+            tolerance: 1e-6,
+            jacobian: JacobianSource::Supplied,
+            short_retry_ends: true,
+        };
+        let search = LeastSquares::new(DVector::from_vec(vec![0.0]), options).run(|u| {
+            Some((
+                DVector::from_vec(vec![u[0] - 1.0, u[0] + 1.0]),
+                Some(DMatrix::from_vec(2, 1, vec![1.0, 1.0])),
+            ))
+        });
+        assert!(
+            matches!(search.state(), SearchState::Converged(words) if words.contains("shorter")),
+            "{:?}",
+            search.state()
+        );
+        assert!(search.gave_up());
+        assert_eq!(search.evaluations(), 2, "the start and one rejected step");
+        assert!((search.residuals().map_or(f64::NAN, |r| r.norm_squared()) - 2.0).abs() < 1e-12);
+        let retrying = LeastSquares::new(
+            DVector::from_vec(vec![0.0]),
+            LeastSquaresOptions {
+                short_retry_ends: false,
+                ..options
+            },
+        )
+        .run(|u| {
+            Some((
+                DVector::from_vec(vec![u[0] - 1.0, u[0] + 1.0]),
+                Some(DMatrix::from_vec(2, 1, vec![1.0, 1.0])),
+            ))
+        });
+        assert!(retrying.evaluations() > 15, "{}", retrying.evaluations());
+        assert_eq!(retrying.point(), search.point());
+    }
+
+    #[test]
     fn residuals_that_cannot_be_computed_stop_the_search_with_words() {
         let options = LeastSquaresOptions {
             max_iterations: 10,
             tolerance: 1e-8,
             jacobian: JacobianSource::ForwardDifference { step: 1e-6 },
+            short_retry_ends: false,
         };
         let search = LeastSquares::new(DVector::from_vec(vec![1.0]), options).run(|_| None);
         assert!(
@@ -651,6 +749,7 @@ mod tests {
             max_iterations: 100,
             tolerance: 1e-12,
             jacobian: JacobianSource::Supplied,
+            short_retry_ends: false,
         };
         let target = 2f64.exp();
         let mut failures = 0;

@@ -39,6 +39,37 @@ use crate::error::ParamError;
 use crate::measurement::Record;
 use crate::params::Params;
 
+/// `f` of each of `items` on up to `threads` threads at once, each thread taking the next item
+/// as it finishes one; the results in the items' order (so that what follows is the same as
+/// one thread's). Native only: the browser runs the work a step a frame instead.
+#[cfg(not(target_arch = "wasm32"))]
+pub(crate) fn map_on_threads<T: Send, R: Send>(
+    items: Vec<T>,
+    threads: usize,
+    f: impl Fn(T) -> R + Sync,
+) -> Vec<R> {
+    let count = items.len();
+    let queue = std::sync::Mutex::new(items.into_iter().enumerate());
+    let done = std::sync::Mutex::new(Vec::with_capacity(count));
+    std::thread::scope(|scope| {
+        for _ in 0..threads.clamp(1, count.max(1)) {
+            scope.spawn(|| loop {
+                let next = queue.lock().ok().and_then(|mut q| q.next());
+                let Some((index, item)) = next else {
+                    break;
+                };
+                let result = f(item);
+                if let Ok(mut done) = done.lock() {
+                    done.push((index, result));
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap_or_default();
+    done.sort_by_key(|(index, _)| *index);
+    done.into_iter().map(|(_, result)| result).collect()
+}
+
 /// Why an identification step could not run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum IdentifyError {

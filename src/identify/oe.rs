@@ -195,6 +195,7 @@ impl Oe {
             max_iterations: MAX_ITERATIONS,
             tolerance: TOLERANCE,
             jacobian: JacobianSource::Supplied,
+            short_retry_ends: false,
         };
         let search = LeastSquares::new(theta, options).run(|theta| problem.evaluate(theta));
         let converged = match search.state() {

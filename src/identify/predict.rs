@@ -494,7 +494,40 @@ impl NoiseFit {
             return Ok(true);
         }
         self.sample_runs += run.sample_runs();
-        let mean = run.finish().fits(record).mean();
+        self.tell(run.finish().fits(record).mean());
+        Ok(self.pass < 3)
+    }
+
+    /// Runs the search to its end, the predictions of each pass's factors not yet tried on
+    /// `threads` threads at once; the result is [`NoiseFit::step`]'s.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn run_on_threads(&mut self, record: &Record, threads: usize) -> Result<(), IdentifyError> {
+        if let Some(mut run) = self.running.take() {
+            while !run.advance(record, usize::MAX) {}
+            self.sample_runs += run.sample_runs();
+            self.tell(run.finish().fits(record).mean());
+        }
+        while self.pass < 3 {
+            let trials: Vec<(f64, f64)> = (self.index..NOISE_FACTORS.len())
+                .map(|index| self.levels_at(index))
+                .collect();
+            let predicted = super::map_on_threads(trials, threads, |levels| {
+                let mut run = PredictionRun::new(&self.with(levels), record, self.horizon)?;
+                while !run.advance(record, usize::MAX) {}
+                Ok::<_, IdentifyError>((run.sample_runs(), run.finish().fits(record).mean()))
+            });
+            for result in predicted {
+                let (sample_runs, mean) = result?;
+                self.sample_runs += sample_runs;
+                self.tell(mean);
+            }
+        }
+        Ok(())
+    }
+
+    /// Takes the mean fit of the factor tried now, and moves to the next.
+    fn tell(&mut self, mean: f64) {
+        let levels = self.trial_levels();
         let value = if mean.is_finite() {
             mean
         } else {
@@ -511,12 +544,16 @@ impl NoiseFit {
             self.index = 0;
             self.pass += 1;
         }
-        Ok(self.pass < 3)
     }
 
     /// The levels of the factor tried now.
     fn trial_levels(&self) -> (f64, f64) {
-        let factor = NOISE_FACTORS[self.index];
+        self.levels_at(self.index)
+    }
+
+    /// The levels of factor `index` of [`NOISE_FACTORS`] in this pass.
+    fn levels_at(&self, index: usize) -> (f64, f64) {
+        let factor = NOISE_FACTORS[index];
         match self.pass {
             1 => (self.levels.0, factor * self.stated.1),
             _ => (factor * self.stated.0, self.levels.1),

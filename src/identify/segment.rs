@@ -178,7 +178,7 @@ impl SegmentRun {
         let horizon = horizon_samples.clamp(1, n.max(1));
         // Effects that change which states move (the stick held by pivot stiction, the wheel
         // slipping under the cart) make the linear sensitivities wrong: there they are taken by
-        // forward differences of the model itself, four more runs of each segment.
+        // forward differences of the model itself, three more runs of each segment.
         let numeric = params.effects.is_enabled(EffectId::PivotFriction)
             || params.effects.is_enabled(EffectId::TireSlip);
         // Sensitivities of the outputs (x, φ) j samples after a restart to the restart state:
@@ -249,9 +249,16 @@ impl SegmentRun {
                 } else if self.numeric {
                     numeric_sensitivity.clear();
                     numeric_sensitivity.resize(end - start, Default::default());
-                    for (i, h) in SENSITIVITY_STEP.iter().enumerate() {
+                    // A shift of the start position shifts the whole run: no force of the
+                    // model depends on where the cart stands on the rail (eq. 4.1, 4.2 and
+                    // the drive's, section 4.3, read velocities only), so x follows it one to
+                    // one and φ not at all, without a run.
+                    for row in numeric_sensitivity.iter_mut() {
+                        row.0[0] = 1.0;
+                    }
+                    for &(i, h) in &SENSITIVITY_STEP {
                         let mut delta = [0.0; 4];
-                        delta[i] = *h;
+                        delta[i] = h;
                         xs.clear();
                         phis.clear();
                         segment.run(start, end, delta, &mut xs, &mut phis);
@@ -275,10 +282,10 @@ impl SegmentRun {
             if self.numeric {
                 self.all_sensitivities.extend_from_slice(rows);
             }
-            // The work of the segment: its samples, five times over when its sensitivities
-            // were just taken numerically.
+            // The work of the segment: its samples, four times over when its sensitivities
+            // were just taken numerically (the run and three differences).
             self.sample_runs += if self.numeric && reuse.is_none() {
-                5 * (end - start)
+                4 * (end - start)
             } else {
                 end - start
             };
@@ -306,9 +313,10 @@ impl SegmentRun {
     }
 }
 
-/// Steps of the numerical sensitivities in (x, ẋ, φ, φ̇), SI units: about the prior's spread,
-/// so that the differences see the contacts' switching as the correction will.
-const SENSITIVITY_STEP: [f64; 4] = [2e-3, 1e-2, 1e-3, 1e-2];
+/// Steps of the numerical sensitivities to ẋ, φ and φ̇ (the state's components 1 to 3, SI
+/// units): about the prior's spread, so that the differences see the contacts' switching as the
+/// correction will. x needs none: a shift of x shifts the run.
+const SENSITIVITY_STEP: [(usize, f64); 3] = [(1, 1e-2), (2, 1e-3), (3, 1e-2)];
 
 /// One segment's open-loop run of the model from the data's state.
 struct Segment<'a> {

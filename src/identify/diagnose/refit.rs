@@ -66,7 +66,7 @@ impl DiagnoseSession {
 
     /// The prediction-error fit of `last`'s model from `start` (its noise levels fitted):
     /// the white-box parameters, every effect's strength and the noise levels.
-    fn prediction_fit(
+    pub(super) fn prediction_fit(
         &mut self,
         start: &Params,
         last: Box<FitResult>,

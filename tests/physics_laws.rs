@@ -112,6 +112,52 @@ fn upright_at_rest_is_an_equilibrium_with_every_deterministic_effect() {
     assert_eq!(worst, 0.0, "upright at rest moved by {worst}");
 }
 
+/// No force depends on where the cart stands on the rail: the same run from a start shifted
+/// by 0.137 m is the run shifted, x by 0.137 m and φ not at all, with every effect on, under a
+/// command that reverses (the frictions stick and slide, the play opens and closes). The
+/// segment fit writes that sensitivity down instead of differencing it
+/// (`identify::segment`).
+#[test]
+fn a_run_from_a_shifted_position_is_the_same_run_shifted() {
+    let mut params = Params::default();
+    for effect in EffectId::ALL {
+        params.effects.set_enabled(effect, true);
+    }
+    params.effects.set_enabled(EffectId::SensorNoise, false);
+    let plant = Plant::new(&params);
+    let shift_m = 0.137;
+    let run = |position_m: f64| {
+        let mut state = plant.initial_state(position_m, 0.02);
+        state.cart_velocity_m_per_s = 0.1;
+        state.wheel_velocity_m_per_s = 0.1;
+        state.motor_velocity_m_per_s = 0.1;
+        state.angular_velocity_rad_per_s = -0.05;
+        plant.reconcile(&mut state);
+        (0..300)
+            .map(|k| {
+                let control_v = 1.2 * (0.07 * k as f64).sin();
+                plant
+                    .advance(&mut state, control_v, 0.01, 3)
+                    .expect("a step");
+                (state.wheel_travel_m, state.cart_position_m, state.angle_rad)
+            })
+            .collect::<Vec<_>>()
+    };
+    let (from_zero, shifted) = (run(0.0), run(shift_m));
+    for (k, (a, b)) in from_zero.iter().zip(&shifted).enumerate() {
+        assert!((b.0 - a.0 - shift_m).abs() < 1e-9, "wheel at sample {k}");
+        assert!((b.1 - a.1 - shift_m).abs() < 1e-9, "cart at sample {k}");
+        assert!(
+            (b.2 - a.2).abs() < 1e-12,
+            "φ at sample {k}: {} vs {}",
+            a.2,
+            b.2
+        );
+    }
+    let travel_m = from_zero.iter().map(|s| s.0.abs()).fold(0.0, f64::max);
+    assert!(travel_m > 1e-3, "the cart should move: {travel_m} m");
+}
+
 /// The mirror image of a run is a run: x → -x, φ → -φ.
 #[test]
 fn the_cart_is_mirror_symmetric() {

@@ -250,9 +250,10 @@ impl SegmentRun {
                     numeric_sensitivity.clear();
                     numeric_sensitivity.resize(end - start, Default::default());
                     // A shift of the start position shifts the whole run: no force of the
-                    // model depends on where the cart stands on the rail (eq. 4.1, 4.2 and
-                    // the drive's, section 4.3, read velocities only), so x follows it one to
-                    // one and φ not at all, without a run.
+                    // model depends on where the cart stands on the rail (eq. 4.1 and 4.2,
+                    // the drive's eq. 4.8 to 4.12 and the effects read velocities, the play's
+                    // gap and the current, never x), so x follows it one to one and φ not at
+                    // all, without a run.
                     for row in numeric_sensitivity.iter_mut() {
                         row.0[0] = 1.0;
                     }

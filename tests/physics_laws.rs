@@ -92,11 +92,7 @@ fn contacts_dissipate_with(play: EffectId) {
 
 #[test]
 fn upright_at_rest_is_an_equilibrium_with_every_deterministic_effect() {
-    let mut params = Params::default();
-    for effect in EffectId::ALL {
-        params.effects.set_enabled(effect, true);
-    }
-    params.effects.set_enabled(EffectId::SensorNoise, false);
+    let mut params = every_effect_but_noise();
     params.effects.set_enabled(EffectId::AngleOffset, false);
     // A constant force on the cart is a push, not a friction: the cart at rest under it moves
     // (tests/rigs.rs checks where it goes).
@@ -112,6 +108,17 @@ fn upright_at_rest_is_an_equilibrium_with_every_deterministic_effect() {
     assert_eq!(worst, 0.0, "upright at rest moved by {worst}");
 }
 
+/// The default cart with every effect switched on (of two kinds of one effect, the one
+/// switched on last) but the sensors' noise.
+fn every_effect_but_noise() -> Params {
+    let mut params = Params::default();
+    for effect in EffectId::ALL {
+        params.effects.set_enabled(effect, true);
+    }
+    params.effects.set_enabled(EffectId::SensorNoise, false);
+    params
+}
+
 /// No force depends on where the cart stands on the rail: the same run from a start shifted
 /// by 0.137 m is the run shifted, x by 0.137 m and φ not at all, with every effect on, under a
 /// command that reverses (the frictions stick and slide, the play opens and closes). The
@@ -119,12 +126,7 @@ fn upright_at_rest_is_an_equilibrium_with_every_deterministic_effect() {
 /// (`identify::segment`).
 #[test]
 fn a_run_from_a_shifted_position_is_the_same_run_shifted() {
-    let mut params = Params::default();
-    for effect in EffectId::ALL {
-        params.effects.set_enabled(effect, true);
-    }
-    params.effects.set_enabled(EffectId::SensorNoise, false);
-    let plant = Plant::new(&params);
+    let plant = Plant::new(&every_effect_but_noise());
     let shift_m = 0.137;
     let run = |position_m: f64| {
         let mut state = plant.initial_state(position_m, 0.02);

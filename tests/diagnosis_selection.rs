@@ -6,7 +6,7 @@
 use pendulab::effects::EffectId;
 use pendulab::identify::design::{design_between, DesignSearch};
 use pendulab::identify::diagnose::{
-    diagnose, Candidate, CandidateJob, CandidateOutcome, DiagnoseSession, Diagnosis,
+    diagnose, Candidate, DiagnoseSession, Diagnosis, DiagnosisJob, DiagnosisOutcome, JobId,
 };
 use pendulab::identify::fit::{effect_free_on, FitOptions};
 use pendulab::identify::generate::{
@@ -123,10 +123,11 @@ fn stepped_between_frames_or_on_threads_the_diagnosis_is_the_same() {
     assert_eq!(stepped.sample_runs(), threaded.sample_runs());
 }
 
-/// The browser's workers' path: every candidate handed out as a job, each job and its outcome
-/// through bytes (as they cross a worker's message), run and delivered in the reverse order.
+/// The browser's workers' path: the baseline, every candidate and the prediction-error fit
+/// handed out as jobs, each job and its outcome through bytes (as they cross a worker's
+/// message), a step's candidates run and delivered in the reverse order.
 #[test]
-fn candidates_fitted_as_jobs_through_bytes_in_any_order_give_the_same_diagnosis() {
+fn a_diagnosis_done_as_jobs_through_bytes_in_any_order_is_the_stepped_one() {
     let hidden = [EffectId::DeadZone, EffectId::AngleOffset];
     let (_, record) = generate_hiding(&hidden, 4, 8.0).expect("a run");
     let model = white_box_model(&record);
@@ -134,22 +135,24 @@ fn candidates_fitted_as_jobs_through_bytes_in_any_order_give_the_same_diagnosis(
     let mut stepped = DiagnoseSession::new(&model, &record, &options).expect("starts");
     while stepped.step().expect("steps") {}
     let mut jobs_out = DiagnoseSession::new(&model, &record, &options).expect("starts");
-    let mut delivered_by_step = Vec::new();
+    // The ids of each batch of jobs handed out.
+    let mut batches = Vec::new();
     loop {
-        let jobs = jobs_out.candidate_jobs().expect("jobs");
+        let jobs = jobs_out.jobs().expect("jobs");
         if !jobs.is_empty() {
             assert!(jobs_out.waits_for_jobs());
             let bytes: Vec<Vec<u8>> = jobs.iter().map(|j| j.to_bytes().expect("bytes")).collect();
-            let count = bytes.len();
             for job in bytes.iter().rev() {
-                let outcome = CandidateJob::from_bytes(job).expect("a job").run();
+                let outcome = DiagnosisJob::from_bytes(job).expect("a job").run();
                 let outcome = outcome.to_bytes().expect("bytes");
                 jobs_out
-                    .deliver(CandidateOutcome::from_bytes(&outcome).expect("an outcome"))
+                    .deliver(DiagnosisOutcome::from_bytes(&outcome).expect("an outcome"))
                     .expect("asked for");
             }
             assert!(!jobs_out.waits_for_jobs());
-            delivered_by_step.push(count);
+            batches.push(jobs.iter().map(DiagnosisJob::id).collect::<Vec<_>>());
+            // What follows goes out too, before anything is stepped here.
+            continue;
         }
         if !jobs_out.step().expect("steps") {
             break;
@@ -159,14 +162,20 @@ fn candidates_fitted_as_jobs_through_bytes_in_any_order_give_the_same_diagnosis(
         |s: &DiagnoseSession| serde_json::to_string(s.diagnosis().expect("done")).expect("json");
     assert_eq!(json(&stepped), json(&jobs_out));
     assert_eq!(stepped.sample_runs(), jobs_out.sample_runs());
-    // Every step's candidates went out as jobs: one step per effect found, and the last.
+    // Everything went out as jobs: the baseline, every step's candidates (one step per
+    // effect found, and the last), the prediction-error fit.
     let steps = stepped.diagnosis().expect("done").steps.len();
     assert!(steps >= 1, "{}", json(&stepped));
-    assert_eq!(
-        delivered_by_step.len(),
-        (steps + 1).min(3),
-        "{delivered_by_step:?}"
-    );
+    let candidate_steps = (steps + 1).min(3);
+    assert_eq!(batches.len(), candidate_steps + 2, "{batches:?}");
+    assert_eq!(batches[0], [JobId::Baseline]);
+    assert_eq!(batches[batches.len() - 1], [JobId::Refit]);
+    for batch in &batches[1..=candidate_steps] {
+        assert!(
+            batch.len() > 1 && batch.iter().all(|id| matches!(id, JobId::Candidate(_))),
+            "{batches:?}"
+        );
+    }
 }
 
 #[test]
@@ -175,19 +184,31 @@ fn an_outcome_the_diagnosis_did_not_ask_for_is_refused_and_changes_nothing() {
     let model = white_box_model(&record);
     let mut session =
         DiagnoseSession::new(&model, &record, &FitOptions::default()).expect("starts");
-    let mut jobs = Vec::new();
-    while jobs.is_empty() && session.step().expect("steps") {
-        jobs = session.candidate_jobs().expect("jobs");
-    }
+    let baseline = session.jobs().expect("jobs");
+    assert_eq!(baseline.len(), 1);
+    let baseline = baseline[0].run();
+    // Nothing else is handed out while the baseline is away, and stepping waits.
+    assert!(session.jobs().expect("jobs").is_empty());
+    assert!(session.step().expect("steps") && session.waits_for_jobs());
+    session.deliver(baseline.clone()).expect("asked for");
+    let jobs = session.jobs().expect("jobs");
+    assert!(jobs.len() > 1);
+    // The baseline again: not asked for.
+    assert!(session.deliver(baseline).is_err());
     let outcome = jobs[0].run();
     session.deliver(outcome.clone()).expect("asked for");
     let runs = session.sample_runs();
     // Delivered twice: the second is not asked for.
     assert!(session.deliver(outcome).is_err());
     assert_eq!(session.sample_runs(), runs);
+    // A job taken back is done here: the step goes on without the helper's outcome.
+    for job in &jobs[1..] {
+        session.fit_here(job.id()).expect("taken back");
+    }
+    assert!(!session.waits_for_jobs());
     // Bytes that are not an outcome are an error, not a panic.
-    assert!(CandidateOutcome::from_bytes(&[0xff, 0x00, 0x13]).is_err());
-    assert!(CandidateJob::from_bytes(&[]).is_err());
+    assert!(DiagnosisOutcome::from_bytes(&[0xff, 0x00, 0x13]).is_err());
+    assert!(DiagnosisJob::from_bytes(&[]).is_err());
 }
 
 #[test]

@@ -19,7 +19,7 @@ use crate::measurement::{ColumnMapping, Record};
 use crate::params::Params;
 use crate::rig::Rig;
 
-use super::workers::Helpers;
+use super::workers::{Helpers, Wake};
 
 pub mod cross_validation;
 mod design;
@@ -212,8 +212,10 @@ pub struct MeasureState {
     model_file: Option<(String, String)>,
     /// The model made ready for the simulator, waiting for the app to hand it over.
     for_simulator: Option<ModelForSimulator>,
-    /// What fits a diagnosis's candidates away from the frame, started by the first one.
+    /// What does a diagnosis's work away from the frame, started by the first one.
     helpers: Option<Helpers>,
+    /// What the helpers call to have the app draw a frame ([`MeasureState::set_wake`]).
+    wake: Option<Wake>,
 }
 
 impl Default for MeasureState {
@@ -251,6 +253,7 @@ impl Default for MeasureState {
             model_file: None,
             for_simulator: None,
             helpers: None,
+            wake: None,
         }
     }
 }

@@ -33,6 +33,14 @@ pub use state::{AppCommand, AppState, Workspace};
 pub const BACKGROUND_FRAME_SECS: f64 = 0.08;
 const _: () = assert!(BACKGROUND_FRAME_SECS < state::MAX_FRAME_SECS);
 
+/// The time between frames, s, while the only work is a diagnosis's in its helpers and
+/// nothing else moves: the progress sentence's pace. A helper that answers is handed its next
+/// job at once, and the helpers ask for a frame when the diagnosis can go on (every job
+/// answered) or work came back to be done here (`workers`). At the display's rate the frames
+/// would take the cores the helpers work on (in headless Chromium, which rasterises in
+/// software, a frame of the workspace costs about 70 ms of a core: BENCHMARKS.md).
+pub const HELPERS_FRAME_SECS: f64 = 0.5;
+
 /// Storage key of the saved configuration.
 const STORAGE_KEY: &str = "pendulab-params";
 
@@ -114,6 +122,8 @@ impl PendulabApp {
         let params = cc.storage.and_then(saved_params).unwrap_or_default();
         let mut app = Self::with_params(params);
         app.egui_ctx = Some(cc.egui_ctx.clone());
+        let ctx = cc.egui_ctx.clone();
+        app.measure.set_wake(move || ctx.request_repaint());
         app
     }
 
@@ -143,6 +153,9 @@ impl PendulabApp {
         self.act(&ctx, panels::help::keys(ui));
         theme::apply(&ctx, self.state.lecture_mode());
         self.measurement_frame(ui);
+        if self.state.workspace() == Workspace::Measurement {
+            self.measure.ready_helpers();
+        }
 
         let side = theme::unfilled(egui::Frame::side_top_panel(ui.style()));
         let mut actions = Vec::new();
@@ -218,8 +231,13 @@ impl PendulabApp {
         self.act(&ctx, actions);
         let playing = self.state.is_playing();
         let simulating = playing && self.state.workspace() == Workspace::Simulator;
-        if simulating || self.measure.has_pending_work() {
+        if simulating || (self.measure.has_pending_work() && !self.measure.waits_only_for_helpers())
+        {
             ctx.request_repaint();
+        } else if self.measure.waits_only_for_helpers() {
+            // Only often enough to take in what the helpers send back, leaving them the cores
+            // (input still draws a frame at once).
+            ctx.request_repaint_after(std::time::Duration::from_secs_f64(HELPERS_FRAME_SECS));
         } else if playing {
             // The measurement workspace is still: the simulation runs on behind it (and the
             // run bar's clock with it) at a few frames a second, not at the display's rate.

@@ -123,10 +123,13 @@ mod web {
                 "workspace": format!("{:?}", app.state.workspace()),
                 "measure_source": app.measure.source(),
                 "measure_busy": app.measure.is_busy(),
+                "measure_pending": app.measure.has_pending_work(),
                 "diagnosis_helpers": app.measure.helper_count(),
+                "diagnosis_helpers_ready": app.measure.helpers_ready(),
                 "measure_progress": app.measure.progress().map(|(words, _)| words),
                 "measure_fits": app.measure.fits(),
                 "update_ms": app.last_update_secs.map(|s| f64::from(s) * 1e3),
+                "frames_drawn": app.egui_ctx.as_ref().map(|ctx| ctx.cumulative_frame_nr()),
                 "longest_working_update_ms": f64::from(app.longest_working_update_secs) * 1e3,
                 "slowest_working_updates": app
                     .slowest_working_updates
@@ -185,27 +188,20 @@ mod web {
         });
     }
 
-    /// Opens the measurement workspace on bundled mystery cart `seed` and starts a diagnosis,
-    /// for the browser test of the page's responsiveness while it runs.
+    /// Opens the measurement workspace on bundled mystery cart `seed`, for the browser test
+    /// of the diagnosis (`pendulab_measure("diagnose")` then starts it).
     #[wasm_bindgen]
-    pub fn pendulab_diagnose_mystery(seed: u32) {
-        RUNNER.with(|r| {
-            let runner = r.borrow();
-            if let Some(mut app) = runner.as_ref().and_then(|r| r.app_mut::<PendulabApp>()) {
-                let seed = u64::from(seed);
-                app.state.apply(pendulab::app::AppCommand::SetWorkspace(
-                    pendulab::app::Workspace::Measurement,
-                ));
-                app.measure
-                    .apply(pendulab::app::MeasureCommand::LoadMystery {
-                        hidden: pendulab::identify::generate::mystery_hidden(seed),
-                        seed,
-                    });
-                app.measure.apply(pendulab::app::MeasureCommand::Diagnose);
-                if let Some(ctx) = &app.egui_ctx {
-                    ctx.request_repaint();
-                }
-            };
+    pub fn pendulab_load_mystery(seed: u32) {
+        with_app(|app| {
+            let seed = u64::from(seed);
+            app.state.apply(pendulab::app::AppCommand::SetWorkspace(
+                pendulab::app::Workspace::Measurement,
+            ));
+            app.measure
+                .apply(pendulab::app::MeasureCommand::LoadMystery {
+                    hidden: pendulab::identify::generate::mystery_hidden(seed),
+                    seed,
+                });
         });
     }
 
@@ -258,14 +254,25 @@ mod web {
         });
     }
 
-    /// One of the workspace's buttons, by name: `fit`, `whole`, `first_half`, `second_half`,
-    /// `white_box`, `save_model`, `replay`, or `add:ID` to tick the effect `ID` in the ledger.
+    /// One of the workspace's buttons, by name: `fit`, `diagnose`, `whole`, `first_half`, `second_half`,
+    /// `white_box`, `save_model`, `replay`, or `add:ID` to tick the effect `ID` in the ledger;
+    /// `open` opens the workspace (its tab).
     #[wasm_bindgen]
     pub fn pendulab_measure(what: String) -> String {
         use pendulab::app::measure_state::Stretch;
         use pendulab::app::MeasureCommand;
+        if what == "open" {
+            return with_app(|app| {
+                app.state.apply(pendulab::app::AppCommand::SetWorkspace(
+                    pendulab::app::Workspace::Measurement,
+                ));
+                "ok".to_string()
+            })
+            .unwrap_or_else(|| "no app".into());
+        }
         let command = match what.as_str() {
             "fit" => MeasureCommand::Fit,
+            "diagnose" => MeasureCommand::Diagnose,
             "whole" => MeasureCommand::UseStretch(Stretch::Whole),
             "first_half" => MeasureCommand::UseStretch(Stretch::FirstHalf),
             "second_half" => MeasureCommand::UseStretch(Stretch::SecondHalf),

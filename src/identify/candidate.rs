@@ -2,9 +2,9 @@
 //! its strength (and its "off" value), then the fit from the step's baseline and, in the first
 //! step, from the model as given. Self-contained, so that a step's candidates can be fitted a
 //! piece at a time between the app's frames, or elsewhere as a job: a [`CandidateJob`] owns
-//! what its fit needs and a [`CandidateOutcome`] what the fit found, and both cross a worker's
-//! message as bytes ([`postcard`]: every f64 to the bit), so a candidate fitted in a worker or
-//! on a thread is the candidate stepped here.
+//! what its fit needs and a [`CandidateOutcome`] what the fit found (they cross to a worker
+//! inside [`super::work`]'s jobs and outcomes), so a candidate fitted in a worker or on a
+//! thread is the candidate stepped here.
 
 use serde::{Deserialize, Serialize};
 
@@ -332,32 +332,6 @@ impl CandidateJob {
             fitted,
         }
     }
-
-    /// The job as bytes for a worker's message.
-    pub fn to_bytes(&self) -> Result<Vec<u8>, IdentifyError> {
-        postcard::to_allocvec(self).map_err(|e| wire_error("a candidate's job", e))
-    }
-
-    /// A job from [`CandidateJob::to_bytes`]'s bytes.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, IdentifyError> {
-        postcard::from_bytes(bytes).map_err(|e| wire_error("a candidate's job", e))
-    }
-}
-
-impl CandidateOutcome {
-    /// The outcome as bytes for a worker's message.
-    pub fn to_bytes(&self) -> Result<Vec<u8>, IdentifyError> {
-        postcard::to_allocvec(self).map_err(|e| wire_error("a candidate's outcome", e))
-    }
-
-    /// An outcome from [`CandidateOutcome::to_bytes`]'s bytes.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, IdentifyError> {
-        postcard::from_bytes(bytes).map_err(|e| wire_error("a candidate's outcome", e))
-    }
-}
-
-fn wire_error(what: &str, error: postcard::Error) -> IdentifyError {
-    IdentifyError::Model(format!("{what} could not cross to a worker: {error}"))
 }
 
 /// What every fit of a step moves besides a candidate's strength: the strengths of the

@@ -50,6 +50,7 @@ use super::predict::{horizon_samples, Fits, NoiseFit, Prediction};
 use super::residuals::{analyse, Signatures};
 use super::segment::segment_predict;
 use super::starts::PREDICTION_FIT_HORIZON_SECS;
+use super::work::{baseline_of, BaselineJob};
 use super::{IdentifyError, CANDIDATES};
 
 mod jobs;
@@ -57,6 +58,7 @@ mod refit;
 
 use super::candidate::{canonical_position, step_free};
 pub use super::candidate::{CandidateJob, CandidateOutcome};
+pub use super::work::{DiagnosisJob, DiagnosisOutcome, JobId};
 
 /// The most effects a diagnosis adds: the independent cart's files hide up to three.
 pub const MAX_EFFECTS: usize = 3;
@@ -174,7 +176,17 @@ enum Stage {
         session: Box<FitSession>,
         last: Box<FitResult>,
     },
+    /// A stage handed out whole as a job ([`DiagnoseSession::jobs`]), its outcome awaited.
+    Away(Away),
     Done,
+}
+
+/// What a stage handed out waits for.
+enum Away {
+    /// The first step's baseline fit.
+    Baseline,
+    /// The prediction-error fit of `last`, the selection's last fit.
+    Refit(Box<FitResult>),
 }
 
 /// Whether adding `effect` to `model` extends it: the drive has the effect, it is not on
@@ -238,7 +250,7 @@ impl DiagnoseSession {
             ..options.clone()
         };
         let free = white_box_free(&record.rig);
-        let baseline = FitSession::new(model, &free, record, options)?;
+        let baseline = BaselineJob::session(model, record, options)?;
         Ok(Self {
             model: model.clone(),
             free,
@@ -286,6 +298,11 @@ impl DiagnoseSession {
                 "the prediction-error fit of the effects found".into(),
                 session.fits().map(|f| f.mean()),
             ),
+            Stage::Away(Away::Baseline) => ("fitting the baseline, in a helper".into(), None),
+            Stage::Away(Away::Refit(_)) => (
+                "the prediction-error fit of the effects found, in a helper".into(),
+                None,
+            ),
             Stage::Done => ("done".into(), None),
         }
     }
@@ -299,7 +316,7 @@ impl DiagnoseSession {
                 Stage::Candidates(fit) => fit.as_ref().map_or(0, |fit| fit.sample_runs()),
                 Stage::Noise { search, .. } => search.sample_runs(),
                 Stage::Predicting { session, .. } => session.sample_runs(),
-                Stage::Done => 0,
+                Stage::Away(_) | Stage::Done => 0,
             }
     }
 
@@ -333,18 +350,8 @@ impl DiagnoseSession {
                     Stage::Baseline(session)
                 } else {
                     self.sample_runs += session.sample_runs();
-                    let result = session.result()?;
-                    // The session's own prediction at the fitted parameters, same horizon.
-                    let prediction = session
-                        .prediction()
-                        .cloned()
-                        .ok_or_else(|| IdentifyError::NotConverged(result.termination.clone()))?;
-                    self.start_step(result, &prediction);
-                    self.first_baseline = self
-                        .baseline
-                        .as_ref()
-                        .map(|b| (b.result.fits, b.result.fitted.clone(), b.n_eff));
-                    Stage::Candidates(None)
+                    let (result, prediction) = baseline_of(&session)?;
+                    self.start_first_step(result, &prediction)
                 }
             }
             Stage::Candidates(Some(mut fit)) => {
@@ -370,9 +377,21 @@ impl DiagnoseSession {
             },
             Stage::Noise { search, last } => self.step_noise(search, last)?,
             Stage::Predicting { session, last } => self.step_predicting(session, last),
+            // Waiting for the job out.
+            away @ Stage::Away(_) => away,
             Stage::Done => Stage::Done,
         };
         Ok(!matches!(self.stage, Stage::Done))
+    }
+
+    /// Makes the fitted model as given the first step's baseline.
+    fn start_first_step(&mut self, result: FitResult, prediction: &Prediction) -> Stage {
+        self.start_step(result, prediction);
+        self.first_baseline = self
+            .baseline
+            .as_ref()
+            .map(|b| (b.result.fits, b.result.fitted.clone(), b.n_eff));
+        Stage::Candidates(None)
     }
 
     /// Makes `result` (with its `prediction`) the step's baseline and queues the candidates it

@@ -34,6 +34,7 @@ pub mod residuals;
 pub mod saved;
 pub mod segment;
 pub mod starts;
+mod work;
 
 use crate::error::ParamError;
 use crate::measurement::Record;

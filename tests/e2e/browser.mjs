@@ -143,8 +143,19 @@ try {
     return { frames: gaps.length, median_ms: sorted[Math.floor(sorted.length / 2)], max_ms: sorted[sorted.length - 1] };
   };
   const idle = summary(await intervals(2000));
+  // As a user does: the workspace opens (its diagnosis workers start loading), a record is
+  // loaded and its figures drawn, then Diagnose. The time is the diagnosis's, from the button
+  // to the verdict.
+  const openedAt = Date.now();
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('open'));
+  const opened = await waitForState((s) => s.diagnosis_helpers_ready >= 1, 30000);
+  const helpersReadyMs = Date.now() - openedAt;
+  if (!(opened.diagnosis_helpers_ready >= 1)) fail(`no diagnosis worker loaded: ${JSON.stringify(opened)}`);
+  await page.evaluate(() => window.wasmBindings.pendulab_load_mystery(12));
+  const loaded = await waitForState((s) => !s.measure_pending, 30000);
+  if (loaded.measure_pending) fail(`the mystery cart's figures did not finish: ${JSON.stringify(loaded)}`);
   const diagnoseStarted = Date.now();
-  await page.evaluate(() => window.wasmBindings.pendulab_diagnose_mystery(12));
+  await page.evaluate(() => window.wasmBindings.pendulab_measure('diagnose'));
   const during = [];
   const updateDiagnosingMs = [];
   let diagnosed = await state();
@@ -371,7 +382,7 @@ try {
     worker_wasm_brotli_bytes: brotliCompressSync(workerWasmBytes, { params: { [zlibConstants.BROTLI_PARAM_QUALITY]: 11 } }).length,
     screenshot_bytes: shot.length, nudge_rad_per_s: kick,
     wasm_closed_loop_10s_ms: wasmClosedLoopMs, wasm_diagnose_ms: wasmDiagnoseMs,
-    diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, diagnosis_helpers: diagnosed.diagnosis_helpers, frames_idle: idle, frames_diagnosing: diagnosing,
+    diagnosis_helpers_ready_ms: helpersReadyMs, diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, diagnosis_helpers: diagnosed.diagnosis_helpers, frames_idle: idle, frames_diagnosing: diagnosing,
     update_ms_diagnosing: diagnosingUpdate, longest_update_ms_diagnosing: longestDiagnosingUpdateMs,
     slowest_updates_diagnosing: slowestDiagnosingUpdates,
     real_run: realRun,

@@ -2,7 +2,7 @@
 //! a horizon at a time, then the running fit, diagnosis or design a step at a time
 //! ([`MeasureState::tick`]), and the job's progress for the ledger.
 
-use crate::app::workers::{Helpers, Returned};
+use crate::app::workers::{Helpers, Returned, Wake};
 use crate::identify::diagnose::DiagnoseSession;
 use crate::identify::predict::fit_by_horizon;
 use crate::identify::CANDIDATES;
@@ -24,17 +24,37 @@ impl MeasureState {
         self.is_busy() || !self.curve_pending.is_empty()
     }
 
+    /// What the helpers call when what they did waits for the next frame (the app asks
+    /// for one).
+    pub fn set_wake(&mut self, wake: impl Fn() + 'static) {
+        let wake: Wake = std::rc::Rc::new(wake);
+        self.wake = Some(wake);
+    }
+
     /// How many helpers fit the diagnosis's candidates away from the frame (0 where there
     /// are none: it is stepped between frames).
     pub fn helper_count(&self) -> usize {
         self.helpers.as_ref().map_or(0, Helpers::count)
     }
 
-    /// Starts the helpers, once, for a diagnosis that begins; drops what they had of the last.
-    pub(super) fn start_helpers(&mut self) {
+    /// How many of them have started and take jobs (in the browser a worker loads its wasm
+    /// first, a few tenths of a second).
+    pub fn helpers_ready(&self) -> usize {
+        self.helpers.as_ref().map_or(0, Helpers::ready)
+    }
+
+    /// Starts the helpers, once: the app does when the workspace opens, so that they have
+    /// loaded by the time a diagnosis begins.
+    pub fn ready_helpers(&mut self) {
         if self.helpers.is_none() {
-            self.helpers = Helpers::new(MOST_HELPERS);
+            self.helpers = Helpers::new(MOST_HELPERS, self.wake.clone());
         }
+    }
+
+    /// Starts the helpers for a diagnosis that begins, if not yet started; drops what they
+    /// had of the last.
+    pub(super) fn start_helpers(&mut self) {
+        self.ready_helpers();
         if let Some(helpers) = &mut self.helpers {
             helpers.forget();
         }
@@ -45,22 +65,37 @@ impl MeasureState {
         matches!(&self.job, Some(Job::Diagnose(session)) if session.waits_for_jobs())
     }
 
-    /// Takes in what the helpers fitted and hands them the step's candidates not yet started.
+    /// Whether the only work left is the helpers': the frames need not follow each other
+    /// at the display's rate (they would take the cores the helpers work on), only often
+    /// enough to take in what comes back.
+    pub fn waits_only_for_helpers(&self) -> bool {
+        self.waits_for_helpers() && self.curve_pending.is_empty()
+    }
+
+    /// Hands the helpers the work not yet started and takes in what they did, until nothing
+    /// more comes back: what follows an outcome goes out before anything is stepped here.
+    /// Work a helper gave back (every job, once all helpers have failed) is stepped here.
     fn share_out(&mut self, session: &mut DiagnoseSession) -> Result<(), String> {
         let Some(helpers) = &mut self.helpers else {
             return Ok(());
         };
-        let jobs = session.candidate_jobs().map_err(|e| e.to_string())?;
-        helpers.submit(jobs);
-        for returned in helpers.poll() {
-            match returned {
-                Returned::Fitted(outcome) => {
-                    session.deliver(*outcome).map_err(|e| e.to_string())?
+        loop {
+            helpers.submit(session.jobs().map_err(|e| e.to_string())?);
+            let mut delivered = false;
+            for returned in helpers.poll() {
+                match returned {
+                    Returned::Done(outcome) => {
+                        delivered = true;
+                        session.deliver(*outcome)
+                    }
+                    Returned::FitHere(id) => session.fit_here(id),
                 }
-                Returned::FitHere(effect) => session.fit_here(effect),
+                .map_err(|e| e.to_string())?;
+            }
+            if !delivered {
+                return Ok(());
             }
         }
-        Ok(())
     }
 
     /// Predicts the next horizon of the fit-by-horizon curve.
@@ -79,18 +114,23 @@ impl MeasureState {
     /// a step of the job (a millisecond or a few) at a time.
     pub fn tick(&mut self, budget_secs: f64) {
         let started = web_time::Instant::now();
-        // Once a frame the helpers' outcomes come in, while the diagnosis waits for them.
+        // Once a frame the helpers' outcomes come in, and what follows goes out to them, while
+        // the diagnosis waits for them. (A new diagnosis's first work goes out after the
+        // curve, which runs alone while the helpers start: beside them it would take two or
+        // three times as long a frame.)
         if self.waits_for_helpers() {
             self.tick_once();
         }
-        while self.has_pending_work() && !self.waits_for_helpers() {
+        while self.has_pending_work() {
             let step_started = web_time::Instant::now();
             // The curve first: it is a frame's work, and the model's figures are incomplete
-            // without it.
-            if self.curve_pending.is_empty() {
+            // without it. It goes on while the helpers work.
+            if !self.curve_pending.is_empty() {
+                self.extend_curve();
+            } else if !self.waits_for_helpers() {
                 self.tick_once();
             } else {
-                self.extend_curve();
+                break;
             }
             // Another step only when one more like the last still fits in the budget: a frame
             // keeps to it unless its first step alone is longer.

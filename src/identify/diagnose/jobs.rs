@@ -1,14 +1,18 @@
-//! A step's candidate fits as jobs that run elsewhere: natively on threads
-//! ([`DiagnoseSession::run_on_threads`]), in the browser in Web Workers (the app's
-//! `workers`). The session hands out a [`CandidateJob`] per candidate not yet started and takes
-//! each [`CandidateOutcome`] back in any order: the step's ranking breaks ties in the order of
-//! [`crate::identify::CANDIDATES`], the order stepping fits them, so the diagnosis is the same
-//! however its candidates ran.
+//! The diagnosis's work as jobs that run elsewhere: natively a step's candidates on threads
+//! ([`DiagnoseSession::run_on_threads`]), in the browser all of it in Web Workers (the app's
+//! `workers`), so that the page's thread only draws. The session hands out each stage not
+//! yet started as a [`DiagnosisJob`] ([`DiagnoseSession::jobs`]): the first step's baseline
+//! fit, a job per candidate of a step, the prediction-error fit of the effects found. It
+//! takes each [`DiagnosisOutcome`] back in any order: the step's ranking breaks ties in the
+//! order of [`crate::identify::CANDIDATES`], the order stepping fits them, so the diagnosis
+//! is the same however its work ran.
 
 use crate::effects::{EffectId, Effects};
 
-use super::{DiagnoseSession, Stage};
+use super::{Away, DiagnoseSession, Stage};
 use crate::identify::candidate::{CandidateJob, CandidateOutcome};
+use crate::identify::predict::NoiseFit;
+use crate::identify::work::{BaselineJob, DiagnosisJob, DiagnosisOutcome, JobId, RefitJob};
 use crate::identify::IdentifyError;
 
 impl DiagnoseSession {
@@ -57,11 +61,57 @@ impl DiagnoseSession {
         self.steps.iter().rev().map(|s| s.effect).collect()
     }
 
-    /// Hands out the step's candidates not yet started, as jobs to run elsewhere; each
-    /// [`CandidateJob::run`]'s outcome comes back through [`DiagnoseSession::deliver`]. Empty
-    /// unless the session is fitting a step's candidates. Meanwhile [`DiagnoseSession::step`]
-    /// fits nothing of these; it finishes the step once every outcome is in.
-    pub fn candidate_jobs(&mut self) -> Result<Vec<CandidateJob>, IdentifyError> {
+    /// The effects found so far, in the order found.
+    pub(super) fn found_in_order(&self) -> Vec<EffectId> {
+        self.steps.iter().map(|s| s.effect).collect()
+    }
+
+    /// Hands out the work not yet started, as jobs to run elsewhere: the baseline's fit
+    /// before it has been stepped, a step's candidates not yet started, the prediction-error
+    /// fit before its noise levels' search has been stepped. Each [`DiagnosisJob::run`]'s
+    /// outcome comes back through [`DiagnoseSession::deliver`]. Meanwhile
+    /// [`DiagnoseSession::step`] does none of that work; it goes on once every outcome is in.
+    /// Empty when the stage under way is being stepped here.
+    pub fn jobs(&mut self) -> Result<Vec<DiagnosisJob>, IdentifyError> {
+        let stage = std::mem::replace(&mut self.stage, Stage::Done);
+        let (stage, jobs) = match stage {
+            Stage::Baseline(session) if session.sample_runs() == 0 => (
+                Stage::Away(Away::Baseline),
+                vec![DiagnosisJob::Baseline(Box::new(BaselineJob {
+                    model: self.model.clone(),
+                    record: self.record.clone(),
+                    options: self.options.clone(),
+                }))],
+            ),
+            Stage::Noise { search, last } if search.sample_runs() == 0 => {
+                let job = RefitJob {
+                    model: self.model.clone(),
+                    last: last.params.clone(),
+                    effects: self.found_in_order(),
+                    record: self.record.clone(),
+                    options: self.options.clone(),
+                };
+                (
+                    Stage::Away(Away::Refit(last)),
+                    vec![DiagnosisJob::Refit(Box::new(job))],
+                )
+            }
+            Stage::Candidates(running) => {
+                self.stage = Stage::Candidates(running);
+                let jobs = self.candidate_jobs()?;
+                return Ok(jobs
+                    .into_iter()
+                    .map(|job| DiagnosisJob::Candidate(Box::new(job)))
+                    .collect());
+            }
+            stage => (stage, Vec::new()),
+        };
+        self.stage = stage;
+        Ok(jobs)
+    }
+
+    /// Hands out the step's candidates not yet started (see [`DiagnoseSession::jobs`]).
+    fn candidate_jobs(&mut self) -> Result<Vec<CandidateJob>, IdentifyError> {
         if !matches!(self.stage, Stage::Candidates(_)) {
             return Ok(Vec::new());
         }
@@ -77,14 +127,49 @@ impl DiagnoseSession {
     /// Whether the session waits for jobs it handed out, with nothing to fit here: stepping
     /// it does no work until they are delivered.
     pub fn waits_for_jobs(&self) -> bool {
-        matches!(self.stage, Stage::Candidates(None))
-            && self.pending.is_empty()
-            && !self.out.is_empty()
+        match self.stage {
+            Stage::Away(_) => true,
+            Stage::Candidates(None) => self.pending.is_empty() && !self.out.is_empty(),
+            _ => false,
+        }
     }
 
-    /// Takes in the outcome of a job this session handed out (in any order). An outcome it
-    /// did not ask for (another step's, another session's) is refused and changes nothing.
-    pub fn deliver(&mut self, outcome: CandidateOutcome) -> Result<(), IdentifyError> {
+    /// Takes in the outcome of a job this session handed out (a step's candidates in any
+    /// order). An outcome it did not ask for (another stage's, another step's, one delivered
+    /// twice) is refused and changes nothing.
+    pub fn deliver(&mut self, outcome: DiagnosisOutcome) -> Result<(), IdentifyError> {
+        let stage = std::mem::replace(&mut self.stage, Stage::Done);
+        self.stage = match (outcome, stage) {
+            (DiagnosisOutcome::Candidate(outcome), stage) => {
+                self.stage = stage;
+                return self.deliver_candidate(*outcome);
+            }
+            (DiagnosisOutcome::Baseline(fitted), Stage::Away(Away::Baseline)) => {
+                let (fitted, sample_runs) = fitted?;
+                self.sample_runs += sample_runs;
+                let (result, prediction) = *fitted;
+                self.start_first_step(result, &prediction)
+            }
+            (DiagnosisOutcome::Refit(refined), Stage::Away(Away::Refit(last))) => {
+                let (refined, sample_runs) = refined?;
+                self.sample_runs += sample_runs;
+                self.end_refit(&last, refined)
+            }
+            (outcome, stage) => {
+                self.stage = stage;
+                let what = match outcome {
+                    DiagnosisOutcome::Baseline(_) => "the baseline's fit",
+                    _ => "the prediction-error fit",
+                };
+                return Err(IdentifyError::Model(format!(
+                    "an outcome of {what} that this diagnosis did not ask for"
+                )));
+            }
+        };
+        Ok(())
+    }
+
+    fn deliver_candidate(&mut self, outcome: CandidateOutcome) -> Result<(), IdentifyError> {
         let asked = self.out.iter().position(|e| *e == outcome.effect);
         let Some(index) = asked.filter(|_| outcome.step == self.steps.len()) else {
             return Err(IdentifyError::Model(format!(
@@ -98,13 +183,28 @@ impl DiagnoseSession {
         self.add_candidate(outcome.effect, fitted)
     }
 
-    /// Takes back a job handed out that could not be fitted elsewhere: the candidate is
-    /// fitted here, by [`DiagnoseSession::step`], as if it had never gone out.
-    pub fn fit_here(&mut self, effect: EffectId) {
-        if let Some(index) = self.out.iter().position(|e| *e == effect) {
-            self.out.swap_remove(index);
-            self.pending.push(effect);
-        }
+    /// Takes back a job handed out that could not be done elsewhere: its work is done here,
+    /// by [`DiagnoseSession::step`], as if it had never gone out.
+    pub fn fit_here(&mut self, job: JobId) -> Result<(), IdentifyError> {
+        let stage = std::mem::replace(&mut self.stage, Stage::Done);
+        self.stage = match (job, stage) {
+            (JobId::Candidate(effect), stage) => {
+                if let Some(index) = self.out.iter().position(|e| *e == effect) {
+                    self.out.swap_remove(index);
+                    self.pending.push(effect);
+                }
+                stage
+            }
+            (JobId::Baseline, Stage::Away(Away::Baseline)) => Stage::Baseline(Box::new(
+                BaselineJob::session(&self.model, &self.record, &self.options)?,
+            )),
+            (JobId::Refit, Stage::Away(Away::Refit(last))) => Stage::Noise {
+                search: Box::new(NoiseFit::new(&last.params, &self.record)),
+                last,
+            },
+            (_, stage) => stage,
+        };
+        Ok(())
     }
 
     /// Runs the session to its end, the candidates of each step as jobs on `threads` threads
@@ -120,7 +220,7 @@ impl DiagnoseSession {
                     self.stage = Stage::Candidates(running);
                     let jobs = self.candidate_jobs()?;
                     for outcome in crate::identify::map_on_threads(jobs, threads, |j| j.run()) {
-                        self.deliver(outcome)?;
+                        self.deliver_candidate(outcome)?;
                     }
                     // The one fitted here (none unless stepping had started one), then the
                     // step's end.
@@ -146,6 +246,11 @@ impl DiagnoseSession {
                     session.run_on_threads(threads);
                     self.stage = Stage::Predicting { session, last };
                     self.step()?;
+                }
+                // Work handed out (DiagnoseSession::jobs) is the caller's to deliver.
+                stage @ Stage::Away(_) => {
+                    self.stage = stage;
+                    return Ok(());
                 }
                 Stage::Done => return Ok(()),
             }

@@ -1,18 +1,18 @@
 //! The diagnosis's last stage: once the selection has named effects, the model with them
 //! fitted again by the true prediction (the observer's noise levels on their grid, then the
 //! physics, the strengths and the noise levels together, [`PREDICTION_FIT_HORIZON_SECS`]
-//! ahead), [`crate::identify::fit::STEP_SAMPLE_RUNS`] of predicting a step; its strengths are the ones the diagnosis
-//! reports ([`PredictionFit`]).
+//! ahead; [`crate::identify::work::refit_session`]),
+//! [`crate::identify::fit::STEP_SAMPLE_RUNS`] of predicting a step; its strengths are the
+//! ones the diagnosis reports ([`PredictionFit`]).
+//!
+//! [`PREDICTION_FIT_HORIZON_SECS`]: crate::identify::starts::PREDICTION_FIT_HORIZON_SECS
 
 use crate::params::Params;
 
 use super::{DiagnoseSession, PredictionFit, Stage};
-use crate::identify::fit::{
-    observer_noise_free, with_effects, Criterion, FitOptions, FitResult, FitSession,
-    STEP_SAMPLE_RUNS,
-};
+use crate::identify::fit::{FitResult, FitSession, STEP_SAMPLE_RUNS};
 use crate::identify::predict::NoiseFit;
-use crate::identify::starts::PREDICTION_FIT_HORIZON_SECS;
+use crate::identify::work::{refined, refit_session};
 use crate::identify::IdentifyError;
 
 impl DiagnoseSession {
@@ -53,14 +53,12 @@ impl DiagnoseSession {
             return Stage::Predicting { session, last };
         }
         self.sample_runs += session.sample_runs();
-        // A refinement: where it fails, the selection's own fit stands.
-        let refined = session.result().ok().map(|result| PredictionFit {
-            params: result.fitted,
-            fits: result.fits,
-            horizon_secs: PREDICTION_FIT_HORIZON_SECS,
-            converged: result.converged,
-        });
-        self.finish(&last, refined);
+        self.end_refit(&last, refined(&session))
+    }
+
+    /// The diagnosis, with the prediction-error fit of `last` where there is one.
+    pub(super) fn end_refit(&mut self, last: &FitResult, refined: Option<PredictionFit>) -> Stage {
+        self.finish(last, refined);
         Stage::Done
     }
 
@@ -71,23 +69,13 @@ impl DiagnoseSession {
         start: &Params,
         last: Box<FitResult>,
     ) -> Result<Stage, IdentifyError> {
-        let effects: Vec<_> = self.steps.iter().map(|step| step.effect).collect();
-        let (_, mut free) = with_effects(&self.model, &effects, &self.record.rig)?;
-        free.extend(observer_noise_free(&self.model));
-        let options = FitOptions {
-            criterion: Criterion::Prediction,
-            horizon_secs: PREDICTION_FIT_HORIZON_SECS,
-            ..self.options.clone()
-        };
-        match FitSession::new(start, &free, &self.record, &options) {
-            Ok(session) => Ok(Stage::Predicting {
+        let effects = self.found_in_order();
+        match refit_session(&self.model, &effects, start, &self.record, &self.options)? {
+            Some(session) => Ok(Stage::Predicting {
                 session: Box::new(session),
                 last,
             }),
-            Err(_) => {
-                self.finish(&last, None);
-                Ok(Stage::Done)
-            }
+            None => Ok(self.end_refit(&last, None)),
         }
     }
 }

@@ -148,9 +148,9 @@ try {
   // to the verdict.
   const openedAt = Date.now();
   await page.evaluate(() => window.wasmBindings.pendulab_measure('open'));
-  const opened = await waitForState((s) => s.diagnosis_helpers_ready >= 1, 30000);
+  const workspaceOpen = await waitForState((s) => s.diagnosis_helpers_ready >= 1, 30000);
   const helpersReadyMs = Date.now() - openedAt;
-  if (!(opened.diagnosis_helpers_ready >= 1)) fail(`no diagnosis worker loaded: ${JSON.stringify(opened)}`);
+  if (!(workspaceOpen.diagnosis_helpers_ready >= 1)) fail(`no diagnosis worker loaded: ${JSON.stringify(workspaceOpen)}`);
   await page.evaluate(() => window.wasmBindings.pendulab_load_mystery(12));
   const loaded = await waitForState((s) => !s.measure_pending, 30000);
   if (loaded.measure_pending) fail(`the mystery cart's figures did not finish: ${JSON.stringify(loaded)}`);

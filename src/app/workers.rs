@@ -18,7 +18,7 @@ use crate::identify::diagnose::{DiagnosisJob, DiagnosisOutcome, JobId};
 /// What the helpers call when work has come back that the next frame must take in (the
 /// app asks for a frame): the frames need not follow each other at the display's rate while
 /// the helpers work.
-pub type Wake = std::rc::Rc<dyn Fn()>;
+pub type Wake = std::sync::Arc<dyn Fn() + Send + Sync>;
 
 /// What came back from the helpers.
 #[derive(Debug)]
@@ -38,8 +38,8 @@ pub struct Helpers {
 impl Helpers {
     /// As many helpers as the machine has cores, at most `most`; `None` where there are none
     /// (a browser without workers): the diagnosis is stepped between frames. In the browser
-    /// they call `wake` when an outcome waits and no job is queued; natively the frames
-    /// take the outcomes in as they come.
+    /// they call `wake` when the diagnosis can go on (every job answered) or work came back
+    /// to be done here; natively after every answer (a native frame is cheap).
     pub fn new(most: usize, wake: Option<Wake>) -> Option<Self> {
         let pool = Pool::start(most.max(1), wake)?;
         Some(Self {
@@ -110,8 +110,8 @@ mod native {
     }
 
     impl Pool {
-        /// `wake` is not called: the threads cannot reach the page's thread's frame.
-        pub fn start(most: usize, _wake: Option<Wake>) -> Option<Self> {
+        /// Each thread calls `wake` after each answer it sends.
+        pub fn start(most: usize, wake: Option<Wake>) -> Option<Self> {
             let threads = std::thread::available_parallelism()
                 .map_or(1, |n| n.get())
                 .min(most);
@@ -122,6 +122,7 @@ mod native {
             for _ in 0..threads {
                 let (queue, answer) = (Arc::clone(&queue), answer.clone());
                 let current = Arc::clone(&current);
+                let wake = wake.clone();
                 std::thread::spawn(move || loop {
                     let next = queue.lock().ok().and_then(|q| q.recv().ok());
                     let Some((generation, job)) = next else {
@@ -138,6 +139,9 @@ mod native {
                     };
                     if answer.send((generation, returned)).is_err() {
                         return;
+                    }
+                    if let Some(wake) = &wake {
+                        wake();
                     }
                 });
             }

@@ -26,8 +26,8 @@ impl MeasureState {
 
     /// What the helpers call when what they did waits for the next frame (the app asks
     /// for one).
-    pub fn set_wake(&mut self, wake: impl Fn() + 'static) {
-        let wake: Wake = std::rc::Rc::new(wake);
+    pub fn set_wake(&mut self, wake: impl Fn() + Send + Sync + 'static) {
+        let wake: Wake = std::sync::Arc::new(wake);
         self.wake = Some(wake);
     }
 

@@ -195,9 +195,15 @@ impl DiagnoseSession {
                 }
                 stage
             }
-            (JobId::Baseline, Stage::Away(Away::Baseline)) => Stage::Baseline(Box::new(
-                BaselineJob::session(&self.model, &self.record, &self.options)?,
-            )),
+            (JobId::Baseline, Stage::Away(Away::Baseline)) => {
+                match BaselineJob::session(&self.model, &self.record, &self.options) {
+                    Ok(session) => Stage::Baseline(Box::new(session)),
+                    Err(error) => {
+                        self.stage = Stage::Away(Away::Baseline);
+                        return Err(error);
+                    }
+                }
+            }
             (JobId::Refit, Stage::Away(Away::Refit(last))) => Stage::Noise {
                 search: Box::new(NoiseFit::new(&last.params, &self.record)),
                 last,

@@ -231,10 +231,10 @@ impl PendulabApp {
         self.act(&ctx, actions);
         let playing = self.state.is_playing();
         let simulating = playing && self.state.workspace() == Workspace::Simulator;
-        if simulating || (self.measure.has_pending_work() && !self.measure.waits_only_for_helpers())
-        {
+        let only_helpers_work = self.measure.waits_only_for_helpers();
+        if simulating || (self.measure.has_pending_work() && !only_helpers_work) {
             ctx.request_repaint();
-        } else if self.measure.waits_only_for_helpers() {
+        } else if only_helpers_work {
             // Only often enough to take in what the helpers send back, leaving them the cores
             // (input still draws a frame at once).
             ctx.request_repaint_after(std::time::Duration::from_secs_f64(HELPERS_FRAME_SECS));

@@ -154,6 +154,7 @@ try {
   await page.evaluate(() => window.wasmBindings.pendulab_load_mystery(12));
   const loaded = await waitForState((s) => !s.measure_pending, 30000);
   if (loaded.measure_pending) fail(`the mystery cart's figures did not finish: ${JSON.stringify(loaded)}`);
+  const framesBefore = loaded.frames_drawn;
   const diagnoseStarted = Date.now();
   await page.evaluate(() => window.wasmBindings.pendulab_measure('diagnose'));
   const during = [];
@@ -166,6 +167,9 @@ try {
     if (typeof diagnosed.update_ms === 'number') updateDiagnosingMs.push(diagnosed.update_ms);
   }
   const diagnoseMs = Date.now() - diagnoseStarted;
+  // The app's own frames over the diagnosis (drawn only as often as it needs while the
+  // workers fit: src/app/mod.rs, HELPERS_FRAME_SECS).
+  const framesDrawnDiagnosing = diagnosed.frames_drawn - framesBefore;
   if (diagnosed.measure_busy) fail('the diagnosis did not finish in 180 s');
   if (diagnosed.workspace !== 'Measurement' || !diagnosed.measure_source.startsWith('mystery cart')) {
     fail(`the workspace did not open the mystery cart: ${JSON.stringify(diagnosed)}`);
@@ -382,7 +386,7 @@ try {
     worker_wasm_brotli_bytes: brotliCompressSync(workerWasmBytes, { params: { [zlibConstants.BROTLI_PARAM_QUALITY]: 11 } }).length,
     screenshot_bytes: shot.length, nudge_rad_per_s: kick,
     wasm_closed_loop_10s_ms: wasmClosedLoopMs, wasm_diagnose_ms: wasmDiagnoseMs,
-    diagnosis_helpers_ready_ms: helpersReadyMs, diagnose_ms: diagnoseMs, diagnose_verdict: diagnosed.verdict, diagnosis_helpers: diagnosed.diagnosis_helpers, frames_idle: idle, frames_diagnosing: diagnosing,
+    diagnosis_helpers_ready_ms: helpersReadyMs, diagnose_ms: diagnoseMs, frames_drawn_diagnosing: framesDrawnDiagnosing, diagnose_verdict: diagnosed.verdict, diagnosis_helpers: diagnosed.diagnosis_helpers, frames_idle: idle, frames_diagnosing: diagnosing,
     update_ms_diagnosing: diagnosingUpdate, longest_update_ms_diagnosing: longestDiagnosingUpdateMs,
     slowest_updates_diagnosing: slowestDiagnosingUpdates,
     real_run: realRun,

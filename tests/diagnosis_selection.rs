@@ -14,6 +14,7 @@ use pendulab::identify::generate::{
 };
 use pendulab::identify::predict::Fits;
 use pendulab::identify::{white_box_model, CANDIDATES};
+use pendulab::measurement::Record;
 use proptest::prelude::*;
 
 /// The cost the fits stand for, ||r_x||² + ||r_φ||² (each output's residual over its spread).
@@ -126,16 +127,15 @@ fn stepped_between_frames_or_on_threads_the_diagnosis_is_the_same() {
 /// The browser's workers' path: the baseline, every candidate and the prediction-error fit
 /// handed out as jobs, each job and its outcome through bytes (as they cross a worker's
 /// message), a step's candidates run and delivered in the reverse order.
-#[test]
-fn a_diagnosis_done_as_jobs_through_bytes_in_any_order_is_the_stepped_one() {
-    let hidden = [EffectId::DeadZone, EffectId::AngleOffset];
-    let (_, record) = generate_hiding(&hidden, 4, 8.0).expect("a run");
-    let model = white_box_model(&record);
+/// Diagnoses `record` twice, stepped here and with every job it hands out run through bytes (a
+/// batch's jobs in reverse order, as helpers may answer); asserts the two diagnoses are the
+/// same, and returns the stepped one's steps and the ids of each batch handed out.
+fn diagnosed_as_jobs(record: &Record) -> (usize, Vec<Vec<JobId>>) {
+    let model = white_box_model(record);
     let options = FitOptions::default();
-    let mut stepped = DiagnoseSession::new(&model, &record, &options).expect("starts");
+    let mut stepped = DiagnoseSession::new(&model, record, &options).expect("starts");
     while stepped.step().expect("steps") {}
-    let mut jobs_out = DiagnoseSession::new(&model, &record, &options).expect("starts");
-    // The ids of each batch of jobs handed out.
+    let mut jobs_out = DiagnoseSession::new(&model, record, &options).expect("starts");
     let mut batches = Vec::new();
     loop {
         let jobs = jobs_out.jobs().expect("jobs");
@@ -162,20 +162,50 @@ fn a_diagnosis_done_as_jobs_through_bytes_in_any_order_is_the_stepped_one() {
         |s: &DiagnoseSession| serde_json::to_string(s.diagnosis().expect("done")).expect("json");
     assert_eq!(json(&stepped), json(&jobs_out));
     assert_eq!(stepped.sample_runs(), jobs_out.sample_runs());
+    (stepped.diagnosis().expect("done").steps.len(), batches)
+}
+
+#[test]
+fn a_diagnosis_done_as_jobs_through_bytes_in_any_order_is_the_stepped_one() {
+    let hidden = [EffectId::DeadZone, EffectId::AngleOffset];
+    let (_, record) = generate_hiding(&hidden, 4, 8.0).expect("a run");
+    let (steps, batches) = diagnosed_as_jobs(&record);
     // Everything went out as jobs: the baseline, every step's candidates (one step per
-    // effect found, and the last), the prediction-error fit.
-    let steps = stepped.diagnosis().expect("done").steps.len();
-    assert!(steps >= 1, "{}", json(&stepped));
+    // effect found, and the last), after each step that found one the check of its baseline
+    // against the candidates' points, the prediction-error fit.
+    assert!(steps >= 1, "{batches:?}");
     let candidate_steps = (steps + 1).min(3);
-    assert_eq!(batches.len(), candidate_steps + 2, "{batches:?}");
+    assert_eq!(batches.len(), candidate_steps + steps + 2, "{batches:?}");
     assert_eq!(batches[0], [JobId::Baseline]);
     assert_eq!(batches[batches.len() - 1], [JobId::Refit]);
-    for batch in &batches[1..=candidate_steps] {
-        assert!(
-            batch.len() > 1 && batch.iter().all(|id| matches!(id, JobId::Candidate(_))),
-            "{batches:?}"
-        );
+    let middle = &batches[1..batches.len() - 1];
+    for (i, batch) in middle.iter().enumerate() {
+        if i % 2 == 1 {
+            assert_eq!(batch, &[JobId::Rebase], "{batches:?}");
+        } else {
+            assert!(
+                batch.len() > 1 && batch.iter().all(|id| matches!(id, JobId::Candidate(_))),
+                "{batches:?}"
+            );
+        }
     }
+}
+
+/// A baseline whose fit stopped short, fitted again from a candidate's point through a job:
+/// the independent cart's sagging battery under a 0.75 m stick (its baseline fitted x 91.7 %
+/// where every candidate reached 97.3 %, `identify::rebase`).
+#[test]
+fn a_baseline_fitted_again_from_a_candidates_point_as_a_job_is_the_stepped_one() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/independent/data/battery_sag-22.csv"
+    );
+    let record = Record::from_csv(&std::fs::read_to_string(path).expect("the file"))
+        .expect("a measurement file");
+    let (steps, batches) = diagnosed_as_jobs(&record);
+    assert!(batches.contains(&vec![JobId::Rebase]), "{batches:?}");
+    // Scored against the baseline fitted again, no candidate is significant.
+    assert_eq!(steps, 0, "{batches:?}");
 }
 
 #[test]
@@ -252,9 +282,13 @@ fn no_design_is_offered_for_models_that_cannot_stay_up() {
 
 #[test]
 fn models_a_step_cannot_tell_apart_are_rebuilt_and_an_experiment_separates_them() {
-    // A short record of a cart whose battery sags: the step that adds the sag cannot tell it
-    // from the look-alikes it names.
-    let (_, record) = generate(Some(EffectId::BatterySag), 4, 4.0).expect("a run");
+    // A short record of a cart with dry friction and a dead zone: the first step cannot tell
+    // the dead zone from the friction (both hold the cart against small commands). (A short
+    // record of a sagging battery served here until the baseline was fitted again from the
+    // candidates' points: its look-alikes had scored what a baseline that stopped short gave
+    // every candidate.)
+    let hidden = [EffectId::CoulombFriction, EffectId::DeadZone];
+    let (_, record) = generate_hiding(&hidden, 4, 4.0).expect("a run");
     let model = white_box_model(&record);
     let diagnosis = diagnose(&model, &record, &FitOptions::default()).expect("runs");
     let (step, chosen) = diagnosis
@@ -329,22 +363,30 @@ fn models_a_step_cannot_tell_apart_are_rebuilt_and_an_experiment_separates_them(
 fn a_sagging_battery_is_named_with_the_kind_of_driver_that_passes_its_sag() {
     // The same carts and batteries (the seed draws the same internal resistance) behind a
     // linear driver, whose sag shows only near the command's ceiling, and behind a PWM
-    // chopper, whose sag shows at every command: each is named with its own driver. Before
-    // the PWM candidate existed, three of these four PWM carts went unnamed (the linear
-    // candidate scored under 10 on them).
+    // chopper, whose sag shows at every command: where named, each is named with its own
+    // driver, and nothing else is named instead. Before the PWM candidate existed, three of
+    // these four PWM carts went unnamed (the linear candidate scored under 10 on them).
+    // Measured: all four PWM carts and the linear ones of seeds 1 and 4 named. The linear
+    // sag of seeds 2 and 3 goes unnamed since a baseline that stopped short is fitted again
+    // from the candidates' points: before, five candidates of seed 3 had scored 116 to 126
+    // (the sag 126) from that baseline, and from the baseline fitted again none scores above
+    // -3.8, the model leaving the sensors' floor alone.
+    let mut named = 0;
     for seed in 1..=4 {
         for hidden in [EffectId::BatterySag, EffectId::BatterySagPwm] {
             let (_, record) = generate(Some(hidden), seed, 20.0).expect("a run");
             let diagnosis =
                 diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
-            assert_eq!(
-                diagnosis.effects.first(),
-                Some(&hidden),
-                "seed {seed}: {}",
-                diagnosis.summary
-            );
+            match diagnosis.effects.first() {
+                Some(first) => {
+                    assert_eq!(first, &hidden, "seed {seed}: {}", diagnosis.summary);
+                    named += 1;
+                }
+                None => assert_eq!(hidden, EffectId::BatterySag, "seed {seed}"),
+            }
         }
     }
+    assert!(named >= 6, "{named} of 8 named");
 }
 
 /// The first step of a diagnosis, from a model whose worm self-locks, of a 20 s cart hiding

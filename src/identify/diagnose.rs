@@ -47,13 +47,15 @@ use super::fit::{
 };
 use super::information::Shortfall;
 use super::predict::{horizon_samples, Fits, NoiseFit, Prediction};
+use super::rebase::RebaseFit;
 use super::residuals::{analyse, Signatures};
 use super::segment::segment_predict;
 use super::starts::PREDICTION_FIT_HORIZON_SECS;
-use super::work::{baseline_of, BaselineJob};
+use super::work::BaselineJob;
 use super::{IdentifyError, CANDIDATES};
 
 mod jobs;
+mod rebase;
 mod refit;
 
 use super::candidate::{canonical_position, step_free};
@@ -151,6 +153,9 @@ pub struct DiagnoseSession {
     shortfalls: Vec<Shortfall>,
     /// Work of the finished fits and grid points, sample-runs (see [`DiagnoseSession::sample_runs`]).
     sample_runs: usize,
+    /// Whether this step's baseline has been checked against its candidates' points
+    /// ([`super::rebase`]).
+    rebase_tried: bool,
 }
 
 struct Baseline {
@@ -176,6 +181,9 @@ enum Stage {
         session: Box<FitSession>,
         last: Box<FitResult>,
     },
+    /// The step's candidates are in: its baseline checked against their points, and fitted
+    /// again from the best where that is clearly lower ([`super::rebase`]).
+    Rebase(Box<RebaseFit>),
     /// A stage handed out whole as a job ([`DiagnoseSession::jobs`]), its outcome awaited.
     Away(Away),
     Done,
@@ -187,6 +195,9 @@ enum Away {
     Baseline,
     /// The prediction-error fit of `last`, the selection's last fit.
     Refit(Box<FitResult>),
+    /// The step's baseline checked and fitted again (the work as it was handed out, to be
+    /// done here if given back).
+    Rebase(Box<RebaseFit>),
 }
 
 /// Whether adding `effect` to `model` extends it: the drive has the effect, it is not on
@@ -267,6 +278,7 @@ impl DiagnoseSession {
             diagnosis: None,
             shortfalls,
             sample_runs: 0,
+            rebase_tried: false,
         })
     }
 
@@ -298,7 +310,19 @@ impl DiagnoseSession {
                 "the prediction-error fit of the effects found".into(),
                 session.fits().map(|f| f.mean()),
             ),
+            Stage::Rebase(fit) if fit.is_fitting() => (
+                format!("fitting the baseline again from a candidate's point{step}"),
+                None,
+            ),
+            Stage::Rebase(_) => (
+                format!("checking the baseline against the candidates' points{step}"),
+                None,
+            ),
             Stage::Away(Away::Baseline) => ("fitting the baseline, in a helper".into(), None),
+            Stage::Away(Away::Rebase(_)) => (
+                format!("checking the baseline against the candidates, in a helper{step}"),
+                None,
+            ),
             Stage::Away(Away::Refit(_)) => (
                 "the prediction-error fit of the effects found, in a helper".into(),
                 None,
@@ -316,6 +340,7 @@ impl DiagnoseSession {
                 Stage::Candidates(fit) => fit.as_ref().map_or(0, |fit| fit.sample_runs()),
                 Stage::Noise { search, .. } => search.sample_runs(),
                 Stage::Predicting { session, .. } => session.sample_runs(),
+                Stage::Rebase(fit) => fit.sample_runs(),
                 Stage::Away(_) | Stage::Done => 0,
             }
     }
@@ -350,7 +375,7 @@ impl DiagnoseSession {
                     Stage::Baseline(session)
                 } else {
                     self.sample_runs += session.sample_runs();
-                    let (result, prediction) = baseline_of(&session)?;
+                    let (result, prediction) = session.finished()?;
                     self.start_first_step(result, &prediction)
                 }
             }
@@ -375,6 +400,14 @@ impl DiagnoseSession {
                 None if !self.out.is_empty() => Stage::Candidates(None),
                 None => self.finish_step()?,
             },
+            Stage::Rebase(mut fit) => {
+                if fit.step()? {
+                    Stage::Rebase(fit)
+                } else {
+                    self.sample_runs += fit.sample_runs();
+                    self.after_rebase(fit.finish())?
+                }
+            }
             Stage::Noise { search, last } => self.step_noise(search, last)?,
             Stage::Predicting { session, last } => self.step_predicting(session, last),
             // Waiting for the job out.
@@ -397,9 +430,6 @@ impl DiagnoseSession {
     /// Makes `result` (with its `prediction`) the step's baseline and queues the candidates it
     /// lacks.
     fn start_step(&mut self, result: FitResult, prediction: &Prediction) {
-        let n_eff = (self.record.len() as f64 / result.correlation_time_samples).max(2.0);
-        let bic = bic(result.cost, result.residual_count, n_eff, self.free.len());
-        let signatures = analyse(&self.record, prediction).signatures;
         let model = &result.params;
         self.pending = CANDIDATES
             .into_iter()
@@ -407,12 +437,19 @@ impl DiagnoseSession {
             .rev()
             .collect();
         self.candidates.clear();
-        self.baseline = Some(Baseline {
-            result,
-            bic,
+        self.rebase_tried = false;
+        self.baseline = Some(self.baseline_of(result, prediction));
+    }
+
+    /// `result` as the step's baseline: its BIC and its residuals' signatures.
+    fn baseline_of(&self, result: FitResult, prediction: &Prediction) -> Baseline {
+        let n_eff = (self.record.len() as f64 / result.correlation_time_samples).max(2.0);
+        Baseline {
+            bic: bic(result.cost, result.residual_count, n_eff, self.free.len()),
             n_eff,
-            signatures,
-        });
+            signatures: analyse(&self.record, prediction).signatures,
+            result,
+        }
     }
 
     /// Adds the fitted candidate, never worse than its baseline: a fit that ended above the
@@ -471,6 +508,12 @@ impl DiagnoseSession {
     /// [`VERDICT_SCORE`] in a record that can show it, and the next step looks again, up to
     /// [`MAX_EFFECTS`]; otherwise the diagnosis is done.
     fn finish_step(&mut self) -> Result<Stage, IdentifyError> {
+        if !self.rebase_tried {
+            self.rebase_tried = true;
+            if let Some(job) = self.rebase_job() {
+                return Ok(Stage::Rebase(Box::new(job.start())));
+            }
+        }
         let Some(baseline) = self.baseline.take() else {
             return Ok(Stage::Done);
         };

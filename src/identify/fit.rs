@@ -601,6 +601,17 @@ impl FitSession {
             + correlation_time_samples(&r.as_slice()[n..]))
     }
 
+    /// A finished fit as a diagnosis reads it: the result and the session's own prediction at
+    /// the fitted parameters, over the fit's horizon.
+    pub(crate) fn finished(&self) -> Result<(FitResult, Prediction), IdentifyError> {
+        let result = self.result()?;
+        let prediction = self
+            .prediction()
+            .cloned()
+            .ok_or_else(|| IdentifyError::NotConverged(result.termination.clone()))?;
+        Ok((result, prediction))
+    }
+
     /// Runs to the end.
     pub fn run(mut self) -> Result<FitResult, IdentifyError> {
         while self.step() {}

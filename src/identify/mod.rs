@@ -29,6 +29,7 @@ pub mod least_squares;
 pub mod observer;
 pub mod oe;
 pub mod predict;
+mod rebase;
 pub mod replay;
 pub mod residuals;
 pub mod saved;

@@ -19,6 +19,7 @@ use super::fit::{
     observer_noise_free, white_box_free, with_effects, Criterion, FitOptions, FitResult, FitSession,
 };
 use super::predict::{NoiseFit, Prediction};
+use super::rebase::{RebaseJob, RebaseOutcome};
 use super::starts::PREDICTION_FIT_HORIZON_SECS;
 use super::IdentifyError;
 
@@ -29,6 +30,9 @@ pub enum DiagnosisJob {
     Baseline(Box<BaselineJob>),
     /// One candidate of a step, fitted against the step's baseline.
     Candidate(Box<CandidateJob>),
+    /// A step's baseline checked against its candidates' points, fitted again where one is
+    /// clearly lower.
+    Rebase(Box<RebaseJob>),
     /// The prediction-error fit of the model with every effect found.
     Refit(Box<RefitJob>),
 }
@@ -39,6 +43,7 @@ pub enum DiagnosisJob {
 pub enum JobId {
     Baseline,
     Candidate(EffectId),
+    Rebase,
     Refit,
 }
 
@@ -69,6 +74,7 @@ pub enum DiagnosisOutcome {
     /// The baseline's fit and its prediction at the fitted parameters (for the signatures).
     Baseline(Result<(Box<(FitResult, Prediction)>, usize), IdentifyError>),
     Candidate(Box<CandidateOutcome>),
+    Rebase(Box<RebaseOutcome>),
     /// The prediction-error fit (`None` where it could not start or failed: the selection's
     /// own fit stands).
     Refit(Result<(Option<PredictionFit>, usize), IdentifyError>),
@@ -80,6 +86,7 @@ impl DiagnosisJob {
         match self {
             Self::Baseline(_) => JobId::Baseline,
             Self::Candidate(job) => JobId::Candidate(job.effect()),
+            Self::Rebase(_) => JobId::Rebase,
             Self::Refit(_) => JobId::Refit,
         }
     }
@@ -89,6 +96,7 @@ impl DiagnosisJob {
         match self {
             Self::Baseline(job) => DiagnosisOutcome::Baseline(job.run()),
             Self::Candidate(job) => DiagnosisOutcome::Candidate(Box::new(job.run())),
+            Self::Rebase(job) => DiagnosisOutcome::Rebase(Box::new(job.run())),
             Self::Refit(job) => DiagnosisOutcome::Refit(job.run()),
         }
     }
@@ -133,19 +141,8 @@ impl BaselineJob {
     fn run(&self) -> Result<(Box<(FitResult, Prediction)>, usize), IdentifyError> {
         let mut session = Self::session(&self.model, &self.record, &self.options)?;
         while session.step() {}
-        Ok((Box::new(baseline_of(&session)?), session.sample_runs()))
+        Ok((Box::new(session.finished()?), session.sample_runs()))
     }
-}
-
-/// A finished baseline's fit as the diagnosis reads it: the result and the session's own
-/// prediction at the fitted parameters, over the fit's horizon.
-pub(crate) fn baseline_of(session: &FitSession) -> Result<(FitResult, Prediction), IdentifyError> {
-    let result = session.result()?;
-    let prediction = session
-        .prediction()
-        .cloned()
-        .ok_or_else(|| IdentifyError::NotConverged(result.termination.clone()))?;
-    Ok((result, prediction))
 }
 
 impl RefitJob {

@@ -14,6 +14,8 @@ generator. Each effect is written the simplest way a modeller outside this proje
 - angle_offset: the sensor reads the angle plus a constant;
 - coulomb_friction: a dry friction force on the cart, smoothed as F tanh(v / 5 mm/s);
 - input_delay: the computed voltage reaches the motor a fixed time after the sample;
+- battery_sag: the amplifier's supply is a battery whose terminal voltage falls by its internal
+  resistance times the motor's current of the last substep, and the amplifier clips there;
 - none: nothing besides the interface and the sensor noise.
 
 Usage: cart.py OUT_DIR (writes one CSV per case and manifest.json with the truth).
@@ -32,10 +34,10 @@ SUBSTEPS = 10  # RK4 steps per sample
 
 
 class Cart:
-    def __init__(self, rng, effect, strength):
+    def __init__(self, rng, effect, strength, length):
         self.effect, self.strength = effect, strength
         self.m_cart = rng.uniform(0.42, 0.52)  # kg
-        self.length = 1.0  # m, the stick
+        self.length = length  # m, the stick
         self.m_stick = rng.uniform(0.07, 0.09)  # kg
         # Drive: 19:1 gear, 2 cm wheel, motor constant, resistance, rotor inertia, friction.
         reduction, radius = 19.0, 0.02
@@ -45,6 +47,9 @@ class Cart:
         self.supply = 9.0
         # Force per volt at the wheel and the back-EMF damping, N/V and N s/m.
         self.force_per_volt = k_motor * reduction / (radius * resistance)
+        # Back-EMF per cart velocity, V s/m, and the armature's resistance, for the current.
+        self.emf_per_velocity, self.resistance = k_motor * reduction / radius, resistance
+        self.current = 0.0  # A, the motor's current in the last substep
         self.emf_damping = (k_motor * reduction / radius) ** 2 / resistance
         self.viscous = rng.uniform(0.5, 1.5)  # N s/m, bearings and rolling
         self.reflected_mass = rotor * (reduction / radius) ** 2
@@ -67,11 +72,16 @@ class Cart:
         alpha = (a11 * b2 - a12 * b1) / det
         return (v, acc, omega, alpha)
 
-    def motor_volts(self, vc):
+    def motor_volts(self, vc, velocity):
         if self.effect == "dead_zone":
             excess = abs(vc) - self.strength
             vc = math.copysign(excess, vc) if excess > 0 else 0.0
-        return max(-self.supply, min(self.supply, self.gain * vc))
+        supply = self.supply
+        if self.effect == "battery_sag":
+            supply -= self.strength * abs(self.current)
+        volts = max(-supply, min(supply, self.gain * vc))
+        self.current = (volts - self.emf_per_velocity * velocity) / self.resistance
+        return volts
 
 
 def rk4(cart, s, volts, h):
@@ -87,9 +97,9 @@ def quantize(value, full_scale, bits=8):
     return max(-full_scale, min(full_scale - step, round(value / step) * step))
 
 
-def run(effect, strength, seed, seconds=20.0):
+def run(effect, strength, seed, length, seconds=20.0):
     rng = random.Random(seed)
-    cart = Cart(rng, effect, strength)
+    cart = Cart(rng, effect, strength, length)
     state = [0.0, 0.0, 0.0, 0.0]
     offset = strength if effect == "angle_offset" else 0.0
     delay = strength if effect == "input_delay" else 0.0
@@ -116,7 +126,7 @@ def run(effect, strength, seed, seconds=20.0):
         for j in range(SUBSTEPS):
             if j * h >= delay - 1e-12:
                 applied = vc
-            state = rk4(cart, state, cart.motor_volts(applied), h)
+            state = rk4(cart, state, cart.motor_volts(applied, state[1]), h)
     truth = {
         "cart_mass_kg": cart.m_cart,
         "stick_mass_kg": cart.m_stick,
@@ -125,21 +135,23 @@ def run(effect, strength, seed, seconds=20.0):
     return cart, rows, truth
 
 
-# (effect, strength, seed, weak): strengths in SI units (V, rad, N, s). A weak case is one the
-# diagnosis may leave unnamed ("nothing significant"), never name as another effect: on this
-# cart, whose drive is stronger than pendulab's default, 0.4 N of dry friction scored 8 in a
-# first run (the verdict needs 10).
+# (effect, strength, seed, weak, stick length m): strengths in SI units (V, rad, N, s, Ω). A
+# weak case is one the diagnosis may leave unnamed ("nothing significant"), never name as another
+# effect: on this cart, whose drive is stronger than pendulab's default, 0.4 N of dry friction
+# scored 8 in a first run (the verdict needs 10); a 3.5 Ω battery under a 0.75 m stick sags only
+# in the few samples where the command is near the amplifier's ceiling.
 CASES = [
-    ("none", 0.0, 1, False),
-    ("none", 0.0, 2, False),
-    ("dead_zone", 0.12, 3, False),
-    ("dead_zone", 0.08, 4, False),
-    ("angle_offset", 0.012, 5, False),
-    ("angle_offset", -0.009, 6, False),
-    ("coulomb_friction", 1.0, 7, False),
-    ("coulomb_friction", 0.4, 8, True),
-    ("input_delay", 0.008, 9, False),
-    ("input_delay", 0.005, 10, False),
+    ("none", 0.0, 1, False, 1.0),
+    ("none", 0.0, 2, False, 1.0),
+    ("dead_zone", 0.12, 3, False, 1.0),
+    ("dead_zone", 0.08, 4, False, 1.0),
+    ("angle_offset", 0.012, 5, False, 1.0),
+    ("angle_offset", -0.009, 6, False, 1.0),
+    ("coulomb_friction", 1.0, 7, False, 1.0),
+    ("coulomb_friction", 0.4, 8, True, 1.0),
+    ("input_delay", 0.008, 9, False, 1.0),
+    ("input_delay", 0.005, 10, False, 1.0),
+    ("battery_sag", 3.5, 22, True, 0.75),
 ]
 
 
@@ -147,11 +159,11 @@ def main():
     out = Path(sys.argv[1])
     out.mkdir(parents=True, exist_ok=True)
     manifest = []
-    for effect, strength, seed, weak in CASES:
-        cart, rows, truth = run(effect, strength, seed)
+    for effect, strength, seed, weak, length in CASES:
+        cart, rows, truth = run(effect, strength, seed, length)
         name = f"{effect}-{seed}.csv"
         with open(out / name, "w") as f:
-            f.write("# stick_length_m: 1\n# sample_time_s: 0.01\n")
+            f.write(f"# stick_length_m: {length:g}\n# sample_time_s: 0.01\n")
             f.write(f"# cart_mass_kg: {cart.m_cart:.4f}\n# stick_mass_kg: {cart.m_stick:.4f}\n")
             f.write("# source: tests/independent/cart.py (an independent cart)\n")
             f.write("t,vc,x,phi\n")

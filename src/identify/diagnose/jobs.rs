@@ -96,6 +96,13 @@ impl DiagnoseSession {
                     vec![DiagnosisJob::Refit(Box::new(job))],
                 )
             }
+            Stage::Rebase(fit) => match fit.job().cloned() {
+                Some(job) => (
+                    Stage::Away(Away::Rebase(fit)),
+                    vec![DiagnosisJob::Rebase(Box::new(job))],
+                ),
+                None => (Stage::Rebase(fit), Vec::new()),
+            },
             Stage::Candidates(running) => {
                 self.stage = Stage::Candidates(running);
                 let jobs = self.candidate_jobs()?;
@@ -150,6 +157,19 @@ impl DiagnoseSession {
                 let (result, prediction) = *fitted;
                 self.start_first_step(result, &prediction)
             }
+            (DiagnosisOutcome::Rebase(outcome), Stage::Away(Away::Rebase(_)))
+                if outcome.step == self.steps.len() =>
+            {
+                // A check that failed is a refinement not made: the baseline stands.
+                let rebased = match outcome.rebased {
+                    Ok((rebased, sample_runs)) => {
+                        self.sample_runs += sample_runs;
+                        rebased
+                    }
+                    Err(_) => None,
+                };
+                self.after_rebase(rebased)?
+            }
             (DiagnosisOutcome::Refit(refined), Stage::Away(Away::Refit(last))) => {
                 let (refined, sample_runs) = refined?;
                 self.sample_runs += sample_runs;
@@ -159,6 +179,9 @@ impl DiagnoseSession {
                 self.stage = stage;
                 let what = match outcome {
                     DiagnosisOutcome::Baseline(_) => "the baseline's fit",
+                    DiagnosisOutcome::Rebase(_) => {
+                        "the baseline's check against a step's candidates"
+                    }
                     _ => "the prediction-error fit",
                 };
                 return Err(IdentifyError::Model(format!(
@@ -204,6 +227,7 @@ impl DiagnoseSession {
                     }
                 }
             }
+            (JobId::Rebase, Stage::Away(Away::Rebase(fit))) => Stage::Rebase(fit),
             (JobId::Refit, Stage::Away(Away::Refit(last))) => Stage::Noise {
                 search: Box::new(NoiseFit::new(&last.params, &self.record)),
                 last,
@@ -247,6 +271,13 @@ impl DiagnoseSession {
                     session.run_on_threads(threads);
                     self.stage = Stage::Baseline(session);
                     self.step()?;
+                }
+                // Predictions of a few points and, rarely, one fit: stepped here.
+                Stage::Rebase(fit) => {
+                    self.stage = Stage::Rebase(fit);
+                    while matches!(self.stage, Stage::Rebase(_)) {
+                        self.step()?;
+                    }
                 }
                 Stage::Predicting { mut session, last } => {
                     session.run_on_threads(threads);

@@ -1,0 +1,63 @@
+//! The session's side of a step's baseline fitted again ([`crate::identify::rebase`]): once
+//! a step's candidates are in, the check of its baseline against their points is made, and a
+//! baseline fitted again becomes the step's, its candidates fitted again from it.
+
+use crate::identify::rebase::{RebaseJob, Rebased};
+use crate::identify::IdentifyError;
+use crate::params::Params;
+
+use super::{DiagnoseSession, Stage, VERDICT_SCORE};
+
+impl DiagnoseSession {
+    /// The check of the step's baseline against its significant candidates' points, each
+    /// with its own effect off (`None` when no candidate is significant).
+    pub(super) fn rebase_job(&self) -> Option<RebaseJob> {
+        let baseline = self.baseline.as_ref()?;
+        let starts: Vec<Params> = self
+            .candidates
+            .iter()
+            .filter(|(c, _, _)| !c.at_off && c.score > VERDICT_SCORE)
+            .map(|(c, fitted, _)| {
+                let mut start = fitted.params.clone();
+                start.effects.set_enabled(c.effect, false);
+                start
+            })
+            .collect();
+        (!starts.is_empty()).then(|| RebaseJob {
+            step: self.steps.len(),
+            baseline_cost: baseline.result.cost,
+            n_eff: baseline.n_eff,
+            starts,
+            model: self.model.clone(),
+            found: self.found(),
+            record: self.record.clone(),
+            options: self.options.clone(),
+        })
+    }
+
+    /// After the check: where the baseline was fitted again, it becomes the step's baseline
+    /// and the step's candidates are fitted again from it (a candidate fitted from the old
+    /// one may have spent its search on what the baseline lacked, and scored the white-box
+    /// parameters' gain or missed its own); in the first step it is the diagnosis's baseline
+    /// too. Otherwise the step ends as it stands. A step is checked once.
+    pub(super) fn after_rebase(
+        &mut self,
+        rebased: Option<Rebased>,
+    ) -> Result<Stage, IdentifyError> {
+        let Some(rebased) = rebased else {
+            return self.finish_step();
+        };
+        let (result, prediction) = *rebased;
+        let first_step = self.steps.is_empty();
+        self.start_step(result, &prediction);
+        self.rebase_tried = true;
+        if first_step {
+            self.first_baseline = self
+                .baseline
+                .as_ref()
+                .map(|b| (b.result.fits, b.result.fitted.clone(), b.n_eff));
+            self.first_candidates.clear();
+        }
+        Ok(Stage::Candidates(None))
+    }
+}

@@ -20,7 +20,11 @@
 //! stands (the strength trades against the white-box parameters, and the cost has more than
 //! one valley). A candidate never scores a lower fit than its baseline: one whose searches
 //! ended above the baseline's cost is reported at the limit of its strength off
-//! ([`Candidate::at_off`]).
+//! ([`Candidate::at_off`]). The converse holds as well: once a step's candidates are in, the
+//! baseline's model at each significant candidate's point (its effect off) is predicted, and
+//! where one is clearly below the baseline's fitted cost the baseline's search stopped short:
+//! it is fitted again from there and the step's candidates again from it, once a step
+//! ([`RebaseJob`], [`REBASE_SCORE`]).
 //!
 //! Once the selection has named effects, the model with them is fitted again by the true
 //! prediction (the prediction-error method: the observer's noise levels on their grid, then
@@ -60,6 +64,7 @@ mod refit;
 
 use super::candidate::{canonical_position, step_free};
 pub use super::candidate::{CandidateJob, CandidateOutcome};
+pub use super::rebase::{RebaseJob, RebaseOutcome, REBASE_SCORE};
 pub use super::work::{DiagnosisJob, DiagnosisOutcome, JobId};
 
 /// The most effects a diagnosis adds: the independent cart's files hide up to three.

@@ -120,6 +120,23 @@ impl RebaseJob {
     fn bar(&self) -> f64 {
         self.baseline_cost * (-REBASE_SCORE / self.n_eff.max(1.0)).exp()
     }
+
+    /// The segment fit's cost of a start's finished prediction.
+    fn cost_of(&self, run: SegmentRun) -> f64 {
+        Weighting::new(&self.record)
+            .residuals_of(&run.finish(), &self.record)
+            .norm_squared()
+    }
+
+    /// `best` (cost, start) with start `index` of `cost` in its place where it is below the
+    /// bar and lower.
+    fn better(&self, best: Option<(f64, usize)>, cost: f64, index: usize) -> Option<(f64, usize)> {
+        if cost.is_finite() && cost < self.bar() && best.is_none_or(|(b, _)| cost < b) {
+            Some((cost, index))
+        } else {
+            best
+        }
+    }
 }
 
 impl RebaseFit {
@@ -203,13 +220,7 @@ impl RebaseFit {
                 });
             }
             self.sample_runs += run.sample_runs();
-            let weighting = Weighting::new(&job.record);
-            let cost = weighting
-                .residuals_of(&run.finish(), &job.record)
-                .norm_squared();
-            if cost.is_finite() && cost < job.bar() && best.is_none_or(|(b, _)| cost < b) {
-                best = Some((cost, index));
-            }
+            best = job.better(best, job.cost_of(*run), index);
         }
         Ok(Phase::Checking {
             index: index + 1,
@@ -226,6 +237,35 @@ impl RebaseFit {
         let free = step_free(&job.model, &job.record.rig, &job.found)?;
         let session = FitSession::new(&job.starts[index], &free, &job.record, &job.options)?;
         Ok(Phase::Fitting(Box::new(session)))
+    }
+
+    /// Natively: the starts' predictions at once on `threads` threads, and the fit's
+    /// Jacobian columns, where not begun; [`RebaseFit::step`] then ends it as stepping would.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub(crate) fn run_on_threads(&mut self, threads: usize) -> Result<(), IdentifyError> {
+        if self.job().is_some() {
+            let job = &self.job;
+            let horizon = horizon_samples(&job.record, job.options.horizon_secs);
+            let runs = super::map_on_threads(job.starts.iter().collect(), threads, |start| {
+                let mut run = SegmentRun::new(start, &job.record, horizon).ok()?;
+                while !run.advance(&job.record, None, usize::MAX) {}
+                Some((run.sample_runs(), job.cost_of(run)))
+            });
+            let mut best = None;
+            for (index, (sample_runs, cost)) in runs
+                .into_iter()
+                .enumerate()
+                .filter_map(|(i, r)| r.map(|r| (i, r)))
+            {
+                self.sample_runs += sample_runs;
+                best = job.better(best, cost, index);
+            }
+            self.phase = Some(self.after_checking(best)?);
+        }
+        if let Some(Phase::Fitting(session)) = &mut self.phase {
+            session.run_on_threads(threads);
+        }
+        Ok(())
     }
 
     /// The baseline fitted again, once [`RebaseFit::step`] has reported done (`None` where it

@@ -272,8 +272,8 @@ impl DiagnoseSession {
                     self.stage = Stage::Baseline(session);
                     self.step()?;
                 }
-                // Predictions of a few points and, rarely, one fit: stepped here.
-                Stage::Rebase(fit) => {
+                Stage::Rebase(mut fit) => {
+                    fit.run_on_threads(threads)?;
                     self.stage = Stage::Rebase(fit);
                     while matches!(self.stage, Stage::Rebase(_)) {
                         self.step()?;

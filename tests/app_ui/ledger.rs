@@ -170,9 +170,9 @@ fn ticked_by_prediction_the_diagnosis_ranks_by_the_true_prediction_and_says_so()
 
 #[test]
 fn a_step_that_cannot_tell_two_effects_apart_designs_the_test_and_runs_it_in_the_simulator() {
-    // A short record of a cart whose battery sags: the diagnosis cannot tell the sag from
-    // its look-alikes (as in tests/diagnosis_selection.rs).
-    let mut harness = diagnosed_sagging_cart(egui::vec2(1400.0, 1800.0));
+    // A short record of a cart with dry friction and a dead zone: the diagnosis cannot tell
+    // the dead zone from the friction (as in tests/diagnosis_selection.rs).
+    let mut harness = diagnosed_look_alike_cart(egui::vec2(1400.0, 1800.0));
     let diagnosis = harness
         .state()
         .measure
@@ -223,17 +223,18 @@ fn a_step_that_cannot_tell_two_effects_apart_designs_the_test_and_runs_it_in_the
     assert!(!params.effects.is_enabled(other));
 }
 
-/// The app of `size` with a short record of a cart whose battery sags loaded and diagnosed:
-/// the diagnosis cannot tell the sag from its look-alikes (as in
+/// The app of `size` with a short record of a cart with dry friction and a dead zone loaded
+/// and diagnosed: the diagnosis cannot tell the dead zone from the friction (as in
 /// tests/diagnosis_selection.rs).
-fn diagnosed_sagging_cart(size: egui::Vec2) -> Harness<'static, PendulabApp> {
-    let (_, record) = pendulab::identify::generate::generate(Some(EffectId::BatterySag), 4, 4.0)
-        .expect("a record");
+fn diagnosed_look_alike_cart(size: egui::Vec2) -> Harness<'static, PendulabApp> {
+    let hidden = [EffectId::CoulombFriction, EffectId::DeadZone];
+    let (_, record) =
+        pendulab::identify::generate::generate_hiding(&hidden, 4, 4.0).expect("a record");
     let mut harness = harness_of_size(size);
     harness
         .state()
         .inbox
-        .push("sagging.csv".into(), Ok(record.to_csv().into_bytes()));
+        .push("look-alikes.csv".into(), Ok(record.to_csv().into_bytes()));
     harness.run_steps(2);
     harness.get_by_label("Diagnose").click();
     harness.run_steps(2);
@@ -244,7 +245,7 @@ fn diagnosed_sagging_cart(size: egui::Vec2) -> Harness<'static, PendulabApp> {
 
 #[test]
 fn the_diagnosis_with_its_look_alikes_and_what_is_left_shows_without_scrolling_at_1280_by_800() {
-    let harness = diagnosed_sagging_cart(egui::vec2(1280.0, 800.0));
+    let harness = diagnosed_look_alike_cart(egui::vec2(1280.0, 800.0));
     let diagnosis = harness
         .state()
         .measure

@@ -129,8 +129,8 @@ fn stepped_between_frames_or_on_threads_the_diagnosis_is_the_same() {
 /// message), a step's candidates run and delivered in the reverse order.
 /// Diagnoses `record` twice, stepped here and with every job it hands out run through bytes (a
 /// batch's jobs in reverse order, as helpers may answer); asserts the two diagnoses are the
-/// same, and returns the stepped one's steps and the ids of each batch handed out.
-fn diagnosed_as_jobs(record: &Record) -> (usize, Vec<Vec<JobId>>) {
+/// same, and returns the diagnosis and the ids of each batch handed out.
+fn diagnosed_as_jobs(record: &Record) -> (Diagnosis, Vec<Vec<JobId>>) {
     let model = white_box_model(record);
     let options = FitOptions::default();
     let mut stepped = DiagnoseSession::new(&model, record, &options).expect("starts");
@@ -162,14 +162,15 @@ fn diagnosed_as_jobs(record: &Record) -> (usize, Vec<Vec<JobId>>) {
         |s: &DiagnoseSession| serde_json::to_string(s.diagnosis().expect("done")).expect("json");
     assert_eq!(json(&stepped), json(&jobs_out));
     assert_eq!(stepped.sample_runs(), jobs_out.sample_runs());
-    (stepped.diagnosis().expect("done").steps.len(), batches)
+    (stepped.diagnosis().cloned().expect("done"), batches)
 }
 
 #[test]
 fn a_diagnosis_done_as_jobs_through_bytes_in_any_order_is_the_stepped_one() {
     let hidden = [EffectId::DeadZone, EffectId::AngleOffset];
     let (_, record) = generate_hiding(&hidden, 4, 8.0).expect("a run");
-    let (steps, batches) = diagnosed_as_jobs(&record);
+    let (diagnosis, batches) = diagnosed_as_jobs(&record);
+    let steps = diagnosis.steps.len();
     // Everything went out as jobs: the baseline, every step's candidates (one step per
     // effect found, and the last), after each step that found one the check of its baseline
     // against the candidates' points, the prediction-error fit.
@@ -202,10 +203,23 @@ fn a_baseline_fitted_again_from_a_candidates_point_as_a_job_is_the_stepped_one()
     );
     let record = Record::from_csv(&std::fs::read_to_string(path).expect("the file"))
         .expect("a measurement file");
-    let (steps, batches) = diagnosed_as_jobs(&record);
+    let (diagnosis, batches) = diagnosed_as_jobs(&record);
     assert!(batches.contains(&vec![JobId::Rebase]), "{batches:?}");
+    // The first step's baseline was fitted again, higher, and the diagnosis says so.
+    let [rebased] = diagnosis.rebased[..] else {
+        panic!("one baseline fitted again: {:?}", diagnosis.rebased);
+    };
+    assert_eq!(rebased.step, 1);
+    assert!(
+        rebased.after.mean() > rebased.before.mean() + 1.0,
+        "{rebased:?}"
+    );
+    assert_eq!(diagnosis.baseline, rebased.after);
+    assert!(diagnosis
+        .summary
+        .contains("fitted again from a candidate's point"));
     // Scored against the baseline fitted again, no candidate is significant.
-    assert_eq!(steps, 0, "{batches:?}");
+    assert!(diagnosis.steps.is_empty(), "{}", diagnosis.summary);
 }
 
 #[test]

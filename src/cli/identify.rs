@@ -514,6 +514,7 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
                 "effective_samples": diagnosis.effective_samples,
                 "horizon_secs": diagnosis.horizon_secs,
                 "shortfalls": diagnosis.shortfalls,
+                "rebased": diagnosis.rebased,
                 "ranked_by": diagnosis.ranked_by,
                 "prediction_fit": diagnosis.prediction_fit.as_ref().map(|refined| json!({
                     "fit_x": refined.fits.fit_x,

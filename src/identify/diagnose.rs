@@ -39,7 +39,7 @@ use crate::measurement::Record;
 use crate::params::Params;
 
 pub use super::diagnosis::{
-    Candidate, Diagnosis, PredictionFit, Remaining, SelectionStep, ALIKE_SCORE,
+    Candidate, Diagnosis, PredictionFit, RebasedBaseline, Remaining, SelectionStep, ALIKE_SCORE,
     SOMETHING_ELSE_RATIO, VERDICT_SCORE,
 };
 
@@ -159,8 +159,10 @@ pub struct DiagnoseSession {
     /// Work of the finished fits and grid points, sample-runs (see [`DiagnoseSession::sample_runs`]).
     sample_runs: usize,
     /// Whether this step's baseline has been checked against its candidates' points
-    /// ([`super::rebase`]).
+    /// ([`RebaseJob`]).
     rebase_tried: bool,
+    /// The steps whose baseline was fitted again.
+    rebased: Vec<RebasedBaseline>,
 }
 
 struct Baseline {
@@ -284,6 +286,7 @@ impl DiagnoseSession {
             shortfalls,
             sample_runs: 0,
             rebase_tried: false,
+            rebased: Vec::new(),
         })
     }
 
@@ -621,6 +624,10 @@ impl DiagnoseSession {
             ),
             None => summary,
         };
+        let summary = std::iter::once(summary)
+            .chain(self.rebased.iter().map(RebasedBaseline::words))
+            .collect::<Vec<_>>()
+            .join(". ");
         self.diagnosis = Some(Diagnosis {
             baseline: base,
             baseline_params: base_params,
@@ -637,6 +644,7 @@ impl DiagnoseSession {
             fit_sample_time_secs: self.record.sample_time_secs,
             shortfalls: self.shortfalls.clone(),
             remaining,
+            rebased: self.rebased.clone(),
             summary,
         });
     }

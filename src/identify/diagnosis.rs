@@ -117,8 +117,33 @@ pub struct Diagnosis {
     /// none was found (or that fit could not start).
     #[serde(default)]
     pub prediction_fit: Option<PredictionFit>,
+    /// The steps whose baseline was fitted again from a candidate's point, its own search
+    /// having stopped short (`identify::rebase`); the summary says so.
+    #[serde(default)]
+    pub rebased: Vec<RebasedBaseline>,
     /// The verdict in a sentence.
     pub summary: String,
+}
+
+/// A step's baseline fitted again from a candidate's point: the step (1 for the first) and
+/// the baseline's fits before and after, of the kind the diagnosis ranks by.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RebasedBaseline {
+    pub step: usize,
+    pub before: Fits,
+    pub after: Fits,
+}
+
+impl RebasedBaseline {
+    /// The fact in words.
+    pub fn words(&self) -> String {
+        format!(
+            "step {}'s baseline was fitted again from a candidate's point with its effect off, \
+             where its own search had stopped short (x {:.1} → {:.1} %, φ {:.1} → {:.1} %), and \
+             the step's candidates again from it",
+            self.step, self.before.fit_x, self.after.fit_x, self.before.fit_phi, self.after.fit_phi
+        )
+    }
 }
 
 /// The model with every effect a diagnosis found, fitted again by the true prediction

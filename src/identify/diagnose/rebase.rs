@@ -6,7 +6,7 @@ use crate::identify::rebase::{RebaseJob, Rebased};
 use crate::identify::IdentifyError;
 use crate::params::Params;
 
-use super::{DiagnoseSession, Stage, VERDICT_SCORE};
+use super::{DiagnoseSession, RebasedBaseline, Stage, VERDICT_SCORE};
 
 impl DiagnoseSession {
     /// The check of the step's baseline against its significant candidates' points, each
@@ -49,6 +49,13 @@ impl DiagnoseSession {
         };
         let (result, prediction) = *rebased;
         let first_step = self.steps.is_empty();
+        if let Some(old) = &self.baseline {
+            self.rebased.push(RebasedBaseline {
+                step: self.steps.len() + 1,
+                before: old.result.fits,
+                after: result.fits,
+            });
+        }
         self.start_step(result, &prediction);
         self.rebase_tried = true;
         if first_step {

@@ -6,14 +6,15 @@
 //! baseline's own search stopped in a poor valley, every candidate's second start can find a
 //! better one, and each then scores the gain of the white-box parameters, not of its effect.
 //! On a cart of `tests/independent/cart.py` with a sagging battery (0.75 m stick) the
-//! baseline fitted x 91.7 %, φ 73.2 % and all eleven candidates about 97.3 % and 86.8 %
-//! (scores 186 to 309): a constant force was named, where the baseline model at the winner's
-//! parameters with its force off already had a fifth of the baseline's cost.
+//! baseline fitted x 91.7 %, φ 73.2 % and its eleven candidates 95.1 to 97.4 % and 82.8 to
+//! 86.9 % (scores 186 to 309): a constant force was named, where the baseline's model at the
+//! winner's parameters with its force off already had less than a quarter of the baseline's
+//! cost.
 //!
 //! So once a step's candidates are in, each significant candidate's fitted parameters with
 //! its own effect switched off, a point of the baseline's model, are predicted ([`RebaseFit`]).
 //! Where the best of them is lower than the baseline's fitted cost by more than
-//! [`REBASE_SCORE`] in the BIC's units, the baseline's search evidently ended short, and the
+//! [`REBASE_SCORE`] in the BIC's units, the baseline's search evidently ended short: the
 //! baseline's model is fitted again from that point, and the step's candidates are fitted
 //! again from the better baseline (`DiagnoseSession`). A nested candidate can never score below
 //! a baseline it contains; this keeps the converse, a baseline never scored below what its

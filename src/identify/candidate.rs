@@ -209,8 +209,7 @@ impl CandidateFit {
                 });
             }
             self.sample_runs += run.sample_runs();
-            let r = self.weighting.residuals_of(&run.finish(), &self.record);
-            let cost = r.norm_squared();
+            let cost = self.weighting.cost_of(&run.finish(), &self.record);
             if cost.is_finite() && cost < best.0 {
                 best = (cost, value);
             }

@@ -409,7 +409,7 @@ impl DiagnoseSession {
                 None => self.finish_step()?,
             },
             Stage::Rebase(mut fit) => {
-                if fit.step()? {
+                if fit.step() {
                     Stage::Rebase(fit)
                 } else {
                     self.sample_runs += fit.sample_runs();

@@ -30,7 +30,6 @@ use super::candidate::step_free;
 use super::fit::{FitOptions, FitResult, FitSession, Weighting, STEP_SAMPLE_RUNS};
 use super::predict::{horizon_samples, Prediction};
 use super::segment::SegmentRun;
-use super::IdentifyError;
 
 /// How far, in BIC units, a point of the baseline's model must be below the baseline's fitted
 /// cost for the baseline to be fitted again: 2, the least difference Kass and Raftery (1995)
@@ -60,12 +59,13 @@ pub struct RebaseJob {
 pub(crate) type Rebased = Box<(FitResult, Prediction)>;
 
 /// What a [`RebaseJob`] found: the baseline fitted again with its prediction (`None` where no
-/// start was clearly lower, or the new fit was not lower than the old), and the work in
-/// sample-runs.
+/// start was clearly lower, the fit could not start from it or did not end lower than the
+/// old: a refinement not made, the baseline stands), and the work in sample-runs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RebaseOutcome {
     pub(crate) step: usize,
-    pub(crate) rebased: Result<(Option<Rebased>, usize), IdentifyError>,
+    pub(crate) rebased: Option<Rebased>,
+    pub(crate) sample_runs: usize,
 }
 
 enum Phase {
@@ -103,16 +103,11 @@ impl RebaseJob {
     /// Does the work to its end (a worker's or a thread's whole task).
     pub fn run(&self) -> RebaseOutcome {
         let mut fit = self.clone().start();
-        let rebased = loop {
-            match fit.step() {
-                Ok(true) => {}
-                Ok(false) => break Ok((fit.finish(), fit.sample_runs)),
-                Err(error) => break Err(error),
-            }
-        };
+        while fit.step() {}
         RebaseOutcome {
             step: self.step,
-            rebased,
+            rebased: fit.finish(),
+            sample_runs: fit.sample_runs,
         }
     }
 
@@ -124,9 +119,7 @@ impl RebaseJob {
 
     /// The segment fit's cost of a start's finished prediction.
     fn cost_of(&self, run: SegmentRun) -> f64 {
-        Weighting::new(&self.record)
-            .residuals_of(&run.finish(), &self.record)
-            .norm_squared()
+        Weighting::new(&self.record).cost_of(&run.finish(), &self.record)
     }
 
     /// `best` (cost, start) with start `index` of `cost` in its place where it is below the
@@ -143,15 +136,14 @@ impl RebaseJob {
 impl RebaseFit {
     /// The job as it was handed in, to go out whole to a helper before it is stepped.
     pub(crate) fn job(&self) -> Option<&RebaseJob> {
-        (self.sample_runs == 0
-            && matches!(
-                self.phase,
-                Some(Phase::Checking {
-                    index: 0,
-                    run: None,
-                    ..
-                })
-            ))
+        matches!(
+            self.phase,
+            Some(Phase::Checking {
+                index: 0,
+                run: None,
+                ..
+            })
+        )
         .then_some(&self.job)
     }
 
@@ -171,12 +163,12 @@ impl RebaseFit {
     }
 
     /// One piece of work, [`STEP_SAMPLE_RUNS`] or so. Returns whether more remains.
-    pub(crate) fn step(&mut self) -> Result<bool, IdentifyError> {
+    pub(crate) fn step(&mut self) -> bool {
         let Some(phase) = self.phase.take() else {
-            return Ok(false);
+            return false;
         };
         self.phase = Some(match phase {
-            Phase::Checking { index, run, best } => self.step_checking(index, run, best)?,
+            Phase::Checking { index, run, best } => self.step_checking(index, run, best),
             Phase::Fitting(mut session) => {
                 if session.step() {
                     Phase::Fitting(session)
@@ -191,7 +183,7 @@ impl RebaseFit {
             }
             done @ Phase::Done(_) => done,
         });
-        Ok(!matches!(self.phase, Some(Phase::Done(_))))
+        !matches!(self.phase, Some(Phase::Done(_)))
     }
 
     fn step_checking(
@@ -199,7 +191,7 @@ impl RebaseFit {
         index: usize,
         run: Option<Box<SegmentRun>>,
         mut best: Option<(f64, usize)>,
-    ) -> Result<Phase, IdentifyError> {
+    ) -> Phase {
         let job = &self.job;
         let Some(start) = job.starts.get(index) else {
             return self.after_checking(best);
@@ -214,36 +206,40 @@ impl RebaseFit {
         // A start the model cannot predict is passed over.
         if let Some(mut run) = run {
             if !run.advance(&job.record, None, STEP_SAMPLE_RUNS) {
-                return Ok(Phase::Checking {
+                return Phase::Checking {
                     index,
                     run: Some(run),
                     best,
-                });
+                };
             }
             self.sample_runs += run.sample_runs();
             best = job.better(best, job.cost_of(*run), index);
         }
-        Ok(Phase::Checking {
+        Phase::Checking {
             index: index + 1,
             run: None,
             best,
-        })
+        }
     }
 
-    fn after_checking(&self, best: Option<(f64, usize)>) -> Result<Phase, IdentifyError> {
-        let Some((_, index)) = best else {
-            return Ok(Phase::Done(None));
-        };
+    /// The fit from the best start below the bar; none (the baseline stands) without one, or
+    /// where the fit cannot start from it.
+    fn after_checking(&self, best: Option<(f64, usize)>) -> Phase {
         let job = &self.job;
-        let free = step_free(&job.model, &job.record.rig, &job.found)?;
-        let session = FitSession::new(&job.starts[index], &free, &job.record, &job.options)?;
-        Ok(Phase::Fitting(Box::new(session)))
+        let session = best.and_then(|(_, index)| {
+            let free = step_free(&job.model, &job.record.rig, &job.found).ok()?;
+            FitSession::new(&job.starts[index], &free, &job.record, &job.options).ok()
+        });
+        match session {
+            Some(session) => Phase::Fitting(Box::new(session)),
+            None => Phase::Done(None),
+        }
     }
 
     /// Natively: the starts' predictions at once on `threads` threads, and the fit's
     /// Jacobian columns, where not begun; [`RebaseFit::step`] then ends it as stepping would.
     #[cfg(not(target_arch = "wasm32"))]
-    pub(crate) fn run_on_threads(&mut self, threads: usize) -> Result<(), IdentifyError> {
+    pub(crate) fn run_on_threads(&mut self, threads: usize) {
         if self.job().is_some() {
             let job = &self.job;
             let horizon = horizon_samples(&job.record, job.options.horizon_secs);
@@ -261,12 +257,11 @@ impl RebaseFit {
                 self.sample_runs += sample_runs;
                 best = job.better(best, cost, index);
             }
-            self.phase = Some(self.after_checking(best)?);
+            self.phase = Some(self.after_checking(best));
         }
         if let Some(Phase::Fitting(session)) = &mut self.phase {
             session.run_on_threads(threads);
         }
-        Ok(())
     }
 
     /// The baseline fitted again, once [`RebaseFit::step`] has reported done (`None` where it

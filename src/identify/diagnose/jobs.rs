@@ -160,15 +160,8 @@ impl DiagnoseSession {
             (DiagnosisOutcome::Rebase(outcome), Stage::Away(Away::Rebase(_)))
                 if outcome.step == self.steps.len() =>
             {
-                // A check that failed is a refinement not made: the baseline stands.
-                let rebased = match outcome.rebased {
-                    Ok((rebased, sample_runs)) => {
-                        self.sample_runs += sample_runs;
-                        rebased
-                    }
-                    Err(_) => None,
-                };
-                self.after_rebase(rebased)?
+                self.sample_runs += outcome.sample_runs;
+                self.after_rebase(outcome.rebased)?
             }
             (DiagnosisOutcome::Refit(refined), Stage::Away(Away::Refit(last))) => {
                 let (refined, sample_runs) = refined?;
@@ -273,7 +266,7 @@ impl DiagnoseSession {
                     self.step()?;
                 }
                 Stage::Rebase(mut fit) => {
-                    fit.run_on_threads(threads)?;
+                    fit.run_on_threads(threads);
                     self.stage = Stage::Rebase(fit);
                     while matches!(self.stage, Stage::Rebase(_)) {
                         self.step()?;

@@ -5,16 +5,20 @@
 
 #![cfg(not(target_arch = "wasm32"))]
 
+use std::sync::OnceLock;
+
 use pendulab::effects::EffectId;
 use pendulab::identify::arx::best_arx;
+use pendulab::identify::diagnose::diagnose;
 use pendulab::identify::fit::{
-    effect_free_on, fit, observer_noise_free, white_box_free, Criterion, FitOptions,
+    fit, observer_noise_free, white_box_free, with_effects, Criterion, FitOptions,
 };
 use pendulab::identify::information::{shortfalls, Shortfall};
 use pendulab::identify::predict::{hold_last_value, horizon_samples, predict, Fits};
 use pendulab::identify::starts::fit_for_prediction;
 use pendulab::identify::white_box_model;
 use pendulab::measurement::{ColumnMapping, Record};
+use pendulab::params::Params;
 use pendulab::rig::Rig;
 
 const REAL_RUN: &str = include_str!("data/ucant_pend_set1.csv");
@@ -32,40 +36,105 @@ fn halves() -> (Record, Record) {
     )
 }
 
+/// The first half's diagnosis and, for each effect it names in turn, the model with the
+/// effects named up to there fitted for prediction on the first half: what the tests below
+/// judge on the held-out second half. Computed once for the tests that share it.
+struct CrossValidation {
+    second: Record,
+    /// The effects the first half's diagnosis names, in the order found.
+    effects: Vec<EffectId>,
+    /// `models[k]`: the model with the first `k` effects, fitted on the first half as
+    /// `pendulab fit --effects .. --criterion prediction` fits it.
+    models: Vec<Params>,
+}
+
+fn cross_validation() -> &'static CrossValidation {
+    static SHARED: OnceLock<CrossValidation> = OnceLock::new();
+    SHARED.get_or_init(|| {
+        let (first, second) = halves();
+        let white_box = white_box_model(&first);
+        let diagnosis = diagnose(&white_box, &first, &FitOptions::default()).expect("runs");
+        println!("{}", diagnosis.summary);
+        let models = (0..=diagnosis.effects.len())
+            .map(|named| {
+                let (model, free) =
+                    with_effects(&white_box, &diagnosis.effects[..named], &first.rig)
+                        .expect("candidates");
+                fit_for_prediction(&model, &free, &first, &FitOptions::default())
+                    .expect("fits")
+                    .params
+            })
+            .collect();
+        CrossValidation {
+            second,
+            effects: diagnosis.effects,
+            models,
+        }
+    })
+}
+
+/// The true prediction of `record` by `params`, `horizon_secs` ahead.
+fn predicted(params: &Params, record: &Record, horizon_secs: f64) -> Fits {
+    predict(params, record, horizon_samples(record, horizon_secs))
+        .expect("predicts")
+        .fits(record)
+}
+
 #[test]
 fn the_model_fitted_on_one_half_predicts_the_other_no_worse_than_the_best_arx() {
-    let (first, second) = halves();
-    // The gray-box fit as `pendulab fit --effects coulomb_friction,constant_force
-    // --criterion prediction` does it, on the first half only.
-    let mut model = white_box_model(&first);
-    let mut free = Vec::new();
-    for effect in [EffectId::CoulombFriction, EffectId::ConstantForce] {
-        model.effects.set_enabled(effect, true);
-        free.extend(effect_free_on(effect, &model).expect("a candidate"));
-    }
-    free.extend(white_box_free(&first.rig));
-    let fitted = fit_for_prediction(&model, &free, &first, &FitOptions::default()).expect("fits");
-
-    let horizon = horizon_samples(&second, HORIZON_SECS);
-    let judged = |params| {
-        predict(params, &second, horizon)
-            .expect("predicts")
-            .fits(&second)
-    };
-    let physical = judged(&fitted.params);
-    let stated = judged(&white_box_model(&second));
-    let hold = hold_last_value(&second, horizon).fits(&second);
+    // The model with the effects the first half's diagnosis named, fitted on that half.
+    let cv = cross_validation();
+    let (first, second) = (halves().0, &cv.second);
+    let physical = predicted(cv.models.last().expect("a model"), second, HORIZON_SECS);
+    let stated = predicted(&white_box_model(second), second, HORIZON_SECS);
+    let hold = hold_last_value(second, horizon_samples(second, HORIZON_SECS)).fits(second);
     let arx: Fits = best_arx(&first, 6, HORIZON_SECS)
         .expect("an ARX")
-        .fits(&second, HORIZON_SECS);
-    let table =
-        format!("physical {physical:?}, ARX {arx:?}, hold {hold:?}, stated facts {stated:?}");
+        .fits(second, HORIZON_SECS);
+    let table = format!(
+        "physical with {:?} {physical:?}, ARX {arx:?}, hold {hold:?}, stated facts {stated:?}",
+        cv.effects
+    );
     println!("{HORIZON_SECS} s ahead on the held-out half: {table}");
     assert!(physical.fit_x >= arx.fit_x, "{table}");
     assert!(physical.fit_phi >= arx.fit_phi, "{table}");
     for other in [hold, stated] {
         assert!(physical.fit_x > other.fit_x + 5.0, "{table}");
         assert!(physical.fit_phi > other.fit_phi + 20.0, "{table}");
+    }
+}
+
+#[test]
+fn each_effect_the_first_halfs_diagnosis_names_raises_the_held_out_halfs_prediction() {
+    // Not only the fitted half's: each effect added in the diagnosis's order, the model
+    // fitted again on the first half, predicts the second half better, both outputs, 0.2 and
+    // 0.5 s ahead. The rail's friction and push are among them (the data show the cart
+    // sticking and slipping, and standing under a command not zero on average).
+    let cv = cross_validation();
+    assert!(
+        cv.effects.contains(&EffectId::CoulombFriction),
+        "{:?}",
+        cv.effects
+    );
+    for horizon_secs in [0.2, 0.5] {
+        let fits: Vec<Fits> = cv
+            .models
+            .iter()
+            .map(|model| predicted(model, &cv.second, horizon_secs))
+            .collect();
+        println!(
+            "{horizon_secs} s ahead, with {:?} added in turn: {fits:?}",
+            cv.effects
+        );
+        for (named, pair) in fits.windows(2).enumerate() {
+            assert!(
+                pair[1].fit_x > pair[0].fit_x && pair[1].fit_phi > pair[0].fit_phi,
+                "{horizon_secs} s ahead, adding {:?}: {:?} -> {:?}",
+                cv.effects[named],
+                pair[0],
+                pair[1]
+            );
+        }
     }
 }
 
@@ -128,12 +197,8 @@ fn the_real_runs_diagnosis_finds_effects_in_turn_and_says_something_else_is_left
     // stays far above what its fine encoder leaves, which the diagnosis says.
     let rig = Rig::built_in("enme403").expect("built in");
     let record = Record::from_csv_on(REAL_RUN, &ColumnMapping::default(), &rig).expect("loads");
-    let diagnosis = pendulab::identify::diagnose::diagnose(
-        &white_box_model(&record),
-        &record,
-        &FitOptions::default(),
-    )
-    .expect("runs");
+    let diagnosis =
+        diagnose(&white_box_model(&record), &record, &FitOptions::default()).expect("runs");
     println!("{}", diagnosis.summary);
     assert!(
         diagnosis.effects.contains(&EffectId::CoulombFriction),

@@ -393,6 +393,77 @@ fn a_saved_model_reloads_for_its_rig_and_is_refused_for_another() {
 }
 
 #[test]
+fn every_fact_the_vocabulary_calls_estimable_is_fitted_within_its_stated_range() {
+    use pendulab::identify::fit::{white_box_free, FreeParam};
+    use pendulab::rig::model::value_in;
+    use pendulab::rig::{FactValue, Origin};
+    for key in pendulab::rig::ESTIMABLE_KEYS {
+        let mut rig = Rig::built_in("enme403").expect("built in");
+        let Some(FactValue::Number(value)) = value_in(&rig.model().expect("a cart"), key) else {
+            panic!("{key} is not a number of the model");
+        };
+        rig.add(key, &format!("{value} ±10%"), 1, Origin::RigFile)
+            .expect("a fact");
+        assert!(rig.warnings().is_empty(), "{key}: {:?}", rig.warnings());
+        let within = |p: &FreeParam| {
+            (p.lo - 0.9 * value).abs() < 1e-9 * value && (p.hi - 1.1 * value).abs() < 1e-9 * value
+        };
+        assert!(
+            white_box_free(&rig).iter().any(within),
+            "{key} is not estimated"
+        );
+    }
+}
+
+#[test]
+fn a_pendulum_stated_with_its_uncertainty_is_fitted_within_it_and_its_model_reloads() {
+    // A rig that states its pendulum's centre of mass only roughly (20 % short, within a
+    // stated ±40 %): the fit estimates it inside that range and moves it most of the way to
+    // the cart's own; the saved model reloads for a record of that rig, and a rig that states
+    // the centre of mass as known refuses a model fitted away from it.
+    use pendulab::identify::fit::{fit, white_box_free, FitOptions};
+    use pendulab::identify::saved::SavedModel;
+    use pendulab::rig::Origin;
+    let (cart, record) = pendulab::identify::generate::generate(None, 2, 20.0).expect("a run");
+    let true_com_m = cart.params.stick.com_from_pivot_m();
+    let stated_com_m = 0.8 * true_com_m;
+    let rough = |uncertainty: &str| {
+        let mut record = record.clone();
+        let fact = format!("stick_com_m: {stated_com_m} {uncertainty}");
+        record
+            .rig
+            .overlay(&Rig::parse(&fact, Origin::RigFile).expect("a fact"));
+        record
+    };
+    let record = rough("±40%");
+    let free = white_box_free(&record.rig);
+    let com = free
+        .iter()
+        .find(|p| p.path == "stick.com_m")
+        .expect("the centre of mass is free");
+    assert!((com.lo - 0.6 * stated_com_m).abs() < 1e-12, "{}", com.lo);
+    assert!((com.hi - 1.4 * stated_com_m).abs() < 1e-12, "{}", com.hi);
+    let model = white_box_model(&record);
+    assert!((model.stick.com_from_pivot_m() - stated_com_m).abs() < 1e-12);
+    let result = fit(&model, &free, &record, &FitOptions::default()).expect("a fit");
+    let fitted_com_m = result.params.stick.com_from_pivot_m();
+    println!("stated {stated_com_m} m, fitted {fitted_com_m} m, true {true_com_m} m");
+    assert!(
+        (fitted_com_m - true_com_m).abs() < 0.25 * (stated_com_m - true_com_m).abs(),
+        "stated {stated_com_m} m, fitted {fitted_com_m} m, true {true_com_m} m"
+    );
+
+    let saved = SavedModel::new(&result.params, &result.fitted, &record, None);
+    let loaded = SavedModel::from_json(&saved.to_json().expect("JSON")).expect("reads back");
+    let params = loaded.model_for(&record).expect("the same rig");
+    assert_eq!(params.stick.com_from_pivot_m(), fitted_com_m);
+    let error = loaded
+        .model_for(&rough(""))
+        .expect_err("the centre of mass stated as known");
+    assert!(error.to_string().contains("stick_com_m"), "{error}");
+}
+
+#[test]
 fn an_unstated_rotor_inertia_is_searched_over_the_rigs_own_masses() {
     // The ENME403 rig states no rotor inertia: its range is the rotor's mass at the pinion,
     // J (G / r)², from a thousandth to a hundred times the cart and pendulum, not a factor

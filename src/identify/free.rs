@@ -150,8 +150,9 @@ struct FittableFact {
     param: FreeParam,
 }
 
-/// The rig facts a fit may estimate, with their places in the parameters (the facts that
-/// set the dynamics; sample time, quanta and ranges are the interface's and known).
+/// The rig facts a fit may estimate, with their places in the parameters: the facts that set
+/// the dynamics, [`crate::rig::ESTIMABLE_KEYS`] (sample time, quanta, ranges and limits are
+/// the interface's and known).
 fn fittable_facts() -> Vec<FittableFact> {
     let fact = |key: &'static str, param: FreeParam| FittableFact { key, param };
     vec![
@@ -162,6 +163,38 @@ fn fittable_facts() -> Vec<FittableFact> {
         fact(
             "stick_mass_kg",
             free!("stick.mass_kg", "kg", 0.0, 0.0, false, |p| p.stick.mass_kg),
+        ),
+        fact(
+            "stick_length_m",
+            free!("stick.length_m", "m", 0.0, 0.0, false, |p| p.stick.length_m),
+        ),
+        fact(
+            "stick_com_m",
+            FreeParam {
+                path: "stick.com_m",
+                unit: "m",
+                lo: 0.0,
+                hi: 0.0,
+                log: false,
+                access: Access::Params(
+                    |p| p.stick.com_from_pivot_m(),
+                    |p, value| p.stick.com_m = Some(value),
+                ),
+            },
+        ),
+        fact(
+            "stick_inertia_com_kg_m2",
+            FreeParam {
+                path: "stick.inertia_com_kg_m2",
+                unit: "kg m²",
+                lo: 0.0,
+                hi: 0.0,
+                log: false,
+                access: Access::Params(
+                    |p| p.stick.inertia_about_com_kg_m2(),
+                    |p, value| p.stick.inertia_com_kg_m2 = Some(value),
+                ),
+            },
         ),
         fact(
             "motor_resistance_ohm",
@@ -210,6 +243,20 @@ fn fittable_facts() -> Vec<FittableFact> {
             free!("motor.armature_inductance_h", "H", 0.0, 0.0, true, |p| p
                 .motor
                 .armature_inductance_h),
+        ),
+        fact(
+            "gear_ratio",
+            FreeParam {
+                path: "motor.gear_ratio",
+                unit: "motor turns per wheel turn",
+                lo: 0.0,
+                hi: 0.0,
+                log: false,
+                access: Access::Params(
+                    |p| 1.0 / p.motor.gear_ratio,
+                    |p, value| p.motor.gear_ratio = 1.0 / value,
+                ),
+            },
         ),
         fact(
             "wheel_radius_m",

@@ -135,9 +135,19 @@ impl SavedModel {
             ),
         ];
         for (key, model_value, record_value) in pendulum {
-            if (model_value - record_value).abs() > 1e-3 * record_value.abs().max(1e-12) {
+            // A fact the rig states with an uncertainty was fitted within it: a model fitted
+            // on another run of the rig may sit anywhere in that range.
+            let slack = 1e-3 * record_value.abs().max(1e-12);
+            let uncertainty = record.rig.fact(key).and_then(|fact| fact.uncertainty);
+            let (lo, hi) =
+                uncertainty.map_or((record_value, record_value), |u| u.bounds(record_value));
+            if model_value < lo - slack || model_value > hi + slack {
+                let stated = match uncertainty {
+                    Some(u) => format!("{record_value} {u}"),
+                    None => record_value.to_string(),
+                };
                 return Err(IdentifyError::Model(format!(
-                    "the model's `{key}` is {model_value}, the record's rig has {record_value}: \
+                    "the model's `{key}` is {model_value}, the record's rig has {stated}: \
                      a model of another pendulum"
                 )));
             }

@@ -56,6 +56,26 @@ const fn text(key: &'static str, meaning: &'static str) -> KeySpec {
     }
 }
 
+/// The keys whose uncertainty a gray-box fit takes as a range to estimate the fact in (the
+/// facts that set the dynamics: masses, the pendulum, the motor and transmission,
+/// `identify::free`). The others are the interface's (sample time, quanta, ranges, limits) or
+/// an effect's, and a fit keeps them as stated: an uncertainty on one is warned of.
+pub const ESTIMABLE_KEYS: &[&str] = &[
+    "cart_mass_kg",
+    "stick_mass_kg",
+    "stick_length_m",
+    "stick_com_m",
+    "stick_inertia_com_kg_m2",
+    "motor_resistance_ohm",
+    "motor_torque_constant_nm_per_a",
+    "motor_back_emf_v_s_per_rad",
+    "motor_inertia_kg_m2",
+    "motor_inductance_h",
+    "gear_ratio",
+    "wheel_radius_m",
+    "driver_gain",
+];
+
 /// The vocabulary. The ranges are those of any cart a lab could build (a 50 ms loop is the
 /// slowest that balances a 1 m stick, section 2.5; 0.5 ms the fastest real-time loop of the lab
 /// systems we know), wide enough not to refuse a real rig and narrow enough to catch a unit

@@ -28,7 +28,7 @@ pub mod model;
 
 use fact::{parse_uncertainty, split_uncertainty};
 pub use fact::{Fact, FactValue, Origin, Uncertainty};
-pub use keys::{key_spec, nearest_key, KeyKind, KeySpec, KEYS};
+pub use keys::{key_spec, nearest_key, KeyKind, KeySpec, ESTIMABLE_KEYS, KEYS};
 
 /// The longest RK4 step a rig's model takes, s: the thesis cart's 3 steps a 10 ms sample,
 /// measured to follow the effects' switching within 7e-6 m (`IntegrationParams`).
@@ -208,6 +208,17 @@ impl Rig {
                 let uncertainty = uncertainty_text
                     .map(|text| parse_uncertainty(text).map_err(bad))
                     .transpose()?;
+                if let (Some(uncertainty), false) = (uncertainty, ESTIMABLE_KEYS.contains(&key)) {
+                    self.warnings.push(RigWarning {
+                        origin: origin.clone(),
+                        line,
+                        message: format!(
+                            "`{key}` is not estimated by a fit (the interface's facts and the \
+                             effects' are taken as stated): its uncertainty {uncertainty} is \
+                             ignored"
+                        ),
+                    });
+                }
                 (FactValue::Number(number), uncertainty)
             }
         };
@@ -384,6 +395,23 @@ mod tests {
         assert!(close(range_of("motor_resistance_ohm"), (0.08, 0.24)));
         assert!(close(range_of("cart_mass_kg"), (1.5, 1.7)));
         assert!(close(range_of("driver_gain"), (2.0, 32.0)));
+        assert!(rig.warnings().is_empty(), "{:?}", rig.warnings());
+    }
+
+    #[test]
+    fn an_uncertainty_no_fit_estimates_is_warned_of_with_its_line() {
+        // The sample time is the interface's: a fit takes it as stated.
+        let rig = Rig::parse(
+            "cart_mass_kg: 1.6\nsample_time_s: 0.001 ±10%\n",
+            Origin::RigFile,
+        )
+        .expect("parses");
+        let [warning] = rig.warnings() else {
+            panic!("{:?}", rig.warnings());
+        };
+        assert_eq!(warning.line, 2);
+        assert!(warning.message.contains("`sample_time_s`"), "{warning}");
+        assert!(warning.message.contains("±10%"), "{warning}");
     }
 
     #[test]

@@ -23,11 +23,12 @@ const DRAW_STREAM: u64 = 9;
 const FILES: Range<u64> = 0..70;
 /// The files a rate is stated over, at least: the issue asks for 60.
 const BALANCED_AT_LEAST: usize = 60;
-/// Sets named exactly the test requires, of the balanced files: 31 of 64 were when it was set
-/// (14 of 23 single effects, 9 of 19 pairs, 8 of 22 triples; BENCHMARKS.md), less two.
-const REQUIRED_EXACT: usize = 29;
-/// Single effects named exactly the test requires: 14 of 23 were, less one.
-const REQUIRED_EXACT_ONE: usize = 13;
+/// Sets named exactly the test requires, of the balanced files, ranked by the true prediction
+/// (the CLI's and the app's default): 50 of 64 were when it was set (23 of 23 single effects,
+/// 17 of 19 pairs, 10 of 22 triples; BENCHMARKS.md), less two.
+const REQUIRED_EXACT: usize = 48;
+/// Single effects named exactly the test requires: 23 of 23 were, less one.
+const REQUIRED_EXACT_ONE: usize = 22;
 
 /// One of the carts: what it hides, and its record (`None` if it could not be recorded
 /// balanced).
@@ -172,15 +173,16 @@ fn total(tally: &[(usize, usize); 3]) -> (usize, usize) {
         .fold((0, 0), |(e, o), (exact, of)| (e + exact, o + of))
 }
 
-/// The requirement: over the [`FILES`] balanced, ranked by the segment fit (the default), the
-/// diagnosis names exactly the set hidden on at least [`REQUIRED_EXACT`] and on at least
-/// [`REQUIRED_EXACT_ONE`] of the carts hiding one effect: the rates measured when the
-/// requirement was set, less a cart or two for numerical changes that flip a near call
-/// either way. A floor against the diagnosis getting worse, not the issue's goal (every set named):
-/// what falls short, and why, is in BENCHMARKS.md. About five minutes on two cores.
+/// The requirement: over the [`FILES`] balanced, ranked by the true prediction (the CLI's and
+/// the app's default, [`ranking_by_prediction`]), the diagnosis names exactly the set hidden on
+/// at least [`REQUIRED_EXACT`] and on at least [`REQUIRED_EXACT_ONE`] of the carts hiding one
+/// effect: the rates measured when the requirement was set, less a cart or two for numerical
+/// changes that flip a near call either way. A floor against the diagnosis getting worse, not
+/// the issue's goal (every set named): what falls short, and why, is in BENCHMARKS.md. About
+/// eight minutes on two cores.
 #[test]
 fn the_set_hidden_is_named_at_least_at_the_measured_rate() {
-    let tally = tally(&FitOptions::default());
+    let tally = tally(&ranking_by_prediction());
     let (exact, of) = total(&tally);
     assert!(of >= BALANCED_AT_LEAST, "only {of} carts balanced");
     assert!(
@@ -196,13 +198,14 @@ fn the_set_hidden_is_named_at_least_at_the_measured_rate() {
 }
 
 /// [`the_set_hidden_is_named_at_least_at_the_measured_rate`]'s carts with the candidates
-/// ranked by the true prediction ([`ranking_by_prediction`]). A measurement, about three
-/// times as long (`cargo test --release --test diagnosis_rate -- --ignored --nocapture`);
-/// its figures are in BENCHMARKS.md.
+/// ranked by the segment fit (`--rank-by segment_fit`, the library's [`FitOptions`] default).
+/// A measurement, in about half the time (`cargo test --release --test diagnosis_rate --
+/// --ignored --nocapture`); its figures are in BENCHMARKS.md (31 of 64 when the default
+/// changed).
 #[test]
 #[ignore]
-fn the_rate_of_naming_the_set_hidden_ranked_by_prediction() {
-    tally(&ranking_by_prediction());
+fn the_rate_of_naming_the_set_hidden_ranked_by_the_segment_fit() {
+    tally(&FitOptions::default());
 }
 
 /// Two carts whose hidden Coulomb friction the segment fit's ranking missed (beside a delay;

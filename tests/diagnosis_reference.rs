@@ -11,8 +11,7 @@
 
 use std::collections::BTreeMap;
 
-use pendulab::identify::diagnose::diagnose;
-use pendulab::identify::fit::FitOptions;
+use pendulab::identify::diagnose::{diagnose, ranking_by_prediction};
 use pendulab::identify::generate::{generate, mystery_hidden, MYSTERY_SEEDS};
 use pendulab::identify::white_box_model;
 use serde::{Deserialize, Serialize};
@@ -38,7 +37,8 @@ fn outcomes() -> BTreeMap<u64, Outcome> {
         .map(|&seed| {
             let (_, record) =
                 generate(mystery_hidden(seed), seed, SECONDS).expect("a balanced run");
-            let diagnosis = diagnose(&white_box_model(&record), &record, &FitOptions::default())
+            // Ranked as the app and the CLI rank by default.
+            let diagnosis = diagnose(&white_box_model(&record), &record, &ranking_by_prediction())
                 .expect("a diagnosis");
             let outcome = Outcome {
                 verdict: diagnosis.verdict.map(|e| e.id().to_string()),

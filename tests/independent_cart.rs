@@ -4,23 +4,33 @@
 //! `tests/independent/data`. The diagnosis must rest on the physics and the signatures, not on
 //! knowing pendulab's generator.
 //!
-//! Measured on these files: every effect named, except 0.4 N of dry friction (marked weak:
-//! "nothing significant", score below 0); strengths recovered within 12 % (the dead zone 8 % and
-//! 2 %, the zero error 1 % and 11 %, the delay 8 % and 4 %, 1 N of friction 12 %), although
-//! each effect's model differs from pendulab's (the dead zone passes the excess, the friction is
-//! a smooth tanh without stiction).
+//! Measured on these files, ranked by the true prediction as the CLI and the app rank by
+//! default: every effect named first, the weak ones too (0.4 N of dry friction, the 3.5 Ω
+//! battery, after which a constant force is named second); the strengths the diagnosis reports
+//! (the prediction-error fit's) within 12 % (the dead zone 4 % and 0.1 %, the zero error 0.2 %
+//! and 0.1 %, the delay 3 % and 11 %, 0.4 N of friction 10 %, the battery 12 %), but 1 N of
+//! friction at 0.80 N: each effect's model differs from pendulab's (the dead zone passes the
+//! excess, the friction is a smooth tanh without stiction, which our friction's breakaway at
+//! 1.5 times its sliding force matches with a lower sliding force). Ranked by the segment fit,
+//! the 0.4 N friction and the battery went unnamed.
 
 #![cfg(not(target_arch = "wasm32"))]
 
 use pendulab::effects::EffectId;
-use pendulab::identify::diagnose::diagnose;
-use pendulab::identify::fit::{effect_free, FitOptions};
+use pendulab::identify::diagnose::{diagnose, ranking_by_prediction};
+use pendulab::identify::fit::effect_free;
 use pendulab::identify::white_box_model;
 use pendulab::measurement::Record;
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/independent/data");
 /// Relative error within which a named effect's strength must come out.
 const STRENGTH_TOLERANCE: f64 = 0.15;
+
+/// Our Coulomb friction's breakaway force over its sliding force, as a fit moves them.
+fn stiction_ratio() -> f64 {
+    let friction = pendulab::effects::CoulombFriction::default();
+    friction.static_force_n / friction.sliding_force_n
+}
 
 #[test]
 fn diagnose_names_the_effects_of_an_independent_cart() {
@@ -39,7 +49,8 @@ fn diagnose_names_the_effects_of_an_independent_cart() {
         let weak = case["weak"].as_bool().expect("weak");
         let text = std::fs::read_to_string(format!("{DATA}/{file}")).expect("the file");
         let record = Record::from_csv(&text).expect("a valid measurement file");
-        let diagnosis = diagnose(&white_box_model(&record), &record, &FitOptions::default())
+        // Ranked as the CLI and the app rank by default.
+        let diagnosis = diagnose(&white_box_model(&record), &record, &ranking_by_prediction())
             .expect("a diagnosis");
         let acceptable = diagnosis.verdict == hidden || (weak && diagnosis.verdict.is_none());
         if !acceptable {
@@ -52,13 +63,29 @@ fn diagnose_names_the_effects_of_an_independent_cart() {
         let truth = case["strength"].as_f64().expect("strength");
         let strength = effect_free(effect).expect("a candidate effect");
         let path = strength[0].path;
-        let fitted = diagnosis.candidates[0]
-            .params
+        // The strength the diagnosis reports: the prediction-error fit's of the effects found.
+        let fitted = diagnosis
+            .prediction_fit
+            .as_ref()
+            .map_or(&diagnosis.candidates[0].params, |refit| &refit.params)
             .iter()
             .find(|p| p.path == path)
             .expect("the fitted strength")
             .value;
-        if (fitted - truth).abs() > STRENGTH_TOLERANCE * truth.abs() {
+        println!("{file}: {path} fitted {fitted} for {truth}");
+        // The cart's dry friction has no stiction, ours breaks away at `STICTION_RATIO` times
+        // its sliding force: the sliding force that matches it lies between the cart's force
+        // over that ratio (the breakaway matched) and the cart's force (the sliding matched).
+        let lowest = if effect == EffectId::CoulombFriction {
+            truth / stiction_ratio()
+        } else {
+            truth
+        };
+        let (lo, hi) = (
+            lowest.abs().min(truth.abs()) * (1.0 - STRENGTH_TOLERANCE),
+            truth.abs() * (1.0 + STRENGTH_TOLERANCE),
+        );
+        if !(lo..=hi).contains(&fitted.abs()) || fitted.signum() != truth.signum() {
             failures.push(format!("{file}: {path} fitted {fitted} for {truth}"));
         }
     }

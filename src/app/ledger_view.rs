@@ -64,9 +64,9 @@ pub fn ledger_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) -> Vec<
                 egui::Checkbox::new(&mut by_prediction, "by prediction"),
             )
             .on_hover_text(
-                "rank the candidates by the true prediction 0.1 s ahead instead of the segment \
-                 fit: about twice as slow, but it finds frictions the segment fit's start \
-                 states take up",
+                "rank the candidates by the true prediction 0.1 s ahead (the default): it \
+                 finds the frictions and sags the segment fit's start states take up; \
+                 unticked, the segment fit ranks them, in about half the time",
             )
             .changed()
         {

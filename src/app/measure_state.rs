@@ -225,7 +225,7 @@ impl Default for MeasureState {
             source: String::new(),
             model: Params::default(),
             horizon_secs: FitOptions::default().horizon_secs,
-            rank_by_prediction: false,
+            rank_by_prediction: true,
             prediction: None,
             analysis: None,
             ghost_residual: None,

@@ -95,11 +95,11 @@ pub struct DiagnoseArgs {
     /// Save the model with the effect found (the baseline when none) here (JSON).
     #[arg(long)]
     pub save: Option<PathBuf>,
-    /// What ranks the candidates: `segment_fit` (each segment from a start fitted to its own
-    /// data, over `--horizon-secs`) or `prediction` (the true prediction 0.1 s ahead, from
-    /// the model's observer: finds frictions the segment fit's start states take up, in about
-    /// twice the time).
-    #[arg(long, default_value = "segment_fit", value_parser = parse_ranking)]
+    /// What ranks the candidates: `prediction` (the true prediction 0.1 s ahead, from the
+    /// model's observer: it finds the frictions and sags the segment fit's start states take
+    /// up) or `segment_fit` (each segment from a start fitted to its own data, over
+    /// `--horizon-secs`: about half the time, and more of the sets hidden missed).
+    #[arg(long, default_value = "prediction", value_parser = parse_ranking)]
     pub rank_by: Criterion,
 }
 

@@ -82,12 +82,13 @@ pub const FIT_SAMPLE_TIME_SECS: f64 = 0.01;
 /// the prediction-error method (each candidate's strength still started from the segment
 /// fit's grid). The segment fit's start states take up part of the frictions' effect on each
 /// segment, the prediction's cannot: over our generator's carts of `tests/diagnosis_rate.rs`
-/// (one to three effects at random strengths, sticks of 0.3 to 1.2 m) this ranking named the
-/// set hidden exactly on 38 of 52, the segment fit's on 23, in about three times the time
-/// (BENCHMARKS.md). It is not the default: under it, the diagnosis tests that
-/// pass with the segment fit's ranking lose the battery's sag on seed 2 (nothing named; the
-/// observer a prediction 0.1 s ahead starts from follows a slow sag) and tire slip on seed 1
-/// of a minute's record (input delay best, under the verdict's score).
+/// (one to three effects at random strengths, sticks of 0.3 to 1.2 m) this ranking names the
+/// set hidden exactly on 50 of 64, the segment fit's on 31, in about twice the time
+/// (BENCHMARKS.md), and on the independent cart's files (`tests/independent_cart.rs`) it names
+/// the weak friction and battery the segment fit misses. It is the CLI's and the app's
+/// default (the library's [`FitOptions`] default stays the segment fit). Where it loses: a
+/// slow sag the observer follows (the bundled sag cart of seed 20 is named tire slip, so the
+/// lab's sag cart is another seed, `generate::MYSTERY_SEEDS`).
 pub fn ranking_by_prediction() -> FitOptions {
     FitOptions {
         criterion: Criterion::Prediction,

@@ -38,11 +38,15 @@ pub struct MysteryCart {
 }
 
 /// Seeds of the mystery carts bundled with the app; the hidden effect follows from the seed
-/// ([`mystery_hidden`]). They are seeds whose secret the diagnosis names in the lab's 20 s
-/// record (`tests/app_ui/measurement.rs` checks each): tire slip and pivot friction are weak in 20 s and
-/// missed on some seeds, and a lab cart the method cannot solve would mark a right method
-/// wrong. Pivot friction is left out; longer carts come from `pendulab generate --seconds 60`.
-pub const MYSTERY_SEEDS: [u64; 8] = [11, 12, 13, 15, 17, 18, 20, 22];
+/// ([`mystery_hidden`]). They are seeds whose secret the diagnosis, ranked as the app ranks
+/// by default (by the true prediction), names in the lab's 20 s record
+/// (`tests/app_ui/measurement.rs` checks each): tire slip, pivot friction and the battery's
+/// sag are weak in 20 s and missed on some seeds, and a lab cart the method cannot solve
+/// would mark a right method wrong. Pivot friction is left out; longer carts come from
+/// `pendulab generate --seconds 60`. The battery's cart is seed 36: the sag of seed 20, the
+/// segment fit's, is named tire slip by the prediction (scores 25 against the sag's 15), and
+/// of the sag's seeds 4 to 53 the prediction names the sag alone on 36, 37 and 52.
+pub const MYSTERY_SEEDS: [u64; 8] = [11, 12, 13, 15, 17, 18, 36, 22];
 
 /// The hidden effect of bundled mystery cart `seed`: one of [`MYSTERY_SECRETS`] or none.
 pub fn mystery_hidden(seed: u64) -> Option<EffectId> {

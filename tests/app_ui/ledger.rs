@@ -120,7 +120,8 @@ fn the_workspace_diagnoses_with_its_helpers_as_the_library_steps() {
     let measure = &harness.state().measure;
     assert!(measure.helper_count() >= 1);
     let in_app = measure.diagnosis().cloned().expect("a diagnosis");
-    let options = pendulab::identify::fit::FitOptions::default();
+    // The app ranks by the true prediction unless told otherwise.
+    let options = pendulab::identify::diagnose::ranking_by_prediction();
     let mut stepped = pendulab::identify::diagnose::DiagnoseSession::new(&model, &record, &options)
         .expect("starts");
     while stepped.step().expect("steps") {}
@@ -130,11 +131,8 @@ fn the_workspace_diagnoses_with_its_helpers_as_the_library_steps() {
 }
 
 #[test]
-fn ticked_by_prediction_the_diagnosis_ranks_by_the_true_prediction_and_says_so() {
+fn by_default_the_diagnosis_ranks_by_the_true_prediction_and_says_so() {
     let mut harness = workspace_with_dead_zone_cart();
-    assert!(!harness.state().measure.rank_by_prediction());
-    harness.get_by_label("by prediction").click();
-    harness.run_steps(2);
     assert!(harness.state().measure.rank_by_prediction());
     harness.get_by_label("Diagnose").click();
     harness.run_steps(2);
@@ -166,6 +164,42 @@ fn ticked_by_prediction_the_diagnosis_ranks_by_the_true_prediction_and_says_so()
     assert!(glance.contains("prediction 0.1 s ahead x"), "{glance}");
     assert!(!glance.contains("segment fit"), "{glance}");
     assert!(glance.contains("by the prediction-error fit"), "{glance}");
+}
+
+#[test]
+fn unticked_by_prediction_the_diagnosis_ranks_by_the_segment_fit_and_says_so() {
+    let mut harness = workspace_with_dead_zone_cart();
+    harness.get_by_label("by prediction").click();
+    harness.run_steps(2);
+    assert!(!harness.state().measure.rank_by_prediction());
+    harness.get_by_label("Diagnose").click();
+    harness.run_steps(2);
+    run_until_idle(&mut harness, 50_000);
+    harness.run_steps(2);
+    let diagnosis = harness
+        .state()
+        .measure
+        .diagnosis()
+        .cloned()
+        .expect("a diagnosis");
+    assert_eq!(
+        diagnosis.ranked_by,
+        pendulab::identify::fit::Criterion::SegmentFit
+    );
+    assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
+    let glance = harness
+        .output()
+        .shapes
+        .iter()
+        .find_map(|clipped| match &clipped.shape {
+            egui::Shape::Text(text) if text.galley.text().contains("+ dead zone:") => {
+                Some(text.galley.text().to_owned())
+            }
+            _ => None,
+        })
+        .expect("the diagnosis at a glance");
+    assert!(glance.contains("segment fit x"), "{glance}");
+    assert!(!glance.contains("prediction 0.1 s ahead x"), "{glance}");
 }
 
 #[test]
@@ -224,8 +258,9 @@ fn a_step_that_cannot_tell_two_effects_apart_designs_the_test_and_runs_it_in_the
 }
 
 /// The app of `size` with a short record of a cart with dry friction and a dead zone loaded
-/// and diagnosed: the diagnosis cannot tell the dead zone from the friction (as in
-/// tests/diagnosis_selection.rs).
+/// and diagnosed, ranked by the segment fit: that diagnosis cannot tell the dead zone from
+/// the friction (as in tests/diagnosis_selection.rs; ranked by the prediction, the dead zone
+/// leads by 16).
 fn diagnosed_look_alike_cart(size: egui::Vec2) -> Harness<'static, PendulabApp> {
     let hidden = [EffectId::CoulombFriction, EffectId::DeadZone];
     let (_, record) =
@@ -235,6 +270,8 @@ fn diagnosed_look_alike_cart(size: egui::Vec2) -> Harness<'static, PendulabApp> 
         .state()
         .inbox
         .push("look-alikes.csv".into(), Ok(record.to_csv().into_bytes()));
+    harness.run_steps(2);
+    harness.get_by_label("by prediction").click();
     harness.run_steps(2);
     harness.get_by_label("Diagnose").click();
     harness.run_steps(2);

@@ -43,14 +43,16 @@ fn the_still_measurement_workspace_repaints_a_few_times_a_second_not_every_frame
 #[test]
 fn every_bundled_mystery_cart_is_solved_by_the_diagnosis() {
     use pendulab::app::measure_state::MYSTERY_SECONDS;
+    use pendulab::identify::diagnose::{diagnose, ranking_by_prediction};
+    use pendulab::identify::generate::generate;
     use pendulab::identify::generate::{mystery_hidden, MYSTERY_SEEDS};
-    use pendulab::identify::{diagnose::diagnose, fit::FitOptions, generate::generate};
     let mut secrets = std::collections::BTreeSet::new();
     for seed in MYSTERY_SEEDS {
         let hidden = mystery_hidden(seed);
         let (_, record) = generate(hidden, seed, MYSTERY_SECONDS).expect("a balanced run");
         let model = pendulab::identify::white_box_model(&record);
-        let diagnosis = diagnose(&model, &record, &FitOptions::default()).expect("diagnosis");
+        // Ranked as the app ranks by default.
+        let diagnosis = diagnose(&model, &record, &ranking_by_prediction()).expect("diagnosis");
         assert_eq!(
             diagnosis.verdict, hidden,
             "cart #{seed}: {}",

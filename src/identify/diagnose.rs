@@ -151,6 +151,10 @@ pub struct DiagnoseSession {
     out: Vec<EffectId>,
     /// The step's candidates so far, with their fits (for the next step's baseline).
     candidates: Vec<(Candidate, FitResult, Option<Prediction>)>,
+    /// The step's candidates' fits from before its baseline was fitted again: fits of the
+    /// same candidate models on the same record, each kept where it is lower than the
+    /// candidate's new fit (the first step's second starts are not run again).
+    earlier_fits: Vec<(EffectId, FitResult, Option<Prediction>)>,
     /// The first step's candidates, as fitted, then best first once that step is done.
     first_candidates: Vec<Candidate>,
     steps: Vec<SelectionStep>,
@@ -281,6 +285,7 @@ impl DiagnoseSession {
             pending: Vec::new(),
             out: Vec::new(),
             candidates: Vec::new(),
+            earlier_fits: Vec::new(),
             first_candidates: Vec::new(),
             steps: Vec::new(),
             diagnosis: None,
@@ -446,6 +451,7 @@ impl DiagnoseSession {
             .rev()
             .collect();
         self.candidates.clear();
+        self.earlier_fits.clear();
         self.rebase_tried = false;
         self.baseline = Some(self.baseline_of(result, prediction));
     }
@@ -470,6 +476,17 @@ impl DiagnoseSession {
     ) -> Result<(), IdentifyError> {
         let Some(baseline) = &self.baseline else {
             return Ok(());
+        };
+        let earlier = self
+            .earlier_fits
+            .iter()
+            .position(|(e, earlier, _)| *e == effect && earlier.cost < fitted.cost);
+        let (fitted, prediction) = match earlier {
+            Some(index) => {
+                let (_, earlier, prediction) = self.earlier_fits.swap_remove(index);
+                (earlier, prediction)
+            }
+            None => (fitted, prediction),
         };
         let strength = effect_free_on(effect, &self.model)?;
         let k = self.free.len() + strength.len();

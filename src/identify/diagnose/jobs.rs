@@ -17,7 +17,8 @@ use crate::identify::IdentifyError;
 
 impl DiagnoseSession {
     /// The job of candidate `effect` against the step's baseline: from it, and in the first
-    /// step from the model as given too. A kind that differs from its other kind only with a
+    /// step from the model as given too (once: after the baseline is fitted again, that fit
+    /// stands among the candidate's earlier ones). A kind that differs from its other kind only with a
     /// partner effect (the play before a self-locking worm) meets a partner whose strength
     /// was fitted without it, in a valley of its own (the worm's back-drive efficiency on a
     /// bound, standing in for the play): its second start is the baseline with the partner's
@@ -47,7 +48,7 @@ impl DiagnoseSession {
             step: self.steps.len(),
             baseline: baseline.result.params.clone(),
             second_base,
-            second_start: first_step || partner_strength.is_some(),
+            second_start: (first_step && !self.rebase_tried) || partner_strength.is_some(),
             model: self.model.clone(),
             found: self.found(),
             record: self.record.clone(),

@@ -39,7 +39,9 @@ impl DiagnoseSession {
     /// and the step's candidates are fitted again from it (a candidate fitted from the old
     /// one may have spent its search on what the baseline lacked, and scored the white-box
     /// parameters' gain or missed its own); in the first step it is the diagnosis's baseline
-    /// too. Otherwise the step ends as it stands. A step is checked once.
+    /// too. A candidate's earlier fits stay its own where lower (the same model on the same
+    /// record), so the first step's second starts, from the model as given, are not run
+    /// again. Otherwise the step ends as it stands. A step is checked once.
     pub(super) fn after_rebase(
         &mut self,
         rebased: Option<Rebased>,
@@ -56,7 +58,13 @@ impl DiagnoseSession {
                 after: result.fits,
             });
         }
+        let earlier = std::mem::take(&mut self.candidates)
+            .into_iter()
+            .filter(|(candidate, _, _)| !candidate.at_off)
+            .map(|(candidate, fitted, prediction)| (candidate.effect, fitted, prediction))
+            .collect();
         self.start_step(result, &prediction);
+        self.earlier_fits = earlier;
         self.rebase_tried = true;
         if first_step {
             self.first_baseline = self

@@ -472,21 +472,11 @@ impl DiagnoseSession {
     fn add_candidate(
         &mut self,
         effect: EffectId,
-        (fitted, prediction): (FitResult, Option<Prediction>),
+        fitted: (FitResult, Option<Prediction>),
     ) -> Result<(), IdentifyError> {
+        let (fitted, prediction) = self.lowest_of_earlier(effect, fitted);
         let Some(baseline) = &self.baseline else {
             return Ok(());
-        };
-        let earlier = self
-            .earlier_fits
-            .iter()
-            .position(|(e, earlier, _)| *e == effect && earlier.cost < fitted.cost);
-        let (fitted, prediction) = match earlier {
-            Some(index) => {
-                let (_, earlier, prediction) = self.earlier_fits.swap_remove(index);
-                (earlier, prediction)
-            }
-            None => (fitted, prediction),
         };
         let strength = effect_free_on(effect, &self.model)?;
         let k = self.free.len() + strength.len();

@@ -2,6 +2,9 @@
 //! a step's candidates are in, the check of its baseline against their points is made, and a
 //! baseline fitted again becomes the step's, its candidates fitted again from it.
 
+use crate::effects::EffectId;
+use crate::identify::fit::FitResult;
+use crate::identify::predict::Prediction;
 use crate::identify::rebase::{RebaseJob, Rebased};
 use crate::identify::IdentifyError;
 use crate::params::Params;
@@ -74,5 +77,25 @@ impl DiagnoseSession {
             self.first_candidates.clear();
         }
         Ok(Stage::Candidates(None))
+    }
+
+    /// `fitted`, or candidate `effect`'s fit from before the step's baseline was fitted again
+    /// where that one's cost is lower (see [`DiagnoseSession::after_rebase`]).
+    pub(super) fn lowest_of_earlier(
+        &mut self,
+        effect: EffectId,
+        fitted: (FitResult, Option<Prediction>),
+    ) -> (FitResult, Option<Prediction>) {
+        let earlier = self
+            .earlier_fits
+            .iter()
+            .position(|(e, earlier, _)| *e == effect && earlier.cost < fitted.0.cost);
+        match earlier {
+            Some(index) => {
+                let (_, earlier, prediction) = self.earlier_fits.swap_remove(index);
+                (earlier, prediction)
+            }
+            None => fitted,
+        }
     }
 }

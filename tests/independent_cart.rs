@@ -82,7 +82,7 @@ fn diagnose_names_the_effects_of_an_independent_cart() {
             truth
         };
         let (lo, hi) = (
-            lowest.abs().min(truth.abs()) * (1.0 - STRENGTH_TOLERANCE),
+            lowest.abs() * (1.0 - STRENGTH_TOLERANCE),
             truth.abs() * (1.0 + STRENGTH_TOLERANCE),
         );
         if !(lo..=hi).contains(&fitted.abs()) || fitted.signum() != truth.signum() {

@@ -40,6 +40,7 @@ fn halves() -> (Record, Record) {
 /// effects named up to there fitted for prediction on the first half: what the tests below
 /// judge on the held-out second half. Computed once for the tests that share it.
 struct CrossValidation {
+    first: Record,
     second: Record,
     /// The effects the first half's diagnosis names, in the order found.
     effects: Vec<EffectId>,
@@ -66,6 +67,7 @@ fn cross_validation() -> &'static CrossValidation {
             })
             .collect();
         CrossValidation {
+            first,
             second,
             effects: diagnosis.effects,
             models,
@@ -84,11 +86,11 @@ fn predicted(params: &Params, record: &Record, horizon_secs: f64) -> Fits {
 fn the_model_fitted_on_one_half_predicts_the_other_no_worse_than_the_best_arx() {
     // The model with the effects the first half's diagnosis named, fitted on that half.
     let cv = cross_validation();
-    let (first, second) = (halves().0, &cv.second);
+    let (first, second) = (&cv.first, &cv.second);
     let physical = predicted(cv.models.last().expect("a model"), second, HORIZON_SECS);
     let stated = predicted(&white_box_model(second), second, HORIZON_SECS);
     let hold = hold_last_value(second, horizon_samples(second, HORIZON_SECS)).fits(second);
-    let arx: Fits = best_arx(&first, 6, HORIZON_SECS)
+    let arx: Fits = best_arx(first, 6, HORIZON_SECS)
         .expect("an ARX")
         .fits(second, HORIZON_SECS);
     let table = format!(

@@ -128,6 +128,18 @@ impl FreeParam {
 }
 
 macro_rules! free {
+    // A parameter read and written through a getter and a setter (a derived or optional
+    // value, or one stored inverted).
+    ($path:literal, $unit:literal, $lo:expr, $hi:expr, $log:expr, $get:expr, $set:expr) => {
+        FreeParam {
+            path: $path,
+            unit: $unit,
+            lo: $lo,
+            hi: $hi,
+            log: $log,
+            access: Access::Params($get, $set),
+        }
+    };
     ($path:literal, $unit:literal, $lo:expr, $hi:expr, $log:expr, |$p:ident| $field:expr) => {
         FreeParam {
             path: $path,
@@ -170,31 +182,27 @@ fn fittable_facts() -> Vec<FittableFact> {
         ),
         fact(
             "stick_com_m",
-            FreeParam {
-                path: "stick.com_m",
-                unit: "m",
-                lo: 0.0,
-                hi: 0.0,
-                log: false,
-                access: Access::Params(
-                    |p| p.stick.com_from_pivot_m(),
-                    |p, value| p.stick.com_m = Some(value),
-                ),
-            },
+            free!(
+                "stick.com_m",
+                "m",
+                0.0,
+                0.0,
+                false,
+                |p| p.stick.com_from_pivot_m(),
+                |p, value| p.stick.com_m = Some(value)
+            ),
         ),
         fact(
             "stick_inertia_com_kg_m2",
-            FreeParam {
-                path: "stick.inertia_com_kg_m2",
-                unit: "kg m²",
-                lo: 0.0,
-                hi: 0.0,
-                log: false,
-                access: Access::Params(
-                    |p| p.stick.inertia_about_com_kg_m2(),
-                    |p, value| p.stick.inertia_com_kg_m2 = Some(value),
-                ),
-            },
+            free!(
+                "stick.inertia_com_kg_m2",
+                "kg m²",
+                0.0,
+                0.0,
+                false,
+                |p| p.stick.inertia_about_com_kg_m2(),
+                |p, value| p.stick.inertia_com_kg_m2 = Some(value)
+            ),
         ),
         fact(
             "motor_resistance_ohm",
@@ -220,17 +228,15 @@ fn fittable_facts() -> Vec<FittableFact> {
         ),
         fact(
             "motor_back_emf_v_s_per_rad",
-            FreeParam {
-                path: "motor.back_emf_v_s_per_rad",
-                unit: "V s/rad",
-                lo: 0.0,
-                hi: 0.0,
-                log: false,
-                access: Access::Params(
-                    |p| p.motor.back_emf_constant_v_s_per_rad(),
-                    |p, value| p.motor.back_emf_v_s_per_rad = Some(value),
-                ),
-            },
+            free!(
+                "motor.back_emf_v_s_per_rad",
+                "V s/rad",
+                0.0,
+                0.0,
+                false,
+                |p| p.motor.back_emf_constant_v_s_per_rad(),
+                |p, value| p.motor.back_emf_v_s_per_rad = Some(value)
+            ),
         ),
         fact(
             "motor_inertia_kg_m2",
@@ -246,17 +252,15 @@ fn fittable_facts() -> Vec<FittableFact> {
         ),
         fact(
             "gear_ratio",
-            FreeParam {
-                path: "motor.gear_ratio",
-                unit: "motor turns per wheel turn",
-                lo: 0.0,
-                hi: 0.0,
-                log: false,
-                access: Access::Params(
-                    |p| 1.0 / p.motor.gear_ratio,
-                    |p, value| p.motor.gear_ratio = 1.0 / value,
-                ),
-            },
+            free!(
+                "motor.gear_ratio",
+                "motor turns per wheel turn",
+                0.0,
+                0.0,
+                false,
+                |p| 1.0 / p.motor.gear_ratio,
+                |p, value| p.motor.gear_ratio = 1.0 / value
+            ),
         ),
         fact(
             "wheel_radius_m",

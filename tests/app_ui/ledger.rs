@@ -134,33 +134,13 @@ fn the_workspace_diagnoses_with_its_helpers_as_the_library_steps() {
 fn by_default_the_diagnosis_ranks_by_the_true_prediction_and_says_so() {
     let mut harness = workspace_with_dead_zone_cart();
     assert!(harness.state().measure.rank_by_prediction());
-    harness.get_by_label("Diagnose").click();
-    harness.run_steps(2);
-    run_until_idle(&mut harness, 50_000);
-    harness.run_steps(2);
-    let diagnosis = harness
-        .state()
-        .measure
-        .diagnosis()
-        .cloned()
-        .expect("a diagnosis");
+    let (diagnosis, glance) = diagnosed_with_glance(&mut harness);
     assert_eq!(
         diagnosis.ranked_by,
         pendulab::identify::fit::Criterion::Prediction
     );
     assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
     // The glance names its fits for what they are, and the strength the refit's.
-    let glance = harness
-        .output()
-        .shapes
-        .iter()
-        .find_map(|clipped| match &clipped.shape {
-            egui::Shape::Text(text) if text.galley.text().contains("+ dead zone:") => {
-                Some(text.galley.text().to_owned())
-            }
-            _ => None,
-        })
-        .expect("the diagnosis at a glance");
     assert!(glance.contains("prediction 0.1 s ahead x"), "{glance}");
     assert!(!glance.contains("segment fit"), "{glance}");
     assert!(glance.contains("by the prediction-error fit"), "{glance}");
@@ -172,9 +152,24 @@ fn unticked_by_prediction_the_diagnosis_ranks_by_the_segment_fit_and_says_so() {
     harness.get_by_label("by prediction").click();
     harness.run_steps(2);
     assert!(!harness.state().measure.rank_by_prediction());
+    let (diagnosis, glance) = diagnosed_with_glance(&mut harness);
+    assert_eq!(
+        diagnosis.ranked_by,
+        pendulab::identify::fit::Criterion::SegmentFit
+    );
+    assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
+    assert!(glance.contains("segment fit x"), "{glance}");
+    assert!(!glance.contains("prediction 0.1 s ahead x"), "{glance}");
+}
+
+/// Diagnoses the dead-zone cart of `harness` from its button: the diagnosis, and the
+/// glance's text of its step.
+fn diagnosed_with_glance(
+    harness: &mut Harness<'static, PendulabApp>,
+) -> (pendulab::identify::diagnose::Diagnosis, String) {
     harness.get_by_label("Diagnose").click();
     harness.run_steps(2);
-    run_until_idle(&mut harness, 50_000);
+    run_until_idle(harness, 50_000);
     harness.run_steps(2);
     let diagnosis = harness
         .state()
@@ -182,11 +177,6 @@ fn unticked_by_prediction_the_diagnosis_ranks_by_the_segment_fit_and_says_so() {
         .diagnosis()
         .cloned()
         .expect("a diagnosis");
-    assert_eq!(
-        diagnosis.ranked_by,
-        pendulab::identify::fit::Criterion::SegmentFit
-    );
-    assert_eq!(diagnosis.verdict, Some(EffectId::DeadZone));
     let glance = harness
         .output()
         .shapes
@@ -198,8 +188,7 @@ fn unticked_by_prediction_the_diagnosis_ranks_by_the_segment_fit_and_says_so() {
             _ => None,
         })
         .expect("the diagnosis at a glance");
-    assert!(glance.contains("segment fit x"), "{glance}");
-    assert!(!glance.contains("prediction 0.1 s ahead x"), "{glance}");
+    (diagnosis, glance)
 }
 
 #[test]

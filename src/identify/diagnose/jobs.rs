@@ -19,10 +19,10 @@ impl DiagnoseSession {
     /// The job of candidate `effect` against the step's baseline: from it, and in the first
     /// step from the model as given too (once: after the baseline is fitted again, that fit
     /// stands among the candidate's earlier ones). A kind that differs from its other kind
-    /// only with a partner effect (the play before a self-locking worm) meets a partner whose strength
-    /// was fitted without it, in a valley of its own (the worm's back-drive efficiency on a
-    /// bound, standing in for the play): its second start is the baseline with the partner's
-    /// strength back at its default.
+    /// only with a partner effect (the play before a self-locking worm) meets a partner whose
+    /// strength was fitted without it, in a valley of its own (the worm's back-drive
+    /// efficiency on a bound, standing in for the play): its second start is the baseline
+    /// with the partner's strength back at its default.
     pub(super) fn candidate_job(&self, effect: EffectId) -> Result<CandidateJob, IdentifyError> {
         let baseline = self
             .baseline

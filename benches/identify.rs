@@ -1,11 +1,13 @@
 //! Diagnose and compare of a 20 s record at 100 Hz (a mystery cart with backlash): the issue's
-//! goal is a diagnose with all candidates within 2 s on the 2-core machine.
+//! goal is a diagnose with all candidates within 2 s on the 2-core machine. Each diagnosis is
+//! timed ranked by the segment fit (the library's default) and by the true prediction (the
+//! CLI's and the app's).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use pendulab::effects::EffectId;
-use pendulab::identify::diagnose::diagnose;
+use pendulab::identify::diagnose::{diagnose, ranking_by_prediction};
 use pendulab::identify::fit::{fit, white_box_free, FitOptions};
-use pendulab::identify::generate::generate;
+use pendulab::identify::generate::{generate, generate_hiding};
 use pendulab::identify::oe::compare_oe;
 use pendulab::identify::predict::predict;
 use pendulab::identify::white_box_model;
@@ -41,6 +43,34 @@ fn identify(c: &mut Criterion) {
     });
     group.bench_function("diagnose_all_candidates", |b| {
         b.iter(|| diagnose(&model, &record, &FitOptions::default()).map(|d| d.verdict))
+    });
+    // The CLI's and the app's default: every candidate ranked by the true prediction.
+    group.bench_function("diagnose_ranked_by_prediction", |b| {
+        b.iter(|| diagnose(&model, &record, &ranking_by_prediction()).map(|d| d.verdict))
+    });
+    group.finish();
+}
+
+/// A 30 s record at 100 Hz with three effects hidden at once (Coulomb friction, backlash and
+/// the dead zone): the goal is a diagnosis within 4 s on the 2-core machine.
+fn diagnose_three_effects(c: &mut Criterion) {
+    let hidden = [
+        EffectId::CoulombFriction,
+        EffectId::Backlash,
+        EffectId::DeadZone,
+    ];
+    let (_, record) = match generate_hiding(&hidden, 1, 30.0) {
+        Ok(run) => run,
+        Err(error) => panic!("the bench's record: {error}"),
+    };
+    let model = white_box_model(&record);
+    let mut group = c.benchmark_group("identify_30s_three_effects");
+    group.sample_size(10);
+    group.bench_function("diagnose_by_segment_fit", |b| {
+        b.iter(|| diagnose(&model, &record, &FitOptions::default()).map(|d| d.effects))
+    });
+    group.bench_function("diagnose_ranked_by_prediction", |b| {
+        b.iter(|| diagnose(&model, &record, &ranking_by_prediction()).map(|d| d.effects))
     });
     group.finish();
 }
@@ -101,8 +131,17 @@ fn diagnose_a_real_run(c: &mut Criterion) {
     group.bench_function("diagnose_24.6s", |b| {
         b.iter(|| diagnose(&model, &record, &FitOptions::default()).map(|d| d.verdict))
     });
+    group.bench_function("diagnose_24.6s_ranked_by_prediction", |b| {
+        b.iter(|| diagnose(&model, &record, &ranking_by_prediction()).map(|d| d.verdict))
+    });
     group.finish();
 }
 
-criterion_group!(benches, identify, load_a_long_record, diagnose_a_real_run);
+criterion_group!(
+    benches,
+    identify,
+    diagnose_three_effects,
+    load_a_long_record,
+    diagnose_a_real_run
+);
 criterion_main!(benches);

@@ -6,9 +6,10 @@
 use pendulab::effects::EffectId;
 use pendulab::identify::design::{design_between, DesignSearch};
 use pendulab::identify::diagnose::{
-    diagnose, Candidate, DiagnoseSession, Diagnosis, DiagnosisJob, DiagnosisOutcome, JobId,
+    diagnose, ranking_by_prediction, Candidate, DiagnoseSession, Diagnosis, DiagnosisJob,
+    DiagnosisOutcome, JobId,
 };
-use pendulab::identify::fit::{effect_free_on, FitOptions};
+use pendulab::identify::fit::{effect_free_on, Criterion, FitOptions};
 use pendulab::identify::generate::{
     generate, generate_hiding, mystery_params, record_turning_down,
 };
@@ -81,6 +82,21 @@ fn no_candidate_of_any_effect_fits_worse_than_the_baseline_it_extends() {
     fitted_all_but(&diagnosis, EffectId::WormSelfLocking);
     let worse = below_their_baseline(&diagnosis);
     assert!(worse.is_empty(), "self-locking: {worse:?}");
+}
+
+#[test]
+fn ranked_by_the_true_prediction_no_candidate_predicts_worse_than_its_baseline() {
+    // The CLI's and the app's ranking: each candidate's fits are its true prediction, and a
+    // nested model predicts at least as well as the model it extends.
+    for (hidden, seed) in [(None, 4), (Some(EffectId::CoulombFriction), 5)] {
+        let (_, record) = generate(hidden, seed, 12.0).expect("a run");
+        let diagnosis =
+            diagnose(&white_box_model(&record), &record, &ranking_by_prediction()).expect("runs");
+        assert_eq!(diagnosis.ranked_by, Criterion::Prediction);
+        fitted_all_but(&diagnosis, EffectId::BacklashBeforeWorm);
+        let worse = below_their_baseline(&diagnosis);
+        assert!(worse.is_empty(), "{hidden:?}: {worse:?}");
+    }
 }
 
 proptest! {

@@ -208,7 +208,20 @@ impl Rig {
                 let uncertainty = uncertainty_text
                     .map(|text| parse_uncertainty(text).map_err(bad))
                     .transpose()?;
-                if let (Some(uncertainty), false) = (uncertainty, ESTIMABLE_KEYS.contains(&key)) {
+                let estimable = ESTIMABLE_KEYS.contains(&key);
+                if let (Some(uncertainty), true) = (uncertainty, estimable) {
+                    // A fit searches the fact within the range: a range of no width (`0 ±10%`,
+                    // `0 ×4`, `±0`) would pin it while saying it is estimated.
+                    let (lo, hi) = uncertainty.bounds(number);
+                    if !(hi > lo) {
+                        return Err(bad(format!(
+                            "{number} {uncertainty} leaves no range to estimate in: state the \
+                             uncertainty in the fact's unit ({number} ±amount), or leave it \
+                             out for a known fact"
+                        )));
+                    }
+                }
+                if let (Some(uncertainty), false) = (uncertainty, estimable) {
                     self.warnings.push(RigWarning {
                         origin: origin.clone(),
                         line,
@@ -360,6 +373,9 @@ mod tests {
             ("gear_ratio: 0.5", "at least 1"),
             ("sample_time_s: 10", "not a sample time"),
             ("motor_resistance_ohm: 1 ±lots", "not a number"),
+            ("motor_inductance_h: 0 ±10%", "no range to estimate in"),
+            ("motor_inductance_h: 0 ×4", "no range to estimate in"),
+            ("cart_mass_kg: 1.6 ±0", "no range to estimate in"),
             ("just words", "line 1: `just words` is not `key: value`"),
         ] {
             let error = Rig::parse(text, Origin::RigFile).expect_err(text);

@@ -213,7 +213,7 @@ impl Rig {
                     // A fit searches the fact within the range: a range of no width (`0 ±10%`,
                     // `0 ×4`, `±0`) would pin it while saying it is estimated.
                     let (lo, hi) = uncertainty.bounds(number);
-                    if !(hi > lo) {
+                    if hi <= lo {
                         return Err(bad(format!(
                             "{number} {uncertainty} leaves no range to estimate in: state the \
                              uncertainty in the fact's unit ({number} ±amount), or leave it \

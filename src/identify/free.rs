@@ -140,18 +140,17 @@ macro_rules! free {
             access: Access::Params($get, $set),
         }
     };
+    // A parameter that is a field of the parameters, read and written in place.
     ($path:literal, $unit:literal, $lo:expr, $hi:expr, $log:expr, |$p:ident| $field:expr) => {
-        FreeParam {
-            path: $path,
-            unit: $unit,
-            lo: $lo,
-            hi: $hi,
-            log: $log,
-            access: Access::Params(
-                |$p: &Params| $field,
-                |$p: &mut Params, value: f64| $field = value,
-            ),
-        }
+        free!(
+            $path,
+            $unit,
+            $lo,
+            $hi,
+            $log,
+            |$p: &Params| $field,
+            |$p: &mut Params, value: f64| $field = value
+        )
     };
 }
 

@@ -208,21 +208,20 @@ impl Rig {
                 let uncertainty = uncertainty_text
                     .map(|text| parse_uncertainty(text).map_err(bad))
                     .transpose()?;
-                let estimable = ESTIMABLE_KEYS.contains(&key);
-                if let (Some(uncertainty), true) = (uncertainty, estimable) {
+                match uncertainty {
                     // A fit searches the fact within the range: a range of no width (`0 ±10%`,
                     // `0 ×4`, `±0`) would pin it while saying it is estimated.
-                    let (lo, hi) = uncertainty.bounds(number);
-                    if hi <= lo {
-                        return Err(bad(format!(
-                            "{number} {uncertainty} leaves no range to estimate in: state the \
-                             uncertainty in the fact's unit ({number} ±amount), or leave it \
-                             out for a known fact"
-                        )));
+                    Some(uncertainty) if ESTIMABLE_KEYS.contains(&key) => {
+                        let (lo, hi) = uncertainty.bounds(number);
+                        if hi <= lo {
+                            return Err(bad(format!(
+                                "{number} {uncertainty} leaves no range to estimate in: state \
+                                 the uncertainty in the fact's unit ({number} ±amount), or \
+                                 leave it out for a known fact"
+                            )));
+                        }
                     }
-                }
-                if let (Some(uncertainty), false) = (uncertainty, estimable) {
-                    self.warnings.push(RigWarning {
+                    Some(uncertainty) => self.warnings.push(RigWarning {
                         origin: origin.clone(),
                         line,
                         message: format!(
@@ -230,7 +229,8 @@ impl Rig {
                              effects' are taken as stated): its uncertainty {uncertainty} is \
                              ignored"
                         ),
-                    });
+                    }),
+                    None => {}
                 }
                 (FactValue::Number(number), uncertainty)
             }

@@ -517,6 +517,21 @@ impl Record {
         })
     }
 
+    /// [`Record::span`] with the record's data before it: the record from its first sample to
+    /// `to_secs`, and the number of its samples before `from_secs` (where the stretch begins).
+    /// What a prediction of the stretch starts from: the data before each moment, the
+    /// stretch's first moment too.
+    pub fn span_with_past(
+        &self,
+        from_secs: f64,
+        to_secs: f64,
+    ) -> Result<(Self, usize), MeasurementError> {
+        let stretch = self.span(from_secs, to_secs)?;
+        let with_past = self.span(0.0, to_secs)?;
+        let first = with_past.len() - stretch.len();
+        Ok((with_past, first))
+    }
+
     /// `base` with the facts `facts` (written as a file's header would) laid over it: the rig
     /// of a record made in code (a simulated run).
     pub fn rig_with_facts(

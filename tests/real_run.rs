@@ -14,7 +14,9 @@ use pendulab::identify::fit::{
     fit, observer_noise_free, white_box_free, with_effects, Criterion, FitOptions,
 };
 use pendulab::identify::information::{shortfalls, Shortfall};
-use pendulab::identify::predict::{hold_last_value, horizon_samples, predict, Fits};
+use pendulab::identify::predict::{
+    hold_last_value_after, horizon_samples, predict, Fits, Predictor,
+};
 use pendulab::identify::starts::fit_for_prediction;
 use pendulab::identify::white_box_model;
 use pendulab::measurement::{ColumnMapping, Record};
@@ -36,6 +38,15 @@ fn halves() -> (Record, Record) {
     )
 }
 
+/// The whole run and where its second half begins: the held-out half with the data before
+/// it, the past its predictions start from (as `compare --span` gives it).
+fn second_half_with_past() -> (Record, usize) {
+    let rig = Rig::built_in("enme403").expect("built in");
+    let record = Record::from_csv_on(REAL_RUN, &ColumnMapping::default(), &rig).expect("loads");
+    let end = record.duration_secs() + record.sample_time_secs;
+    record.span_with_past(12.3, end).expect("second half")
+}
+
 /// The first half's diagnosis and, for each effect it names in turn, the model with the
 /// effects named up to there fitted for prediction on the first half: what the tests below
 /// judge on the held-out second half. Computed once for the tests that share it.
@@ -47,6 +58,8 @@ struct CrossValidation {
     /// `models[k]`: the model with the first `k` effects, fitted on the first half as
     /// `pendulab fit --effects .. --criterion prediction` fits it.
     models: Vec<Params>,
+    /// The whole run and the first sample of the second half in it.
+    with_past: (Record, usize),
 }
 
 fn cross_validation() -> &'static CrossValidation {
@@ -71,15 +84,19 @@ fn cross_validation() -> &'static CrossValidation {
             second,
             effects: diagnosis.effects,
             models,
+            with_past: second_half_with_past(),
         }
     })
 }
 
-/// The true prediction of `record` by `params`, `horizon_secs` ahead.
-fn predicted(params: &Params, record: &Record, horizon_secs: f64) -> Fits {
-    predict(params, record, horizon_samples(record, horizon_secs))
-        .expect("predicts")
-        .fits(record)
+/// The true prediction of the held-out half by `params`, `horizon_secs` ahead, from the
+/// data before each restart (the first half's before the half's first).
+fn predicted(params: &Params, cv: &CrossValidation, horizon_secs: f64) -> Fits {
+    let (record, first) = (&cv.with_past.0, cv.with_past.1);
+    Predictor::new(params, record)
+        .expect("an observer")
+        .predict_after(record, first, horizon_samples(record, horizon_secs))
+        .fits(&cv.second)
 }
 
 #[test]
@@ -87,12 +104,14 @@ fn the_model_fitted_on_one_half_predicts_the_other_no_worse_than_the_best_arx() 
     // The model with the effects the first half's diagnosis named, fitted on that half.
     let cv = cross_validation();
     let (first, second) = (&cv.first, &cv.second);
-    let physical = predicted(cv.models.last().expect("a model"), second, HORIZON_SECS);
-    let stated = predicted(&white_box_model(second), second, HORIZON_SECS);
-    let hold = hold_last_value(second, horizon_samples(second, HORIZON_SECS)).fits(second);
+    let (whole, from) = (&cv.with_past.0, cv.with_past.1);
+    let physical = predicted(cv.models.last().expect("a model"), cv, HORIZON_SECS);
+    let stated = predicted(&white_box_model(second), cv, HORIZON_SECS);
+    let hold =
+        hold_last_value_after(whole, from, horizon_samples(second, HORIZON_SECS)).fits(second);
     let arx: Fits = best_arx(first, 6, HORIZON_SECS)
         .expect("an ARX")
-        .fits(second, HORIZON_SECS);
+        .fits_after(whole, from, HORIZON_SECS);
     let table = format!(
         "physical with {:?} {physical:?}, ARX {arx:?}, hold {hold:?}, stated facts {stated:?}",
         cv.effects
@@ -122,7 +141,7 @@ fn each_effect_the_first_halfs_diagnosis_names_raises_the_held_out_halfs_predict
         let fits: Vec<Fits> = cv
             .models
             .iter()
-            .map(|model| predicted(model, &cv.second, horizon_secs))
+            .map(|model| predicted(model, cv, horizon_secs))
             .collect();
         println!(
             "{horizon_secs} s ahead, with {:?} added in turn: {fits:?}",

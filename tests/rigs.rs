@@ -137,6 +137,71 @@ fn a_prediction_uses_no_data_after_its_restart() {
     );
 }
 
+/// A stretch predicted with the record's past (`compare --span`): from a restart that is one
+/// of the whole record's, the stretch's prediction is the whole record's prediction from
+/// there on; its first segment starts from the data before the stretch (changing them
+/// changes it) and uses none at or after its restart beyond it; holding the last value and
+/// the ARX of both outputs start from that past too.
+#[test]
+fn a_stretch_is_predicted_from_the_data_before_it() {
+    use pendulab::identify::arx::ArxTwoOutputs;
+    use pendulab::identify::predict::{hold_last_value_after, Predictor};
+    let (_, record) =
+        pendulab::identify::generate::generate(Some(EffectId::CoulombFriction), 5, 8.0)
+            .expect("run");
+    let model = white_box_model(&record);
+    let horizon = 25;
+    let first = 8 * horizon;
+    let whole = predict(&model, &record, horizon).expect("prediction");
+    let predictor = Predictor::new(&model, &record).expect("an observer");
+    let stretch = predictor.predict_after(&record, first, horizon);
+    assert_eq!(stretch.position_m.len(), record.len() - first);
+    assert_eq!(stretch.position_m, whole.position_m[first..]);
+    assert_eq!(stretch.angle_rad, whole.angle_rad[first..]);
+
+    // Off the whole record's restarts: the data before `first` decide the first segment.
+    let first = first + 7;
+    let mut past_changed = record.clone();
+    past_changed.angle_rad[first - 1] += 0.02;
+    let mut future_changed = record.clone();
+    for k in first + horizon..record.len() {
+        future_changed.position_m[k] += 0.05;
+    }
+    let of = |r: &pendulab::measurement::Record| {
+        Predictor::new(&model, r)
+            .expect("an observer")
+            .predict_after(r, first, horizon)
+    };
+    let (base, past, future) = (of(&record), of(&past_changed), of(&future_changed));
+    assert_ne!(base.angle_rad[horizon - 1], past.angle_rad[horizon - 1]);
+    assert_eq!(base.angle_rad[..horizon], future.angle_rad[..horizon]);
+    assert_eq!(base.position_m[..horizon], future.position_m[..horizon]);
+
+    let hold = hold_last_value_after(&record, first, horizon);
+    assert!(hold.position_m[..horizon]
+        .iter()
+        .all(|&x| x == record.position_m[first - 1]));
+    assert_eq!(
+        hold.position_m[horizon],
+        record.position_m[first + horizon - 1]
+    );
+
+    let arx = ArxTwoOutputs::fit(&record, 2, 2, 1, 1).expect("an ARX");
+    let arx_of = |r: &pendulab::measurement::Record| arx.predict_after(r, first, horizon).1;
+    let (base, past, future) = (
+        arx_of(&record),
+        arx_of(&past_changed),
+        arx_of(&future_changed),
+    );
+    assert_ne!(base[1][first + horizon - 1], past[1][first + horizon - 1]);
+    assert_eq!(base[0][..first + horizon], future[0][..first + horizon]);
+    assert_eq!(
+        arx.fits(&record, 0.25),
+        arx.fits_after(&record, 0, 0.25),
+        "from the first sample it is the plain prediction"
+    );
+}
+
 /// The ENME403 cart's model with every effect off and the driver as given.
 fn gear_cart(connected: bool) -> Params {
     let mut params = Rig::built_in("enme403")

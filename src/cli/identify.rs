@@ -12,7 +12,9 @@ use crate::identify::diagnose::diagnose;
 use crate::identify::fit::{fit, with_effects, Criterion, FitOptions};
 use crate::identify::generate::{generate, generate_hiding};
 use crate::identify::oe::compare_oe;
-use crate::identify::predict::{hold_last_value, horizon_samples, Predictor, CURVE_HORIZONS_SECS};
+use crate::identify::predict::{
+    hold_last_value_after, horizon_samples, Predictor, CURVE_HORIZONS_SECS,
+};
 use crate::identify::residuals::analyse;
 use crate::identify::saved::SavedModel;
 use crate::identify::segment::segment_predict;
@@ -174,15 +176,23 @@ pub(crate) fn rig_of(name_or_path: Option<&str>) -> Result<Rig, CliError> {
 }
 
 pub(crate) fn load(args: &RecordArgs) -> Result<(Record, Params, FitOptions), CliError> {
-    let (record, _, model, options) = load_with_black_box_record(args)?;
-    Ok((record, model, options))
+    let loaded = load_for_compare(args)?;
+    Ok((loaded.record, loaded.model, loaded.options))
 }
 
-/// [`load`], and the record the black boxes are fitted on (`--black-box-span`, else the
-/// compared record itself).
-fn load_with_black_box_record(
-    args: &RecordArgs,
-) -> Result<(Record, Record, Params, FitOptions), CliError> {
+/// What `compare` loads: [`load`]'s record (the `--span` of the file), model and options, the
+/// record the black boxes are fitted on (`--black-box-span`, else the compared record itself),
+/// and the file up to the span's end with where the span begins in it (the past the
+/// predictions start from; the compared record itself without `--span`).
+struct Loaded {
+    record: Record,
+    black_box_record: Record,
+    with_past: (Record, usize),
+    model: Params,
+    options: FitOptions,
+}
+
+fn load_for_compare(args: &RecordArgs) -> Result<Loaded, CliError> {
     let mapping = match &args.columns {
         Some(text) => ColumnMapping::parse(text).map_err(|e| io_error(&args.file, e))?,
         None => ColumnMapping::default(),
@@ -207,9 +217,14 @@ fn load_with_black_box_record(
         Some((from, to)) => Some(record.span(from, to).map_err(|e| io_error(&args.file, e))?),
         None => None,
     };
-    let record = match args.span {
-        Some((from, to)) => record.span(from, to).map_err(|e| io_error(&args.file, e))?,
-        None => record,
+    let (record, with_past) = match args.span {
+        Some((from, to)) => (
+            record.span(from, to).map_err(|e| io_error(&args.file, e))?,
+            record
+                .span_with_past(from, to)
+                .map_err(|e| io_error(&args.file, e))?,
+        ),
+        None => (record.clone(), (record, 0)),
     };
     let black_box_record = black_box_record.unwrap_or_else(|| record.clone());
     let model = match &args.model {
@@ -238,7 +253,13 @@ fn load_with_black_box_record(
         horizon_secs: args.horizon_secs,
         ..FitOptions::default()
     };
-    Ok((record, black_box_record, model, options))
+    Ok(Loaded {
+        record,
+        black_box_record,
+        with_past,
+        model,
+        options,
+    })
 }
 
 pub(crate) fn json_line(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
@@ -248,22 +269,35 @@ pub(crate) fn json_line(out: &mut dyn Write, value: &serde_json::Value) -> Resul
 
 /// `pendulab compare`.
 pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let (record, black_box_record, model, options) = load_with_black_box_record(args)?;
+    let Loaded {
+        record,
+        black_box_record,
+        with_past: (with_past, first),
+        model,
+        options,
+    } = load_for_compare(args)?;
     let horizon = horizon_samples(&record, options.horizon_secs);
     let arx2 = best_arx(&black_box_record, 6, options.horizon_secs).ok();
-    let arx2_fits = arx2.as_ref().map(|m| m.fits(&record, options.horizon_secs));
+    // The predictions of a span start from the file's data before it, as a predictor at
+    // the span's first moment has them; the figures are the span's.
+    let arx2_fits = arx2
+        .as_ref()
+        .map(|m| m.fits_after(&with_past, first, options.horizon_secs));
     let black_box_fitted_on = match args.black_box_span {
         Some((from, to)) => format!("{from} to {to} s of the file"),
         None => "the compared record itself (in-sample)".to_string(),
     };
     // One observer run along the record serves every horizon.
-    let predictor = Predictor::new(&model, &record)?;
-    let prediction = predictor.predict(&record, horizon);
+    let predictor = Predictor::new(&model, &with_past)?;
+    let prediction = predictor.predict_after(&with_past, first, horizon);
     let fits = prediction.fits(&record);
-    let free_run = predictor.predict(&record, record.len()).fits(&record);
-    let by_horizon = predictor.fits_by_horizon(&record, &CURVE_HORIZONS_SECS);
+    let free_run = predictor
+        .predict_after(&with_past, first, record.len())
+        .fits(&record);
+    let by_horizon = predictor.fits_by_horizon_after(&with_past, first, &CURVE_HORIZONS_SECS);
     let segment = segment_predict(&model, &record, horizon)?.fits(&record);
-    let hold = hold_last_value(&record, horizon).fits(&record);
+    let hold = hold_last_value_after(&with_past, first, horizon).fits(&record);
+    let past_secs = first as f64 * record.sample_time_secs;
     let residuals = analyse(&record, &prediction);
     let arx = compare_arx(&record, (4, 4, 1), 2, options.horizon_secs).ok();
     let oe = compare_oe(&record, (4, 4, 1), 2, options.horizon_secs).ok();
@@ -285,6 +319,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                     "fit_phi": f.fit_phi,
                 })),
                 "horizon_secs": options.horizon_secs,
+                "past_secs": past_secs,
                 "free_run": free_run,
                 "by_horizon": by_horizon.iter().map(|(h, f)| json!({"horizon_secs": h, "fit_x": f.fit_x, "fit_phi": f.fit_phi})).collect::<Vec<_>>(),
                 "whiteness_failures": {"x": residuals.x.whiteness_failures, "phi": residuals.phi.whiteness_failures},
@@ -301,6 +336,12 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
         "prediction up to {:.2} s ahead (the state from the data before each restart): x {:.1} %, phi {:.1} %",
         options.horizon_secs, fits.fit_x, fits.fit_phi
     )?;
+    if first > 0 {
+        writeln!(
+            out,
+            "  the span's first restart starts from the file's {past_secs:.2} s before it, as every later one from the data before it (the ARX of x and phi and holding the last value too)"
+        )?;
+    }
     writeln!(
         out,
         "segment fit over {:.2} s (each segment's start fitted to its own data, not a prediction): x {:.1} %, phi {:.1} %",

@@ -240,10 +240,23 @@ impl ArxTwoOutputs {
     /// before it and its own predictions only. Returns the resampled measured (x, φ) and the
     /// predictions.
     pub fn predict(&self, record: &Record, horizon: usize) -> ([Vec<f64>; 2], [Vec<f64>; 2]) {
+        self.predict_after(record, 0, horizon)
+    }
+
+    /// [`ArxTwoOutputs::predict`] with the windows from the model's first sample at or after
+    /// the record's sample `first`: the samples before it are the past the first window starts
+    /// from (as [`crate::identify::predict::Predictor::predict_after`] gives the physical
+    /// model's observer). The samples before the first window are the measured ones.
+    pub fn predict_after(
+        &self,
+        record: &Record,
+        first: usize,
+        horizon: usize,
+    ) -> ([Vec<f64>; 2], [Vec<f64>; 2]) {
         let [x, phi, u] = resampled(record, self.decimation);
         let n = x.len();
         let mut predicted = [x.clone(), phi.clone()];
-        let start = self.start();
+        let start = self.start().max(self.first_sample_after(first));
         let horizon = horizon.max(1);
         let mut row = Vec::new();
         let mut window_start = start;
@@ -274,12 +287,25 @@ impl ArxTwoOutputs {
 
     /// The fits of the prediction of `record` up to `horizon_secs` ahead, percent.
     pub fn fits(&self, record: &Record, horizon_secs: f64) -> Fits {
+        self.fits_after(record, 0, horizon_secs)
+    }
+
+    /// The fits of [`ArxTwoOutputs::predict_after`]'s prediction, over the model's samples
+    /// from the first at or after the record's sample `first`.
+    pub fn fits_after(&self, record: &Record, first: usize, horizon_secs: f64) -> Fits {
         let horizon = ((horizon_secs / self.sample_time_secs).round() as usize).max(1);
-        let (measured, predicted) = self.predict(record, horizon);
+        let (measured, predicted) = self.predict_after(record, first, horizon);
+        let from = self.first_sample_after(first).min(measured[0].len());
         Fits {
-            fit_x: fit_percent(&measured[0], &predicted[0]),
-            fit_phi: fit_percent(&measured[1], &predicted[1]),
+            fit_x: fit_percent(&measured[0][from..], &predicted[0][from..]),
+            fit_phi: fit_percent(&measured[1][from..], &predicted[1][from..]),
         }
+    }
+
+    /// The model's first sample (a block of `decimation` record samples) that begins at or
+    /// after the record's sample `first`.
+    fn first_sample_after(&self, first: usize) -> usize {
+        first.div_ceil(self.decimation.max(1))
     }
 }
 

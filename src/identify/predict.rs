@@ -116,12 +116,21 @@ pub(crate) fn is_constant(y: &[f64]) -> bool {
 /// the last measurement before it (the record's first for the first segment). What any model
 /// must beat to be worth its parameters.
 pub fn hold_last_value(record: &Record, horizon_samples: usize) -> Prediction {
+    hold_last_value_after(record, 0, horizon_samples)
+}
+
+/// [`hold_last_value`] of the record's samples from `first` on, with the samples before it
+/// as the past (the first segment holds the one before `first`): the predictions of
+/// [`Predictor::predict_after`]'s stretch.
+pub fn hold_last_value_after(record: &Record, first: usize, horizon_samples: usize) -> Prediction {
     let n = record.len();
-    let horizon = horizon_samples.clamp(1, n.max(1));
-    let held = |k: usize| (k / horizon * horizon).saturating_sub(1);
+    let first = first.min(n);
+    let horizon = horizon_samples.clamp(1, (n - first).max(1));
+    let held = |k: usize| first + (k - first) / horizon * horizon;
+    let held = |k: usize| held(k).saturating_sub(1);
     Prediction {
-        position_m: (0..n).map(|k| record.position_m[held(k)]).collect(),
-        angle_rad: (0..n).map(|k| record.angle_rad[held(k)]).collect(),
+        position_m: (first..n).map(|k| record.position_m[held(k)]).collect(),
+        angle_rad: (first..n).map(|k| record.angle_rad[held(k)]).collect(),
         horizon_samples: horizon,
         failed_segments: 0,
         sensitivities: None,
@@ -168,20 +177,48 @@ impl Predictor {
 
     /// The fits at each horizon of `horizons_secs`.
     pub fn fits_by_horizon(&self, record: &Record, horizons_secs: &[f64]) -> Vec<(f64, Fits)> {
+        self.fits_by_horizon_after(record, 0, horizons_secs)
+    }
+
+    /// [`Predictor::fits_by_horizon`] of the samples from `first` on, as
+    /// [`Predictor::predict_after`] predicts them.
+    pub fn fits_by_horizon_after(
+        &self,
+        record: &Record,
+        first: usize,
+        horizons_secs: &[f64],
+    ) -> Vec<(f64, Fits)> {
         horizons_secs
             .iter()
             .map(|&h| {
-                let prediction = self.predict(record, horizon_samples(record, h));
-                (h, prediction.fits(record))
+                let prediction = self.predict_after(record, first, horizon_samples(record, h));
+                (h, prediction.fits_after(record, first))
             })
             .collect()
     }
 
     /// [`predict`] of the record the predictor was made for.
     pub fn predict(&self, record: &Record, horizon_samples: usize) -> Prediction {
+        self.predict_after(record, 0, horizon_samples)
+    }
+
+    /// The true prediction of the record's samples from `first` on (the prediction's entries
+    /// are those samples), restarted every `horizon_samples` from `first`: the observer has
+    /// run along the samples before `first` too, so the first segment starts from what the
+    /// data up to it show, as every later one does. What a stretch held out of a longer record
+    /// is judged by: the record's earlier data are the past any predictor at that moment has.
+    /// With `first` 0 it is [`Predictor::predict`].
+    pub fn predict_after(
+        &self,
+        record: &Record,
+        first: usize,
+        horizon_samples: usize,
+    ) -> Prediction {
         let n = record.len().min(self.filtered.len());
-        let horizon = horizon_samples.clamp(1, n.max(1));
+        let first = first.min(n);
+        let horizon = horizon_samples.clamp(1, (n - first).max(1));
         let mut segments = Segments::new(record);
+        segments.start = first;
         segments.advance(
             &self.params,
             &self.plant,
@@ -390,9 +427,16 @@ impl PredictionRun {
 impl Prediction {
     /// The fits of this prediction to `record`.
     pub fn fits(&self, record: &Record) -> Fits {
+        self.fits_after(record, 0)
+    }
+
+    /// The fits of this prediction of the samples of `record` from `first` on (as
+    /// [`Predictor::predict_after`] and [`hold_last_value_after`] make it).
+    pub fn fits_after(&self, record: &Record, first: usize) -> Fits {
+        let first = first.min(record.len());
         Fits {
-            fit_x: fit_percent(&record.position_m, &self.position_m),
-            fit_phi: fit_percent(&record.angle_rad, &self.angle_rad),
+            fit_x: fit_percent(&record.position_m[first..], &self.position_m),
+            fit_phi: fit_percent(&record.angle_rad[first..], &self.angle_rad),
         }
     }
 }

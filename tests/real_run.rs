@@ -14,9 +14,8 @@ use pendulab::identify::fit::{
     fit, observer_noise_free, white_box_free, with_effects, Criterion, FitOptions,
 };
 use pendulab::identify::information::{shortfalls, Shortfall};
-use pendulab::identify::predict::{
-    hold_last_value_after, horizon_samples, predict, Fits, Predictor,
-};
+use pendulab::identify::predict::{horizon_samples, predict, Fits, Predictor};
+use pendulab::identify::restarts;
 use pendulab::identify::starts::fit_for_prediction;
 use pendulab::identify::white_box_model;
 use pendulab::measurement::{ColumnMapping, Record};
@@ -90,13 +89,17 @@ fn cross_validation() -> &'static CrossValidation {
 }
 
 /// The true prediction of the held-out half by `params`, `horizon_secs` ahead, from the
-/// data before each restart (the first half's before the half's first).
+/// data before each restart (the first half's before the half's first), pooled over grids of
+/// restarts as `compare` pools it.
 fn predicted(params: &Params, cv: &CrossValidation, horizon_secs: f64) -> Fits {
     let (record, first) = (&cv.with_past.0, cv.with_past.1);
-    Predictor::new(params, record)
-        .expect("an observer")
-        .predict_after(record, first, horizon_samples(record, horizon_secs))
-        .fits(&cv.second)
+    let predictor = Predictor::new(params, record).expect("an observer");
+    restarts::prediction_fits(
+        &predictor,
+        record,
+        first,
+        horizon_samples(record, horizon_secs),
+    )
 }
 
 #[test]
@@ -107,11 +110,10 @@ fn the_model_fitted_on_one_half_predicts_the_other_no_worse_than_the_best_arx() 
     let (whole, from) = (&cv.with_past.0, cv.with_past.1);
     let physical = predicted(cv.models.last().expect("a model"), cv, HORIZON_SECS);
     let stated = predicted(&white_box_model(second), cv, HORIZON_SECS);
-    let hold =
-        hold_last_value_after(whole, from, horizon_samples(second, HORIZON_SECS)).fits(second);
+    let hold = restarts::hold_fits(whole, from, horizon_samples(second, HORIZON_SECS));
     let arx: Fits = best_arx(first, 6, HORIZON_SECS)
         .expect("an ARX")
-        .fits_after(whole, from, HORIZON_SECS);
+        .pooled_fits(whole, from, HORIZON_SECS);
     let table = format!(
         "physical with {:?} {physical:?}, ARX {arx:?}, hold {hold:?}, stated facts {stated:?}",
         cv.effects

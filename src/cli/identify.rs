@@ -12,10 +12,9 @@ use crate::identify::diagnose::diagnose;
 use crate::identify::fit::{fit, with_effects, Criterion, FitOptions};
 use crate::identify::generate::{generate, generate_hiding};
 use crate::identify::oe::compare_oe;
-use crate::identify::predict::{
-    hold_last_value_after, horizon_samples, Predictor, CURVE_HORIZONS_SECS,
-};
+use crate::identify::predict::{horizon_samples, Fits, Predictor, CURVE_HORIZONS_SECS};
 use crate::identify::residuals::analyse;
+use crate::identify::restarts::{self, RESTART_PHASES};
 use crate::identify::saved::SavedModel;
 use crate::identify::segment::segment_predict;
 use crate::identify::starts::{fit_for_prediction, fit_for_replay};
@@ -282,21 +281,32 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     // the span's first moment has them; the figures are the span's.
     let arx2_fits = arx2
         .as_ref()
-        .map(|m| m.fits_after(&with_past, first, options.horizon_secs));
+        .map(|m| m.pooled_fits(&with_past, first, options.horizon_secs));
     let black_box_fitted_on = match args.black_box_span {
         Some((from, to)) => format!("{from} to {to} s of the file"),
         None => "the compared record itself (in-sample)".to_string(),
     };
     // One observer run along the record serves every horizon.
     let predictor = Predictor::new(&model, &with_past)?;
+    // The figures pool the predictions from several grids of restarts (`restarts`); the
+    // residuals are those of one grid, from the span's first sample.
     let prediction = predictor.predict_after(&with_past, first, horizon);
-    let fits = prediction.fits(&record);
+    let fits = restarts::prediction_fits(&predictor, &with_past, first, horizon);
     let free_run = predictor
         .predict_after(&with_past, first, record.len())
         .fits(&record);
-    let by_horizon = predictor.fits_by_horizon_after(&with_past, first, &CURVE_HORIZONS_SECS);
+    let by_horizon: Vec<(f64, Fits)> = CURVE_HORIZONS_SECS
+        .iter()
+        .map(|&h| {
+            let samples = horizon_samples(&record, h);
+            (
+                h,
+                restarts::prediction_fits(&predictor, &with_past, first, samples),
+            )
+        })
+        .collect();
     let segment = segment_predict(&model, &record, horizon)?.fits(&record);
-    let hold = hold_last_value_after(&with_past, first, horizon).fits(&record);
+    let hold = restarts::hold_fits(&with_past, first, horizon);
     let past_secs = first as f64 * record.sample_time_secs;
     let residuals = analyse(&record, &prediction);
     let arx = compare_arx(&record, (4, 4, 1), 2, options.horizon_secs).ok();
@@ -320,6 +330,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 })),
                 "horizon_secs": options.horizon_secs,
                 "past_secs": past_secs,
+                "restart_phases": RESTART_PHASES,
                 "free_run": free_run,
                 "by_horizon": by_horizon.iter().map(|(h, f)| json!({"horizon_secs": h, "fit_x": f.fit_x, "fit_phi": f.fit_phi})).collect::<Vec<_>>(),
                 "whiteness_failures": {"x": residuals.x.whiteness_failures, "phi": residuals.phi.whiteness_failures},
@@ -333,7 +344,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     }
     writeln!(
         out,
-        "prediction up to {:.2} s ahead (the state from the data before each restart): x {:.1} %, phi {:.1} %",
+        "prediction up to {:.2} s ahead (the state from the data before each restart; {RESTART_PHASES} grids of restarts pooled): x {:.1} %, phi {:.1} %",
         options.horizon_secs, fits.fit_x, fits.fit_phi
     )?;
     if first > 0 {
@@ -349,7 +360,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     )?;
     writeln!(
         out,
-        "holding the last measured value over {:.2} s: x {:.1} %, phi {:.1} %",
+        "holding the last measured value over {:.2} s (the same grids): x {:.1} %, phi {:.1} %",
         options.horizon_secs, hold.fit_x, hold.fit_phi
     )?;
     writeln!(

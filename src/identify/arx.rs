@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::measurement::Record;
 
 use super::predict::{fit_percent, Fits};
+use super::restarts::{phase_offsets, Pool, RESTART_PHASES};
 use super::IdentifyError;
 
 /// An ARX model of one output.
@@ -302,6 +303,25 @@ impl ArxTwoOutputs {
         }
     }
 
+    /// The prediction `horizon_secs` ahead of `record`'s samples from `first` on, pooled over
+    /// the grids of restarts [`super::restarts::prediction_fits`] pools the physical model's
+    /// over (at the ARX's own rate: offsets of whole model samples).
+    pub fn pooled_fits(&self, record: &Record, first: usize, horizon_secs: f64) -> Fits {
+        let horizon = ((horizon_secs / self.sample_time_secs).round() as usize).max(1);
+        let (measured, _) = self.predict_after(record, first, horizon);
+        let from = self.first_sample_after(first).min(measured[0].len());
+        let mut pool = Pool::new(&measured[0][from..], &measured[1][from..]);
+        for offset in phase_offsets(horizon, RESTART_PHASES) {
+            let start = (from + offset).min(measured[0].len());
+            let (_, predicted) = self.predict_after(record, start * self.decimation, horizon);
+            pool.add(
+                [&measured[0][start..], &measured[1][start..]],
+                [&predicted[0][start..], &predicted[1][start..]],
+            );
+        }
+        pool.fits()
+    }
+
     /// The model's first sample (a block of `decimation` record samples) that begins at or
     /// after the record's sample `first`.
     fn first_sample_after(&self, first: usize) -> usize {
@@ -324,7 +344,8 @@ pub fn candidate_decimations(sample_time_secs: f64) -> Vec<usize> {
 /// The best two-output ARX for predicting `horizon_secs` ahead, with orders `na`, `nb` from 1
 /// to `max_order` (delay 1) and the decimations of [`candidate_decimations`], chosen on data it
 /// was not fitted on: each candidate is fitted on the first two thirds of `train` and scored
-/// (mean of the two fits) on its last third; the winner is refitted on all of `train`.
+/// (mean of the two fits, pooled over grids of restarts: [`ArxTwoOutputs::pooled_fits`]) on its
+/// last third; the winner is refitted on all of `train`.
 pub fn best_arx(
     train: &Record,
     max_order: usize,
@@ -345,7 +366,7 @@ pub fn best_arx(
                 let Ok(model) = ArxTwoOutputs::fit(&estimation, na, nb, 1, decimation) else {
                     continue;
                 };
-                let score = model.fits(&validation, horizon_secs).mean();
+                let score = model.pooled_fits(&validation, 0, horizon_secs).mean();
                 if score.is_finite() && best.is_none_or(|(b, _)| score > b) {
                     best = Some((score, (na, nb, decimation)));
                 }

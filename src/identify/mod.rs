@@ -32,6 +32,7 @@ pub mod predict;
 mod rebase;
 pub mod replay;
 pub mod residuals;
+pub mod restarts;
 pub mod saved;
 pub mod segment;
 pub mod starts;

@@ -177,22 +177,11 @@ impl Predictor {
 
     /// The fits at each horizon of `horizons_secs`.
     pub fn fits_by_horizon(&self, record: &Record, horizons_secs: &[f64]) -> Vec<(f64, Fits)> {
-        self.fits_by_horizon_after(record, 0, horizons_secs)
-    }
-
-    /// [`Predictor::fits_by_horizon`] of the samples from `first` on, as
-    /// [`Predictor::predict_after`] predicts them.
-    pub fn fits_by_horizon_after(
-        &self,
-        record: &Record,
-        first: usize,
-        horizons_secs: &[f64],
-    ) -> Vec<(f64, Fits)> {
         horizons_secs
             .iter()
             .map(|&h| {
-                let prediction = self.predict_after(record, first, horizon_samples(record, h));
-                (h, prediction.fits_after(record, first))
+                let prediction = self.predict(record, horizon_samples(record, h));
+                (h, prediction.fits(record))
             })
             .collect()
     }

@@ -1,0 +1,147 @@
+//! A prediction's fit pooled over several grids of restarts. A k-step prediction restarts
+//! every `horizon` samples, so a sample is predicted 1 to `horizon` samples ahead as the grid
+//! places it; which moments are restarts changes the figure. On the shared real run, the
+//! angle 0.5 s ahead scored from -82 % to +10 % for the same model as the grid moved by 0 to
+//! 450 ms (`BENCHMARKS.md`, fifteenth session), more than the models compared differ by. The
+//! pooled fit runs the prediction from [`RESTART_PHASES`] grids shifted evenly across one
+//! horizon and sums their squared errors and the measured signal's spread over every sample
+//! each predicted, so that every lead from 1 to `horizon` samples weighs about alike at every
+//! moment: the k-step prediction of the System Identification Toolbox's `predict` (each sample
+//! from exactly k samples before) averaged over k = 1 ..= horizon, at a tenth of its work.
+//! Every predictor compared (the model, the ARX of both outputs:
+//! [`super::arx::ArxTwoOutputs::pooled_fits`], holding the last value) is pooled over the same
+//! grids.
+
+use crate::measurement::Record;
+
+use super::predict::{hold_last_value_after, is_constant, Fits, Predictor};
+
+/// How many grids of restarts a pooled fit runs (fewer when the horizon is shorter).
+pub const RESTART_PHASES: usize = 10;
+
+/// The first restart of each grid, samples after the stretch's first: `phases` offsets
+/// spread evenly over `0 .. horizon` (each once; all of them for a shorter horizon).
+pub fn phase_offsets(horizon: usize, phases: usize) -> Vec<usize> {
+    let horizon = horizon.max(1);
+    let phases = phases.clamp(1, horizon);
+    let mut offsets: Vec<usize> = (0..phases).map(|p| p * horizon / phases).collect();
+    offsets.dedup();
+    offsets
+}
+
+/// The squared errors and the measured signals' spread about the stretch's mean, summed over
+/// the predictions added, per output.
+pub(crate) struct Pool {
+    mean: [f64; 2],
+    constant: [bool; 2],
+    error: [f64; 2],
+    spread: [f64; 2],
+}
+
+impl Pool {
+    /// A pool for predictions of the stretch `x`, `phi` (the measured signals).
+    pub(crate) fn new(x: &[f64], phi: &[f64]) -> Self {
+        let mean = |y: &[f64]| y.iter().sum::<f64>() / y.len().max(1) as f64;
+        Self {
+            mean: [mean(x), mean(phi)],
+            constant: [is_constant(x), is_constant(phi)],
+            error: [0.0; 2],
+            spread: [0.0; 2],
+        }
+    }
+
+    /// Adds the prediction `predicted` of the measured `measured` (aligned, per output).
+    pub(crate) fn add(&mut self, measured: [&[f64]; 2], predicted: [&[f64]; 2]) {
+        for output in 0..2 {
+            for (y, p) in measured[output].iter().zip(predicted[output]) {
+                self.error[output] += (y - p).powi(2);
+                self.spread[output] += (y - self.mean[output]).powi(2);
+            }
+        }
+    }
+
+    /// The fits, percent: 100 (1 - √(Σ e² / Σ (y - ȳ)²)); not a number for a constant signal.
+    pub(crate) fn fits(&self) -> Fits {
+        let fit = |output: usize| {
+            if self.constant[output] || self.spread[output] <= 0.0 {
+                f64::NAN
+            } else {
+                100.0 * (1.0 - (self.error[output] / self.spread[output]).sqrt())
+            }
+        };
+        Fits {
+            fit_x: fit(0),
+            fit_phi: fit(1),
+        }
+    }
+}
+
+/// The model's true prediction of `record`'s samples from `first` on, `horizon` samples
+/// ahead, pooled over [`RESTART_PHASES`] grids of restarts ([`Predictor::predict_after`]
+/// from `first` plus each offset).
+pub fn prediction_fits(
+    predictor: &Predictor,
+    record: &Record,
+    first: usize,
+    horizon: usize,
+) -> Fits {
+    let first = first.min(record.len());
+    let mut pool = Pool::new(&record.position_m[first..], &record.angle_rad[first..]);
+    for offset in phase_offsets(horizon, RESTART_PHASES) {
+        let start = (first + offset).min(record.len());
+        let prediction = predictor.predict_after(record, start, horizon);
+        pool.add(
+            [&record.position_m[start..], &record.angle_rad[start..]],
+            [&prediction.position_m, &prediction.angle_rad],
+        );
+    }
+    pool.fits()
+}
+
+/// Holding the last measured value, pooled as [`prediction_fits`] pools the model.
+pub fn hold_fits(record: &Record, first: usize, horizon: usize) -> Fits {
+    let first = first.min(record.len());
+    let mut pool = Pool::new(&record.position_m[first..], &record.angle_rad[first..]);
+    for offset in phase_offsets(horizon, RESTART_PHASES) {
+        let start = (first + offset).min(record.len());
+        let held = hold_last_value_after(record, start, horizon);
+        pool.add(
+            [&record.position_m[start..], &record.angle_rad[start..]],
+            [&held.position_m, &held.angle_rad],
+        );
+    }
+    pool.fits()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_offsets_spread_over_one_horizon_once_each() {
+        assert_eq!(
+            phase_offsets(500, 10),
+            [0, 50, 100, 150, 200, 250, 300, 350, 400, 450]
+        );
+        assert_eq!(phase_offsets(25, 10), [0, 2, 5, 7, 10, 12, 15, 17, 20, 22]);
+        assert_eq!(phase_offsets(3, 10), [0, 1, 2]);
+        assert_eq!(phase_offsets(1, 10), [0]);
+        assert_eq!(phase_offsets(0, 10), [0]);
+    }
+
+    #[test]
+    fn a_pool_of_one_prediction_is_its_fit_and_a_constant_has_none() {
+        let x = [0.0, 1.0, 2.0, 3.0];
+        let phi = [1.0; 4];
+        let predicted_x = [0.0, 1.5, 2.0, 2.0];
+        let mut pool = Pool::new(&x, &phi);
+        pool.add([&x, &phi], [&predicted_x, &phi]);
+        let fits = pool.fits();
+        let plain = super::super::predict::fit_percent(&x, &predicted_x);
+        assert!(
+            (fits.fit_x - plain).abs() < 1e-12,
+            "{fits:?} against {plain}"
+        );
+        assert!(fits.fit_phi.is_nan());
+    }
+}

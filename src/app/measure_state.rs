@@ -10,7 +10,7 @@ use crate::identify::diagnose::{ranking_by_prediction, DiagnoseSession, Diagnosi
 use crate::identify::fit::{effect_free_on, white_box_free, FitOptions, FitSession, FittedParam};
 use crate::identify::generate::{generate, MysteryCart};
 use crate::identify::oe::{compare_oe, OeComparison};
-use crate::identify::predict::{horizon_samples, predict, Fits, Prediction, CURVE_HORIZONS_SECS};
+use crate::identify::predict::{horizon_samples, Fits, Prediction, CURVE_HORIZONS_SECS};
 use crate::identify::replay::{replay, Replay};
 use crate::identify::residuals::{analyse, ResidualAnalysis};
 use crate::identify::segment::segment_predict;
@@ -178,11 +178,9 @@ pub struct MeasureState {
     fits: Option<Fits>,
     /// The segment fit of the current model (each segment's start fitted to its own data).
     segment_fits: Option<Fits>,
-    /// The fits at horizons of 0.05 to 2 s: how fast the model leaves the data. Filled a
-    /// horizon at a time by [`MeasureState::tick`] after each change of the model.
-    by_horizon: Vec<(f64, Fits)>,
-    /// Horizons of `by_horizon` still to predict, s, the next last.
-    curve_pending: Vec<f64>,
+    /// The fits at the horizon, pooled over grids of restarts, and at 0.05 to 2 s (how fast
+    /// the model leaves the data), a grid at a time by [`MeasureState::tick`] after a change.
+    curve: work::Curve,
     ledger: Vec<LedgerEntry>,
     job: Option<Job>,
     diagnosis: Option<Diagnosis>,
@@ -232,8 +230,7 @@ impl Default for MeasureState {
             residual_scale_rad: None,
             fits: None,
             segment_fits: None,
-            by_horizon: Vec::new(),
-            curve_pending: Vec::new(),
+            curve: work::Curve::default(),
             ledger: Vec::new(),
             job: None,
             diagnosis: None,
@@ -304,7 +301,9 @@ impl MeasureState {
         self.residual_scale_rad
     }
 
-    /// The true prediction's fits (the state at each restart from the data before it).
+    /// The true prediction's fits (the state at each restart from the data before it, the
+    /// whole record's before a stretch): one grid of restarts just after a change, then pooled
+    /// over grids as `pendulab compare` pools them once the next frames have predicted them.
     pub fn fits(&self) -> Option<Fits> {
         self.fits
     }
@@ -316,7 +315,7 @@ impl MeasureState {
 
     /// The fits at horizons of 0.05 to 2 s, as far as they are computed.
     pub fn by_horizon(&self) -> &[(f64, Fits)] {
-        &self.by_horizon
+        &self.curve.by_horizon
     }
 
     /// The effect ledger: what was done to the model and the fits after each step.
@@ -633,7 +632,7 @@ impl MeasureState {
         self.segment_fits = segment_predict(&self.model, record, horizon)
             .ok()
             .map(|segments| segments.fits(record));
-        match predict(&self.model, record, horizon) {
+        match self.stretch_prediction(horizon) {
             Ok(prediction) => {
                 self.fits = Some(prediction.fits(record));
                 let analysis = analyse(record, &prediction);
@@ -650,9 +649,8 @@ impl MeasureState {
         if let Some((_, gains)) = self.replay.take() {
             self.run_replay(gains);
         }
-        // The curve is six more predictions: they follow in the next frames.
-        self.by_horizon.clear();
-        self.curve_pending = CURVE_HORIZONS_SECS.iter().rev().copied().collect();
+        // The figures pooled over grids of restarts and the curve follow in the next frames.
+        self.curve = work::Curve::after_change(self.horizon_secs, &CURVE_HORIZONS_SECS);
     }
 }
 

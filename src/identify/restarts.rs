@@ -31,6 +31,7 @@ pub fn phase_offsets(horizon: usize, phases: usize) -> Vec<usize> {
 
 /// The squared errors and the measured signals' spread about the stretch's mean, summed over
 /// the predictions added, per output.
+#[derive(Clone, Debug)]
 pub(crate) struct Pool {
     mean: [f64; 2],
     constant: [bool; 2],
@@ -85,17 +86,60 @@ pub fn prediction_fits(
     first: usize,
     horizon: usize,
 ) -> Fits {
-    let first = first.min(record.len());
-    let mut pool = Pool::new(&record.position_m[first..], &record.angle_rad[first..]);
-    for offset in phase_offsets(horizon, RESTART_PHASES) {
-        let start = (first + offset).min(record.len());
-        let prediction = predictor.predict_after(record, start, horizon);
-        pool.add(
-            [&record.position_m[start..], &record.angle_rad[start..]],
-            [&prediction.position_m, &prediction.angle_rad],
-        );
+    let mut run = PooledRun::new(record, first, horizon);
+    while !run.step(predictor, record) {}
+    run.fits()
+}
+
+/// [`prediction_fits`] a grid at a time, for a caller that returns between grids (the app's
+/// frames). Every call is given the record it was made for and the predictor of it.
+#[derive(Clone, Debug)]
+pub struct PooledRun {
+    pool: Pool,
+    /// The grids' offsets still to predict, the next last.
+    offsets: Vec<usize>,
+    first: usize,
+    horizon: usize,
+}
+
+impl PooledRun {
+    /// The pooled prediction of `record`'s samples from `first` on, `horizon` samples ahead,
+    /// over [`RESTART_PHASES`] grids; nothing predicted yet.
+    pub fn new(record: &Record, first: usize, horizon: usize) -> Self {
+        Self::with_phases(record, first, horizon, RESTART_PHASES)
     }
-    pool.fits()
+
+    /// [`PooledRun::new`] over `phases` grids (one: the grid from `first` alone).
+    pub fn with_phases(record: &Record, first: usize, horizon: usize, phases: usize) -> Self {
+        let first = first.min(record.len());
+        let mut offsets = phase_offsets(horizon, phases);
+        offsets.reverse();
+        Self {
+            pool: Pool::new(&record.position_m[first..], &record.angle_rad[first..]),
+            offsets,
+            first,
+            horizon,
+        }
+    }
+
+    /// Predicts the next grid. Returns whether every grid is done.
+    pub fn step(&mut self, predictor: &Predictor, record: &Record) -> bool {
+        if let Some(offset) = self.offsets.pop() {
+            let start = (self.first + offset).min(record.len());
+            let prediction = predictor.predict_after(record, start, self.horizon);
+            self.pool.add(
+                [&record.position_m[start..], &record.angle_rad[start..]],
+                [&prediction.position_m, &prediction.angle_rad],
+            );
+        }
+        self.offsets.is_empty()
+    }
+
+    /// The fits of the grids predicted so far (all of them once [`PooledRun::step`] has
+    /// reported done).
+    pub fn fits(&self) -> Fits {
+        self.pool.fits()
+    }
 }
 
 /// Holding the last measured value, pooled as [`prediction_fits`] pools the model.

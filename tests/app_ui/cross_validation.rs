@@ -47,6 +47,8 @@ fn a_model_fitted_on_the_first_half_is_saved_and_judged_on_the_second() {
     // The second half, with the white box, then the saved model loaded on it.
     harness.get_by_label("second half").click();
     harness.run_steps(2);
+    // The figures and the curve settle the layout before the next click.
+    run_until_idle(&mut harness, 20);
     harness.get_by_label("White box").click();
     harness.run_steps(2);
     run_until_idle(&mut harness, 20);

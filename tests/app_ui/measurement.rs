@@ -154,6 +154,8 @@ fn the_workspace_compares_with_the_black_boxes() {
     harness.run_steps(2);
     harness.get_by_label("#13").click();
     harness.run_steps(2);
+    // The figures and the curve settle the layout before the next click.
+    run_until_idle(&mut harness, 20);
     harness.get_by_label("Black boxes (chapter 5)").click();
     harness.run_steps(3);
     harness

@@ -6,8 +6,11 @@
 //! handed to the simulator, with its fitted facts marked and the record's controller, to tune
 //! the cart as the lab tuned the real one.
 
+use crate::identify::predict::{Prediction, Predictor};
 use crate::identify::replay::{experiment, ReplayError};
 use crate::identify::saved::SavedModel;
+use crate::identify::IdentifyError;
+use crate::measurement::Record;
 use crate::rig::Origin;
 
 use super::{LoadedModel, MeasureState, ModelForSimulator, Stretch};
@@ -51,6 +54,26 @@ impl MeasureState {
         let duration_secs = whole.duration_secs();
         let (from, to) = self.stretch.span_secs(duration_secs)?;
         Some((from, to.min(duration_secs)))
+    }
+
+    /// The record the stretch's predictions run on and where the stretch begins in it: the
+    /// loaded record up to the stretch's end, so that the stretch's first restart starts from
+    /// the data before it as every later one does (`pendulab compare --span` alike).
+    pub(super) fn stretch_with_past(&self) -> Option<(Record, usize)> {
+        let record = self.record.as_ref()?;
+        let span = self.whole.as_ref().and_then(|whole| {
+            let (from, to) = self.stretch.span_secs(whole.duration_secs())?;
+            whole.span_with_past(from, to).ok()
+        });
+        Some(span.unwrap_or_else(|| (record.clone(), 0)))
+    }
+
+    /// The model's true prediction of the stretch `horizon` samples ahead, from its past.
+    pub(super) fn stretch_prediction(&self, horizon: usize) -> Result<Prediction, IdentifyError> {
+        let (record, first) = self
+            .stretch_with_past()
+            .ok_or_else(|| IdentifyError::Simulation("no record loaded".into()))?;
+        Ok(Predictor::new(&self.model, &record)?.predict_after(&record, first, horizon))
     }
 
     /// Judges the model on `stretch` of the loaded record; the model stays as it is.

@@ -22,6 +22,7 @@ use crate::rig::Rig;
 use super::workers::{Helpers, Wake};
 
 pub mod cross_validation;
+mod curve;
 mod design;
 mod work;
 
@@ -180,7 +181,7 @@ pub struct MeasureState {
     segment_fits: Option<Fits>,
     /// The fits at the horizon, pooled over grids of restarts, and at 0.05 to 2 s (how fast
     /// the model leaves the data), a grid at a time by [`MeasureState::tick`] after a change.
-    curve: work::Curve,
+    curve: curve::Curve,
     ledger: Vec<LedgerEntry>,
     job: Option<Job>,
     diagnosis: Option<Diagnosis>,
@@ -230,7 +231,7 @@ impl Default for MeasureState {
             residual_scale_rad: None,
             fits: None,
             segment_fits: None,
-            curve: work::Curve::default(),
+            curve: curve::Curve::default(),
             ledger: Vec::new(),
             job: None,
             diagnosis: None,
@@ -650,7 +651,7 @@ impl MeasureState {
             self.run_replay(gains);
         }
         // The figures pooled over grids of restarts and the curve follow in the next frames.
-        self.curve = work::Curve::after_change(self.horizon_secs, &CURVE_HORIZONS_SECS);
+        self.curve = curve::Curve::after_change(self.horizon_secs, &CURVE_HORIZONS_SECS);
     }
 }
 

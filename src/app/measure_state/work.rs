@@ -4,10 +4,8 @@
 
 use crate::app::workers::{Helpers, Returned, Wake};
 use crate::identify::diagnose::DiagnoseSession;
-use crate::identify::predict::{horizon_samples, Fits, Predictor};
-use crate::identify::restarts::{PooledRun, RESTART_PHASES};
+use crate::identify::predict::Predictor;
 use crate::identify::CANDIDATES;
-use crate::measurement::Record;
 
 use super::{DesignOutcome, Job, MeasureState};
 
@@ -100,48 +98,17 @@ impl MeasureState {
         }
     }
 
-    /// The curve's next piece of work: one grid of restarts at the horizon under way, after
-    /// the model's observer along the stretch and its past when it has not run yet.
+    /// The curve's next piece of work (see [`Curve::advance`]).
     fn extend_curve(&mut self) {
-        if self.curve.predictor.is_none() {
-            let observed = self.stretch_with_past().and_then(|(record, first)| {
+        let observed = self.curve.needs_observer().then(|| {
+            self.stretch_with_past().and_then(|(record, first)| {
                 Predictor::new(&self.model, &record)
                     .ok()
                     .map(|p| (p, record, first))
-            });
-            if observed.is_none() {
-                self.curve.pending.clear();
-            }
-            // The curve's first point follows in the same step, so that its plot takes its
-            // place in the frame the change is drawn in.
-            self.curve.predictor = observed;
-        }
-        let curve = &mut self.curve;
-        let Some((predictor, record, first)) = &curve.predictor else {
-            return;
-        };
-        if curve.run.is_none() {
-            let Some((horizon_secs, headline)) = curve.pending.pop() else {
-                return;
-            };
-            let horizon = horizon_samples(record, horizon_secs);
-            // The figures pooled as `compare` pools them; the curve's points on one grid (a
-            // grid a point: ten would keep a fit or diagnosis waiting ten times as long).
-            let phases = if headline { RESTART_PHASES } else { 1 };
-            let run = PooledRun::with_phases(record, *first, horizon, phases);
-            curve.run = Some((horizon_secs, headline, run));
-        }
-        let Some((horizon_secs, headline, run)) = &mut curve.run else {
-            return;
-        };
-        if run.step(predictor, record) {
-            let fits = run.fits();
-            if *headline {
-                self.fits = Some(fits);
-            } else {
-                curve.by_horizon.push((*horizon_secs, fits));
-            }
-            curve.run = None;
+            })
+        });
+        if let Some(fits) = self.curve.advance(observed) {
+            self.fits = Some(fits);
         }
     }
 
@@ -275,40 +242,5 @@ impl MeasureState {
                 ))
             }
         }
-    }
-}
-
-/// The prediction's figures at the workspace's horizon, pooled over grids of restarts
-/// ([`crate::identify::restarts`]), and the curve's points (one grid each), predicted a grid
-/// per step after each change of the model or the stretch, from the stretch's past.
-#[derive(Default)]
-pub(super) struct Curve {
-    /// The fits at the curve's horizons done so far.
-    pub by_horizon: Vec<(f64, Fits)>,
-    /// Horizons still to predict, s, the next last; `true` marks the workspace's own, whose
-    /// fits are the prediction's figures.
-    pending: Vec<(f64, bool)>,
-    /// The model's observer along the stretch with the record's past before it, and where
-    /// the stretch begins in that record.
-    predictor: Option<(Predictor, Record, usize)>,
-    /// The horizon under way.
-    run: Option<(f64, bool, PooledRun)>,
-}
-
-impl Curve {
-    /// The work after a change: the curve's `curve_secs` first (its plot takes its place in
-    /// the layout at once), then the workspace's `horizon_secs` pooled (its figures, on one
-    /// grid until then, stay where they are).
-    pub fn after_change(horizon_secs: f64, curve_secs: &[f64]) -> Self {
-        let mut pending = vec![(horizon_secs, true)];
-        pending.extend(curve_secs.iter().rev().map(|&h| (h, false)));
-        Self {
-            pending,
-            ..Self::default()
-        }
-    }
-
-    fn is_pending(&self) -> bool {
-        !self.pending.is_empty() || self.run.is_some()
     }
 }

@@ -1,0 +1,88 @@
+//! The prediction's figures at the workspace's horizon pooled over grids of restarts
+//! ([`crate::identify::restarts`]), and the fit-by-horizon curve's points (one grid each),
+//! predicted a grid per step after each change of the model or the stretch, from the
+//! stretch's past.
+
+use crate::identify::predict::{horizon_samples, Fits, Predictor};
+use crate::identify::restarts::{PooledRun, RESTART_PHASES};
+use crate::measurement::Record;
+
+/// The work and what it found so far.
+#[derive(Default)]
+pub struct Curve {
+    /// The fits at the curve's horizons done so far.
+    pub by_horizon: Vec<(f64, Fits)>,
+    /// Horizons still to predict, s, the next last; `true` marks the workspace's own, whose
+    /// fits are the prediction's figures.
+    pending: Vec<(f64, bool)>,
+    /// The model's observer along the stretch with the record's past before it, and where
+    /// the stretch begins in that record.
+    predictor: Option<(Predictor, Record, usize)>,
+    /// The horizon under way.
+    run: Option<(f64, bool, PooledRun)>,
+}
+
+impl Curve {
+    /// The work after a change: the curve's `curve_secs` first (its plot takes its place in
+    /// the layout at once), then the workspace's `horizon_secs` pooled (its figures, on one
+    /// grid until then, stay where they are).
+    pub fn after_change(horizon_secs: f64, curve_secs: &[f64]) -> Self {
+        let mut pending = vec![(horizon_secs, true)];
+        pending.extend(curve_secs.iter().rev().map(|&h| (h, false)));
+        Self {
+            pending,
+            ..Self::default()
+        }
+    }
+
+    /// Whether work is left.
+    pub fn is_pending(&self) -> bool {
+        !self.pending.is_empty() || self.run.is_some()
+    }
+
+    /// Whether the next step needs the model's observer run along the stretch and its past.
+    pub fn needs_observer(&self) -> bool {
+        self.predictor.is_none() && self.is_pending()
+    }
+
+    /// One grid of restarts at the horizon under way, after taking `observed` (the observer
+    /// along the record, the record, and where the stretch begins) when
+    /// [`Curve::needs_observer`]; `Some(None)` (a model the observer cannot run) ends the
+    /// work. The curve's first point follows the observer in the same step, so that its plot
+    /// takes its place in the frame the change is drawn in. Returns the pooled fits at the
+    /// workspace's horizon once they are done.
+    pub fn advance(
+        &mut self,
+        observed: Option<Option<(Predictor, Record, usize)>>,
+    ) -> Option<Fits> {
+        if let Some(observed) = observed {
+            if observed.is_none() {
+                self.pending.clear();
+            }
+            self.predictor = observed;
+        }
+        let (predictor, record, first) = self.predictor.as_ref()?;
+        if self.run.is_none() {
+            let (horizon_secs, headline) = self.pending.pop()?;
+            let horizon = horizon_samples(record, horizon_secs);
+            // The figures pooled as `compare` pools them; the curve's points on one grid (a
+            // grid a point: ten would keep a fit or diagnosis waiting ten times as long).
+            let phases = if headline { RESTART_PHASES } else { 1 };
+            let run = PooledRun::with_phases(record, *first, horizon, phases);
+            self.run = Some((horizon_secs, headline, run));
+        }
+        let (horizon_secs, headline, run) = self.run.as_mut()?;
+        if !run.step(predictor, record) {
+            return None;
+        }
+        let fits = run.fits();
+        let headline_fits = if *headline {
+            Some(fits)
+        } else {
+            self.by_horizon.push((*horizon_secs, fits));
+            None
+        };
+        self.run = None;
+        headline_fits
+    }
+}

@@ -20,7 +20,8 @@ fn a_model_fitted_on_the_first_half_is_saved_and_judged_on_the_second() {
     harness.state_mut().save_target = SaveTarget::Folder(folder.clone());
     open_in_workspace(&mut harness, "#12");
     run_until_idle(&mut harness, 20);
-    let whole_len = harness.state().measure.record().expect("loaded").len();
+    let whole = harness.state().measure.record().expect("loaded").clone();
+    let whole_len = whole.len();
 
     harness.get_by_label("first half").click();
     harness.run_steps(2);
@@ -53,6 +54,22 @@ fn a_model_fitted_on_the_first_half_is_saved_and_judged_on_the_second() {
     harness.run_steps(2);
     run_until_idle(&mut harness, 20);
     let white_box_second = harness.state().measure.fits().expect("fits");
+    // The figure is `pendulab compare --span`'s: the second half predicted from the first
+    // half's data before it, pooled over the grids of restarts.
+    {
+        use pendulab::app::measure_state::Stretch;
+        use pendulab::identify::predict::{horizon_samples, Predictor};
+        let measure = &harness.state().measure;
+        let (from, to) = Stretch::SecondHalf
+            .span_secs(whole.duration_secs())
+            .expect("a stretch");
+        let (with_past, first) = whole.span_with_past(from, to).expect("the second half");
+        let predictor = Predictor::new(measure.model(), &with_past).expect("an observer");
+        let horizon = horizon_samples(&with_past, measure.horizon_secs());
+        let compared =
+            pendulab::identify::restarts::prediction_fits(&predictor, &with_past, first, horizon);
+        assert_eq!(white_box_second, compared);
+    }
     harness
         .state()
         .inbox

@@ -7,11 +7,11 @@ use clap::Args;
 use serde_json::json;
 
 use crate::effects::EffectId;
-use crate::identify::arx::{best_arx, compare_arx};
+use crate::identify::arx::{best_arx, compare_arx_on, decimate};
 use crate::identify::diagnose::diagnose;
 use crate::identify::fit::{fit, with_effects, Criterion, FitOptions};
 use crate::identify::generate::{generate, generate_hiding};
-use crate::identify::oe::compare_oe;
+use crate::identify::oe::compare_oe_on;
 use crate::identify::predict::{horizon_samples, Fits, Predictor, CURVE_HORIZONS_SECS};
 use crate::identify::residuals::analyse;
 use crate::identify::restarts::{self, RESTART_PHASES};
@@ -266,6 +266,26 @@ pub(crate) fn json_line(out: &mut dyn Write, value: &serde_json::Value) -> Resul
     Ok(())
 }
 
+/// Orders (na or nf, nb, nk) of `compare`'s black boxes of each output from vc alone.
+const SINGLE_OUTPUT_ORDERS: (usize, usize, usize) = (4, 4, 1);
+/// Their resampling, record samples per model sample.
+const SINGLE_OUTPUT_DECIMATION: usize = 2;
+
+/// The fits of one of `compare`'s black boxes of each output from vc alone on `record`,
+/// `horizon` of its samples ahead: fitted where the ARX of both outputs is, judged on grids
+/// of restarts too ([`restarts::single_output_fits`]), from the record's own first samples
+/// (their regressors are a few samples of it).
+fn single_output_fits(
+    record: &Record,
+    horizon: usize,
+    predict: impl Fn(usize, &[f64], &[f64]) -> Vec<f64>,
+) -> Fits {
+    let (na, nb, nk) = SINGLE_OUTPUT_ORDERS;
+    let [u, x, phi] = [&record.control_v, &record.position_m, &record.angle_rad]
+        .map(|y| decimate(y, SINGLE_OUTPUT_DECIMATION));
+    restarts::single_output_fits([&u, &x, &phi], horizon, na.max(nb + nk), predict)
+}
+
 /// `pendulab compare`.
 pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let Loaded {
@@ -309,9 +329,37 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let hold = restarts::hold_fits(&with_past, first, horizon);
     let past_secs = first as f64 * record.sample_time_secs;
     let residuals = analyse(&record, &prediction);
-    let arx = compare_arx(&record, (4, 4, 1), 2, options.horizon_secs).ok();
-    let oe = compare_oe(&record, (4, 4, 1), 2, options.horizon_secs).ok();
-    let black_box_rate_ms = 2.0 * record.sample_time_secs * 1e3;
+    // Chapter 5's black boxes of each output from vc alone (`single_output_fits`).
+    let black_box_rate_secs = SINGLE_OUTPUT_DECIMATION as f64 * record.sample_time_secs;
+    let black_box_horizon = ((options.horizon_secs / black_box_rate_secs).round() as usize).max(1);
+    let arx = compare_arx_on(
+        &black_box_record,
+        &record,
+        SINGLE_OUTPUT_ORDERS,
+        SINGLE_OUTPUT_DECIMATION,
+        options.horizon_secs,
+    )
+    .ok()
+    .map(|a| {
+        single_output_fits(&record, black_box_horizon, |output, u, y| {
+            [&a.position, &a.angle][output].predict(u, y, black_box_horizon)
+        })
+    });
+    let oe = compare_oe_on(
+        &black_box_record,
+        &record,
+        SINGLE_OUTPUT_ORDERS,
+        SINGLE_OUTPUT_DECIMATION,
+        options.horizon_secs,
+    )
+    .ok()
+    .map(|o| {
+        let fits = single_output_fits(&record, black_box_horizon, |output, u, y| {
+            [&o.position, &o.angle][output].predict(u, y, black_box_horizon)
+        });
+        (fits, o.position.converged && o.angle.converged)
+    });
+    let black_box_rate_ms = black_box_rate_secs * 1e3;
     if args.json {
         return json_line(
             out,
@@ -338,7 +386,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 "failing_segments": {"x": residuals.x.failing.len(), "phi": residuals.phi.failing.len()},
                 "signatures": residuals.signatures,
                 "arx": arx.map(|a| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": a.fit_x, "fit_phi": a.fit_phi})),
-                "oe": oe.as_ref().map(|o| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": o.position.converged && o.angle.converged})),
+                "oe": oe.as_ref().map(|(o, converged)| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": converged})),
             }),
         );
     }
@@ -396,14 +444,14 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     if let Some(a) = arx {
         writeln!(
             out,
-            "black box ARX(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted on the compared record: x {:.1} %, phi {:.1} %",
+            "black box ARX(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted on {black_box_fitted_on}: x {:.1} %, phi {:.1} %",
             a.fit_x, a.fit_phi
         )?;
     }
-    if let Some(o) = oe {
+    if let Some((o, _)) = oe {
         writeln!(
             out,
-            "black box OE(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted {:.2} s ahead on the compared record: x {:.1} %, phi {:.1} %",
+            "black box OE(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted {:.2} s ahead on {black_box_fitted_on}: x {:.1} %, phi {:.1} %",
             options.horizon_secs, o.fit_x, o.fit_phi
         )?;
     }

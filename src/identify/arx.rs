@@ -125,12 +125,24 @@ pub fn compare_arx(
     decimation: usize,
     horizon_secs: f64,
 ) -> Result<ArxComparison, IdentifyError> {
+    compare_arx_on(record, record, orders, decimation, horizon_secs)
+}
+
+/// [`compare_arx`] with the models fitted on `train` and judged on `record`.
+pub fn compare_arx_on(
+    train: &Record,
+    record: &Record,
+    orders: (usize, usize, usize),
+    decimation: usize,
+    horizon_secs: f64,
+) -> Result<ArxComparison, IdentifyError> {
     let (na, nb, nk) = orders;
-    let u = decimate(&record.control_v, decimation);
-    let x = decimate(&record.position_m, decimation);
-    let phi = decimate(&record.angle_rad, decimation);
-    let position = Arx::fit(&u, &x, na, nb, nk, decimation)?;
-    let angle = Arx::fit(&u, &phi, na, nb, nk, decimation)?;
+    let resampled =
+        |r: &Record| [&r.control_v, &r.position_m, &r.angle_rad].map(|y| decimate(y, decimation));
+    let [train_u, train_x, train_phi] = resampled(train);
+    let [u, x, phi] = resampled(record);
+    let position = Arx::fit(&train_u, &train_x, na, nb, nk, decimation)?;
+    let angle = Arx::fit(&train_u, &train_phi, na, nb, nk, decimation)?;
     let ts = record.sample_time_secs * decimation.max(1) as f64;
     let horizon = ((horizon_secs / ts).round() as usize).max(1);
     Ok(ArxComparison {

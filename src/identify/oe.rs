@@ -249,16 +249,29 @@ pub fn compare_oe(
     decimation: usize,
     horizon_secs: f64,
 ) -> Result<OeComparison, IdentifyError> {
+    compare_oe_on(record, record, orders, decimation, horizon_secs)
+}
+
+/// [`compare_oe`] with the models (and their ARX starts) fitted on `train` and judged on
+/// `record`: a held-out comparison when the two are different stretches of a run.
+pub fn compare_oe_on(
+    train: &Record,
+    record: &Record,
+    orders: (usize, usize, usize),
+    decimation: usize,
+    horizon_secs: f64,
+) -> Result<OeComparison, IdentifyError> {
     let (nf, nb, nk) = orders;
-    let u = decimate(&record.control_v, decimation);
-    let x = decimate(&record.position_m, decimation);
-    let phi = decimate(&record.angle_rad, decimation);
+    let resampled =
+        |r: &Record| [&r.control_v, &r.position_m, &r.angle_rad].map(|y| decimate(y, decimation));
+    let [train_u, train_x, train_phi] = resampled(train);
+    let [u, x, phi] = resampled(record);
     let ts = record.sample_time_secs * decimation.max(1) as f64;
     let horizon = ((horizon_secs / ts).round() as usize).max(1);
-    let arx_x = Arx::fit(&u, &x, nf, nb, nk, decimation)?;
-    let arx_phi = Arx::fit(&u, &phi, nf, nb, nk, decimation)?;
-    let position = Oe::fit_from(&arx_x, &u, &x, horizon)?;
-    let angle = Oe::fit_from(&arx_phi, &u, &phi, horizon)?;
+    let arx_x = Arx::fit(&train_u, &train_x, nf, nb, nk, decimation)?;
+    let arx_phi = Arx::fit(&train_u, &train_phi, nf, nb, nk, decimation)?;
+    let position = Oe::fit_from(&arx_x, &train_u, &train_x, horizon)?;
+    let angle = Oe::fit_from(&arx_phi, &train_u, &train_phi, horizon)?;
     Ok(OeComparison {
         fit_x: fit_percent(&x, &position.predict(&u, &x, horizon)),
         fit_phi: fit_percent(&phi, &angle.predict(&u, &phi, horizon)),

@@ -126,8 +126,8 @@ pub fn hold_last_value_after(record: &Record, first: usize, horizon_samples: usi
     let n = record.len();
     let first = first.min(n);
     let horizon = horizon_samples.clamp(1, (n - first).max(1));
-    let held = |k: usize| first + (k - first) / horizon * horizon;
-    let held = |k: usize| held(k).saturating_sub(1);
+    // The sample before the segment's first: the last measurement a restart has.
+    let held = |k: usize| (first + (k - first) / horizon * horizon).saturating_sub(1);
     Prediction {
         position_m: (first..n).map(|k| record.position_m[held(k)]).collect(),
         angle_rad: (first..n).map(|k| record.angle_rad[held(k)]).collect(),

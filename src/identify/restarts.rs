@@ -142,6 +142,39 @@ impl PooledRun {
     }
 }
 
+/// The fits of a black box of each output from the command alone (chapter 5's ARX and OE),
+/// restarted from the measured past every `horizon` of its samples from its sample `start`
+/// on, pooled over [`RESTART_PHASES`] grids: each grid predicts the signals shifted by its
+/// offset. `signals` are the model's u, x and φ (resampled as it is); `predict(output, u, y)`
+/// is its prediction of output 0 (x) or 1 (φ).
+pub fn single_output_fits(
+    signals: [&[f64]; 3],
+    horizon: usize,
+    start: usize,
+    predict: impl Fn(usize, &[f64], &[f64]) -> Vec<f64>,
+) -> Fits {
+    let [u, x, phi] = signals;
+    let n = x.len().min(phi.len()).min(u.len());
+    let from = start.min(n);
+    let mut pool = Pool::new(&x[from..n], &phi[from..n]);
+    for offset in phase_offsets(horizon, RESTART_PHASES) {
+        let first = (offset + start).min(n);
+        if offset >= n {
+            break;
+        }
+        let predicted_x = predict(0, &u[offset..n], &x[offset..n]);
+        let predicted_phi = predict(1, &u[offset..n], &phi[offset..n]);
+        pool.add(
+            [&x[first..n], &phi[first..n]],
+            [
+                &predicted_x[first - offset..],
+                &predicted_phi[first - offset..],
+            ],
+        );
+    }
+    pool.fits()
+}
+
 /// Holding the last measured value, pooled as [`prediction_fits`] pools the model.
 pub fn hold_fits(record: &Record, first: usize, horizon: usize) -> Fits {
     let first = first.min(record.len());
@@ -171,6 +204,24 @@ mod tests {
         assert_eq!(phase_offsets(3, 10), [0, 1, 2]);
         assert_eq!(phase_offsets(1, 10), [0]);
         assert_eq!(phase_offsets(0, 10), [0]);
+    }
+
+    #[test]
+    fn a_black_box_that_returns_what_it_is_given_scores_100_on_every_grid() {
+        // Each grid hands the predictor the signals shifted by its offset: a predictor that
+        // returns its measured input scores 100 % only if every grid's samples line up.
+        let x: Vec<f64> = (0..200).map(|k| (k as f64 * 0.1).sin()).collect();
+        let phi: Vec<f64> = (0..200).map(|k| (k as f64 * 0.07).cos()).collect();
+        let u = vec![0.0; 200];
+        let fits = single_output_fits([&u, &x, &phi], 30, 5, |_, _, y| y.to_vec());
+        assert_eq!((fits.fit_x, fits.fit_phi), (100.0, 100.0));
+        // Predicting the sample before instead: below 100 on both.
+        let lagged = single_output_fits([&u, &x, &phi], 30, 5, |_, _, y| {
+            std::iter::once(y[0])
+                .chain(y[..y.len() - 1].iter().copied())
+                .collect()
+        });
+        assert!(lagged.fit_x < 99.0 && lagged.fit_phi < 99.0, "{lagged:?}");
     }
 
     #[test]

@@ -6,11 +6,13 @@
 //! pooled fit runs the prediction from [`RESTART_PHASES`] grids shifted evenly across one
 //! horizon and sums their squared errors and the measured signal's spread over every sample
 //! each predicted, so that every lead from 1 to `horizon` samples weighs about alike at every
-//! moment: the k-step prediction of the System Identification Toolbox's `predict` (each sample
-//! from exactly k samples before) averaged over k = 1 ..= horizon, at a tenth of its work.
-//! Every predictor compared (the model, the ARX of both outputs:
-//! [`super::arx::ArxTwoOutputs::pooled_fits`], holding the last value) is pooled over the same
-//! grids.
+//! moment. With one grid per sample of the horizon it would be exactly the k-step prediction
+//! of the System Identification Toolbox's `predict` (each sample from exactly k samples
+//! before) with its squared errors averaged over k = 1 ..= horizon; ten grids approximate
+//! that at ten predictions' work instead of `horizon`. Every predictor compared (the model,
+//! the ARX of both outputs: [`super::arx::ArxTwoOutputs::pooled_fits`], holding the last
+//! value, chapter 5's black boxes of each output: [`single_output_fits`]) is pooled over the
+//! same grids.
 
 use crate::measurement::Record;
 

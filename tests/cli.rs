@@ -490,6 +490,41 @@ fn the_real_run_compares_on_its_rig_and_bad_rigs_are_refused() {
         "{arx}"
     );
 
+    // Held out: the second half predicted from the first half's data before it, pooled over
+    // the grids of restarts, the black boxes fitted on the first half. The OE of the angle
+    // from vc fitted on this balancing loop is stable, and `compare` says what that means.
+    let held_out = [
+        "compare",
+        real,
+        "--rig",
+        "enme403",
+        "--span",
+        "12.3:24.6",
+        "--black-box-span",
+        "0:12.3",
+        "--horizon-secs",
+        "0.5",
+    ];
+    let compare = stdout_json(&[&held_out[..], &["--json"]].concat());
+    assert!((compare["past_secs"].as_f64().expect("past") - 12.3).abs() < 2e-3);
+    assert_eq!(compare["restart_phases"], 10);
+    let poles = compare["oe"]["phi_poles_rad_per_s"]
+        .as_array()
+        .expect("the OE's poles");
+    assert_eq!(poles.len(), 4, "{poles:?}");
+    assert!(
+        poles
+            .iter()
+            .all(|p| p[0].as_f64().is_some_and(|re| re < 0.0)),
+        "{poles:?}"
+    );
+    let text = String::from_utf8(pendulab(&held_out).stdout).expect("text");
+    assert!(
+        text.contains("describes the balancing loop's response to vc, not the cart"),
+        "{text}"
+    );
+    assert!(text.contains("from the file's 12.30 s before it"), "{text}");
+
     let output = pendulab(&["compare", real]);
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);

@@ -12,7 +12,9 @@ use crate::identify::diagnose::diagnose;
 use crate::identify::fit::{fit, with_effects, Criterion, FitOptions};
 use crate::identify::generate::{generate, generate_hiding};
 use crate::identify::oe::compare_oe_on;
-use crate::identify::predict::{horizon_samples, Fits, Predictor, CURVE_HORIZONS_SECS};
+use crate::identify::predict::{
+    horizon_samples, stays_upright, Fits, Predictor, CURVE_HORIZONS_SECS,
+};
 use crate::identify::residuals::analyse;
 use crate::identify::restarts::{self, RESTART_PHASES};
 use crate::identify::saved::SavedModel;
@@ -286,6 +288,33 @@ fn single_output_fits(
     restarts::single_output_fits([&u, &x, &phi], horizon, na.max(nb + nk), predict)
 }
 
+/// The OE's angle poles in words, and, for a record that stays upright, what they say of the
+/// model: the upright pendulum has an unstable pole, so a stable model of its angle from vc
+/// fitted on that (closed-loop) data describes the loop's response to the command rather than
+/// the cart, and amplifies no start state's error however far ahead it predicts.
+fn pole_words(poles: &[(f64, f64)], upright: bool) -> String {
+    let listed: Vec<String> = poles
+        .iter()
+        .map(|(re, im)| {
+            if im.abs() < 1e-9 {
+                format!("{re:.2}")
+            } else {
+                format!("{re:.2}{im:+.2}i")
+            }
+        })
+        .collect();
+    let unstable = poles.iter().filter(|(re, _)| *re > 0.0).count();
+    let reading = match (unstable, upright) {
+        (0, true) => "all stable: the upright pendulum has an unstable pole, so this describes the balancing loop's response to vc, not the cart".to_string(),
+        (0, false) => "all stable".to_string(),
+        (n, _) => format!("{n} unstable"),
+    };
+    format!(
+        "its model of phi has poles at s = {} rad/s: {reading}",
+        listed.join(", ")
+    )
+}
+
 /// `pendulab compare`.
 pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let Loaded {
@@ -357,7 +386,8 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
         let fits = single_output_fits(&record, black_box_horizon, |output, u, y| {
             [&o.position, &o.angle][output].predict(u, y, black_box_horizon)
         });
-        (fits, o.position.converged && o.angle.converged)
+        let angle_poles = o.angle.poles_rad_per_s(black_box_rate_secs);
+        (fits, o.position.converged && o.angle.converged, angle_poles)
     });
     let black_box_rate_ms = black_box_rate_secs * 1e3;
     if args.json {
@@ -386,7 +416,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 "failing_segments": {"x": residuals.x.failing.len(), "phi": residuals.phi.failing.len()},
                 "signatures": residuals.signatures,
                 "arx": arx.map(|a| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": a.fit_x, "fit_phi": a.fit_phi})),
-                "oe": oe.as_ref().map(|(o, converged)| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": converged})),
+                "oe": oe.as_ref().map(|(o, converged, poles)| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": converged, "phi_poles_rad_per_s": poles})),
             }),
         );
     }
@@ -448,12 +478,13 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
             a.fit_x, a.fit_phi
         )?;
     }
-    if let Some((o, _)) = oe {
+    if let Some((o, _, poles)) = oe {
         writeln!(
             out,
             "black box OE(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted {:.2} s ahead on {black_box_fitted_on}: x {:.1} %, phi {:.1} %",
             options.horizon_secs, o.fit_x, o.fit_phi
         )?;
+        writeln!(out, "  {}", pole_words(&poles, stays_upright(&record)))?;
     }
     Ok(())
 }

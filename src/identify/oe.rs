@@ -26,6 +26,7 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::poly::Poly;
 use crate::measurement::Record;
 
 use super::arx::{decimate, Arx};
@@ -225,6 +226,25 @@ impl Oe {
     pub fn predict(&self, u: &[f64], y: &[f64], horizon: usize) -> Vec<f64> {
         simulate(&self.f, &self.b, self.nk, u, y, horizon, None)
     }
+
+    /// The model's poles as continuous-time rates, (real, imaginary) in rad/s: s = ln z / T
+    /// for each root z of F(z) = z^nf + f_1 z^(nf-1) + ... + f_nf, T the model's sample time
+    /// `sample_time_secs` (the zero-order-hold correspondence z = e^(sT); a root on the
+    /// negative real axis maps to s with imaginary part π / T). What tells a model of the cart
+    /// (an upright pendulum has a pole in the right half plane) from one of a closed loop's
+    /// response fitted on its data (stable).
+    pub fn poles_rad_per_s(&self, sample_time_secs: f64) -> Vec<(f64, f64)> {
+        let mut coefficients = vec![1.0];
+        coefficients.extend(&self.f);
+        Poly::new(coefficients)
+            .roots()
+            .into_iter()
+            .map(|z| {
+                let s = z.ln() / sample_time_secs;
+                (s.re, s.im)
+            })
+            .collect()
+    }
 }
 
 /// Output-error models of both outputs, the ARX models they started from, and both fits at
@@ -286,6 +306,32 @@ pub fn compare_oe_on(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_poles_are_the_roots_of_f_mapped_by_the_sample_time() {
+        // F(z) = (z - 0.9)(z - 0.5) at 10 ms: s = ln 0.9 / 0.01 and ln 0.5 / 0.01; and
+        // (z - 1.05) is unstable, s = ln 1.05 / 0.01 > 0.
+        let model = |f: Vec<f64>| Oe {
+            f,
+            b: vec![1.0],
+            nk: 1,
+            decimation: 1,
+            horizon_samples: 10,
+            converged: true,
+            evaluations: 0,
+        };
+        let mut poles = model(vec![-1.4, 0.45]).poles_rad_per_s(0.01);
+        poles.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let expected = [0.5_f64.ln() / 0.01, 0.9_f64.ln() / 0.01];
+        for ((re, im), want) in poles.iter().zip(expected) {
+            assert!((re - want).abs() < 1e-9 && im.abs() < 1e-9, "{poles:?}");
+        }
+        let unstable = model(vec![-1.05]).poles_rad_per_s(0.01);
+        assert!(
+            (unstable[0].0 - 1.05_f64.ln() / 0.01).abs() < 1e-9,
+            "{unstable:?}"
+        );
+    }
 
     #[test]
     fn the_gradient_is_the_derivative_of_the_restarted_simulation() {

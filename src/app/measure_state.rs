@@ -633,8 +633,17 @@ impl MeasureState {
         self.segment_fits = segment_predict(&self.model, record, horizon)
             .ok()
             .map(|segments| segments.fits(record));
-        match self.stretch_prediction(horizon) {
-            Ok(prediction) => {
+        // One observer run along the stretch and its past serves the prediction here and the
+        // pooled figures and the curve in the next frames.
+        let mut curve = curve::Curve::default();
+        match self.stretch_predictor() {
+            Ok((predictor, with_past, first)) => {
+                let prediction = predictor.predict_after(&with_past, first, horizon);
+                curve = curve::Curve::after_change(
+                    (predictor, with_past, first),
+                    self.horizon_secs,
+                    &CURVE_HORIZONS_SECS,
+                );
                 self.fits = Some(prediction.fits(record));
                 let analysis = analyse(record, &prediction);
                 if self.residual_scale_rad.is_none() {
@@ -650,8 +659,7 @@ impl MeasureState {
         if let Some((_, gains)) = self.replay.take() {
             self.run_replay(gains);
         }
-        // The figures pooled over grids of restarts and the curve follow in the next frames.
-        self.curve = curve::Curve::after_change(self.horizon_secs, &CURVE_HORIZONS_SECS);
+        self.curve = curve;
     }
 }
 

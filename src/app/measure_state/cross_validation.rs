@@ -6,7 +6,7 @@
 //! handed to the simulator, with its fitted facts marked and the record's controller, to tune
 //! the cart as the lab tuned the real one.
 
-use crate::identify::predict::{Prediction, Predictor};
+use crate::identify::predict::Predictor;
 use crate::identify::replay::{experiment, ReplayError};
 use crate::identify::saved::SavedModel;
 use crate::identify::IdentifyError;
@@ -68,12 +68,13 @@ impl MeasureState {
         Some(span.unwrap_or_else(|| (record.clone(), 0)))
     }
 
-    /// The model's true prediction of the stretch `horizon` samples ahead, from its past.
-    pub(super) fn stretch_prediction(&self, horizon: usize) -> Result<Prediction, IdentifyError> {
+    /// The model's observer along [`MeasureState::stretch_with_past`]'s record, that record,
+    /// and where the stretch begins in it: what the stretch's predictions start from.
+    pub(super) fn stretch_predictor(&self) -> Result<(Predictor, Record, usize), IdentifyError> {
         let (record, first) = self
             .stretch_with_past()
             .ok_or_else(|| IdentifyError::Simulation("no record loaded".into()))?;
-        Ok(Predictor::new(&self.model, &record)?.predict_after(&record, first, horizon))
+        Ok((Predictor::new(&self.model, &record)?, record, first))
     }
 
     /// Judges the model on `stretch` of the loaded record; the model stays as it is.

@@ -23,14 +23,20 @@ pub struct Curve {
 }
 
 impl Curve {
-    /// The work after a change: the curve's `curve_secs` first (its plot takes its place in
-    /// the layout at once), then the workspace's `horizon_secs` pooled (its figures, on one
-    /// grid until then, stay where they are).
-    pub fn after_change(horizon_secs: f64, curve_secs: &[f64]) -> Self {
+    /// The work after a change, from `observed` (the model's observer along the record, the
+    /// record, and where the stretch begins in it): the curve's `curve_secs` first (its plot
+    /// takes its place in the layout at the first step), then the workspace's `horizon_secs`
+    /// pooled (its figures, on one grid until then, stay where they are).
+    pub fn after_change(
+        observed: (Predictor, Record, usize),
+        horizon_secs: f64,
+        curve_secs: &[f64],
+    ) -> Self {
         let mut pending = vec![(horizon_secs, true)];
         pending.extend(curve_secs.iter().rev().map(|&h| (h, false)));
         Self {
             pending,
+            predictor: Some(observed),
             ..Self::default()
         }
     }
@@ -40,27 +46,9 @@ impl Curve {
         !self.pending.is_empty() || self.run.is_some()
     }
 
-    /// Whether the next step needs the model's observer run along the stretch and its past.
-    pub fn needs_observer(&self) -> bool {
-        self.predictor.is_none() && self.is_pending()
-    }
-
-    /// One grid of restarts at the horizon under way, after taking `observed` (the observer
-    /// along the record, the record, and where the stretch begins) when
-    /// [`Curve::needs_observer`]; `Some(None)` (a model the observer cannot run) ends the
-    /// work. The curve's first point follows the observer in the same step, so that its plot
-    /// takes its place in the frame the change is drawn in. Returns the pooled fits at the
+    /// One grid of restarts at the horizon under way. Returns the pooled fits at the
     /// workspace's horizon once they are done.
-    pub fn advance(
-        &mut self,
-        observed: Option<Option<(Predictor, Record, usize)>>,
-    ) -> Option<Fits> {
-        if let Some(observed) = observed {
-            if observed.is_none() {
-                self.pending.clear();
-            }
-            self.predictor = observed;
-        }
+    pub fn advance(&mut self) -> Option<Fits> {
         let (predictor, record, first) = self.predictor.as_ref()?;
         if self.run.is_none() {
             let (horizon_secs, headline) = self.pending.pop()?;

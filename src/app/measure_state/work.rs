@@ -4,7 +4,6 @@
 
 use crate::app::workers::{Helpers, Returned, Wake};
 use crate::identify::diagnose::DiagnoseSession;
-use crate::identify::predict::Predictor;
 use crate::identify::CANDIDATES;
 
 use super::{DesignOutcome, Job, MeasureState};
@@ -100,14 +99,7 @@ impl MeasureState {
 
     /// The curve's next piece of work (see [`Curve::advance`]).
     fn extend_curve(&mut self) {
-        let observed = self.curve.needs_observer().then(|| {
-            self.stretch_with_past().and_then(|(record, first)| {
-                Predictor::new(&self.model, &record)
-                    .ok()
-                    .map(|p| (p, record, first))
-            })
-        });
-        if let Some(fits) = self.curve.advance(observed) {
+        if let Some(fits) = self.curve.advance() {
             self.fits = Some(fits);
         }
     }

@@ -1,6 +1,7 @@
 //! The `pendulab` command line: the same library calls the app makes, for tests, benchmarks
 //! and scripting. Output goes to a writer so tests can run commands without a process.
 
+mod compare;
 mod config;
 mod design;
 mod identify;
@@ -161,7 +162,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Params { config, json } => print_params(&config.build()?, json, out),
         Command::Linearize(args) => linearize(&args, out),
         Command::Rlocus(args) => rlocus(&args, out),
-        Command::Compare(args) => identify::compare(&args, out),
+        Command::Compare(args) => compare::compare(&args, out),
         Command::Fit(args) => identify::fit_command(&args, out),
         Command::Diagnose(args) => identify::diagnose_command(&args, out),
         Command::Design(args) => design::design_command(&args, out),

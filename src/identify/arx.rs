@@ -137,10 +137,8 @@ pub fn compare_arx_on(
     horizon_secs: f64,
 ) -> Result<ArxComparison, IdentifyError> {
     let (na, nb, nk) = orders;
-    let resampled =
-        |r: &Record| [&r.control_v, &r.position_m, &r.angle_rad].map(|y| decimate(y, decimation));
-    let [train_u, train_x, train_phi] = resampled(train);
-    let [u, x, phi] = resampled(record);
+    let [train_x, train_phi, train_u] = resampled(train, decimation);
+    let [x, phi, u] = resampled(record, decimation);
     let position = Arx::fit(&train_u, &train_x, na, nb, nk, decimation)?;
     let angle = Arx::fit(&train_u, &train_phi, na, nb, nk, decimation)?;
     let ts = record.sample_time_secs * decimation.max(1) as f64;
@@ -173,8 +171,8 @@ pub struct ArxTwoOutputs {
     pub theta: [Vec<f64>; 2],
 }
 
-/// The three signals of a record resampled by block means.
-fn resampled(record: &Record, decimation: usize) -> [Vec<f64>; 3] {
+/// The three signals of a record resampled by block means: x, φ and V_c.
+pub(crate) fn resampled(record: &Record, decimation: usize) -> [Vec<f64>; 3] {
     [
         decimate(&record.position_m, decimation),
         decimate(&record.angle_rad, decimation),

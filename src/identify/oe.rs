@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use crate::analysis::poly::Poly;
 use crate::measurement::Record;
 
-use super::arx::{decimate, Arx};
+use super::arx::{resampled, Arx};
 use super::least_squares::{
     Evaluated, JacobianSource, LeastSquares, LeastSquaresOptions, SearchState,
 };
@@ -282,10 +282,8 @@ pub fn compare_oe_on(
     horizon_secs: f64,
 ) -> Result<OeComparison, IdentifyError> {
     let (nf, nb, nk) = orders;
-    let resampled =
-        |r: &Record| [&r.control_v, &r.position_m, &r.angle_rad].map(|y| decimate(y, decimation));
-    let [train_u, train_x, train_phi] = resampled(train);
-    let [u, x, phi] = resampled(record);
+    let [train_x, train_phi, train_u] = resampled(train, decimation);
+    let [x, phi, u] = resampled(record, decimation);
     let ts = record.sample_time_secs * decimation.max(1) as f64;
     let horizon = ((horizon_secs / ts).round() as usize).max(1);
     let arx_x = Arx::fit(&train_u, &train_x, nf, nb, nk, decimation)?;

@@ -147,7 +147,8 @@ impl PooledRun {
 /// The fits of a black box of each output from the command alone (chapter 5's ARX and OE),
 /// restarted from the measured past every `horizon` of its samples from its sample `start`
 /// on, pooled over [`RESTART_PHASES`] grids: each grid predicts the signals shifted by its
-/// offset. `signals` are the model's u, x and φ (resampled as it is); `predict(output, u, y)`
+/// offset. `signals` are the model's x, φ and u (resampled as it is, in the order of
+/// [`super::arx`]'s resampling); `predict(output, u, y)`
 /// is its prediction of output 0 (x) or 1 (φ).
 pub fn single_output_fits(
     signals: [&[f64]; 3],
@@ -155,7 +156,7 @@ pub fn single_output_fits(
     start: usize,
     predict: impl Fn(usize, &[f64], &[f64]) -> Vec<f64>,
 ) -> Fits {
-    let [u, x, phi] = signals;
+    let [x, phi, u] = signals;
     let n = x.len().min(phi.len()).min(u.len());
     let from = start.min(n);
     let mut pool = Pool::new(&x[from..n], &phi[from..n]);
@@ -215,10 +216,10 @@ mod tests {
         let x: Vec<f64> = (0..200).map(|k| (k as f64 * 0.1).sin()).collect();
         let phi: Vec<f64> = (0..200).map(|k| (k as f64 * 0.07).cos()).collect();
         let u = vec![0.0; 200];
-        let fits = single_output_fits([&u, &x, &phi], 30, 5, |_, _, y| y.to_vec());
+        let fits = single_output_fits([&x, &phi, &u], 30, 5, |_, _, y| y.to_vec());
         assert_eq!((fits.fit_x, fits.fit_phi), (100.0, 100.0));
         // Predicting the sample before instead: below 100 on both.
-        let lagged = single_output_fits([&u, &x, &phi], 30, 5, |_, _, y| {
+        let lagged = single_output_fits([&x, &phi, &u], 30, 5, |_, _, y| {
             std::iter::once(y[0])
                 .chain(y[..y.len() - 1].iter().copied())
                 .collect()

@@ -6,8 +6,8 @@ use std::io::Write;
 
 use serde_json::json;
 
-use crate::identify::arx::{best_arx, compare_arx_on, resampled};
-use crate::identify::oe::compare_oe_on;
+use crate::identify::arx::{self, best_arx, resampled};
+use crate::identify::oe;
 use crate::identify::predict::{
     horizon_samples, stays_upright, Fits, Predictor, CURVE_HORIZONS_SECS,
 };
@@ -89,19 +89,18 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let predictor = Predictor::new(&model, &with_past)?;
     // The figures pool the predictions from several grids of restarts (`restarts`); the
     // residuals are those of one grid, from the span's first sample.
-    let prediction = predictor.predict_after(&with_past, first, horizon);
-    let fits = restarts::prediction_fits(&predictor, &with_past, first, horizon);
+    let (fits, prediction) = restarts::pooled_prediction(&predictor, &with_past, first, horizon);
     let free_run = predictor
         .predict_after(&with_past, first, record.len())
         .fits(&record);
     let by_horizon: Vec<(f64, Fits)> = CURVE_HORIZONS_SECS
         .iter()
-        .map(|&h| {
-            let samples = horizon_samples(&record, h);
-            (
+        .map(|&h| match horizon_samples(&record, h) {
+            samples if samples == horizon => (h, fits),
+            samples => (
                 h,
                 restarts::prediction_fits(&predictor, &with_past, first, samples),
-            )
+            ),
         })
         .collect();
     let segment = segment_predict(&model, &record, horizon)?.fits(&record);
@@ -112,35 +111,35 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let black_box_rate_secs = SINGLE_OUTPUT_DECIMATION as f64 * record.sample_time_secs;
     let black_box_horizon = ((options.horizon_secs / black_box_rate_secs).round() as usize).max(1);
     let signals = resampled(&record, SINGLE_OUTPUT_DECIMATION);
-    let arx = compare_arx_on(
+    let arx = arx::fit_each_output(
         &black_box_record,
-        &record,
         SINGLE_OUTPUT_ORDERS,
         SINGLE_OUTPUT_DECIMATION,
-        options.horizon_secs,
     )
     .ok()
-    .map(|a| {
+    .map(|models| {
         single_output_fits(&signals, black_box_horizon, |output, u, y| {
-            [&a.position, &a.angle][output].predict(u, y, black_box_horizon)
+            models[output].predict(u, y, black_box_horizon)
         })
     });
-    let oe = compare_oe_on(
+    let oe = oe::fit_each_output(
         &black_box_record,
-        &record,
         SINGLE_OUTPUT_ORDERS,
         SINGLE_OUTPUT_DECIMATION,
         options.horizon_secs,
     )
     .ok()
-    .map(|o| {
+    .map(|models| {
         let fits = single_output_fits(&signals, black_box_horizon, |output, u, y| {
-            [&o.position, &o.angle][output].predict(u, y, black_box_horizon)
+            models[output].predict(u, y, black_box_horizon)
         });
-        let angle_poles = o.angle.poles_rad_per_s(black_box_rate_secs);
-        (fits, o.position.converged && o.angle.converged, angle_poles)
+        let [position, angle] = &models;
+        let angle_poles = angle.poles_rad_per_s(black_box_rate_secs);
+        (fits, position.converged && angle.converged, angle_poles)
     });
     let black_box_rate_ms = black_box_rate_secs * 1e3;
+    let (na, nb, nk) = SINGLE_OUTPUT_ORDERS;
+    let single_output_orders = [na, nb, nk];
     if args.json {
         return json_line(
             out,
@@ -166,8 +165,8 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 "independence_failures": {"x": residuals.x.independence_failures, "phi": residuals.phi.independence_failures},
                 "failing_segments": {"x": residuals.x.failing.len(), "phi": residuals.phi.failing.len()},
                 "signatures": residuals.signatures,
-                "arx": arx.map(|a| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": a.fit_x, "fit_phi": a.fit_phi})),
-                "oe": oe.as_ref().map(|(o, converged, poles)| json!({"orders": [4, 4, 1], "decimation": 2, "sample_time_secs": 2.0 * record.sample_time_secs, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": converged, "phi_poles_rad_per_s": poles})),
+                "arx": arx.map(|a| json!({"orders": single_output_orders, "decimation": SINGLE_OUTPUT_DECIMATION, "sample_time_secs": black_box_rate_secs, "fit_x": a.fit_x, "fit_phi": a.fit_phi})),
+                "oe": oe.as_ref().map(|(o, converged, poles)| json!({"orders": single_output_orders, "decimation": SINGLE_OUTPUT_DECIMATION, "sample_time_secs": black_box_rate_secs, "fit_x": o.fit_x, "fit_phi": o.fit_phi, "converged": converged, "phi_poles_rad_per_s": poles})),
             }),
         );
     }
@@ -225,14 +224,14 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     if let Some(a) = arx {
         writeln!(
             out,
-            "black box ARX(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted on {black_box_fitted_on}: x {:.1} %, phi {:.1} %",
+            "black box ARX({na},{nb},{nk}) of each output from vc alone at {black_box_rate_ms} ms, fitted on {black_box_fitted_on}: x {:.1} %, phi {:.1} %",
             a.fit_x, a.fit_phi
         )?;
     }
     if let Some((o, _, poles)) = oe {
         writeln!(
             out,
-            "black box OE(4,4,1) of each output from vc alone at {black_box_rate_ms} ms, fitted {:.2} s ahead on {black_box_fitted_on}: x {:.1} %, phi {:.1} %",
+            "black box OE({na},{nb},{nk}) of each output from vc alone at {black_box_rate_ms} ms, fitted {:.2} s ahead on {black_box_fitted_on}: x {:.1} %, phi {:.1} %",
             options.horizon_secs, o.fit_x, o.fit_phi
         )?;
         writeln!(out, "  {}", pole_words(&poles, stays_upright(&record)))?;

@@ -107,49 +107,19 @@ impl Arx {
     }
 }
 
-/// ARX models of both outputs and their fits at a horizon.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ArxComparison {
-    pub position: Arx,
-    pub angle: Arx,
-    pub fit_x: f64,
-    pub fit_phi: f64,
-    pub horizon_secs: f64,
-}
-
-/// Fits ARX(na, nb, nk) models of x and φ from V_c after resampling by `decimation`, and their
-/// fits over `horizon_secs`.
-pub fn compare_arx(
-    record: &Record,
-    orders: (usize, usize, usize),
-    decimation: usize,
-    horizon_secs: f64,
-) -> Result<ArxComparison, IdentifyError> {
-    compare_arx_on(record, record, orders, decimation, horizon_secs)
-}
-
-/// [`compare_arx`] with the models fitted on `train` and judged on `record`.
-pub fn compare_arx_on(
+/// Chapter 5's ARX(na, nb, nk) models of x and of φ, each from V_c alone, fitted on `train`
+/// resampled by `decimation` (block means): the position's and the angle's, in that order.
+pub fn fit_each_output(
     train: &Record,
-    record: &Record,
     orders: (usize, usize, usize),
     decimation: usize,
-    horizon_secs: f64,
-) -> Result<ArxComparison, IdentifyError> {
+) -> Result<[Arx; 2], IdentifyError> {
     let (na, nb, nk) = orders;
-    let [train_x, train_phi, train_u] = resampled(train, decimation);
-    let [x, phi, u] = resampled(record, decimation);
-    let position = Arx::fit(&train_u, &train_x, na, nb, nk, decimation)?;
-    let angle = Arx::fit(&train_u, &train_phi, na, nb, nk, decimation)?;
-    let ts = record.sample_time_secs * decimation.max(1) as f64;
-    let horizon = ((horizon_secs / ts).round() as usize).max(1);
-    Ok(ArxComparison {
-        fit_x: fit_percent(&x, &position.predict(&u, &x, horizon)),
-        fit_phi: fit_percent(&phi, &angle.predict(&u, &phi, horizon)),
-        position,
-        angle,
-        horizon_secs,
-    })
+    let [x, phi, u] = resampled(train, decimation);
+    Ok([
+        Arx::fit(&u, &x, na, nb, nk, decimation)?,
+        Arx::fit(&u, &phi, na, nb, nk, decimation)?,
+    ])
 }
 
 /// A two-output ARX model of the cart and pendulum (Ljung section 4.2, the multivariable

@@ -269,27 +269,13 @@ pub fn compare_oe(
     decimation: usize,
     horizon_secs: f64,
 ) -> Result<OeComparison, IdentifyError> {
-    compare_oe_on(record, record, orders, decimation, horizon_secs)
-}
-
-/// [`compare_oe`] with the models (and their ARX starts) fitted on `train` and judged on
-/// `record`: a held-out comparison when the two are different stretches of a run.
-pub fn compare_oe_on(
-    train: &Record,
-    record: &Record,
-    orders: (usize, usize, usize),
-    decimation: usize,
-    horizon_secs: f64,
-) -> Result<OeComparison, IdentifyError> {
     let (nf, nb, nk) = orders;
-    let [train_x, train_phi, train_u] = resampled(train, decimation);
     let [x, phi, u] = resampled(record, decimation);
-    let ts = record.sample_time_secs * decimation.max(1) as f64;
-    let horizon = ((horizon_secs / ts).round() as usize).max(1);
-    let arx_x = Arx::fit(&train_u, &train_x, nf, nb, nk, decimation)?;
-    let arx_phi = Arx::fit(&train_u, &train_phi, nf, nb, nk, decimation)?;
-    let position = Oe::fit_from(&arx_x, &train_u, &train_x, horizon)?;
-    let angle = Oe::fit_from(&arx_phi, &train_u, &train_phi, horizon)?;
+    let horizon = horizon_of(record, decimation, horizon_secs);
+    let arx_x = Arx::fit(&u, &x, nf, nb, nk, decimation)?;
+    let arx_phi = Arx::fit(&u, &phi, nf, nb, nk, decimation)?;
+    let position = Oe::fit_from(&arx_x, &u, &x, horizon)?;
+    let angle = Oe::fit_from(&arx_phi, &u, &phi, horizon)?;
     Ok(OeComparison {
         fit_x: fit_percent(&x, &position.predict(&u, &x, horizon)),
         fit_phi: fit_percent(&phi, &angle.predict(&u, &phi, horizon)),
@@ -299,6 +285,29 @@ pub fn compare_oe_on(
         angle,
         horizon_secs,
     })
+}
+
+/// The OE(nf, nb, nk) models of x and of φ from V_c alone, fitted on `train` resampled by
+/// `decimation` for the simulation restarted every `horizon_secs` (each from its ARX, as
+/// [`compare_oe`] fits them): the position's and the angle's, in that order.
+pub fn fit_each_output(
+    train: &Record,
+    orders: (usize, usize, usize),
+    decimation: usize,
+    horizon_secs: f64,
+) -> Result<[Oe; 2], IdentifyError> {
+    let [x, phi, u] = resampled(train, decimation);
+    let horizon = horizon_of(train, decimation, horizon_secs);
+    Ok([
+        Oe::fit(&u, &x, orders, decimation, horizon)?,
+        Oe::fit(&u, &phi, orders, decimation, horizon)?,
+    ])
+}
+
+/// `horizon_secs` in samples of `record` resampled by `decimation` (at least one).
+fn horizon_of(record: &Record, decimation: usize, horizon_secs: f64) -> usize {
+    let ts = record.sample_time_secs * decimation.max(1) as f64;
+    ((horizon_secs / ts).round() as usize).max(1)
 }
 
 #[cfg(test)]

@@ -175,17 +175,6 @@ impl Predictor {
         })
     }
 
-    /// The fits at each horizon of `horizons_secs`.
-    pub fn fits_by_horizon(&self, record: &Record, horizons_secs: &[f64]) -> Vec<(f64, Fits)> {
-        horizons_secs
-            .iter()
-            .map(|&h| {
-                let prediction = self.predict(record, horizon_samples(record, h));
-                (h, prediction.fits(record))
-            })
-            .collect()
-    }
-
     /// [`predict`] of the record the predictor was made for.
     pub fn predict(&self, record: &Record, horizon_samples: usize) -> Prediction {
         self.predict_after(record, 0, horizon_samples)
@@ -437,15 +426,6 @@ pub const CURVE_HORIZONS_SECS: [f64; 6] = [0.05, 0.1, 0.2, 0.5, 1.0, 2.0];
 /// Samples in `horizon_secs` at the record's sample time (at least one).
 pub fn horizon_samples(record: &Record, horizon_secs: f64) -> usize {
     ((horizon_secs / record.sample_time_secs).round() as usize).max(1)
-}
-
-/// The fits at each horizon of `horizons_secs`.
-pub fn fit_by_horizon(
-    params: &Params,
-    record: &Record,
-    horizons_secs: &[f64],
-) -> Result<Vec<(f64, Fits)>, IdentifyError> {
-    Ok(Predictor::new(params, record)?.fits_by_horizon(record, horizons_secs))
 }
 
 /// The horizon over which [`fit_noise`] judges a filter, s: long enough that the velocity

@@ -16,7 +16,7 @@
 
 use crate::measurement::Record;
 
-use super::predict::{hold_last_value_after, is_constant, Fits, Predictor};
+use super::predict::{hold_last_value_after, is_constant, Fits, Prediction, Predictor};
 
 /// How many grids of restarts a pooled fit runs (fewer when the horizon is shorter).
 pub const RESTART_PHASES: usize = 10;
@@ -88,9 +88,24 @@ pub fn prediction_fits(
     first: usize,
     horizon: usize,
 ) -> Fits {
+    pooled_prediction(predictor, record, first, horizon).0
+}
+
+/// [`prediction_fits`] with the grid from `first` itself: the prediction a residual analysis
+/// reads, which the pool predicts anyway.
+pub fn pooled_prediction(
+    predictor: &Predictor,
+    record: &Record,
+    first: usize,
+    horizon: usize,
+) -> (Fits, Prediction) {
     let mut run = PooledRun::new(record, first, horizon);
     while !run.step(predictor, record) {}
-    run.fits()
+    let fits = run.fits();
+    let grid = run
+        .first_grid
+        .unwrap_or_else(|| predictor.predict_after(record, first, horizon));
+    (fits, grid)
 }
 
 /// [`prediction_fits`] a grid at a time, for a caller that returns between grids (the app's
@@ -102,6 +117,8 @@ pub struct PooledRun {
     offsets: Vec<usize>,
     first: usize,
     horizon: usize,
+    /// The prediction of the grid from `first`, once predicted.
+    first_grid: Option<Prediction>,
 }
 
 impl PooledRun {
@@ -121,6 +138,7 @@ impl PooledRun {
             offsets,
             first,
             horizon,
+            first_grid: None,
         }
     }
 
@@ -133,6 +151,9 @@ impl PooledRun {
                 [&record.position_m[start..], &record.angle_rad[start..]],
                 [&prediction.position_m, &prediction.angle_rad],
             );
+            if offset == 0 {
+                self.first_grid = Some(prediction);
+            }
         }
         self.offsets.is_empty()
     }

@@ -524,6 +524,15 @@ fn the_real_run_compares_on_its_rig_and_bad_rigs_are_refused() {
         "{text}"
     );
     assert!(text.contains("from the file's 12.30 s before it"), "{text}");
+    // The angle from the cart's measured motion is named for what it is.
+    assert!(compare["angle_from_measured_cart_fit_phi"]
+        .as_f64()
+        .is_some_and(f64::is_finite));
+    assert!(
+        text.contains("the angle from the cart's measured motion over 0.50 s")
+            && text.contains("not a prediction"),
+        "{text}"
+    );
 
     let output = pendulab(&["compare", real]);
     assert!(!output.status.success());

@@ -7,6 +7,7 @@ use std::io::Write;
 use serde_json::json;
 
 use crate::identify::arx::{self, best_arx, resampled};
+use crate::identify::driven_pendulum;
 use crate::identify::oe;
 use crate::identify::predict::{
     horizon_samples, stays_upright, Fits, Predictor, CURVE_HORIZONS_SECS,
@@ -90,6 +91,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     // The figures pool the predictions from several grids of restarts (`restarts`); the
     // residuals are those of one grid, from the span's first sample.
     let (fits, prediction) = restarts::pooled_prediction(&predictor, &with_past, first, horizon);
+    let driven_angle_fit = driven_pendulum::angle_fit(&predictor, &with_past, first, horizon);
     let free_run = predictor
         .predict_after(&with_past, first, record.len())
         .fits(&record);
@@ -148,6 +150,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 "fit_phi": fits.fit_phi,
                 "segment_fit_x": segment.fit_x,
                 "segment_fit_phi": segment.fit_phi,
+                "angle_from_measured_cart_fit_phi": driven_angle_fit,
                 "hold_last_value": hold,
                 "arx_two_outputs": arx2.as_ref().zip(arx2_fits).map(|(m, f)| json!({
                     "orders": [m.na, m.nb, m.nk],
@@ -185,6 +188,11 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
         out,
         "segment fit over {:.2} s (each segment's start fitted to its own data, not a prediction): x {:.1} %, phi {:.1} %",
         options.horizon_secs, segment.fit_x, segment.fit_phi
+    )?;
+    writeln!(
+        out,
+        "the angle from the cart's measured motion over {:.2} s (the pendulum's equation 4.2 alone from the same start states, driven by the measured cart: not a prediction, it tells the pendulum's error from the cart's): phi {driven_angle_fit:.1} %",
+        options.horizon_secs
     )?;
     writeln!(
         out,

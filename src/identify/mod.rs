@@ -21,6 +21,7 @@ mod candidate;
 pub mod design;
 pub mod diagnose;
 pub mod diagnosis;
+pub mod driven_pendulum;
 pub mod fit;
 pub mod free;
 pub mod generate;

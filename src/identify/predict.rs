@@ -175,6 +175,17 @@ impl Predictor {
         })
     }
 
+    /// The model, at the record's sample time.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The observer's state at each sample, from the data up to it: the start states of the
+    /// predictions.
+    pub fn filtered(&self) -> &[PlantState] {
+        &self.filtered
+    }
+
     /// [`predict`] of the record the predictor was made for.
     pub fn predict(&self, record: &Record, horizon_samples: usize) -> Prediction {
         self.predict_after(record, 0, horizon_samples)

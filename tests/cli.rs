@@ -402,6 +402,15 @@ fn generate_then_compare_fit_and_diagnose_speak_json() {
     let diagnosis = stdout_json(&["diagnose", path, "--json"]);
     assert_eq!(diagnosis["verdict"], "dead_zone", "{diagnosis}");
     assert!(diagnosis["baseline"]["fit_x"].as_f64().is_some());
+    // What the model leaves, and, when something else is missing, where the angle's rest lies.
+    let something_else = diagnosis["remaining"]["something_else"]
+        .as_bool()
+        .expect("what the model leaves");
+    assert_eq!(
+        diagnosis["angle_split"]["driven_fit_phi"].is_f64(),
+        something_else,
+        "{diagnosis}"
+    );
     // The strength found, fitted again by the true prediction, with its deviation.
     let refined = &diagnosis["prediction_fit"]["params"]["effects.dead_zone.threshold_v"];
     assert!(

@@ -563,52 +563,53 @@ fn recovery(&(effect, seed, factor): &(EffectId, u64, f64)) -> Result<String, St
 
 /// The angle from the cart's measured motion (`driven_pendulum`) tells where an angle's
 /// prediction fails. On a cart with fine sensors whose drive has Coulomb friction, a model
-/// without the friction predicts the angle 0.5 s ahead far worse than the pendulum's own
-/// equation driven by the measured cart does from the same start states (the error is the
-/// cart's); a model whose pendulum is 30 % too long loses on the driven angle too (the error
-/// is the pendulum's).
+/// without the friction predicts the angle far worse than the pendulum's own equation driven
+/// by the measured cart does from the same start states (the error is the cart's); a model
+/// whose pendulum is 30 % too long loses on the driven angle too (the error is the
+/// pendulum's). Judged at the split's horizon, two time constants of the pendulum's pole.
 #[test]
 fn the_angle_from_the_measured_cart_tells_the_carts_error_from_the_pendulums() {
-    use pendulab::identify::driven_pendulum::angle_fit;
+    use pendulab::identify::driven_pendulum::AngleSplit;
     use pendulab::identify::generate::{mystery_params, record_run};
-    use pendulab::identify::predict::Predictor;
-    use pendulab::identify::restarts::prediction_fits;
 
     let mut cart = mystery_params(Some(EffectId::CoulombFriction), 3).expect("a cart");
     let interface = &mut cart.params.interface;
     interface.position_step_m = Some(1e-5);
     interface.angle_step_rad = Some(1e-4);
     let record = record_run(&cart, 3, 20.0).expect("balances");
-    let horizon = horizon_samples(&record, 0.5);
-    let judged = |model: &pendulab::params::Params| {
-        let predictor = Predictor::new(model, &record).expect("observer");
-        (
-            prediction_fits(&predictor, &record, 0, horizon).fit_phi,
-            angle_fit(&predictor, &record, 0, horizon),
-        )
-    };
-    let truth = judged(&cart.params);
+    let split = |model: &pendulab::params::Params| AngleSplit::of(model, &record).expect("split");
+    let truth = split(&cart.params);
     let mut frictionless = cart.params.clone();
     frictionless
         .effects
         .set_enabled(EffectId::CoulombFriction, false);
-    let without_friction = judged(&frictionless);
+    let without_friction = split(&frictionless);
     let mut long = cart.params.clone();
     long.stick.length_m *= 1.3;
-    let too_long = judged(&long);
-    // (the model's angle prediction, the driven angle), percent.
-    println!("truth {truth:?}, without friction {without_friction:?}, too long {too_long:?}");
+    let too_long = split(&long);
+    println!("truth {truth:?}\nwithout friction {without_friction:?}\ntoo long {too_long:?}");
     // From the true model's start states the driven pendulum follows as well as the model.
+    assert!(truth.driven_fit_phi > 70.0, "{truth:?}");
     assert!(
-        truth.1 > 70.0 && (truth.1 - truth.0).abs() < 3.0,
+        (truth.driven_fit_phi - truth.predicted_fit_phi).abs() < 3.0,
         "{truth:?}"
     );
+    assert!(!truth.in_the_cart());
     // Without the drive's friction the prediction falls, the driven angle does not.
-    assert!(without_friction.0 < truth.0 - 30.0, "{without_friction:?}");
     assert!(
-        (without_friction.1 - truth.1).abs() < 3.0,
+        without_friction.predicted_fit_phi < truth.predicted_fit_phi - 30.0,
         "{without_friction:?}"
     );
+    assert!(
+        (without_friction.driven_fit_phi - truth.driven_fit_phi).abs() < 3.0,
+        "{without_friction:?}"
+    );
+    assert!(without_friction.in_the_cart());
+    assert!(without_friction.words().contains("the cart's model's"));
     // A pendulum 30 % too long fails driven or not.
-    assert!(too_long.1 < truth.1 - 30.0, "{too_long:?}");
+    assert!(
+        too_long.driven_fit_phi < truth.driven_fit_phi - 30.0,
+        "{too_long:?}"
+    );
+    assert!(!too_long.in_the_cart());
 }

@@ -9,6 +9,7 @@ use serde_json::json;
 
 use crate::effects::EffectId;
 use crate::identify::diagnose::diagnose;
+use crate::identify::driven_pendulum::AngleSplit;
 use crate::identify::fit::{fit, with_effects, Criterion, FitOptions};
 use crate::identify::generate::{generate, generate_hiding};
 use crate::identify::saved::SavedModel;
@@ -381,10 +382,17 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
         _ => options,
     };
     let diagnosis = diagnose(&model, &record, &options)?;
+    let found = diagnosis.model_with_effects(&model, &record)?;
     if let Some(path) = save {
-        let (params, fitted) = diagnosis.model_with_effects(&model, &record)?;
-        save_model(path, &params, &fitted, &record, args.span, true)?;
+        let (params, fitted) = &found;
+        save_model(path, params, fitted, &record, args.span, true)?;
     }
+    // When something else is missing: whether the angle's error is the cart's model's, by the
+    // model with the effects found on the record at its full rate.
+    let angle_split = diagnosis
+        .remaining
+        .filter(|remaining| remaining.something_else)
+        .and_then(|_| AngleSplit::of(&found.0, &record));
     if args.json {
         return json_line(
             out,
@@ -426,6 +434,8 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
                     "converged": refined.converged,
                     "params": refined.params.iter().map(|p| (p.path.clone(), json!({"value": p.value, "std": p.std, "unit": p.unit}))).collect::<serde_json::Map<_, _>>(),
                 })),
+                "remaining": diagnosis.remaining,
+                "angle_split": angle_split,
                 "summary": diagnosis.summary,
             }),
         );
@@ -478,6 +488,9 @@ pub fn diagnose_command(args: &DiagnoseArgs, out: &mut dyn Write) -> Result<(), 
         )?;
     }
     writeln!(out, "{}", diagnosis.summary)?;
+    if let Some(split) = angle_split {
+        writeln!(out, "where the rest lies: {}", split.words())?;
+    }
     if let Some(best) = diagnosis.candidates.first() {
         writeln!(out, "{}: {}", best.effect, best.physics)?;
         writeln!(out, "signature: {}", best.signature)?;

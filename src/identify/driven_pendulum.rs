@@ -26,12 +26,81 @@
 //! pivot's friction (`pivot_friction`); on a drive whose tyres slip, the encoder reads the
 //! wheel, whose motion is not the cart's.
 
+use serde::{Deserialize, Serialize};
+
 use crate::measurement::Record;
-use crate::params::GRAVITY_M_PER_S2;
+use crate::params::{Params, GRAVITY_M_PER_S2};
 
 use super::observer::{angle_offset_rad, sensor_noise};
-use super::predict::{Fits, Predictor};
-use super::restarts::{phase_offsets, Pool, RESTART_PHASES};
+use super::predict::{horizon_samples, Fits, Predictor};
+use super::restarts::{phase_offsets, prediction_fits, Pool, RESTART_PHASES};
+
+/// How much better (percentage points) the angle from the cart's measured motion must follow
+/// the angle than the model's prediction does for the angle's error to be the cart's model's:
+/// a tenth of the fit's scale, well above the point or two the two differ by with a right
+/// model (`tests/identify.rs`).
+pub const CART_SHARE_POINTS: f64 = 10.0;
+
+/// Where a model's error in the angle lies: its true prediction of the angle beside the angle
+/// from the cart's measured motion, at [`AngleSplit::horizon_secs_for`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AngleSplit {
+    pub horizon_secs: f64,
+    /// The model's true prediction of the angle, percent (pooled over the grids of restarts).
+    pub predicted_fit_phi: f64,
+    /// The angle from the cart's measured motion ([`angle_fit`]), percent.
+    pub driven_fit_phi: f64,
+}
+
+impl AngleSplit {
+    /// The horizon the split is judged at, s: two time constants of the upright pendulum's
+    /// unstable pole, 2 √(L_e / g) (0.41 s for the shared real run's 0.42 m, 0.52 s for the
+    /// thesis's 1 m stick), over which a start state's error grows e² ≈ 7.4 times; a cart's
+    /// model that is wrong has shown by then, and the start state has not yet swamped it.
+    pub fn horizon_secs_for(model: &Params) -> f64 {
+        2.0 * (model.stick.equivalent_length_m() / GRAVITY_M_PER_S2).sqrt()
+    }
+
+    /// The split for `model` on `record` (its whole length), or `None` when the observer
+    /// cannot run or the angle is constant.
+    pub fn of(model: &Params, record: &Record) -> Option<Self> {
+        let horizon_secs = Self::horizon_secs_for(model);
+        let predictor = Predictor::new(model, record).ok()?;
+        let horizon = horizon_samples(record, horizon_secs);
+        let split = Self {
+            horizon_secs,
+            predicted_fit_phi: prediction_fits(&predictor, record, 0, horizon).fit_phi,
+            driven_fit_phi: angle_fit(&predictor, record, 0, horizon),
+        };
+        (split.predicted_fit_phi.is_finite() && split.driven_fit_phi.is_finite()).then_some(split)
+    }
+
+    /// Whether the angle's error is the cart's model's: the measured cart carries the angle
+    /// at least [`CART_SHARE_POINTS`] better than the model's own cart.
+    pub fn in_the_cart(&self) -> bool {
+        self.driven_fit_phi - self.predicted_fit_phi >= CART_SHARE_POINTS
+    }
+
+    /// In words, for a diagnosis's summary.
+    pub fn words(&self) -> String {
+        let figures = format!(
+            "{:.2} s ahead the pendulum follows the cart's measured motion at {:.1} % where the \
+             model predicts the angle at {:.1} %",
+            self.horizon_secs, self.driven_fit_phi, self.predicted_fit_phi
+        );
+        if self.in_the_cart() {
+            format!(
+                "{figures}: the angle's error is the cart's model's (its drive, friction or \
+                 command path), not the pendulum's"
+            )
+        } else {
+            format!(
+                "{figures}: the angle's error is not the cart's model's but the pendulum's \
+                 (its facts, its pivot, the angle sensor) or the start state's"
+            )
+        }
+    }
+}
 
 /// The most noise the position sensor's quantum and noise may leave on the cart's fitted
 /// acceleration, m/s² (standard deviation): a twenty-fifth of the shared real run's

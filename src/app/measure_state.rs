@@ -22,7 +22,7 @@ use crate::rig::Rig;
 use super::workers::{Helpers, Wake};
 
 pub mod cross_validation;
-mod curve;
+pub mod curve;
 mod design;
 mod work;
 
@@ -314,9 +314,9 @@ impl MeasureState {
         self.segment_fits
     }
 
-    /// The fits at horizons of 0.05 to 2 s, as far as they are computed.
-    pub fn by_horizon(&self) -> &[(f64, Fits)] {
-        &self.curve.by_horizon
+    /// The fits at horizons of 0.05 to 2 s and the driven angle, as far as they are computed.
+    pub fn curve(&self) -> &curve::Curve {
+        &self.curve
     }
 
     /// The effect ledger: what was done to the model and the fits after each step.

@@ -110,7 +110,7 @@ pub fn controls_ui(
     {
         commands.push(MeasureCommand::SetHorizon(horizon));
     }
-    if !state.by_horizon().is_empty() {
+    if !state.curve().by_horizon.is_empty() {
         let figure = theme::small_y_axis(Plot::new("fit_by_horizon"), "fit (%)")
             .height(90.0)
             .x_axis_label("horizon (s)")
@@ -119,7 +119,8 @@ pub fn controls_ui(
                 // Below -50 % (a free-running unstable stick) the curve is cut off.
                 let line = |f: fn(&crate::identify::predict::Fits) -> f64| -> Vec<[f64; 2]> {
                     state
-                        .by_horizon()
+                        .curve()
+                        .by_horizon
                         .iter()
                         .map(|(h, fits)| [*h, f(fits).max(-50.0)])
                         .collect()
@@ -206,6 +207,15 @@ pub fn figures_ui(ui: &mut egui::Ui, state: &MeasureState, shots: &Shots) {
         ))
         .on_hover_text(
             "each segment's start fitted to its own data: how well the dynamics follow the data, not a prediction; what Fit and Diagnose minimise",
+        );
+    }
+    if let Some(driven) = state.curve().driven_fit_phi {
+        ui.label(format!(
+            "angle from the measured cart over {:.2} s:  φ {driven:.1} %",
+            state.horizon_secs()
+        ))
+        .on_hover_text(
+            "the pendulum's own equation from the prediction's start states, driven by the cart's measured motion instead of the model's: not a prediction. Well above the prediction's φ: the cart's model (drive, friction, command path) is what fails; near it: the pendulum's facts, its pivot or the start state",
         );
     }
     if let Some(words) = super::cross_validation_view::judged_line(state) {

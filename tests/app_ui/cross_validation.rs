@@ -69,7 +69,15 @@ fn a_model_fitted_on_the_first_half_is_saved_and_judged_on_the_second() {
         let compared =
             pendulab::identify::restarts::prediction_fits(&predictor, &with_past, first, horizon);
         assert_eq!(white_box_second, compared);
+        // And beside it, as `compare` gives it, the angle from the cart's measured motion.
+        let driven =
+            pendulab::identify::driven_pendulum::angle_fit(&predictor, &with_past, first, horizon);
+        assert_eq!(measure.curve().driven_fit_phi, Some(driven));
     }
+    assert!(harness
+        .query_all_by_label_contains("angle from the measured cart over")
+        .next()
+        .is_some());
     harness
         .state()
         .inbox

@@ -20,7 +20,7 @@ fn the_measurement_workspace_loads_a_mystery_cart_fits_and_keeps_the_history() {
     assert_eq!(app.measure.ledger().len(), 1);
     let white_box = app.measure.ledger()[0].fits.mean();
     // Fit by horizon: the prediction leaves the data as the horizon grows.
-    let by_horizon = &app.measure.by_horizon();
+    let by_horizon = &app.measure.curve().by_horizon;
     assert_eq!(by_horizon.len(), 6);
     let (first, last) = (by_horizon[0].1, by_horizon[5].1);
     assert!(first.fit_phi > last.fit_phi, "{by_horizon:?}");

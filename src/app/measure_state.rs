@@ -674,31 +674,3 @@ fn residual_scale(analysis: &ResidualAnalysis) -> Option<f64> {
     let scale = (1.1 * largest).max(analysis.phi.band);
     (scale.is_finite() && scale > 0.0).then_some(scale)
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_residual_keeps_the_first_analysis_scale_with_the_last_one_behind_it() {
-        let mut state = MeasureState::default();
-        state.apply(MeasureCommand::LoadMystery {
-            hidden: Some(EffectId::Backlash),
-            seed: 13,
-        });
-        let scale = state.residual_scale_rad().expect("analysed");
-        assert!(scale > 0.0);
-        assert!(state.ghost_residual().is_none(), "nothing before the first");
-        let before = state.analysis().expect("analysed").phi.residual.clone();
-        state.apply(MeasureCommand::SetEffect(EffectId::Backlash, true));
-        assert_eq!(state.residual_scale_rad(), Some(scale));
-        assert_eq!(state.ghost_residual(), Some(before.as_slice()));
-        // A new record starts a new scale and no ghost.
-        state.apply(MeasureCommand::LoadMystery {
-            hidden: None,
-            seed: 12,
-        });
-        assert!(state.ghost_residual().is_none());
-        assert_ne!(state.residual_scale_rad(), Some(scale));
-    }
-}

@@ -1,6 +1,6 @@
 //! The angle from the cart's measured motion: the pendulum's equation alone (eq. 4.2), driven
-//! by the cart's acceleration taken from the measured position, restarted every horizon from
-//! the same start states as the model's true prediction ([`Predictor`]). It separates where an
+//! by the cart's motion as the encoder measured it instead of the model's cart, restarted
+//! every horizon from the same start states as the model's true prediction ([`Predictor`]). It separates where an
 //! angle's prediction fails: when the angle follows the measured cart well and the model's
 //! own prediction of it does not, the error comes from the cart's model (the drive, its
 //! friction, the command's path), since the pendulum only sees the cart's acceleration; when

@@ -305,3 +305,28 @@ fn the_diagnosis_with_its_look_alikes_and_what_is_left_shows_without_scrolling_a
     }
     assert!(glance.contains("times the sensors' floor"), "{glance}");
 }
+
+#[test]
+fn the_residual_keeps_the_first_analysis_scale_with_the_last_one_behind_it() {
+    use pendulab::app::measure_state::{MeasureCommand, MeasureState};
+    use pendulab::effects::EffectId;
+    let mut state = MeasureState::default();
+    state.apply(MeasureCommand::LoadMystery {
+        hidden: Some(EffectId::Backlash),
+        seed: 13,
+    });
+    let scale = state.residual_scale_rad().expect("analysed");
+    assert!(scale > 0.0);
+    assert!(state.ghost_residual().is_none(), "nothing before the first");
+    let before = state.analysis().expect("analysed").phi.residual.clone();
+    state.apply(MeasureCommand::SetEffect(EffectId::Backlash, true));
+    assert_eq!(state.residual_scale_rad(), Some(scale));
+    assert_eq!(state.ghost_residual(), Some(before.as_slice()));
+    // A new record starts a new scale and no ghost.
+    state.apply(MeasureCommand::LoadMystery {
+        hidden: None,
+        seed: 12,
+    });
+    assert!(state.ghost_residual().is_none());
+    assert_ne!(state.residual_scale_rad(), Some(scale));
+}

@@ -117,7 +117,7 @@ pub const ACCELERATION_HALF_WINDOW_SECS: (f64, f64) = (0.02, 0.25);
 /// [`ACCELERATION_HALF_WINDOW_SECS`] whose noise from a position error of
 /// `position_noise_m` (standard deviation, white) is at most [`ACCELERATION_NOISE_M_PER_S2`],
 /// and at most the second. The fitted acceleration's noise is 2 σ / (√(Σ w_k²) T²), with
-/// w_k the window's weights ([`CartMotion::of`]).
+/// w_k the window's weights (`parabola_weights`).
 pub fn acceleration_half_window(position_noise_m: f64, sample_time_secs: f64) -> usize {
     let samples = |secs: f64| ((secs / sample_time_secs).round() as usize).max(1);
     let (narrowest, widest) = ACCELERATION_HALF_WINDOW_SECS;

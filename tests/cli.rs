@@ -542,6 +542,16 @@ fn the_real_run_compares_on_its_rig_and_bad_rigs_are_refused() {
             && text.contains("not a prediction"),
         "{text}"
     );
+    // With whose the angle's error is, as the two figures say.
+    let driven = compare["angle_from_measured_cart_fit_phi"]
+        .as_f64()
+        .expect("driven");
+    let predicted = compare["fit_phi"].as_f64().expect("predicted");
+    assert_eq!(
+        compare["angle_error_in_the_cart"].as_bool(),
+        Some(driven - predicted >= pendulab::identify::driven_pendulum::CART_SHARE_POINTS),
+        "{compare}"
+    );
 
     let output = pendulab(&["compare", real]);
     assert!(!output.status.success());

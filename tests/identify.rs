@@ -605,7 +605,9 @@ fn the_angle_from_the_measured_cart_tells_the_carts_error_from_the_pendulums() {
         "{without_friction:?}"
     );
     assert!(without_friction.in_the_cart());
-    assert!(without_friction.words().contains("the cart's model's"));
+    assert!(without_friction
+        .words()
+        .contains("the cart's model (its drive, friction or command path) costs"));
     // A pendulum 30 % too long fails driven or not.
     assert!(
         too_long.driven_fit_phi < truth.driven_fit_phi - 30.0,

@@ -7,7 +7,7 @@ use std::io::Write;
 use serde_json::json;
 
 use crate::identify::arx::{self, best_arx, resampled};
-use crate::identify::driven_pendulum;
+use crate::identify::driven_pendulum::{self, AngleSplit};
 use crate::identify::oe;
 use crate::identify::predict::{
     horizon_samples, stays_upright, Fits, Predictor, CURVE_HORIZONS_SECS,
@@ -92,6 +92,12 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     // residuals are those of one grid, from the span's first sample.
     let (fits, prediction) = restarts::pooled_prediction(&predictor, &with_past, first, horizon);
     let driven_angle_fit = driven_pendulum::angle_fit(&predictor, &with_past, first, horizon);
+    // Whose the angle's error is at this horizon: the driven angle beside the prediction's.
+    let angle_split = AngleSplit {
+        horizon_secs: options.horizon_secs,
+        predicted_fit_phi: fits.fit_phi,
+        driven_fit_phi: driven_angle_fit,
+    };
     let free_run = predictor
         .predict_after(&with_past, first, record.len())
         .fits(&record);
@@ -151,6 +157,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 "segment_fit_x": segment.fit_x,
                 "segment_fit_phi": segment.fit_phi,
                 "angle_from_measured_cart_fit_phi": driven_angle_fit,
+                "angle_error_in_the_cart": angle_split.in_the_cart(),
                 "hold_last_value": hold,
                 "arx_two_outputs": arx2.as_ref().zip(arx2_fits).map(|(m, f)| json!({
                     "orders": [m.na, m.nb, m.nk],
@@ -194,6 +201,9 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
         "the angle from the cart's measured motion over {:.2} s (the pendulum's equation 4.2 alone from the same start states, driven by the measured cart: not a prediction, it tells the pendulum's error from the cart's): phi {driven_angle_fit:.1} %",
         options.horizon_secs
     )?;
+    if driven_angle_fit.is_finite() && fits.fit_phi.is_finite() {
+        writeln!(out, "  {}", angle_split.reading())?;
+    }
     writeln!(
         out,
         "holding the last measured value over {:.2} s (the same grids): x {:.1} %, phi {:.1} %",

@@ -81,23 +81,31 @@ impl AngleSplit {
         self.driven_fit_phi - self.predicted_fit_phi >= CART_SHARE_POINTS
     }
 
-    /// In words, for a diagnosis's summary.
+    /// In words, for a diagnosis's summary: the figures and [`AngleSplit::reading`].
     pub fn words(&self) -> String {
-        let figures = format!(
+        format!(
             "{:.2} s ahead the pendulum follows the cart's measured motion at {:.1} % where the \
-             model predicts the angle at {:.1} %",
-            self.horizon_secs, self.driven_fit_phi, self.predicted_fit_phi
-        );
+             model predicts the angle at {:.1} %: {}",
+            self.horizon_secs,
+            self.driven_fit_phi,
+            self.predicted_fit_phi,
+            self.reading()
+        )
+    }
+
+    /// Whose the angle's error is, in words.
+    pub fn reading(&self) -> String {
         if self.in_the_cart() {
             format!(
-                "{figures}: the angle's error is the cart's model's (its drive, friction or \
-                 command path), not the pendulum's"
+                "the cart's model (its drive, friction or command path) costs the angle's \
+                 prediction {:.1} points; what the measured cart leaves is the pendulum's (its \
+                 facts, its pivot, the angle sensor) or the start state's",
+                self.driven_fit_phi - self.predicted_fit_phi
             )
         } else {
-            format!(
-                "{figures}: the angle's error is not the cart's model's but the pendulum's \
-                 (its facts, its pivot, the angle sensor) or the start state's"
-            )
+            "the angle's error is not the cart's model's but the pendulum's (its facts, its \
+             pivot, the angle sensor) or the start state's"
+                .to_string()
         }
     }
 }

@@ -10,7 +10,7 @@ use crate::identify::arx::{self, best_arx, resampled};
 use crate::identify::driven_pendulum::{self, AngleSplit};
 use crate::identify::oe;
 use crate::identify::predict::{
-    horizon_samples, stays_upright, Fits, Predictor, CURVE_HORIZONS_SECS,
+    horizon_samples, samples_in, stays_upright, Fits, Predictor, CURVE_HORIZONS_SECS,
 };
 use crate::identify::residuals::analyse;
 use crate::identify::restarts::{self, RESTART_PHASES};
@@ -117,7 +117,7 @@ pub fn compare(args: &RecordArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let residuals = analyse(&record, &prediction);
     // Chapter 5's black boxes of each output from vc alone (`single_output_fits`).
     let black_box_rate_secs = SINGLE_OUTPUT_DECIMATION as f64 * record.sample_time_secs;
-    let black_box_horizon = ((options.horizon_secs / black_box_rate_secs).round() as usize).max(1);
+    let black_box_horizon = samples_in(options.horizon_secs, black_box_rate_secs);
     let signals = resampled(&record, SINGLE_OUTPUT_DECIMATION);
     let arx = arx::fit_each_output(
         &black_box_record,

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::measurement::Record;
 
-use super::predict::{fit_percent, Fits};
+use super::predict::{fit_percent, samples_in, Fits};
 use super::restarts::{phase_offsets, Pool, RESTART_PHASES};
 use super::IdentifyError;
 
@@ -274,7 +274,7 @@ impl ArxTwoOutputs {
     /// The fits of [`ArxTwoOutputs::predict_after`]'s prediction, over the model's samples
     /// from the first at or after the record's sample `first`.
     pub fn fits_after(&self, record: &Record, first: usize, horizon_secs: f64) -> Fits {
-        let horizon = ((horizon_secs / self.sample_time_secs).round() as usize).max(1);
+        let horizon = samples_in(horizon_secs, self.sample_time_secs);
         let (measured, predicted) = self.predict_after(record, first, horizon);
         let from = self.first_sample_after(first).min(measured[0].len());
         Fits {
@@ -287,7 +287,7 @@ impl ArxTwoOutputs {
     /// the grids of restarts [`super::restarts::prediction_fits`] pools the physical model's
     /// over (at the ARX's own rate: offsets of whole model samples).
     pub fn pooled_fits(&self, record: &Record, first: usize, horizon_secs: f64) -> Fits {
-        let horizon = ((horizon_secs / self.sample_time_secs).round() as usize).max(1);
+        let horizon = samples_in(horizon_secs, self.sample_time_secs);
         let (measured, _) = self.predict_after(record, first, horizon);
         let from = self.first_sample_after(first).min(measured[0].len());
         let mut pool = Pool::new(&measured[0][from..], &measured[1][from..]);
@@ -314,7 +314,7 @@ impl ArxTwoOutputs {
 pub fn candidate_decimations(sample_time_secs: f64) -> Vec<usize> {
     let mut out: Vec<usize> = [0.0, 0.002, 0.005, 0.01, 0.02]
         .iter()
-        .map(|secs| ((secs / sample_time_secs).round() as usize).max(1))
+        .map(|&secs| samples_in(secs, sample_time_secs))
         .collect();
     out.sort_unstable();
     out.dedup();

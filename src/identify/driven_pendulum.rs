@@ -32,7 +32,7 @@ use crate::measurement::Record;
 use crate::params::{Params, GRAVITY_M_PER_S2};
 
 use super::observer::{angle_offset_rad, sensor_noise};
-use super::predict::{horizon_samples, Fits, Predictor};
+use super::predict::{horizon_samples, samples_in, Fits, Predictor};
 use super::restarts::{phase_offsets, prediction_fits, Pool, RESTART_PHASES};
 
 /// How much better (percentage points) the angle from the cart's measured motion must follow
@@ -127,9 +127,11 @@ pub const ACCELERATION_HALF_WINDOW_SECS: (f64, f64) = (0.02, 0.25);
 /// and at most the second. The fitted acceleration's noise is 2 σ / (√(Σ w_k²) T²), with
 /// w_k the window's weights (`parabola_weights`).
 pub fn acceleration_half_window(position_noise_m: f64, sample_time_secs: f64) -> usize {
-    let samples = |secs: f64| ((secs / sample_time_secs).round() as usize).max(1);
     let (narrowest, widest) = ACCELERATION_HALF_WINDOW_SECS;
-    let (lo, hi) = (samples(narrowest), samples(widest));
+    let (lo, hi) = (
+        samples_in(narrowest, sample_time_secs),
+        samples_in(widest, sample_time_secs),
+    );
     (lo..hi)
         .find(|&half| {
             let (_, norm) = parabola_weights(half);
@@ -228,7 +230,7 @@ impl CartMotion {
 
 /// The angle of `record` from sample `first` on, restarted every `horizon` samples from the
 /// predictor's start states (the estimate from the data before each restart) and driven by
-/// the cart's measured acceleration, pooled over [`RESTART_PHASES`] grids as the true
+/// the cart's measured motion, pooled over [`RESTART_PHASES`] grids as the true
 /// prediction is ([`super::restarts::prediction_fits`]). Returns the angle's fit, percent
 /// (not a number for a constant angle).
 pub fn angle_fit(predictor: &Predictor, record: &Record, first: usize, horizon: usize) -> f64 {

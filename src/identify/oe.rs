@@ -33,7 +33,7 @@ use super::arx::{resampled, Arx};
 use super::least_squares::{
     Evaluated, JacobianSource, LeastSquares, LeastSquaresOptions, SearchState,
 };
-use super::predict::fit_percent;
+use super::predict::{fit_percent, samples_in};
 use super::IdentifyError;
 
 /// Most iterations of the search.
@@ -306,8 +306,10 @@ pub fn fit_each_output(
 
 /// `horizon_secs` in samples of `record` resampled by `decimation` (at least one).
 fn horizon_of(record: &Record, decimation: usize, horizon_secs: f64) -> usize {
-    let ts = record.sample_time_secs * decimation.max(1) as f64;
-    ((horizon_secs / ts).round() as usize).max(1)
+    samples_in(
+        horizon_secs,
+        record.sample_time_secs * decimation.max(1) as f64,
+    )
 }
 
 #[cfg(test)]

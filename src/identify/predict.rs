@@ -436,7 +436,13 @@ pub const CURVE_HORIZONS_SECS: [f64; 6] = [0.05, 0.1, 0.2, 0.5, 1.0, 2.0];
 
 /// Samples in `horizon_secs` at the record's sample time (at least one).
 pub fn horizon_samples(record: &Record, horizon_secs: f64) -> usize {
-    ((horizon_secs / record.sample_time_secs).round() as usize).max(1)
+    samples_in(horizon_secs, record.sample_time_secs)
+}
+
+/// Samples in `secs` at `sample_time_secs`, rounded, at least one: a horizon or a window's
+/// width on a record or a resampled model.
+pub fn samples_in(secs: f64, sample_time_secs: f64) -> usize {
+    ((secs / sample_time_secs).round() as usize).max(1)
 }
 
 /// The horizon over which [`fit_noise`] judges a filter, s: long enough that the velocity

@@ -36,7 +36,7 @@ pub(crate) const ANGLE_HALF_WINDOW_SECS: f64 = 0.05;
 
 /// A half-window of `secs` in samples at the record's sample time, at least one.
 pub(crate) fn half_window(record: &Record, secs: f64) -> usize {
-    ((secs / record.sample_time_secs).round() as usize).max(1)
+    super::predict::samples_in(secs, record.sample_time_secs)
 }
 /// Prior uncertainty of the smoothed state (x, ẋ, φ, φ̇) the estimate corrects: about the
 /// smoothing's own error at these windows, SI units.
